@@ -1,0 +1,27 @@
+#pragma once
+// method.md §3: geometric information g = (gl, gr) and the front obstacle box, from one scan.
+#include "nav/options.h"
+#include "nav/types.h"
+
+namespace magnav::nav {
+
+struct LateralDistances {
+  double gl_m = kNaN;  // min |y| of valid returns in the left window; NaN = absent
+  double gr_m = kNaN;  // same on the right
+  int left_points = 0;
+  int right_points = 0;
+};
+
+// Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
+LateralDistances compute_lateral_distances(const LidarScan& scan,
+                                           const LateralWindowOptions& options);
+
+struct ObstacleCheck {
+  bool inside = false;         // at least min_points valid returns inside the box this scan
+  double nearest_m = kNaN;     // forward distance of the nearest return in the box
+  int points = 0;
+};
+
+ObstacleCheck check_obstacle(const LidarScan& scan, const ObstacleOptions& options);
+
+}  // namespace magnav::nav

@@ -1,0 +1,44 @@
+#pragma once
+// The navigation core: one call per control cycle, sensor snapshot in, command and the whole
+// decision out. Pure: no I/O, no clock, no threads; never throws; no heap allocation per step
+// after set_route()/start().
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "nav/localizer.h"
+#include "nav/options.h"
+#include "nav/route_map.h"
+#include "nav/telemetry.h"
+#include "nav/types.h"
+
+namespace magnav::nav {
+
+class NavigationCore {
+ public:
+  explicit NavigationCore(const NavOptions& options);
+
+  // Validates the map; on failure returns the reason and every later step stops (kInvalidRoute).
+  std::optional<std::string> set_route(std::shared_ptr<const RouteMap> route);
+  void set_method(Method method) { method_ = method; }
+  Method method() const { return method_; }
+  // Begins a repeat run at travel distance d0_m with heading theta0_rad (defaults: the route's
+  // first node). Resets the localizer, arbiter state and sensor ages.
+  void start(double stamp_s, double d0_m = 0.0, std::optional<double> theta0_rad = std::nullopt);
+
+  // One control cycle. The returned reference stays valid until the next call.
+  const Telemetry& step(const SensorFrame& frame);
+
+  const NavOptions& options() const { return options_; }
+  const RouteMap* route() const { return route_.get(); }
+
+ private:
+  NavOptions options_;
+  Method method_ = Method::kDcs;
+  std::shared_ptr<const RouteMap> route_;
+  std::optional<std::string> route_error_;
+  Localizer localizer_;
+  Telemetry telemetry_;
+};
+
+}  // namespace magnav::nav

@@ -1,0 +1,80 @@
+#pragma once
+// Every parameter the paper fixes or the project decided, with its unit in its name.
+// Defaults here equal config/magnav.json; the server loads that file strictly into these structs.
+#include <cmath>
+
+namespace magnav::nav {
+
+inline constexpr double kDegToRad = M_PI / 180.0;
+
+// method.md §3: two scan windows, front-left and front-right.
+struct LateralWindowOptions {
+  double range_meters = 6.0;                // R
+  double angle_radians = 30.0 * kDegToRad;  // alpha; left window [90-alpha, 90] deg, right mirrored
+};
+
+// A box ahead of the robot; any valid return inside it is an obstacle (stop, never swerve).
+struct ObstacleOptions {
+  double box_length_meters = 1.0;  // from the LIDAR origin forward
+  double box_width_meters = 0.8;   // total width, centred on the robot's x axis
+  double min_range_meters = 0.1;   // returns nearer than this are ignored (the robot's own body)
+  int min_points = 2;              // returns needed inside the box to call it an obstacle
+  double clear_time_seconds = 0.5; // the box must be empty this long before moving again
+};
+
+// method.md §6 (paper eqs. 5-6).
+struct ArbiterOptions {
+  double lidar_difference_threshold_meters = 1.0;
+  double bmax_gauss = 1.0;
+  double pm_threshold = 0.998;
+  // alpha_i, positive fixed numbers; only their order matters in the paper's rule.
+  double alpha_mnpc = 4.0;
+  double alpha_magnetic = 3.0;
+  double alpha_geometric = 2.0;
+  double alpha_odometry = 1.0;
+  // A sensor older than its timeout makes its navigators ineligible.
+  double magnetometer_timeout_seconds = 0.25;
+  double lidar_timeout_seconds = 0.2;
+  double odometry_timeout_seconds = 0.1;
+  // Extension method `dcs_hysteresis` only: a lower-priority winner must have been the best
+  // eligible one for this long before it takes over from a higher one that dropped out... and
+  // a higher one must be eligible this long before it takes back control.
+  double hysteresis_dwell_seconds = 0.5;
+};
+
+// The control law shared by every navigator (method.md §5 Decision).
+struct ControlOptions {
+  double speed_mps = 0.6;                    // constant forward speed during repeat
+  double heading_gain_per_second = 1.5;      // omega = k_theta * heading error ...
+  double lateral_gain_rad_per_meter = 0.6;   // ... with lateral offset turned into a heading
+  double max_lateral_correction_rad = 0.5;   //     correction, clamped to this
+  double max_omega_radps = 0.8;
+  double max_omega_rate_radps2 = 4.0;        // slew limit on omega
+};
+
+struct LocalizerOptions {
+  // 1-D Bayes grid over along-track distance, odometry motion model, bz-profile likelihood.
+  double grid_resolution_meters = 0.05;
+  double window_half_width_meters = 5.0;     // grid spans d_est +- this (recentred every step)
+  double odometry_scale_sigma = 0.05;        // relative std of a travel increment
+  double odometry_noise_sigma_meters = 0.002;
+  double bz_sigma_gauss = 0.003;             // measurement + map noise of bz
+  double bz_outlier_probability = 0.2;       // robust likelihood mixture weight
+  double min_motion_for_update_meters = 0.02;// no magnetic update while (nearly) stopped
+  double heading_correction_gain = 0.05;     // per magnetometer sample, where the field is stable
+  double stable_field_pm_threshold = 0.998;  // the azimuth is trusted only where pm is this high
+};
+
+struct NavOptions {
+  LateralWindowOptions lateral;
+  ObstacleOptions obstacle;
+  ArbiterOptions arbiter;
+  ControlOptions control;
+  LocalizerOptions localizer;
+  double lidar_forward_offset_meters = 0.0;  // LIDAR origin ahead of the axle centre
+  double wheel_base_meters = 0.5;            // nominal, for odometry from wheel increments
+  int expected_beam_count = 1081;            // 0 = accept any count
+  double route_end_tolerance_meters = 0.2;   // repeat is done within this of the route end
+};
+
+}  // namespace magnav::nav

@@ -1,0 +1,69 @@
+#include "nav/telemetry.h"
+
+namespace magnav::nav {
+
+std::string_view to_string(NavigatorId id) {
+  switch (id) {
+    case NavigatorId::kOdometry: return "odometry";
+    case NavigatorId::kGeometric: return "geometric";
+    case NavigatorId::kMagnetic: return "magnetic";
+    case NavigatorId::kMnpc: return "mnpc";
+  }
+  return "unknown";
+}
+
+std::string_view to_string(Method m) {
+  switch (m) {
+    case Method::kDcs: return "dcs";
+    case Method::kOdometry: return "odometry";
+    case Method::kGeometric: return "geometric";
+    case Method::kMagnetic: return "magnetic";
+    case Method::kMnpc: return "mnpc";
+    case Method::kDcsHysteresis: return "dcs_hysteresis";
+  }
+  return "unknown";
+}
+
+std::string_view to_string(IneligibleReason r) {
+  switch (r) {
+    case IneligibleReason::kNone: return "none";
+    case IneligibleReason::kLidarLeftDifference: return "lidar_left_difference";
+    case IneligibleReason::kLidarRightDifference: return "lidar_right_difference";
+    case IneligibleReason::kLidarLeftPresence: return "lidar_left_presence";
+    case IneligibleReason::kLidarRightPresence: return "lidar_right_presence";
+    case IneligibleReason::kLidarStale: return "lidar_stale";
+    case IneligibleReason::kMagnetometerPm: return "magnetometer_pm";
+    case IneligibleReason::kMagnetometerStale: return "magnetometer_stale";
+    case IneligibleReason::kOdometryStale: return "odometry_stale";
+    case IneligibleReason::kNoOffset: return "no_lateral_offset";
+  }
+  return "unknown";
+}
+
+std::string_view to_string(StopReason r) {
+  switch (r) {
+    case StopReason::kNone: return "none";
+    case StopReason::kNoRoute: return "no_route";
+    case StopReason::kInvalidRoute: return "invalid_route";
+    case StopReason::kObstacle: return "obstacle";
+    case StopReason::kOdometryStale: return "odometry_stale";
+    case StopReason::kInvalidInput: return "invalid_input";
+    case StopReason::kTimeBackwards: return "time_backwards";
+    case StopReason::kRouteEnd: return "route_end";
+    case StopReason::kNoEligibleNavigator: return "no_eligible_navigator";
+  }
+  return "unknown";
+}
+
+bool parse_method(std::string_view text, Method* out) {
+  for (Method m : {Method::kDcs, Method::kOdometry, Method::kGeometric, Method::kMagnetic,
+                   Method::kMnpc, Method::kDcsHysteresis}) {
+    if (text == to_string(m)) {
+      *out = m;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace magnav::nav

@@ -1,0 +1,109 @@
+#pragma once
+// Everything NavigationCore::step decided and why, for the server, the database and the
+// dashboard. Fixed size: copying it allocates nothing.
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+#include "nav/types.h"
+
+namespace magnav::nav {
+
+enum class NavigatorId : std::uint8_t { kOdometry = 0, kGeometric = 1, kMagnetic = 2, kMnpc = 3 };
+inline constexpr int kNavigatorCount = 4;
+inline constexpr std::uint8_t kNoWinner = 0xff;
+
+// Which methods a run may use (method.md §6, issue: "Methods selectable per run").
+enum class Method : std::uint8_t {
+  kDcs = 0,            // the paper's management module: highest priority drives
+  kOdometry = 1,       // one navigator always drives (the paper's comparison runs)
+  kGeometric = 2,
+  kMagnetic = 3,
+  kMnpc = 4,
+  kDcsHysteresis = 5,  // extension: the paper's rule plus a dwell time against chattering
+};
+
+// Why a navigator's priority is 0 this cycle. kNone: eligible.
+enum class IneligibleReason : std::uint8_t {
+  kNone = 0,
+  kLidarLeftDifference,   // |gl_n - gl_t| > threshold (value: the difference [m])
+  kLidarRightDifference,  // |gr_t - gr_n| > threshold
+  kLidarLeftPresence,     // present on one side of the comparison, absent on the other
+  kLidarRightPresence,
+  kLidarStale,            // no scan within the timeout (value: age [s])
+  kMagnetometerPm,        // pm < threshold (value: pm)
+  kMagnetometerStale,
+  kOdometryStale,
+  kNoOffset,              // geometric: both windows absent in map and scan: no lateral info
+};
+
+// Why the command is a stop. kNone: driving.
+enum class StopReason : std::uint8_t {
+  kNone = 0,
+  kNoRoute,
+  kInvalidRoute,
+  kObstacle,
+  kOdometryStale,
+  kInvalidInput,    // NaN/inf in a sample, wrong beam count, ... (see Telemetry::detail)
+  kTimeBackwards,
+  kRouteEnd,
+  kNoEligibleNavigator,  // single-navigator method whose navigator is ineligible
+};
+
+struct NavigatorTelemetry {
+  double omega_radps = 0.0;                  // what this navigator proposes
+  double alpha = 0.0;                        // its fixed priority constant
+  double priority = 0.0;                     // p_i: alpha or 0
+  bool eligible = false;
+  IneligibleReason why_not = IneligibleReason::kNone;
+  double why_not_value = kNaN;               // the offending figure (difference, pm, age)
+  double why_not_threshold = kNaN;           // the threshold it was compared with
+  std::array<double, 3> deflection{kNaN, kNaN, kNaN};  // e_o, e_l, e_m or e_c (method.md §5)
+  double lateral_offset_m = kNaN;            // the lateral offset it used, if any
+};
+
+struct Telemetry {
+  double stamp_s = kNaN;
+  Method method = Method::kDcs;
+  Command command;
+  StopReason stop = StopReason::kNone;
+  std::array<char, 96> detail{};             // human-readable detail of stop/invalid input
+
+  // Localization (method.md §4).
+  std::uint32_t node_index = 0;
+  double d_m = 0.0;
+  double d_sigma_m = kNaN;                   // along-track standard deviation of the filter
+  double theta_rad = 0.0;                    // localized heading theta_t
+  double localization_confidence = 0.0;      // 0..1, the filter's own
+  Pose2 pose_estimate;                       // dead-reckoned, on the teach frame
+  double odometry_d_m = 0.0;                 // raw odometric travel since start (for comparison)
+
+  // Evidence (method.md §6).
+  double bz_t_gauss = kNaN, bz_n_gauss = kNaN, pm = kNaN;
+  double theta_y_t_rad = kNaN, theta_y_n_rad = kNaN;
+  double gl_t_m = kNaN, gl_n_m = kNaN, gr_t_m = kNaN, gr_n_m = kNaN;
+  double dgl_m = kNaN;                       // |gl_n - gl_t|
+  double dgr_m = kNaN;                       // |gr_t - gr_n|
+  double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;
+  bool lidar_reliable = false;
+  bool magnetometer_reliable = false;
+
+  std::array<NavigatorTelemetry, kNavigatorCount> navigators{};
+  std::uint8_t winner = kNoWinner;           // NavigatorId of the navigator driving, or kNoWinner
+
+  // Obstacle stop.
+  bool obstacle = false;
+  double obstacle_distance_m = kNaN;         // nearest return inside the box
+  int obstacle_points = 0;
+
+  bool done = false;                          // reached the end of the route
+};
+
+std::string_view to_string(NavigatorId id);
+std::string_view to_string(Method m);
+std::string_view to_string(IneligibleReason r);
+std::string_view to_string(StopReason r);
+// Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis".
+bool parse_method(std::string_view text, Method* out);
+
+}  // namespace magnav::nav

@@ -1,0 +1,13 @@
+// magnav tour: placeholder until its issue lands; says so instead of pretending.
+#include <cstdio>
+
+#include "server/cli/commands.h"
+
+namespace magnav::cli {
+
+int run_tour(const Args&) {
+  std::fprintf(stderr, "magnav tour: not implemented yet\n");
+  return 2;
+}
+
+}  // namespace magnav::cli

@@ -1,0 +1,50 @@
+#include "server/config/config.h"
+
+namespace magnav::config {
+
+void read_server_options(StrictObject o, ServerOptions& s) {
+  o.string("listen_host", s.listen_host);
+  o.integer("listen_port", s.listen_port, 0, 65535);
+  o.string("web_root", s.web_root);
+  o.string("database_path", s.database_path);
+  o.string("scenario", s.scenario);
+  o.string("scenarios_dir", s.scenarios_dir);
+  o.number("sim_speed_factor", s.sim_speed_factor, 0.01, 10000.0);
+  o.string("operator_token", s.operator_token);
+  o.strings("allowed_origins", s.allowed_origins);
+  o.size("body_limit_bytes", s.body_limit_bytes, 1024, 1u << 30);
+  o.size("import_body_limit_bytes", s.import_body_limit_bytes, 1024, 1u << 31);
+  o.size("ws_message_limit_bytes", s.ws_message_limit_bytes, 256, 1u << 24);
+  o.number("read_timeout_seconds", s.read_timeout_seconds, 0.1, 3600.0);
+  o.number("idle_timeout_seconds", s.idle_timeout_seconds, 0.1, 86400.0);
+  o.number("ws_state_rate_hz", s.ws_state_rate_hz, 0.1, 100.0);
+  o.number("ws_scan_rate_hz", s.ws_scan_rate_hz, 0.1, 40.0);
+  o.number("ws_slow_client_close_seconds", s.ws_slow_client_close_seconds, 0.1, 600.0);
+  o.size("ws_queue_limit_messages", s.ws_queue_limit_messages, 2, 100000);
+  o.number("teleop_deadman_seconds", s.teleop_deadman_seconds, 0.05, 10.0);
+  o.number("teleop_max_rate_hz", s.teleop_max_rate_hz, 1.0, 1000.0);
+  o.number("control_rate_hz", s.control_rate_hz, 1.0, 1000.0);
+  o.finish();
+}
+
+void read_storage_options(StrictObject o, StorageOptions& s) {
+  o.number("sample_rate_hz", s.sample_rate_hz, 0.1, 1000.0);
+  o.size("writer_queue_capacity", s.writer_queue_capacity, 16, 1u << 24);
+  o.size("writer_batch_rows", s.writer_batch_rows, 1, 1u << 20);
+  o.number("busy_timeout_seconds", s.busy_timeout_seconds, 0.0, 600.0);
+  o.finish();
+}
+
+Config parse_config(const nlohmann::json& root, const std::string& source) {
+  Config c;
+  StrictObject o(root, "", source);
+  read_nav_options(o.child("nav"), c.nav);
+  read_server_options(o.child("server"), c.server);
+  read_storage_options(o.child("storage"), c.storage);
+  o.finish();
+  return c;
+}
+
+Config load_config_file(const std::string& path) { return parse_config(parse_json_file(path), path); }
+
+}  // namespace magnav::config

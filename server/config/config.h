@@ -1,0 +1,58 @@
+#pragma once
+// The supervisor's configuration: config/magnav.json, loaded strictly (unknown key or value out
+// of range: ConfigError naming the key). Every parameter carries its unit in its name.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "nav/options.h"
+#include "server/config/strict_json.h"
+
+namespace magnav::config {
+
+struct ServerOptions {
+  std::string listen_host = "127.0.0.1";
+  int listen_port = 8080;
+  std::string web_root = "web";                 // relative to the project root or absolute
+  std::string database_path = "magnav.db";
+  std::string scenario = "campus";              // name in scenarios_dir, or a file path
+  std::string scenarios_dir = "config/scenarios";
+  double sim_speed_factor = 1.0;                // simulated seconds per wall second
+  std::string operator_token;                   // empty: generated when not on loopback
+  std::vector<std::string> allowed_origins;     // empty: same host:port only
+  std::size_t body_limit_bytes = 1 << 20;
+  std::size_t import_body_limit_bytes = 64u << 20;
+  std::size_t ws_message_limit_bytes = 64u << 10;
+  double read_timeout_seconds = 10.0;
+  double idle_timeout_seconds = 60.0;
+  double ws_state_rate_hz = 20.0;
+  double ws_scan_rate_hz = 10.0;
+  double ws_slow_client_close_seconds = 5.0;
+  std::size_t ws_queue_limit_messages = 64;
+  double teleop_deadman_seconds = 0.5;
+  double teleop_max_rate_hz = 50.0;
+  double control_rate_hz = 40.0;
+};
+
+struct StorageOptions {
+  double sample_rate_hz = 10.0;           // decimation of telemetry into run samples
+  std::size_t writer_queue_capacity = 8192;
+  std::size_t writer_batch_rows = 2048;
+  double busy_timeout_seconds = 5.0;
+};
+
+struct Config {
+  nav::NavOptions nav;
+  ServerOptions server;
+  StorageOptions storage;
+};
+
+// Each section reader consumes its object and calls finish(); unknown keys are errors.
+void read_nav_options(StrictObject obj, nav::NavOptions& out);
+void read_server_options(StrictObject obj, ServerOptions& out);
+void read_storage_options(StrictObject obj, StorageOptions& out);
+
+Config parse_config(const nlohmann::json& root, const std::string& source);
+Config load_config_file(const std::string& path);
+
+}  // namespace magnav::config

@@ -1,0 +1,73 @@
+// The "nav" section of config/magnav.json into nav::NavOptions. Angles are degrees here, at the
+// edge, and radians inside the core.
+#include "server/config/config.h"
+
+namespace magnav::config {
+
+void read_nav_options(StrictObject o, nav::NavOptions& n) {
+  {
+    auto w = o.child("lateral_window");
+    w.number("range_meters", n.lateral.range_meters, 0.1, 30.0);
+    w.degrees_as_radians("angle_degrees", n.lateral.angle_radians, 1.0, 90.0);
+    w.finish();
+  }
+  {
+    auto b = o.child("obstacle");
+    b.number("box_length_meters", n.obstacle.box_length_meters, 0.05, 10.0);
+    b.number("box_width_meters", n.obstacle.box_width_meters, 0.05, 10.0);
+    b.number("min_range_meters", n.obstacle.min_range_meters, 0.0, 5.0);
+    b.integer("min_points", n.obstacle.min_points, 1, 1000);
+    b.number("clear_time_seconds", n.obstacle.clear_time_seconds, 0.0, 60.0);
+    b.finish();
+  }
+  {
+    auto a = o.child("arbiter");
+    a.number("lidar_difference_threshold_meters", n.arbiter.lidar_difference_threshold_meters, 0.0, 100.0);
+    a.number("bmax_gauss", n.arbiter.bmax_gauss, 1e-6, 100.0);
+    a.number("pm_threshold", n.arbiter.pm_threshold, 0.0, 1.0);
+    a.number("alpha_mnpc", n.arbiter.alpha_mnpc, 1e-9, 1e9);
+    a.number("alpha_magnetic", n.arbiter.alpha_magnetic, 1e-9, 1e9);
+    a.number("alpha_geometric", n.arbiter.alpha_geometric, 1e-9, 1e9);
+    a.number("alpha_odometry", n.arbiter.alpha_odometry, 1e-9, 1e9);
+    a.number("magnetometer_timeout_seconds", n.arbiter.magnetometer_timeout_seconds, 0.001, 60.0);
+    a.number("lidar_timeout_seconds", n.arbiter.lidar_timeout_seconds, 0.001, 60.0);
+    a.number("odometry_timeout_seconds", n.arbiter.odometry_timeout_seconds, 0.001, 60.0);
+    a.number("hysteresis_dwell_seconds", n.arbiter.hysteresis_dwell_seconds, 0.0, 60.0);
+    a.finish();
+    if (!(n.arbiter.alpha_mnpc > n.arbiter.alpha_magnetic &&
+          n.arbiter.alpha_magnetic > n.arbiter.alpha_geometric &&
+          n.arbiter.alpha_geometric > n.arbiter.alpha_odometry)) {
+      o.fail("arbiter", "alphas must keep the paper's order mnpc > magnetic > geometric > odometry");
+    }
+  }
+  {
+    auto c = o.child("control");
+    c.number("speed_mps", n.control.speed_mps, 0.0, 5.0);
+    c.number("heading_gain_per_second", n.control.heading_gain_per_second, 0.0, 100.0);
+    c.number("lateral_gain_rad_per_meter", n.control.lateral_gain_rad_per_meter, 0.0, 100.0);
+    c.number("max_lateral_correction_rad", n.control.max_lateral_correction_rad, 0.0, 1.6);
+    c.number("max_omega_radps", n.control.max_omega_radps, 0.0, 20.0);
+    c.number("max_omega_rate_radps2", n.control.max_omega_rate_radps2, 0.0, 1000.0);
+    c.finish();
+  }
+  {
+    auto l = o.child("localizer");
+    l.number("grid_resolution_meters", n.localizer.grid_resolution_meters, 0.001, 1.0);
+    l.number("window_half_width_meters", n.localizer.window_half_width_meters, 0.1, 100.0);
+    l.number("odometry_scale_sigma", n.localizer.odometry_scale_sigma, 0.0, 1.0);
+    l.number("odometry_noise_sigma_meters", n.localizer.odometry_noise_sigma_meters, 0.0, 1.0);
+    l.number("bz_sigma_gauss", n.localizer.bz_sigma_gauss, 1e-6, 1.0);
+    l.number("bz_outlier_probability", n.localizer.bz_outlier_probability, 0.0, 1.0);
+    l.number("min_motion_for_update_meters", n.localizer.min_motion_for_update_meters, 0.0, 10.0);
+    l.number("heading_correction_gain", n.localizer.heading_correction_gain, 0.0, 1.0);
+    l.number("stable_field_pm_threshold", n.localizer.stable_field_pm_threshold, 0.0, 1.0);
+    l.finish();
+  }
+  o.number("lidar_forward_offset_meters", n.lidar_forward_offset_meters, -5.0, 5.0);
+  o.number("wheel_base_meters", n.wheel_base_meters, 0.01, 10.0);
+  o.integer("expected_beam_count", n.expected_beam_count, 0, 100000);
+  o.number("route_end_tolerance_meters", n.route_end_tolerance_meters, 0.0, 100.0);
+  o.finish();
+}
+
+}  // namespace magnav::config

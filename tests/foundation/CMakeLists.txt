@@ -1,0 +1,21 @@
+magnav_gtest(foundation_tests
+  SOURCES config_test.cc
+  LIBS magnav_server
+  LABELS foundation)
+
+# nav/ stays pure: no Boost, SQLite, JSON, threads or clocks. The second test proves the check
+# can fail, on a fixture that breaks every rule.
+add_test(NAME nav_purity
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_nav_purity.sh ${PROJECT_SOURCE_DIR}/nav)
+add_test(NAME nav_purity_detects_violations
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_nav_purity.sh ${CMAKE_CURRENT_SOURCE_DIR}/impure_fixture)
+set_tests_properties(nav_purity_detects_violations PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(nav_purity nav_purity_detects_violations PROPERTIES LABELS foundation)
+
+# The executable answers --help and --version.
+add_test(NAME cli_help COMMAND magnav --help)
+add_test(NAME cli_version COMMAND magnav --version)
+set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "magnav [0-9]+\\.[0-9]+\\.[0-9]+")
+add_test(NAME cli_unknown_command COMMAND magnav frobnicate)
+set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(cli_help cli_version cli_unknown_command PROPERTIES LABELS foundation)
