@@ -1,0 +1,42 @@
+#pragma once
+// The one interface between the runtime and a robot: simulated, replayed or real.
+// Called from the control-loop thread only.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nav/types.h"
+
+namespace magnav::drivers {
+
+// Ground truth, for evaluation and display only; never passed to nav/.
+struct TruthObject {
+  std::string kind;  // "pedestrian", "vehicle"
+  double x_m = 0, y_m = 0, radius_m = 0, heading_rad = 0, length_m = 0, width_m = 0;
+};
+
+struct GroundTruth {
+  double stamp_s = 0;
+  nav::Pose2 pose;                 // true pose of the robot (axle centre), world frame
+  double lateral_error_m = nav::kNaN;  // signed distance to the taught trajectory (+ left)
+  double along_m = nav::kNaN;          // true along-track position on the taught trajectory
+  double min_clearance_m = nav::kNaN;  // to the nearest pedestrian (centre to robot hull)
+  bool collided = false;
+  std::vector<TruthObject> objects;    // moving things now
+};
+
+class RobotDriver {
+ public:
+  virtual ~RobotDriver() = default;
+  // Applies cmd for one control period and returns the sensor snapshot at its end. The pointers
+  // in the frame stay valid until the next call. Returns false when the driver has no more data
+  // (replay ended) or failed (error() says why).
+  virtual bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) = 0;
+  virtual double time_s() const = 0;           // the driver's clock [s]
+  virtual double period_s() const = 0;         // control period [s]
+  virtual std::optional<GroundTruth> truth() const { return std::nullopt; }
+  virtual std::string error() const { return {}; }
+  virtual std::string name() const = 0;        // "sim", "replay", ...
+};
+
+}  // namespace magnav::drivers
