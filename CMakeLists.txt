@@ -36,6 +36,8 @@ configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/magnav/version.h
 add_subdirectory(nav)
 add_subdirectory(server/drivers/sim)
 add_subdirectory(db)
+add_subdirectory(server/drivers/replay)
+add_subdirectory(server/demo)
 add_subdirectory(server)
 
 if(MAGNAV_BUILD_TESTS)
