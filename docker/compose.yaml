@@ -1,0 +1,20 @@
+# docker compose -f docker/compose.yaml up -d --build
+# Set the operator token first:  export MAGNAV_OPERATOR_TOKEN=$(openssl rand -hex 16)
+services:
+  magnav:
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+    image: magnav:latest
+    restart: unless-stopped
+    ports:
+      - "8080:8080"
+    environment:
+      MAGNAV_OPERATOR_TOKEN: "${MAGNAV_OPERATOR_TOKEN:?set MAGNAV_OPERATOR_TOKEN}"
+    volumes:
+      - magnav-data:/var/lib/magnav
+    stop_signal: SIGTERM
+    stop_grace_period: 10s
+
+volumes:
+  magnav-data:
