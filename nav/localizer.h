@@ -1,20 +1,19 @@
-// ============================ COORDINATION NOTE FROM THE LEAD ============================
-// Two nav engineers were started by mistake. Split of nav/ between them (binding):
-// * "nav engineer v2" (whose brief says "An earlier helper got an empty brief and stopped"):
-//   owns ONLY nav/localizer.h, nav/localizer.cc, the LocalizerOptions struct in nav/options.h,
-//   the "localizer" block in server/config/nav_config.cc and in config/magnav.json, and
-//   tests/nav/localizer/** (its own CMakeLists.txt, added by tests/nav/CMakeLists.txt).
-//   Deliver the Localizer part of issue 3 (synthetic 1 km test figures, stop/disturbed tests,
-//   the real route logs in /work/shared/data/routelogs, zero allocations per update).
-// * the other nav engineer: owns everything else in nav/ and tests/nav/ and must NOT edit
-//   nav/localizer.* (call the Localizer API from NavigationCore; it is implemented by v2).
-// Delete this note from the header you own once you have read it.
-// =========================================================================================
 #pragma once
 // method.md §4: d_t from odometry fixed by magnetic anomaly matching, theta_t from odometry
 // corrected by the magnetic azimuth where the field is stable.
+//
+// Algorithm (see nav/README.md for the measurements behind it): a 1-D Bayes grid over the
+// along-track distance d that moves with odometry (the grid origin shifts by the scaled
+// odometric travel, so motion costs no interpolation), a diffusion that models what is left of
+// the odometry scale error, and a robust bz likelihood against the map's bz profile, applied
+// only after min_motion_for_update_meters of travel (never while stopped). The odometry scale
+// is estimated online from confident fixes. No heap allocation after reset().
+#include <cstdint>
+#include <vector>
+
 #include "nav/options.h"
 #include "nav/route_map.h"
+#include "nav/types.h"
 
 namespace magnav::nav {
 
@@ -25,6 +24,9 @@ struct LocalizerEstimate {
   double confidence = 0.0;     // 0..1
   double odometry_d_m = 0.0;   // d from odometry alone (no magnetic correction)
   double pm = kNaN;            // 1 - |bz_n - bz_t| / bmax at the estimate, last update
+  double odometry_scale = 1.0; // estimated d per odometric metre
+  bool heading_corrected = false;     // last magnetometer sample corrected theta
+  std::uint32_t magnetic_updates = 0; // grid updates applied since reset
 };
 
 class Localizer {
@@ -32,15 +34,45 @@ class Localizer {
   explicit Localizer(const LocalizerOptions& options, double bmax_gauss = 1.0);
   // map must outlive the localizer or the next reset. Allocation happens here, not in updates.
   void reset(const RouteMap* map, double d0_m, double theta0_rad);
+  // Odometric travel [m] (signed) and heading change [rad] since the last call.
   void predict(double delta_travel_m, double delta_heading_rad);
+  // One magnetometer sample. Non-finite values are ignored.
   void update_magnetic(double bz_gauss, double theta_y_rad);
   const LocalizerEstimate& estimate() const { return estimate_; }
+  const LocalizerOptions& options() const { return options_; }
+
+  // The grid, for inspection and tests: cell i is at d = grid_origin_m() + i * resolution.
+  const std::vector<double>& grid() const { return p_; }
+  double grid_origin_m() const { return origin_m_; }
 
  private:
+  double map_bz(double d_m) const;
+  void diffuse();
+  void recenter();
+  void summarize();
+  void set_sigma(double sigma_m);
+  void record_fix();
+
   LocalizerOptions options_;
   double bmax_gauss_;
   const RouteMap* map_ = nullptr;
   LocalizerEstimate estimate_;
+
+  std::vector<double> p_;        // probability per cell, sums to 1
+  std::vector<double> scratch_;  // same size as p_
+  std::vector<double> kernel_;
+  double resolution_m_ = 0.05;
+  double origin_m_ = 0.0;        // d of cell 0
+  double pending_variance_m2_ = 0.0;
+  double grid_variance_m2_ = 0.0;  // variance of the grid itself [m^2]
+  double equivalent_travel_m_ = 0.0;  // (sigma of the last posterior) / odometry_scale_sigma
+  double since_update_m_ = 0.0;
+  double theta_rad_ = 0.0;
+  double scale_ = 1.0;
+  // Weighted line fit d = a + scale * odo over fixes, x and y relative to the newest fix.
+  double fit_w_ = 0.0, fit_x_ = 0.0, fit_y_ = 0.0, fit_xx_ = 0.0, fit_xy_ = 0.0;
+  bool have_fix_ = false;
+  double last_fix_odo_m_ = 0.0, last_fix_d_m_ = 0.0;
 };
 
 }  // namespace magnav::nav

@@ -65,16 +65,35 @@ struct ControlOptions {
 };
 
 struct LocalizerOptions {
-  // 1-D Bayes grid over along-track distance, odometry motion model, bz-profile likelihood.
+  // 1-D Bayes grid over along-track distance d, odometry motion model, robust bz likelihood.
   double grid_resolution_meters = 0.05;
-  double window_half_width_meters = 5.0;     // grid spans d_est +- this (recentred every step)
-  double odometry_scale_sigma = 0.05;        // relative std of a travel increment
+  double window_half_width_meters = 5.0;     // grid spans d_est +- this (recentred as it moves)
+  double initial_sigma_meters = 0.1;         // std of d at reset()
+  // Motion model. The odometry scale is estimated online (below); what is left of the scale
+  // error grows the along-track variance like (odometry_scale_sigma * travel)^2 since the last
+  // narrow posterior, plus odometry_noise_sigma_meters^2 per moving increment.
+  double odometry_scale_sigma = 0.03;
   double odometry_noise_sigma_meters = 0.002;
+  // Likelihood: (1 - p_out) * exp(-z^2 / 2) + p_out, z = (bz_t - bz_map(d)) / bz_sigma.
   double bz_sigma_gauss = 0.003;             // measurement + map noise of bz
-  double bz_outlier_probability = 0.2;       // robust likelihood mixture weight
-  double min_motion_for_update_meters = 0.02;// no magnetic update while (nearly) stopped
-  double heading_correction_gain = 0.05;     // per magnetometer sample, where the field is stable
-  double stable_field_pm_threshold = 0.998;  // the azimuth is trusted only where pm is this high
+  double bz_outlier_probability = 0.2;       // robust mixture weight: one sample can never
+                                             // change the odds of two cells by more than 1/p_out
+  double min_motion_for_update_meters = 0.05;// magnetic update after this much travel; none
+                                             // while (nearly) stopped
+  // Online odometry scale (d per odometric metre) from confident fixes: weighted line fit of d
+  // against odometric travel with exponential forgetting.
+  double fix_sigma_meters = 0.1;             // a posterior this narrow is a fix
+  double fix_min_spacing_meters = 1.0;       // odometric travel between two fixes
+  double scale_memory_meters = 200.0;        // forgetting length of the fit
+  double scale_min_baseline_meters = 5.0;    // weighted spread of fixes needed to use the fit
+  double max_scale_correction = 0.15;        // |scale - 1| is clamped to this
+  // Heading: theta from odometry, pulled toward theta_n + (theta_y,t - theta_y,n) where the field
+  // is stable: pm >= stable_field_pm_threshold and the map azimuth varies by at most
+  // stable_azimuth_variation_radians over +- 0.5 m around the node.
+  double heading_correction_gain = 0.05;     // per magnetometer sample, 0..1
+  double stable_field_pm_threshold = 0.998;
+  double stable_azimuth_variation_radians = 3.0 * kDegToRad;
+  double confidence_sigma_meters = 0.25;     // confidence = exp(-d_sigma / this)
 };
 
 struct NavOptions {

@@ -54,13 +54,22 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     auto l = o.child("localizer");
     l.number("grid_resolution_meters", n.localizer.grid_resolution_meters, 0.001, 1.0);
     l.number("window_half_width_meters", n.localizer.window_half_width_meters, 0.1, 100.0);
+    l.number("initial_sigma_meters", n.localizer.initial_sigma_meters, 0.0, 100.0);
     l.number("odometry_scale_sigma", n.localizer.odometry_scale_sigma, 0.0, 1.0);
     l.number("odometry_noise_sigma_meters", n.localizer.odometry_noise_sigma_meters, 0.0, 1.0);
     l.number("bz_sigma_gauss", n.localizer.bz_sigma_gauss, 1e-6, 1.0);
-    l.number("bz_outlier_probability", n.localizer.bz_outlier_probability, 0.0, 1.0);
+    l.number("bz_outlier_probability", n.localizer.bz_outlier_probability, 1e-6, 1.0);
     l.number("min_motion_for_update_meters", n.localizer.min_motion_for_update_meters, 0.0, 10.0);
+    l.number("fix_sigma_meters", n.localizer.fix_sigma_meters, 0.0, 10.0);
+    l.number("fix_min_spacing_meters", n.localizer.fix_min_spacing_meters, 0.01, 1000.0);
+    l.number("scale_memory_meters", n.localizer.scale_memory_meters, 1.0, 1e6);
+    l.number("scale_min_baseline_meters", n.localizer.scale_min_baseline_meters, 0.1, 1e5);
+    l.number("max_scale_correction", n.localizer.max_scale_correction, 0.0, 0.5);
     l.number("heading_correction_gain", n.localizer.heading_correction_gain, 0.0, 1.0);
     l.number("stable_field_pm_threshold", n.localizer.stable_field_pm_threshold, 0.0, 1.0);
+    l.degrees_as_radians("stable_azimuth_variation_degrees",
+                         n.localizer.stable_azimuth_variation_radians, 0.0, 180.0);
+    l.number("confidence_sigma_meters", n.localizer.confidence_sigma_meters, 1e-3, 100.0);
     l.finish();
   }
   o.number("lidar_forward_offset_meters", n.lidar_forward_offset_meters, -5.0, 5.0);

@@ -1,0 +1,274 @@
+#include "nav/localizer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "nav/angles.h"
+
+namespace magnav::nav {
+
+Localizer::Localizer(const LocalizerOptions& options, double bmax_gauss)
+    : options_(options), bmax_gauss_(bmax_gauss) {}
+
+void Localizer::reset(const RouteMap* map, double d0_m, double theta0_rad) {
+  map_ = map;
+  resolution_m_ = options_.grid_resolution_meters > 0.0 ? options_.grid_resolution_meters : 0.05;
+  const int half = std::max(1, static_cast<int>(std::ceil(options_.window_half_width_meters /
+                                                          resolution_m_)));
+  const std::size_t n = static_cast<std::size_t>(2 * half + 1);
+  p_.assign(n, 0.0);
+  scratch_.assign(n, 0.0);
+  kernel_.assign(2 * n + 1, 0.0);
+  origin_m_ = d0_m - static_cast<double>(half) * resolution_m_;
+  const double sigma = std::max(options_.initial_sigma_meters, 0.5 * resolution_m_);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double z = (origin_m_ + static_cast<double>(i) * resolution_m_ - d0_m) / sigma;
+    p_[i] = std::exp(-0.5 * z * z);
+    sum += p_[i];
+  }
+  for (double& v : p_) v /= sum;
+  pending_variance_m2_ = 0.0;
+  equivalent_travel_m_ =
+      options_.odometry_scale_sigma > 0.0 ? sigma / options_.odometry_scale_sigma : 0.0;
+  since_update_m_ = 0.0;
+  theta_rad_ = theta0_rad;
+  scale_ = 1.0;
+  fit_w_ = fit_x_ = fit_y_ = fit_xx_ = fit_xy_ = 0.0;
+  have_fix_ = false;
+  last_fix_odo_m_ = last_fix_d_m_ = 0.0;
+  estimate_ = LocalizerEstimate{};
+  estimate_.d_m = d0_m;
+  estimate_.odometry_d_m = d0_m;
+  estimate_.theta_rad = theta0_rad;
+  summarize();
+}
+
+double Localizer::map_bz(double d_m) const {
+  const std::vector<RouteNode>& nodes = map_->nodes();
+  const double last = static_cast<double>(nodes.size() - 1);
+  double f = d_m / map_->spacing_m();
+  if (!(f > 0.0)) return nodes.front().bz_gauss;
+  if (f >= last) return nodes.back().bz_gauss;
+  const std::size_t i = static_cast<std::size_t>(f);
+  f -= static_cast<double>(i);
+  return nodes[i].bz_gauss + f * (nodes[i + 1].bz_gauss - nodes[i].bz_gauss);
+}
+
+void Localizer::predict(double delta_travel_m, double delta_heading_rad) {
+  if (!std::isfinite(delta_travel_m) || !std::isfinite(delta_heading_rad) || p_.empty()) return;
+  const double dd = scale_ * delta_travel_m;
+  origin_m_ += dd;
+  estimate_.d_m += dd;
+  estimate_.odometry_d_m += delta_travel_m;
+  theta_rad_ += delta_heading_rad;
+  estimate_.theta_rad = theta_rad_;
+  since_update_m_ += std::abs(delta_travel_m);
+  if (dd != 0.0) {
+    // d/dL of (sigma_s * L)^2 with L the equivalent travel since the last narrow posterior.
+    const double ss = options_.odometry_scale_sigma;
+    const double a = std::abs(dd);
+    pending_variance_m2_ += ss * ss * (2.0 * equivalent_travel_m_ * a + a * a) +
+                            options_.odometry_noise_sigma_meters *
+                                options_.odometry_noise_sigma_meters;
+    equivalent_travel_m_ += a;
+  }
+  // Keep the reported sigma honest between updates; fold the diffusion into the grid once it
+  // is worth a cell.
+  if (pending_variance_m2_ >= resolution_m_ * resolution_m_) {
+    diffuse();
+    summarize();
+  } else {
+    set_sigma(std::sqrt(grid_variance_m2_ + pending_variance_m2_));
+  }
+}
+
+void Localizer::set_sigma(double sigma_m) {
+  estimate_.d_sigma_m = sigma_m;
+  estimate_.confidence = options_.confidence_sigma_meters > 0.0
+                             ? std::exp(-sigma_m / options_.confidence_sigma_meters)
+                             : 0.0;
+}
+
+// Convolves the grid with a zero-mean kernel of variance pending_variance_m2_ (exact three-tap
+// kernel below half a cell squared, a sampled Gaussian above).
+void Localizer::diffuse() {
+  const double var_cells = pending_variance_m2_ / (resolution_m_ * resolution_m_);
+  pending_variance_m2_ = 0.0;
+  if (!(var_cells > 0.0)) return;
+  const long n = static_cast<long>(p_.size());
+  long half = 1;
+  if (var_cells <= 0.5) {
+    kernel_[0] = 0.5 * var_cells;
+    kernel_[1] = 1.0 - var_cells;
+    kernel_[2] = 0.5 * var_cells;
+  } else {
+    const double sigma = std::sqrt(var_cells);
+    half = std::min(n - 1, static_cast<long>(std::ceil(4.0 * sigma)));
+    double sum = 0.0;
+    for (long k = -half; k <= half; ++k) {
+      const double v = std::exp(-0.5 * static_cast<double>(k * k) / var_cells);
+      kernel_[static_cast<std::size_t>(k + half)] = v;
+      sum += v;
+    }
+    for (long k = 0; k <= 2 * half; ++k) kernel_[static_cast<std::size_t>(k)] /= sum;
+  }
+  for (long i = 0; i < n; ++i) {
+    double acc = 0.0;
+    const long lo = std::max(-half, -i), hi = std::min(half, n - 1 - i);
+    for (long k = lo; k <= hi; ++k) {
+      acc += kernel_[static_cast<std::size_t>(k + half)] * p_[static_cast<std::size_t>(i + k)];
+    }
+    scratch_[static_cast<std::size_t>(i)] = acc;
+  }
+  double sum = 0.0;
+  for (long i = 0; i < n; ++i) sum += scratch_[static_cast<std::size_t>(i)];
+  if (sum > 0.0 && std::isfinite(sum)) {
+    for (long i = 0; i < n; ++i) p_[static_cast<std::size_t>(i)] = scratch_[static_cast<std::size_t>(i)] / sum;
+  }
+}
+
+void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
+  if (map_ == nullptr || map_->size() < 2 || p_.empty()) return;
+  if (!std::isfinite(bz_gauss) || !std::isfinite(theta_y_rad)) return;
+  const std::vector<RouteNode>& nodes = map_->nodes();
+
+  // Heading: only where the field is stable (bz matches the map, the map azimuth is smooth).
+  {
+    const std::size_t ni = map_->nearest_index(estimate_.d_m);
+    const RouteNode& node = nodes[ni];
+    estimate_.pm = 1.0 - std::abs(node.bz_gauss - bz_gauss) / bmax_gauss_;
+    const long reach = std::max(1L, std::lround(0.5 / map_->spacing_m()));
+    double variation = 0.0;
+    for (long k = -reach; k <= reach; ++k) {
+      const long j = static_cast<long>(ni) + k;
+      if (j < 0 || j >= static_cast<long>(nodes.size())) continue;
+      variation = std::max(variation,
+                           std::abs(wrap_angle(nodes[static_cast<std::size_t>(j)].theta_y_rad -
+                                               node.theta_y_rad)));
+    }
+    estimate_.heading_corrected = false;
+    if (estimate_.pm >= options_.stable_field_pm_threshold &&
+        variation <= options_.stable_azimuth_variation_radians) {
+      const double theta_mag = node.theta_rad + wrap_angle(theta_y_rad - node.theta_y_rad);
+      theta_rad_ += options_.heading_correction_gain * wrap_angle(theta_mag - theta_rad_);
+      estimate_.theta_rad = theta_rad_;
+      estimate_.heading_corrected = true;
+    }
+  }
+
+  // Along-track: no update while (nearly) stopped.
+  if (since_update_m_ < options_.min_motion_for_update_meters) return;
+  since_update_m_ = 0.0;
+  diffuse();
+  const double inv_sigma = 1.0 / options_.bz_sigma_gauss;
+  const double p_out = options_.bz_outlier_probability;
+  double sum = 0.0;
+  const std::size_t n = p_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double z = (bz_gauss - map_bz(origin_m_ + static_cast<double>(i) * resolution_m_)) *
+                     inv_sigma;
+    p_[i] *= (1.0 - p_out) * std::exp(-0.5 * z * z) + p_out;
+    sum += p_[i];
+  }
+  if (!(sum > 1e-300) || !std::isfinite(sum)) {
+    // Numerically dead (cannot happen with p_out > 0): restart around the estimate.
+    const double sigma = std::max(estimate_.d_sigma_m, options_.initial_sigma_meters);
+    sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = (origin_m_ + static_cast<double>(i) * resolution_m_ - estimate_.d_m) / sigma;
+      p_[i] = std::exp(-0.5 * z * z);
+      sum += p_[i];
+    }
+  }
+  for (double& v : p_) v /= sum;
+  ++estimate_.magnetic_updates;
+  summarize();
+  recenter();
+  if (options_.odometry_scale_sigma > 0.0) {
+    equivalent_travel_m_ = estimate_.d_sigma_m / options_.odometry_scale_sigma;
+  }
+  record_fix();
+}
+
+void Localizer::recenter() {
+  const long n = static_cast<long>(p_.size());
+  const long centre = (n - 1) / 2;
+  const long k = std::lround((estimate_.d_m - origin_m_) / resolution_m_);
+  const long shift = k - centre;
+  if (shift == 0) return;
+  for (long i = 0; i < n; ++i) {
+    const long src = i + shift;
+    scratch_[static_cast<std::size_t>(i)] =
+        (src >= 0 && src < n) ? p_[static_cast<std::size_t>(src)] : 0.0;
+  }
+  double sum = 0.0;
+  for (long i = 0; i < n; ++i) sum += scratch_[static_cast<std::size_t>(i)];
+  if (!(sum > 0.0)) return;
+  for (long i = 0; i < n; ++i) p_[static_cast<std::size_t>(i)] = scratch_[static_cast<std::size_t>(i)] / sum;
+  origin_m_ += static_cast<double>(shift) * resolution_m_;
+}
+
+// d: mean of the mode (cells within 1 m of the most probable cell); sigma: std of the whole grid
+// (a second mode widens it), plus the diffusion not yet folded in.
+void Localizer::summarize() {
+  const std::size_t n = p_.size();
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (p_[i] > p_[best]) best = i;
+  }
+  const long reach = std::max(1L, std::lround(1.0 / resolution_m_));
+  double w = 0.0, m = 0.0;
+  for (long i = std::max(0L, static_cast<long>(best) - reach);
+       i <= std::min(static_cast<long>(n) - 1, static_cast<long>(best) + reach); ++i) {
+    w += p_[static_cast<std::size_t>(i)];
+    m += p_[static_cast<std::size_t>(i)] * static_cast<double>(i);
+  }
+  const double mode_index = w > 0.0 ? m / w : static_cast<double>(best);
+  double var = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = static_cast<double>(i) - mode_index;
+    var += p_[i] * e * e;
+  }
+  estimate_.d_m = origin_m_ + mode_index * resolution_m_;
+  grid_variance_m2_ = var * resolution_m_ * resolution_m_;
+  set_sigma(std::sqrt(grid_variance_m2_ + pending_variance_m2_));
+  estimate_.odometry_scale = scale_;
+}
+
+void Localizer::record_fix() {
+  if (!(estimate_.d_sigma_m <= options_.fix_sigma_meters)) return;
+  const double x = estimate_.odometry_d_m, y = estimate_.d_m;
+  if (have_fix_) {
+    const double cx = x - last_fix_odo_m_, cy = y - last_fix_d_m_;
+    if (std::abs(cx) < options_.fix_min_spacing_meters) return;
+    const double lambda =
+        options_.scale_memory_meters > 0.0 ? std::exp(-std::abs(cx) / options_.scale_memory_meters)
+                                           : 0.0;
+    fit_w_ *= lambda;
+    fit_x_ *= lambda;
+    fit_y_ *= lambda;
+    fit_xx_ *= lambda;
+    fit_xy_ *= lambda;
+    // Move the origin of the sums to the new fix.
+    fit_xx_ = fit_xx_ - 2.0 * cx * fit_x_ + cx * cx * fit_w_;
+    fit_xy_ = fit_xy_ - cx * fit_y_ - cy * fit_x_ + cx * cy * fit_w_;
+    fit_x_ -= cx * fit_w_;
+    fit_y_ -= cy * fit_w_;
+  }
+  fit_w_ += 1.0;  // the new fix sits at (0, 0)
+  have_fix_ = true;
+  last_fix_odo_m_ = x;
+  last_fix_d_m_ = y;
+  const double mx = fit_x_ / fit_w_, my = fit_y_ / fit_w_;
+  const double var_x = fit_xx_ / fit_w_ - mx * mx;
+  const double baseline = options_.scale_min_baseline_meters;
+  if (var_x >= baseline * baseline && var_x > 0.0) {
+    const double slope = (fit_xy_ / fit_w_ - mx * my) / var_x;
+    const double lim = options_.max_scale_correction;
+    scale_ = std::clamp(slope, 1.0 - lim, 1.0 + lim);
+    estimate_.odometry_scale = scale_;
+  }
+}
+
+}  // namespace magnav::nav
