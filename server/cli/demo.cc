@@ -1,13 +1,249 @@
-// magnav demo: placeholder until its issue lands; says so instead of pretending.
+// magnav demo: the paper's Table 2 from the command line. Teach on day 0, repeat on the repeat
+// day with every method on the same maps, gains and seeds, evaluate from ground truth.
+// Also holds the strict reader of config/demo/demo.json (server/demo/demo_config.h).
 #include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <string>
 
 #include "server/cli/commands.h"
+#include "server/config/config.h"
+#include "server/demo/batch.h"
+#include "server/demo/demo_config.h"
+#include "server/demo/progress.h"
+#include "server/demo/report.h"
+#include "server/demo/run_store.h"
+#include "server/drivers/sim/simulator.h"
+
+namespace magnav::demo {
+
+void read_evaluation_options(config::StrictObject o, EvaluationOptions& e) {
+  o.number("left_path_limit_meters", e.left_path_limit_meters, 0.01, 1000.0);
+  o.number("timeout_factor", e.timeout_factor, 1.0, 1000.0);
+  o.number("timeout_margin_seconds", e.timeout_margin_seconds, 0.0, 1e6);
+  o.number("completion_tolerance_meters", e.completion_tolerance_meters, 0.0, 1000.0);
+  o.number("stall_timeout_seconds", e.stall_timeout_seconds, 1.0, 1e6);
+  o.number("stall_distance_meters", e.stall_distance_meters, 0.0, 100.0);
+  o.number("sample_rate_hz", e.sample_rate_hz, 0.0, 1000.0);
+  o.finish();
+}
+
+namespace {
+void read_seed(config::StrictObject& o, const char* key, std::uint64_t& out) {
+  int v = static_cast<int>(out);
+  o.integer(key, v, 0, 1000000000);
+  out = static_cast<std::uint64_t>(v);
+}
+void check_methods(config::StrictObject& o, const char* key, const std::vector<std::string>& names) {
+  for (const auto& n : names) {
+    nav::Method m;
+    if (!nav::parse_method(n, &m)) o.fail(key, "unknown method '" + n + "'");
+  }
+}
+}  // namespace
+
+void read_demo_options(config::StrictObject o, DemoOptions& d) {
+  o.string("scenario", d.scenario);
+  o.integer("repeat_day", d.repeat_day, 0, 10000);
+  o.integer("seeds", d.seeds, 1, 100000);
+  read_seed(o, "first_seed", d.first_seed);
+  o.strings("methods", d.methods);
+  check_methods(o, "methods", d.methods);
+  o.strings("extension_methods", d.extension_methods);
+  check_methods(o, "extension_methods", d.extension_methods);
+  o.number("teach_max_duration_seconds", d.teach_max_duration_seconds, 1.0, 1e6);
+  read_evaluation_options(o.child("evaluation"), d.evaluation);
+  o.finish();
+}
+
+void read_tour_options(config::StrictObject o, TourOptions& t) {
+  o.string("scenario", t.scenario);
+  o.integer("runs", t.runs, 1, 100000);
+  read_seed(o, "first_seed", t.first_seed);
+  o.integer("day", t.day, 0, 10000);
+  o.string("method", t.method);
+  check_methods(o, "method", {t.method});
+  o.number("teach_max_duration_seconds", t.teach_max_duration_seconds, 1.0, 1e6);
+  read_evaluation_options(o.child("evaluation"), t.evaluation);
+  o.finish();
+}
+
+ExperimentConfig parse_experiment_config(const nlohmann::json& root, const std::string& source) {
+  ExperimentConfig c;
+  config::StrictObject o(root, "", source);
+  o.integer("threads", c.threads, 0, 4096);
+  read_demo_options(o.child("demo"), c.demo);
+  read_tour_options(o.child("tour"), c.tour);
+  o.finish();
+  return c;
+}
+
+ExperimentConfig load_experiment_config(const std::string& path) {
+  return parse_experiment_config(config::parse_json_file(path), path);
+}
+
+LoadedConfigs load_configs(const std::string& magnav_path, bool magnav_explicit,
+                           const std::string& demo_path, bool demo_explicit) {
+  LoadedConfigs out;
+  if (magnav_explicit || std::filesystem::exists(magnav_path)) {
+    const config::Config c = config::load_config_file(magnav_path);
+    out.nav = c.nav;
+    out.scenarios_dir = c.server.scenarios_dir;
+    out.magnav_config_path = magnav_path;
+  } else {
+    std::fprintf(stderr, "note: %s not found, using the compiled defaults\n", magnav_path.c_str());
+  }
+  if (demo_explicit || std::filesystem::exists(demo_path)) {
+    out.experiment = load_experiment_config(demo_path);
+    out.demo_config_path = demo_path;
+  } else {
+    std::fprintf(stderr, "note: %s not found, using the compiled defaults\n", demo_path.c_str());
+  }
+  return out;
+}
+
+}  // namespace magnav::demo
 
 namespace magnav::cli {
 
-int run_demo(const Args&) {
-  std::fprintf(stderr, "magnav demo: not implemented yet\n");
-  return 2;
+namespace {
+
+constexpr const char* kDemoUsage =
+    "usage: magnav demo [--scenario NAME|FILE] [--seeds N] [--first-seed S] [--json FILE]\n"
+    "                   [--csv-dir DIR] [--db FILE] [--threads N] [--methods a,b,...]\n"
+    "                   [--config FILE] [--demo-config FILE] [--quiet]\n\n"
+    "Teach on day 0, then repeat on the repeat day (config: demo.repeat_day, 3) with every method\n"
+    "(dcs, mnpc, magnetic, geometric, odometry; extension dcs_hysteresis reported separately) on\n"
+    "the same maps, gains and seeds. Prints the paper's Table 2 from ground truth.\n"
+    "  --scenario   a name in the scenarios dir (campus) or a path to a scenario file\n"
+    "  --seeds N    experiments (each: teach + one repeat per method), seeds S..S+N-1\n"
+    "  --json FILE  the whole report; --csv-dir DIR per-run time series and maps\n"
+    "  --db FILE    store runs, samples and transitions in the SQLite database\n"
+    "  --threads N  worker threads, 0 = all cores (results do not depend on it)\n"
+    "  --config FILE       navigation options (default config/magnav.json)\n"
+    "  --demo-config FILE  experiment options (default config/demo/demo.json)\n"
+    "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
+
+std::vector<std::string> split_commas(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= s.size()) {
+    const std::size_t comma = s.find(',', start);
+    const std::string part = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!part.empty()) out.push_back(part);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+bool parse_int(const std::string& text, long long min, long long max, long long* out) {
+  try {
+    std::size_t used = 0;
+    const long long v = std::stoll(text, &used);
+    if (used != text.size() || v < min || v > max) return false;
+    *out = v;
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+}  // namespace
+
+int run_demo(const Args& args) {
+  std::string scenario, json_path, csv_dir, db_path, methods;
+  std::string config_path = "config/magnav.json", demo_config_path = demo::kDefaultDemoConfigPath;
+  bool config_explicit = false, demo_config_explicit = false, quiet = false;
+  long long seeds = -1, first_seed = -1, threads = -1;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::string* out) {
+      if (i + 1 >= args.size()) return false;
+      *out = args[++i];
+      return true;
+    };
+    std::string v;
+    if (a == "--help" || a == "-h") {
+      std::printf("%s", kDemoUsage);
+      return 0;
+    } else if (a == "--scenario" && value(&scenario)) {
+    } else if (a == "--json" && value(&json_path)) {
+    } else if (a == "--csv-dir" && value(&csv_dir)) {
+    } else if (a == "--db" && value(&db_path)) {
+    } else if (a == "--methods" && value(&methods)) {
+    } else if (a == "--config" && value(&config_path)) {
+      config_explicit = true;
+    } else if (a == "--demo-config" && value(&demo_config_path)) {
+      demo_config_explicit = true;
+    } else if (a == "--quiet") {
+      quiet = true;
+    } else if (a == "--seeds" && value(&v) && parse_int(v, 1, 100000, &seeds)) {
+    } else if (a == "--first-seed" && value(&v) && parse_int(v, 0, 1000000000, &first_seed)) {
+    } else if (a == "--threads" && value(&v) && parse_int(v, 0, 4096, &threads)) {
+    } else {
+      std::fprintf(stderr, "magnav demo: bad or incomplete argument '%s'\n%s", a.c_str(), kDemoUsage);
+      return 2;
+    }
+  }
+
+  demo::LoadedConfigs cfg;
+  demo::DemoOptions options;
+  std::shared_ptr<const sim::Scenario> world;
+  std::string scenario_path;
+  std::unique_ptr<demo::RunStore> store;
+  try {
+    cfg = demo::load_configs(config_path, config_explicit, demo_config_path, demo_config_explicit);
+    options = cfg.experiment.demo;
+    if (!scenario.empty()) options.scenario = scenario;
+    if (seeds > 0) options.seeds = static_cast<int>(seeds);
+    if (first_seed >= 0) options.first_seed = static_cast<std::uint64_t>(first_seed);
+    if (!methods.empty()) {
+      options.methods.clear();
+      options.extension_methods.clear();
+      for (const auto& m : split_commas(methods)) {
+        (m == "dcs_hysteresis" ? options.extension_methods : options.methods).push_back(m);
+      }
+    }
+    demo::parse_methods(options.methods);
+    demo::parse_methods(options.extension_methods);
+    if (threads >= 0) cfg.experiment.threads = static_cast<int>(threads);
+    scenario_path = sim::resolve_scenario(options.scenario, cfg.scenarios_dir);
+    world = sim::load_scenario_file(scenario_path);
+    if (!db_path.empty()) store = demo::open_run_store(db_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav demo: %s\n", e.what());
+    return 2;
+  }
+
+  demo::BatchControl control;
+  control.threads = cfg.experiment.threads;
+  control.keep_samples = !csv_dir.empty() || store != nullptr;
+  control.progress_tty = demo::stdout_is_tty();
+  control.quiet = quiet;
+  demo::DemoReport report;
+  try {
+    report = demo::run_demo_batch(world, options.scenario, scenario_path, cfg.nav, options, control);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav demo: %s\n", e.what());
+    return 1;
+  }
+  std::printf("%s", demo::format_demo_table(report).c_str());
+  std::fflush(stdout);
+
+  int status = report.errors.empty() ? 0 : 1;
+  try {
+    if (!json_path.empty()) demo::write_text_file(json_path, demo::to_json(report).dump(2) + "\n");
+    if (!csv_dir.empty()) demo::write_demo_csv(report, csv_dir);
+    if (store) {
+      const std::string stored = store->store_demo(report);
+      std::printf("%s\n", stored.c_str());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav demo: %s\n", e.what());
+    status = 1;
+  }
+  return status;
 }
 
 }  // namespace magnav::cli

@@ -1,13 +1,127 @@
-// magnav tour: placeholder until its issue lands; says so instead of pretending.
+// magnav tour: guided tours among pedestrians (the paper's ROBOMEC2013 demonstration): one map
+// taught on day 0, then `runs` tours with one method (dcs), each with its own seed.
 #include <cstdio>
+#include <exception>
+#include <string>
 
 #include "server/cli/commands.h"
+#include "server/demo/batch.h"
+#include "server/demo/demo_config.h"
+#include "server/demo/progress.h"
+#include "server/demo/report.h"
+#include "server/demo/run_store.h"
+#include "server/drivers/sim/simulator.h"
 
 namespace magnav::cli {
 
-int run_tour(const Args&) {
-  std::fprintf(stderr, "magnav tour: not implemented yet\n");
-  return 2;
+namespace {
+
+constexpr const char* kTourUsage =
+    "usage: magnav tour [--runs N] [--seed S] [--scenario NAME|FILE] [--json FILE]\n"
+    "                   [--csv-dir DIR] [--db FILE] [--threads N] [--method M]\n"
+    "                   [--config FILE] [--demo-config FILE] [--quiet]\n\n"
+    "Teaches the tour route once (seed S, day 0), then makes N guided tours among pedestrians\n"
+    "(seeds S+1..S+N) with dcs. Per run: outcome, mean/max lateral error, obstacle stops, minimum\n"
+    "clearance to any pedestrian; then 'completed K/N'. Defaults from config/demo/demo.json (tour).\n"
+    "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
+
+bool parse_int(const std::string& text, long long min, long long max, long long* out) {
+  try {
+    std::size_t used = 0;
+    const long long v = std::stoll(text, &used);
+    if (used != text.size() || v < min || v > max) return false;
+    *out = v;
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+}  // namespace
+
+int run_tour(const Args& args) {
+  std::string scenario, json_path, csv_dir, db_path, method;
+  std::string config_path = "config/magnav.json", demo_config_path = demo::kDefaultDemoConfigPath;
+  bool config_explicit = false, demo_config_explicit = false, quiet = false;
+  long long runs = -1, seed = -1, threads = -1;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::string* out) {
+      if (i + 1 >= args.size()) return false;
+      *out = args[++i];
+      return true;
+    };
+    std::string v;
+    if (a == "--help" || a == "-h") {
+      std::printf("%s", kTourUsage);
+      return 0;
+    } else if (a == "--scenario" && value(&scenario)) {
+    } else if (a == "--json" && value(&json_path)) {
+    } else if (a == "--csv-dir" && value(&csv_dir)) {
+    } else if (a == "--db" && value(&db_path)) {
+    } else if (a == "--method" && value(&method)) {
+    } else if (a == "--config" && value(&config_path)) {
+      config_explicit = true;
+    } else if (a == "--demo-config" && value(&demo_config_path)) {
+      demo_config_explicit = true;
+    } else if (a == "--quiet") {
+      quiet = true;
+    } else if (a == "--runs" && value(&v) && parse_int(v, 1, 100000, &runs)) {
+    } else if (a == "--seed" && value(&v) && parse_int(v, 0, 1000000000, &seed)) {
+    } else if (a == "--threads" && value(&v) && parse_int(v, 0, 4096, &threads)) {
+    } else {
+      std::fprintf(stderr, "magnav tour: bad or incomplete argument '%s'\n%s", a.c_str(), kTourUsage);
+      return 2;
+    }
+  }
+
+  demo::LoadedConfigs cfg;
+  demo::TourOptions options;
+  std::shared_ptr<const sim::Scenario> world;
+  std::string scenario_path;
+  std::unique_ptr<demo::RunStore> store;
+  try {
+    cfg = demo::load_configs(config_path, config_explicit, demo_config_path, demo_config_explicit);
+    options = cfg.experiment.tour;
+    if (!scenario.empty()) options.scenario = scenario;
+    if (runs > 0) options.runs = static_cast<int>(runs);
+    if (seed >= 0) options.first_seed = static_cast<std::uint64_t>(seed);
+    if (!method.empty()) options.method = method;
+    demo::parse_methods({options.method});
+    if (threads >= 0) cfg.experiment.threads = static_cast<int>(threads);
+    scenario_path = sim::resolve_scenario(options.scenario, cfg.scenarios_dir);
+    world = sim::load_scenario_file(scenario_path);
+    if (!db_path.empty()) store = demo::open_run_store(db_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav tour: %s\n", e.what());
+    return 2;
+  }
+
+  demo::BatchControl control;
+  control.threads = cfg.experiment.threads;
+  control.keep_samples = !csv_dir.empty() || store != nullptr;
+  control.progress_tty = demo::stdout_is_tty();
+  control.quiet = quiet;
+  demo::TourReport report;
+  try {
+    report = demo::run_tour_batch(world, options.scenario, scenario_path, cfg.nav, options, control);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav tour: %s\n", e.what());
+    return 1;
+  }
+  std::printf("%s", demo::format_tour_table(report).c_str());
+  std::fflush(stdout);
+
+  int status = report.errors.empty() ? 0 : 1;
+  try {
+    if (!json_path.empty()) demo::write_text_file(json_path, demo::to_json(report).dump(2) + "\n");
+    if (!csv_dir.empty()) demo::write_tour_csv(report, csv_dir);
+    if (store) std::printf("%s\n", store->store_tour(report).c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav tour: %s\n", e.what());
+    status = 1;
+  }
+  return status;
 }
 
 }  // namespace magnav::cli

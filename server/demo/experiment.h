@@ -1,0 +1,136 @@
+#pragma once
+// One experiment run on the simulator, evaluated from ground truth: teach on day 0
+// (sim::run_teach), then repeat runs stepping Simulator + NavigationCore. Each run is fully
+// determined by its inputs and seed, so runs can execute on any thread in any order.
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "nav/options.h"
+#include "nav/route_map.h"
+#include "nav/telemetry.h"
+#include "server/demo/demo_options.h"
+
+namespace magnav::sim {
+struct Scenario;
+}
+
+namespace magnav::demo {
+
+// A taught route: the map the core uses and the true trajectory errors are measured against.
+struct TaughtRoute {
+  std::uint64_t seed = 0;
+  std::shared_ptr<const nav::RouteMap> map;
+  std::vector<nav::Pose2> true_trajectory;
+  double true_length_m = 0.0;   // length of the true taught trajectory
+  double duration_s = 0.0;
+  std::string error;            // empty when the teach run succeeded
+};
+
+TaughtRoute teach_route(std::shared_ptr<const sim::Scenario> scenario,
+                        const nav::NavOptions& nav_options, std::uint64_t seed,
+                        double max_duration_s);
+
+enum class Outcome : std::uint8_t {
+  kCompleted = 0,
+  kLeftPath,      // |true lateral error| > left_path_limit_meters
+  kCollided,      // the simulator reported a collision
+  kTimedOut,      // simulated time ran out
+  kStalled,       // no true motion for stall_timeout_seconds
+  kEndedShort,    // the core stopped at "route end" away from the true end
+  kNotEvaluated,  // the run failed (exception, driver error, no ground truth): see error
+};
+inline constexpr int kOutcomeCount = 7;
+std::string_view to_string(Outcome o);
+
+// One decimated row of a run: what the CSV and the database hold.
+struct RunSample {
+  double t_s = 0.0;
+  double d_est_m = 0.0, along_true_m = 0.0;
+  double x_true_m = 0.0, y_true_m = 0.0, theta_true_rad = 0.0;
+  double x_est_m = 0.0, y_est_m = 0.0;  // the core's dead-reckoned pose mapped into the world
+  nav::Pose2 pose_estimate;             // the same, as the core reports it (teach frame)
+  std::uint32_t node_index = 0;
+  double confidence = 0.0;
+  double dgl_m = 0.0, dgr_m = 0.0;
+  double lateral_error_m = 0.0;
+  double bz_t_gauss = 0.0, bz_n_gauss = 0.0, pm = 0.0;
+  double gl_t_m = 0.0, gl_n_m = 0.0, gr_t_m = 0.0, gr_n_m = 0.0;
+  std::array<double, nav::kNavigatorCount> priority{};
+  std::uint8_t winner = nav::kNoWinner;
+  double v_mps = 0.0, omega_radps = 0.0;
+  nav::StopReason stop = nav::StopReason::kNone;
+  double min_clearance_m = 0.0;
+};
+
+// A change of the navigator that drives.
+struct Transition {
+  double t_s = 0.0;
+  double d_est_m = 0.0;
+  double along_true_m = 0.0;
+  std::uint8_t from = nav::kNoWinner;
+  std::uint8_t to = nav::kNoWinner;
+};
+
+// Running statistics of |lateral error|, weighted by true distance travelled (stops do not count
+// twice the same place). Pools exactly across runs.
+struct ErrorStats {
+  double weight = 0.0, sum = 0.0, sum_sq = 0.0, max = 0.0;
+  void add(double abs_error, double w);
+  void merge(const ErrorStats& other);
+  double mean() const;
+  double stddev() const;
+};
+
+struct RunResult {
+  std::string kind;              // "repeat" or "tour"
+  nav::Method method = nav::Method::kDcs;
+  std::uint64_t seed = 0;        // experiment seed (teach seed for demo, run seed for tour)
+  std::uint64_t sim_seed = 0;    // the simulator's seed of this repeat run
+  int day = 0;
+  Outcome outcome = Outcome::kNotEvaluated;
+  std::string detail;            // why it ended, or the error when not evaluated
+  double duration_s = 0.0;       // simulated
+  double distance_m = 0.0;       // true distance travelled
+  double route_length_m = 0.0;   // true taught trajectory
+  double progress_m = 0.0;       // true along-track position at the end
+  ErrorStats lateral;            // |lateral error| [m]
+  ErrorStats along;              // |d_est - true along| [m]
+  std::array<double, nav::kNavigatorCount> time_by_navigator_s{};
+  std::array<double, nav::kNavigatorCount> distance_by_navigator_m{};
+  double time_no_winner_s = 0.0;
+  int switches = 0;              // winner changes between navigators
+  int obstacle_stops = 0;        // entries into an obstacle stop
+  double obstacle_stop_time_s = 0.0;
+  double min_clearance_m = nav::kNaN;  // to any pedestrian; NaN: none met
+  long cycles = 0;
+  std::vector<RunSample> samples;        // when requested
+  std::vector<Transition> transitions;   // always
+};
+
+struct RepeatSpec {
+  std::shared_ptr<const sim::Scenario> scenario;
+  std::shared_ptr<const TaughtRoute> route;
+  nav::Method method = nav::Method::kDcs;
+  std::uint64_t seed = 0;        // experiment seed
+  std::uint64_t sim_seed = 0;
+  int day = 3;
+  std::string kind = "repeat";
+  bool keep_samples = false;
+};
+
+// Steps the simulator and the core until the run ends; never throws (failures become
+// kNotEvaluated with the reason). progress_m, when given, is advanced by the true distance
+// travelled (for a progress bar on another thread).
+RunResult run_repeat(const RepeatSpec& spec, const nav::NavOptions& nav_options,
+                     const EvaluationOptions& eval, std::atomic<double>* progress_m = nullptr);
+
+// The repeat simulator's seed for an experiment seed: a fixed mix, so that repeat noise differs
+// from the teach run's and is the same for every method (common random numbers).
+std::uint64_t repeat_sim_seed(std::uint64_t experiment_seed);
+
+}  // namespace magnav::demo
