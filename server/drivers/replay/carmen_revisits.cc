@@ -1,0 +1,174 @@
+#include "server/drivers/replay/carmen_revisits.h"
+
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+
+namespace magnav::replay {
+namespace {
+
+double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+// Uniform grid of cell size >= the search radius: a query looks at the 3 x 3 cells around it.
+class SpatialGrid {
+ public:
+  explicit SpatialGrid(double cell_m) : cell_m_(cell_m) {}
+  void insert(double x, double y, std::size_t index) { cells_[key(cell(x), cell(y))].push_back(index); }
+  template <class F>
+  void for_each_near(double x, double y, F&& f) const {
+    const std::int64_t cx = cell(x), cy = cell(y);
+    for (std::int64_t dx = -1; dx <= 1; ++dx) {
+      for (std::int64_t dy = -1; dy <= 1; ++dy) {
+        const auto it = cells_.find(key(cx + dx, cy + dy));
+        if (it == cells_.end()) continue;
+        for (std::size_t i : it->second) f(i);
+      }
+    }
+  }
+
+ private:
+  std::int64_t cell(double v) const { return static_cast<std::int64_t>(std::floor(v / cell_m_)); }
+  static std::uint64_t key(std::int64_t cx, std::int64_t cy) {
+    return (static_cast<std::uint64_t>(cx) << 32) ^ (static_cast<std::uint64_t>(cy) & 0xffffffffu);
+  }
+  double cell_m_;
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells_;
+};
+
+bool usable(double map_g, double now_g, double limit) {
+  if (std::isnan(map_g) || std::isnan(now_g)) return false;
+  return limit <= 0.0 || std::fabs(map_g - now_g) <= limit;
+}
+
+}  // namespace
+
+std::optional<std::string> check_window_geometry(const nav::LidarScan& scan,
+                                                 const nav::LateralWindowOptions& windows) {
+  if (scan.ranges_m.empty() || !(scan.angle_increment_rad > 0.0)) return "scan has no beams";
+  const double first = scan.angle_min_rad;
+  const double last =
+      scan.angle_min_rad + scan.angle_increment_rad * static_cast<double>(scan.ranges_m.size() - 1);
+  const double slack = scan.angle_increment_rad + 1e-9;
+  const double half_pi = M_PI / 2.0;
+  if (!(windows.angle_radians > 0.0 && windows.angle_radians <= half_pi)) {
+    return "window angle must be in (0, 90] deg";
+  }
+  if (first > -half_pi + slack || last < half_pi - slack) {
+    return "the windows [90-alpha, 90] and [-90, -90+alpha] deg are not inside the scan (" +
+           std::to_string(first * 180.0 / M_PI) + " .. " + std::to_string(last * 180.0 / M_PI) +
+           " deg)";
+  }
+  return std::nullopt;
+}
+
+ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
+                                                          const CarmenRevisitOptions& options) {
+  using Result = ParseResult<CarmenRevisitReport>;
+  CarmenRevisitReport report;
+  report.source = log.source;
+  for (const CarmenScan& s : log.scans) {
+    if (s.laser_id != options.laser_id) continue;
+    const std::string where = log.source + ":" + std::to_string(s.line) + ": ";
+    if (!s.has_pose) return Result::fail(where + s.message + " has no pose (no ODOM line before it)");
+    const nav::LidarScan scan = to_lidar_scan(s);
+    if (const auto bad = check_window_geometry(scan, options.windows)) {
+      return Result::fail(where + *bad);
+    }
+    CarmenScanG g;
+    g.line = s.line;
+    g.pose = s.pose;
+    if (!report.scans.empty()) {
+      const nav::Pose2& p = report.scans.back().pose;
+      g.travel_m = report.scans.back().travel_m +
+                   std::hypot(s.pose.x_m - p.x_m, s.pose.y_m - p.y_m);
+    }
+    g.g = nav::compute_lateral_distances(scan, options.windows);
+    if (!std::isnan(g.g.gl_m)) ++report.left_present_scans;
+    if (!std::isnan(g.g.gr_m)) ++report.right_present_scans;
+    report.scans.push_back(g);
+  }
+  report.scans_used = report.scans.size();
+  report.path_length_m = report.scans.empty() ? 0.0 : report.scans.back().travel_m;
+
+  // Scans enter the grid once they are min_travel_between behind the current one.
+  const double radius = options.revisit_radius_meters;
+  SpatialGrid grid(std::max(radius, 1e-3));
+  std::size_t next_to_insert = 0;
+  std::vector<double> err_both, err_one, err_any, err_both_present;
+  for (std::size_t i = 0; i < report.scans.size(); ++i) {
+    const CarmenScanG& now = report.scans[i];
+    while (next_to_insert < i &&
+           report.scans[next_to_insert].travel_m <= now.travel_m - options.min_travel_between_meters) {
+      grid.insert(report.scans[next_to_insert].pose.x_m, report.scans[next_to_insert].pose.y_m,
+                  next_to_insert);
+      ++next_to_insert;
+    }
+    std::size_t best = i;
+    double best_distance = radius;
+    double best_heading = 0.0;
+    grid.for_each_near(now.pose.x_m, now.pose.y_m, [&](std::size_t j) {
+      const nav::Pose2& p = report.scans[j].pose;
+      const double d = std::hypot(now.pose.x_m - p.x_m, now.pose.y_m - p.y_m);
+      const double h = wrap(now.pose.theta_rad - p.theta_rad);
+      if (d > radius || std::fabs(h) > options.revisit_heading_radians) return;
+      // Nearest earlier pose; ties go to the earliest.
+      if (best == i || d < best_distance || (d == best_distance && j < best)) {
+        best = j;
+        best_distance = d;
+        best_heading = h;
+      }
+    });
+    if (best == i) continue;
+    const CarmenScanG& map = report.scans[best];
+    CarmenRevisit r;
+    r.current = i;
+    r.map = best;
+    r.distance_m = best_distance;
+    r.heading_difference_rad = best_heading;
+    const double dx = now.pose.x_m - map.pose.x_m, dy = now.pose.y_m - map.pose.y_m;
+    r.true_offset_m = -std::sin(map.pose.theta_rad) * dx + std::cos(map.pose.theta_rad) * dy;
+    const bool left_present = !std::isnan(map.g.gl_m) && !std::isnan(now.g.gl_m);
+    const bool right_present = !std::isnan(map.g.gr_m) && !std::isnan(now.g.gr_m);
+    r.present_windows = (left_present ? 1 : 0) + (right_present ? 1 : 0);
+    const double limit = options.usable_difference_meters;
+    const bool left = usable(map.g.gl_m, now.g.gl_m, limit);
+    const bool right = usable(map.g.gr_m, now.g.gr_m, limit);
+    if (left) r.left_offset_m = map.g.gl_m - now.g.gl_m;
+    if (right) r.right_offset_m = now.g.gr_m - map.g.gr_m;
+    r.usable_windows = (left ? 1 : 0) + (right ? 1 : 0);
+    if (left && right) {
+      r.estimate_m = 0.5 * (r.left_offset_m + r.right_offset_m);
+    } else if (left) {
+      r.estimate_m = r.left_offset_m;
+    } else if (right) {
+      r.estimate_m = r.right_offset_m;
+    }
+    r.error_m = r.estimate_m - r.true_offset_m;
+    switch (r.usable_windows) {
+      case 2:
+        ++report.both_usable;
+        err_both.push_back(r.error_m);
+        break;
+      case 1:
+        ++report.one_usable;
+        err_one.push_back(r.error_m);
+        break;
+      default:
+        ++report.none_usable;
+        break;
+    }
+    if (r.usable_windows > 0) err_any.push_back(r.error_m);
+    if (left_present && right_present) {
+      const double e = 0.5 * ((map.g.gl_m - now.g.gl_m) + (now.g.gr_m - map.g.gr_m));
+      err_both_present.push_back(e - r.true_offset_m);
+    }
+    report.revisits.push_back(r);
+  }
+  report.both = summarize_abs(err_both);
+  report.one = summarize_abs(err_one);
+  report.any = summarize_abs(err_any);
+  report.both_present = summarize_abs(err_both_present);
+  return Result::ok(std::move(report));
+}
+
+}  // namespace magnav::replay

@@ -1,0 +1,73 @@
+#pragma once
+// Geometric information on real scans (method.md §3, §5): g = (gl, gr) for every scan of a
+// CARMEN log with the core's compute_lateral_distances, then for each scan that revisits a
+// place the earlier scan's g is the "map" and the lateral offset is estimated as the geometric
+// navigator does (gl_n - gl_t and gr_t - gr_n, averaged where both are usable), and compared
+// with the true lateral offset from the two (SLAM-corrected) poses.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nav/lateral_windows.h"
+#include "nav/options.h"
+#include "server/drivers/replay/carmen_log.h"
+#include "server/drivers/replay/error_stats.h"
+#include "server/drivers/replay/parse_result.h"
+
+namespace magnav::replay {
+
+struct CarmenRevisitOptions {
+  // The paper's windows fit a 180-deg scan (-90..+90 deg): left [60, 90] deg, right [-90, -60].
+  nav::LateralWindowOptions windows;
+  int laser_id = 1;                          // front laser
+  double revisit_radius_meters = 0.5;        // pose within this of the earlier pose ...
+  double revisit_heading_radians = 0.3;      // ... heading within this ...
+  double min_travel_between_meters = 10.0;   // ... at least this much travel earlier
+  // A side is usable when present in both scans and |difference| <= this (the arbiter's LIDAR
+  // reliability rule, method.md §6); 0 or less: presence alone.
+  double usable_difference_meters = 1.0;
+};
+
+// Why the windows do not fit the scan (bearings outside it by more than one beam), or nullopt.
+std::optional<std::string> check_window_geometry(const nav::LidarScan& scan,
+                                                 const nav::LateralWindowOptions& windows);
+
+struct CarmenScanG {
+  int line = 0;
+  nav::Pose2 pose;
+  double travel_m = 0.0;  // cumulative path length along the scan poses
+  nav::LateralDistances g;
+};
+
+struct CarmenRevisit {
+  std::size_t current = 0;  // index into scans
+  std::size_t map = 0;      // the earlier scan used as the map
+  double distance_m = 0.0, heading_difference_rad = 0.0;
+  double true_offset_m = 0.0;      // current pose in the map pose's frame, y (+ = left)
+  double left_offset_m = nav::kNaN;   // gl_n - gl_t when the left side is usable
+  double right_offset_m = nav::kNaN;  // gr_t - gr_n when the right side is usable
+  double estimate_m = nav::kNaN;      // mean of the usable sides
+  int usable_windows = 0;             // 0, 1 or 2
+  int present_windows = 0;            // sides present in both scans (no difference limit)
+  double error_m = nav::kNaN;         // estimate - true offset
+};
+
+struct CarmenRevisitReport {
+  std::string source;
+  std::size_t scans_used = 0;
+  std::vector<CarmenScanG> scans;
+  std::vector<CarmenRevisit> revisits;
+  int both_usable = 0, one_usable = 0, none_usable = 0;
+  ErrorStats both;         // |error| where both windows are usable
+  ErrorStats one;          // where exactly one is
+  ErrorStats any;          // where at least one is
+  ErrorStats both_present; // where both are present (no difference limit)
+  int left_present_scans = 0, right_present_scans = 0;
+  double path_length_m = 0.0;
+};
+
+// Error (naming the scan's line) when a scan has no pose or the windows do not fit it.
+ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
+                                                          const CarmenRevisitOptions& options);
+
+}  // namespace magnav::replay

@@ -1,0 +1,110 @@
+#include "server/drivers/replay/carmen_revisits.h"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace magnav::replay {
+namespace {
+
+// A FLASER line (180 beams, 1 deg, from -90 deg) of a robot at (x, y, theta) in a corridor
+// along the world x axis with walls at y = left_wall and y = right_wall (NaN: no wall).
+std::string flaser(double x, double y, double theta, double left_wall, double right_wall) {
+  std::string line = "FLASER 180";
+  char buf[64];
+  for (int i = 0; i < 180; ++i) {
+    const double a = theta - M_PI / 2 + i * M_PI / 180;
+    double r = 81.83;
+    if (std::sin(a) > 1e-9 && !std::isnan(left_wall)) r = std::min(r, (left_wall - y) / std::sin(a));
+    if (std::sin(a) < -1e-9 && !std::isnan(right_wall)) r = std::min(r, (right_wall - y) / std::sin(a));
+    std::snprintf(buf, sizeof buf, " %.3f", r);
+    line += buf;
+  }
+  std::snprintf(buf, sizeof buf, " %.4f %.4f %.4f %.4f %.4f %.4f 1.0 pippo 1.0\n", x, y, theta, x,
+                y, theta);
+  return line + buf;
+}
+
+// Two passes along the corridor, the second offset by `offset` to the left.
+std::string two_passes(double offset, double right_wall) {
+  std::string text;
+  for (int i = 0; i <= 24; ++i) text += flaser(0.5 * i, 0.0, 0.0, 1.0, right_wall);
+  for (int i = 0; i <= 24; ++i) text += flaser(0.5 * i, offset, 0.0, 1.0, right_wall);
+  return text;
+}
+
+TEST(CarmenRevisits, LateralOffsetFromBothWindowsMatchesThePoses) {
+  const auto log = parse_carmen_log_text(two_passes(0.2, -1.5), "corridor");
+  ASSERT_TRUE(log) << log.error();
+  const auto r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_EQ(r->scans_used, 50u);
+  // Every scan of the second pass revisits the first (0.2 m < 0.5 m, >= 10 m travel earlier).
+  ASSERT_EQ(r->revisits.size(), 25u);
+  EXPECT_EQ(r->both_usable, 25);
+  for (const auto& v : r->revisits) {
+    EXPECT_EQ(v.map, v.current - 25);
+    EXPECT_NEAR(v.true_offset_m, 0.2, 1e-6);
+    EXPECT_NEAR(v.left_offset_m, 0.2, 2e-3);   // gl_n - gl_t: positive when left of the path
+    EXPECT_NEAR(v.right_offset_m, 0.2, 2e-3);  // gr_t - gr_n
+    EXPECT_NEAR(v.error_m, 0.0, 2e-3);
+  }
+  EXPECT_LT(r->both.median, 2e-3);
+}
+
+TEST(CarmenRevisits, RightOfThePathIsNegativeAndOneWallGivesOneWindow) {
+  const auto log = parse_carmen_log_text(two_passes(-0.3, nav::kNaN), "open right");
+  ASSERT_TRUE(log) << log.error();
+  const auto r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->revisits.size(), 25u);
+  EXPECT_EQ(r->one_usable, 25);
+  EXPECT_EQ(r->both_usable, 0);
+  EXPECT_NEAR(r->revisits[3].true_offset_m, -0.3, 1e-6);
+  EXPECT_NEAR(r->revisits[3].estimate_m, -0.3, 2e-3);
+  EXPECT_EQ(r->both.count, 0u);
+  EXPECT_LT(r->one.median, 2e-3);
+}
+
+TEST(CarmenRevisits, NoRevisitWithinTenMetresOrAcrossTheHeadingLimit) {
+  std::string text;
+  for (int i = 0; i <= 8; ++i) text += flaser(0.5 * i, 0.0, 0.0, 1.0, -1.5);  // 4 m
+  for (int i = 0; i <= 8; ++i) text += flaser(0.5 * i, 0.1, 0.0, 1.0, -1.5);  // +4 m jump
+  for (int i = 0; i <= 8; ++i) text += flaser(0.5 * i, 0.1, 0.4, 1.0, -1.5);  // heading 0.4
+  const auto log = parse_carmen_log_text(text, "short");
+  ASSERT_TRUE(log) << log.error();
+  const auto r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
+  ASSERT_TRUE(r) << r.error();
+  // The second pass is 8 m of travel after the first; the third (16 m) turned by 0.4 rad.
+  EXPECT_TRUE(r->revisits.empty());
+  // With a 0.5 rad heading limit the third pass revisits the first.
+  CarmenRevisitOptions wide;
+  wide.revisit_heading_radians = 0.5;
+  const auto w = evaluate_carmen_revisits(log.value(), wide);
+  ASSERT_TRUE(w) << w.error();
+  ASSERT_FALSE(w->revisits.empty());
+  for (const auto& v : w->revisits) {
+    EXPECT_GE(w->scans[v.current].travel_m - w->scans[v.map].travel_m, 10.0);
+    EXPECT_LT(v.map, 9u);
+  }
+}
+
+TEST(CarmenRevisits, WindowsOutsideTheScanOrNoPoseAreErrors) {
+  // 4 beams from -45 deg: RAWLASER1 with 30 deg resolution covers -45..45 deg only.
+  auto log = parse_carmen_log_text(
+      "ODOM 0 0 0 0 0 0 1 h 1\nRAWLASER1 0 -0.785 1.57 0.5236 20 0.01 0 4 1 1 1 1 0 2 h 2\n", "n");
+  ASSERT_TRUE(log) << log.error();
+  auto r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("n:2: the windows"), std::string::npos) << r.error();
+  log = parse_carmen_log_text("RAWLASER1 0 -1.5708 3.1416 1.5708 20 0.01 0 3 1 1 1 0 2 h 2\n", "p");
+  ASSERT_TRUE(log) << log.error();
+  r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("p:1: RAWLASER1 has no pose"), std::string::npos) << r.error();
+}
+
+}  // namespace
+}  // namespace magnav::replay

@@ -1,0 +1,87 @@
+// The real recorded data through the navigation core (issue 6): route logs (magnetic
+// along-track localization) and CARMEN logs (lateral distances from real SICK scans).
+// Prints the figures; the CARMEN logs are read from ../shared/data (not copied: no data licence).
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "server/drivers/replay/carmen_revisits.h"
+#include "server/drivers/replay/route_replay.h"
+
+namespace magnav::replay {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The route logs are MIT: a copy ships in tests/replay/data/routelogs; the shared copy is used
+// when present (it is the reference).
+std::string route_log_dir() {
+  const fs::path shared = fs::path(MAGNAV_SHARED_DATA_DIR) / "routelogs";
+  if (fs::exists(shared / "square_lap1_teach.csv")) return shared.string();
+  return (fs::path(MAGNAV_SOURCE_DIR) / "tests/replay/data/routelogs").string();
+}
+
+void print_stats(const char* what, const ErrorStats& s) {
+  std::printf("  %-22s n=%4zu median %.3f m  p90 %.3f m  max %.3f m\n", what, s.count, s.median,
+              s.p90, s.max);
+}
+
+class RouteLogLaps : public ::testing::TestWithParam<int> {};
+
+TEST_P(RouteLogLaps, MagneticAlongTrackErrorBeatsOdometry) {
+  const std::string dir = route_log_dir();
+  const auto teach = load_route_log(dir + "/square_lap1_teach.csv");
+  if (!teach && !fs::exists(dir)) GTEST_SKIP() << "route logs not found in " << dir;
+  ASSERT_TRUE(teach) << teach.error();
+  const auto map = teach_route_map(teach.value());
+  ASSERT_TRUE(map) << map.error();
+  const std::string name = "square_lap" + std::to_string(GetParam()) + "_repeat.csv";
+  const auto repeat = load_route_log(dir + "/" + name);
+  ASSERT_TRUE(repeat) << repeat.error();
+  ASSERT_TRUE(repeat->has_truth());
+
+  const RepeatReport r = replay_repeat(map.value(), repeat.value(), RepeatOptions{});
+  std::printf("%s against square_lap1_teach.csv (route %.2f m, %zu nodes):\n", name.c_str(),
+              map->length_m(), map->size());
+  print_stats("magnetic correction", r.magnetic);
+  print_stats("odometry only", r.odometry);
+  ASSERT_GT(r.magnetic.count, 100u);
+  EXPECT_LE(r.magnetic.median, 0.15);
+  EXPECT_LE(r.magnetic.p90, 0.30);
+  EXPECT_GE(r.odometry.p90, 3.0 * r.magnetic.p90);
+}
+
+INSTANTIATE_TEST_SUITE_P(Laps2To4, RouteLogLaps, ::testing::Values(2, 3, 4));
+
+class CarmenLogs : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
+  const fs::path path = fs::path(MAGNAV_SHARED_DATA_DIR) / "radish_carmen_corrected" / GetParam();
+  if (!fs::exists(path)) GTEST_SKIP() << "CARMEN log not found: " << path.string();
+  const auto log = load_carmen_log(path.string());
+  ASSERT_TRUE(log) << log.error();
+  const CarmenRevisitOptions options;
+  const auto r = evaluate_carmen_revisits(log.value(), options);
+  ASSERT_TRUE(r) << r.error();
+  std::printf("%s: %zu scans, %.0f m path, windows R %.1f m alpha %.0f deg; %zu revisits: "
+              "both windows usable %d, one %d, none %d\n",
+              GetParam(), r->scans_used, r->path_length_m, options.windows.range_meters,
+              options.windows.angle_radians * 180.0 / M_PI, r->revisits.size(), r->both_usable,
+              r->one_usable, r->none_usable);
+  print_stats("both usable", r->both);
+  print_stats("one usable", r->one);
+  print_stats("both present (any diff)", r->both_present);
+  ASSERT_GT(r->both.count, 5u);
+  EXPECT_LE(r->both.median, 0.10);
+}
+
+INSTANTIATE_TEST_SUITE_P(RadishCorrected, CarmenLogs,
+                         ::testing::Values("intel-corrected.log", "aces-corrected.log"),
+                         [](const ::testing::TestParamInfo<const char*>& param_info) {
+                           return std::string(param_info.param).substr(0, 4);
+                         });
+
+}  // namespace
+}  // namespace magnav::replay
