@@ -1,0 +1,23 @@
+# Dashboard tests (node's built-in test runner, TAP output).
+#  web_unit:      pure ES modules of web/js (scan frame parser, formatting, model), no browser.
+#  web_dashboard: playwright-core drives Debian's chromium against the real `magnav serve`.
+# Both need node; web_dashboard also needs web/node_modules (npm ci) and web/vendor
+# (web/tools/vendor.sh), which tools/install-deps.sh provides.
+find_program(MAGNAV_NODE node)
+if(NOT MAGNAV_NODE)
+  message(STATUS "tests/web: node not found, dashboard tests not registered")
+  return()
+endif()
+
+add_test(NAME web_unit
+  COMMAND ${MAGNAV_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/unit.test.mjs
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(web_unit PROPERTIES LABELS "web" TIMEOUT 60)
+
+add_test(NAME web_dashboard
+  COMMAND ${MAGNAV_NODE} --test-reporter=tap ${CMAKE_CURRENT_SOURCE_DIR}/dashboard.test.mjs
+          --magnav $<TARGET_FILE:magnav>
+          --source ${PROJECT_SOURCE_DIR}
+          --screenshot ${PROJECT_BINARY_DIR}/web/dashboard.png
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(web_dashboard PROPERTIES LABELS "web;browser" TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,0 +1,222 @@
+// Browser test of the dashboard against the real `magnav serve` (node:test + playwright-core,
+// Debian's chromium). Run by CTest (tests/web/CMakeLists.txt):
+//   node tests/web/dashboard.test.mjs --magnav build/magnav --source . --screenshot build/web/dashboard.png
+// With --fake it runs against tests/web/fake_server.mjs instead (development only).
+// No sleeps for synchronisation: every wait polls a condition with a failure-guard timeout.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { createRequire } from 'node:module';
+import { fileURLToPath } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const arg = (name, def) => { const i = process.argv.indexOf(name); return i > 0 ? process.argv[i + 1] : def; };
+const source = path.resolve(arg('--source', path.join(here, '../..')));
+const magnav = arg('--magnav', path.join(source, 'build/magnav'));
+const fake = process.argv.includes('--fake');
+const scenario = arg('--scenario', process.env.MAGNAV_WEB_TEST_SCENARIO || 'small');
+const shotPath = path.resolve(arg('--screenshot', path.join(source, 'build/web/dashboard.png')));
+const chromiumPath = process.env.MAGNAV_CHROMIUM || '/usr/bin/chromium';
+const TOKEN = 'web-test-token';
+const GUARD_MS = Number(process.env.MAGNAV_WEB_TEST_TIMEOUT_MS || 240000); // failure guard only
+
+const require = createRequire(path.join(source, 'web/package.json'));
+let chromium;
+try { ({ chromium } = require('playwright-core')); } catch { /* reported below */ }
+
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'magnav-web-'));
+let server = null;
+let serverLog = '';
+let port = 0;
+let base = '';
+let browser = null;
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.once('error', reject);
+    s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
+  });
+}
+
+async function waitFor(what, fn, timeoutMs = 30000) {
+  const end = Date.now() + timeoutMs;
+  let last;
+  for (;;) {
+    try { last = await fn(); if (last) return last; } catch (e) { last = e; }
+    if (Date.now() > end) throw new Error(`timed out waiting for ${what} (last: ${last && last.message ? last.message : last})\n--- server log ---\n${serverLog.slice(-4000)}`);
+    await new Promise((r) => setTimeout(r, 100)); // polling interval of a condition wait
+  }
+}
+
+async function startServer() {
+  const env = { ...process.env, MAGNAV_OPERATOR_TOKEN: TOKEN };
+  let cmd; let args;
+  if (fake) {
+    cmd = process.execPath;
+    args = [path.join(here, 'fake_server.mjs'), '--port', String(port), '--token', TOKEN, '--speed', '10'];
+  } else {
+    cmd = magnav;
+    args = ['serve', '--config', path.join(source, 'config/magnav.json'), '--listen', `127.0.0.1:${port}`,
+      '--db', path.join(tmp, 'magnav.db'), '--scenario', scenario, '--speed', '10', '--web-root', path.join(source, 'web')];
+  }
+  const child = spawn(cmd, args, { cwd: source, env, stdio: ['ignore', 'pipe', 'pipe'] });
+  child.stdout.on('data', (d) => { serverLog += d; });
+  child.stderr.on('data', (d) => { serverLog += d; });
+  child.exited = new Promise((r) => child.once('exit', (code, sig) => r({ code, sig })));
+  server = child;
+  await waitFor('GET /healthz', async () => {
+    if (child.exitCode !== null) throw new Error(`server exited with ${child.exitCode}`);
+    const res = await fetch(`${base}/healthz`);
+    return res.ok;
+  }, 30000);
+}
+
+async function stopServer() {
+  if (!server || server.exitCode !== null) return;
+  server.kill('SIGTERM');
+  const r = await Promise.race([server.exited, new Promise((res) => setTimeout(() => res(null), 10000))]);
+  if (r === null) { server.kill('SIGKILL'); await server.exited; }
+}
+
+async function newPage() {
+  const page = await browser.newPage();
+  page.on('pageerror', (e) => { pageErrors.push(String(e)); });
+  await page.goto(`${base}/`);
+  await page.getByTestId('connection').and(page.locator('[data-state="live"]')).waitFor({ timeout: 20000 });
+  return page;
+}
+const pageErrors = [];
+const mission = (page) => page.getByTestId('mission-state').getAttribute('data-state');
+async function waitMission(page, states, timeoutMs = 60000) {
+  const want = Array.isArray(states) ? states : [states];
+  await page.waitForFunction((w) => w.includes(document.querySelector('[data-testid="mission-state"]').dataset.state), want, { timeout: timeoutMs, polling: 100 });
+}
+
+before(async () => {
+  if (!chromium) throw new Error(`playwright-core is not installed in ${source}/web/node_modules: run tools/install-deps.sh`);
+  if (!fs.existsSync(chromiumPath)) throw new Error(`${chromiumPath} missing: run tools/install-deps.sh (Debian package chromium)`);
+  if (!fs.existsSync(path.join(source, 'web/vendor/uplot/uPlot.esm.js'))) {
+    throw new Error('web/vendor/uplot missing: run tools/install-deps.sh (it runs web/tools/vendor.sh)');
+  }
+  if (!fake && !fs.existsSync(magnav)) throw new Error(`${magnav} not built`);
+  port = await freePort();
+  base = `http://127.0.0.1:${port}`;
+  await startServer();
+  // A fresh, empty user-data dir (launchPersistentContext) and the flags that keep Chromium off
+  // the network. Each page is its own tab, so its sessionStorage (the token) is its own.
+  browser = await chromium.launchPersistentContext(path.join(tmp, 'chromium-profile'), {
+    executablePath: chromiumPath,
+    headless: true,
+    viewport: { width: 1400, height: 1000 },
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync'],
+  });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  await stopServer();
+  fs.rmSync(tmp, { recursive: true, force: true });
+});
+
+test('a viewer without the token cannot press controls', async () => {
+  const page = await newPage();
+  await assert.doesNotReject(page.getByTestId('role').filter({ hasText: 'Viewer' }).waitFor({ timeout: 5000 }));
+  for (const id of ['start', 'pause', 'resume', 'stop', 'teach-start', 'teach-stop', 'estop', 'release', 'scenario-select']) {
+    assert.equal(await page.getByTestId(id).isDisabled(), true, `${id} must be disabled for a viewer`);
+  }
+  // The keyboard shortcut does nothing for a viewer either, and the server refuses a tokenless call.
+  await page.keyboard.press('Escape');
+  await page.getByTestId('alert').filter({ hasText: 'operator token' }).first().waitFor({ timeout: 5000 });
+  assert.notEqual(await mission(page), 'estopped');
+  const status = await page.evaluate(async () => (await fetch('/api/v1/robot/estop', { method: 'POST' })).status);
+  assert.equal(status, 403, 'POST /robot/estop without token must be 403');
+  await page.close();
+});
+
+test('operator: teach if needed, run at x10, winner changes, E-STOP, release, stop; reconnects', async () => {
+  const page = await newPage();
+  await page.getByTestId('token-input').fill(TOKEN);
+  await page.getByTestId('unlock').click();
+  await page.getByTestId('role').filter({ hasText: 'Operator' }).waitFor({ timeout: 5000 });
+  await waitMission(page, ['idle', 'done', 'failed'], 30000);
+
+  // A route: teach one if the database has none.
+  let routes = await (await fetch(`${base}/api/v1/routes`)).json();
+  if (!routes.length) {
+    await page.getByTestId('teach-name').fill('web-test');
+    await page.getByTestId('teach-start').click();
+    await waitMission(page, 'teaching', 20000);
+    // The sim teach driver drives the desired path; the server stores the route when it ends (or
+    // we stop it once the robot stands still at the end of the path).
+    await waitFor('teach to end', async () => {
+      const st = await (await fetch(`${base}/api/v1/state`)).json();
+      if (st.mission !== 'teaching') return true;
+      if (fake && st.localization.d_m > 60) { await page.getByTestId('teach-stop').click(); return true; }
+      if (st.stop === 'route_end' || st.detail === 'teach_done') { await page.getByTestId('teach-stop').click(); return true; }
+      return false;
+    }, GUARD_MS);
+    await waitMission(page, ['idle', 'done'], 30000);
+    routes = await waitFor('a stored route', async () => { const r = await (await fetch(`${base}/api/v1/routes`)).json(); return r.length ? r : null; }, 20000);
+    await page.getByRole('button', { name: 'Refresh runs' }).click();
+  }
+  await page.waitForFunction(() => document.querySelector('[data-testid="route"]').options.length > 0, null, { timeout: 10000 });
+  await page.getByTestId('method').selectOption('dcs');
+  await page.getByTestId('speed').selectOption('10');
+  await page.getByTestId('start').click();
+  await waitMission(page, ['repeating', 'obstacle_stop'], 20000);
+
+  // The navigator panel updates: its time stamp moves and the cards show priorities.
+  const t0 = await page.getByTestId('nav-time').textContent();
+  await page.waitForFunction((t) => document.querySelector('[data-testid="nav-time"]').textContent !== t, t0, { timeout: 10000 });
+  await page.waitForFunction(() => [...document.querySelectorAll('[data-testid^="nav-card-"]')].every((c) => c.dataset.eligible !== ''), null, { timeout: 10000 });
+  assert.equal(await page.getByTestId('nav-card-odometry').getAttribute('data-eligible'), 'true', 'odometry is always eligible');
+
+  // The winner changes at least once during the run.
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid="winner-changes"]').textContent) >= 1, null, { timeout: GUARD_MS, polling: 200 });
+  assert.equal(await page.locator('[data-testid^="nav-card-"][data-winner="true"]').count() <= 1, true);
+  fs.mkdirSync(path.dirname(shotPath), { recursive: true });
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await page.screenshot({ path: shotPath, fullPage: true });
+
+  // E-STOP (button), state e-stopped and speed 0.
+  if (!['repeating', 'obstacle_stop', 'paused'].includes(await mission(page))) throw new Error(`run ended before E-STOP: ${await mission(page)}`);
+  await page.getByTestId('estop').click();
+  await waitMission(page, 'estopped', 10000);
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid="status-speed"]').dataset.value) === 0, null, { timeout: 10000 });
+  await page.getByTestId('alert').filter({ hasText: /e-?stop/i }).first().waitFor({ timeout: 10000 }).catch(() => {});
+  await page.screenshot({ path: shotPath.replace(/\.png$/, '-estopped.png'), fullPage: false });
+  assert.equal(await page.getByTestId('start').isDisabled(), true, 'no start while e-stopped');
+
+  // Release to paused, then stop the run.
+  await page.getByTestId('release-to').selectOption('paused');
+  await page.getByTestId('release').click();
+  await waitMission(page, ['paused', 'idle'], 10000);
+  if ((await mission(page)) === 'paused') {
+    await page.getByTestId('stop').click();
+  }
+  await waitMission(page, ['idle', 'done', 'failed'], 20000);
+
+  // The run is in the history; the keyboard shortcut E-STOPs too.
+  await page.getByRole('button', { name: 'Refresh runs' }).click();
+  await page.locator('[data-testid="runs"] tbody tr[data-run]').first().waitFor({ timeout: 10000 });
+  await page.keyboard.press('Escape');
+  await waitMission(page, 'estopped', 10000);
+  await page.getByTestId('release-to').selectOption('idle');
+  await page.getByTestId('release').click();
+  await waitMission(page, ['idle', 'done', 'failed'], 10000);
+
+  // Server restart: the dashboard says so and reconnects by itself.
+  await stopServer();
+  await page.waitForFunction(() => ['offline', 'reconnecting'].includes(document.querySelector('[data-testid="connection"]').dataset.state), null, { timeout: 15000 });
+  await page.getByTestId('alert').filter({ hasText: /reconnect/i }).first().waitFor({ timeout: 5000 });
+  await startServer();
+  await page.waitForFunction(() => document.querySelector('[data-testid="connection"]').dataset.state === 'live', null, { timeout: 30000 });
+  assert.deepEqual(pageErrors, [], 'no uncaught errors in the page');
+  await page.close();
+});

@@ -1,0 +1,126 @@
+// Unit tests of the dashboard's pure ES modules (no browser): node --test tests/web/unit.test.mjs
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { encodeScan, parseScan, scanToWorld } from '../../web/js/scan.js';
+import { backoffDelayS, fmt, meanStd, reasonText, summarize, pt } from '../../web/js/format.js';
+import { Model, normalizeWorld, sampleToState } from '../../web/js/model.js';
+
+test('scan frame: encode and parse round trip, NaN beams kept', () => {
+  const ranges = new Float32Array([1.5, NaN, 30]);
+  const ab = encodeScan({ stamp_s: 12.25, angle_min_rad: -Math.PI / 2, angle_increment_rad: Math.PI / 2, ranges });
+  assert.equal(ab.byteLength, 36 + 12);
+  const s = parseScan(ab);
+  assert.equal(s.stamp_s, 12.25);
+  assert.equal(s.angle_min_rad, -Math.PI / 2);
+  assert.equal(s.ranges.length, 3);
+  assert.equal(s.ranges[0], 1.5);
+  assert.ok(Number.isNaN(s.ranges[1]));
+  // Node Buffers (a view into a larger pool) parse too.
+  const buf = Buffer.concat([Buffer.alloc(5), Buffer.from(ab)]).subarray(5);
+  assert.equal(parseScan(buf).ranges[2], 30);
+});
+
+test('scan frame: malformed frames are rejected with a reason', () => {
+  assert.throws(() => parseScan(new ArrayBuffer(10)), /too short/);
+  const ab = encodeScan({ stamp_s: 0, angle_min_rad: 0, angle_increment_rad: 0, ranges: new Float32Array(2) });
+  new DataView(ab).setUint8(0, 'X'.charCodeAt(0));
+  assert.throws(() => parseScan(ab), /bad magic/);
+  const ab2 = encodeScan({ stamp_s: 0, angle_min_rad: 0, angle_increment_rad: 0, ranges: new Float32Array(2) });
+  new DataView(ab2).setUint32(32, 100, true);
+  assert.throws(() => parseScan(ab2), /100 beams/);
+  const ab3 = encodeScan({ stamp_s: 0, angle_min_rad: 0, angle_increment_rad: 0, ranges: new Float32Array(2) });
+  new DataView(ab3).setUint32(4, 2, true);
+  assert.throws(() => parseScan(ab3), /version 2/);
+});
+
+test('scan points in the world: robot frame x forward, y left', () => {
+  const scan = { angle_min_rad: 0, angle_increment_rad: Math.PI / 2, ranges: new Float32Array([2, 3, NaN]) };
+  const p = scanToWorld(scan, { x_m: 10, y_m: 5, theta_rad: Math.PI / 2 });
+  assert.equal(p.length, 4);
+  assert.ok(Math.abs(p[0] - 10) < 1e-9 && Math.abs(p[1] - 7) < 1e-9); // ahead = north
+  assert.ok(Math.abs(p[2] - 7) < 1e-9 && Math.abs(p[3] - 5) < 1e-9); // left = west
+});
+
+test('reasons carry the evidence against the threshold', () => {
+  assert.deepEqual(reasonText({ eligible: true }), { short: 'eligible', evidence: '' });
+  const r = reasonText({ eligible: false, why_not: 'magnetometer_pm', why_not_value: 0.99712, why_not_threshold: 0.998 });
+  assert.equal(r.evidence, 'pm 0.9971 < 0.998');
+  const l = reasonText({ eligible: false, why_not: 'lidar_right_difference', why_not_value: 1.234, why_not_threshold: 1 });
+  assert.equal(l.evidence, '|dgr| 1.23 m > 1.0 m');
+  assert.match(reasonText({ eligible: false, why_not: 'lidar_left_presence' }).short, /only one/);
+});
+
+test('formatting, backoff and Table-2 statistics', () => {
+  assert.equal(fmt(null), '—');
+  assert.equal(fmt(NaN), '—');
+  assert.equal(fmt(1.236, 2, 'm'), '1.24 m');
+  assert.deepEqual([0, 1, 2, 3, 4, 5, 10].map((a) => backoffDelayS(a)), [0.5, 1, 2, 4, 8, 8, 8]);
+  assert.equal(meanStd(0.171, 0.13), '0.171 (0.130)');
+  const s = summarize([1, 3, null, NaN]);
+  assert.equal(s.n, 2);
+  assert.equal(s.mean, 2);
+  assert.equal(s.std, 1);
+  assert.deepEqual(pt({ x_m: 1, y_m: 2 }), [1, 2]);
+});
+
+function state(d, winner, priorities, extra = {}) {
+  const names = ['odometry', 'geometric', 'magnetic', 'mnpc'];
+  return {
+    type: 'state', t_s: d, mission: 'repeating', run: { id: 1, method: 'dcs' },
+    localization: { d_m: d, pose_estimate: { x_m: d, y_m: 0, theta_rad: 0 } },
+    evidence: { bz_t_gauss: 0.4, bz_n_gauss: 0.41, pm: 0.99, gl_t_m: 2, gl_n_m: 2.1 },
+    navigators: names.map((name, k) => ({ name, priority: priorities[k], eligible: priorities[k] > 0 })),
+    winner, ...extra,
+  };
+}
+
+test('model: winner switches counted between navigators, profiles filled along d', () => {
+  const m = new Model();
+  m.applyState({ type: 'state', mission: 'idle', winner: null });
+  m.applyState(state(0, 'mnpc', [1, 2, 3, 4]));
+  m.applyState(state(0.3, 'mnpc', [1, 2, 3, 4]));
+  assert.equal(m.winnerChanges, 0, 'idle -> first winner is not a switch');
+  m.applyState(state(0.6, 'magnetic', [1, 0, 3, 0]));
+  m.applyState(state(0.9, null, [1, 0, 0, 0], { mission: 'obstacle_stop' }));
+  m.applyState(state(1.2, 'odometry', [1, 0, 0, 0]));
+  assert.equal(m.winnerChanges, 2);
+  const pr = m.profile;
+  assert.equal(pr.x.length, 13);
+  assert.equal(pr.p[3][1], 4, 'bins between two states are filled');
+  assert.equal(pr.p[3][6], 0);
+  assert.equal(pr.winner[6], 3);
+  assert.equal(pr.bz_t[12], 0.4);
+  assert.equal(m.trailEst.length, 5);
+  // A new run starts afresh.
+  m.applyState({ ...state(0, 'mnpc', [1, 2, 3, 4]), run: { id: 2, method: 'dcs' } });
+  assert.equal(m.winnerChanges, 0);
+  assert.equal(m.trailEst.length, 1);
+});
+
+test('model: route nodes give the map profile; events with the same id replace and remove', () => {
+  const m = new Model();
+  m.setRouteNodes({ id: 1, version: 1 }, { spacing_m: 0.1, nodes: [0, 1, 2].map((k) => ({ d_m: k * 0.1, bz_gauss: 0.3 + k, gl_m: null, gr_m: 2 })) });
+  assert.deepEqual(m.profile.bz_n, [0.3, 1.3, 2.3]);
+  assert.deepEqual(m.profile.gl_n, [null, null, null]);
+  m.applyEvent({ id: 'obstacle', severity: 'warning', text: 'a' });
+  m.applyEvent({ id: 'obstacle', severity: 'error', text: 'b' });
+  assert.equal(m.events.size, 1);
+  assert.equal(m.events.get('obstacle').text, 'b');
+  m.applyEvent({ id: 'obstacle', active: false });
+  assert.equal(m.events.size, 0);
+});
+
+test('replay samples: state-shaped pass through, flat rows are mapped', () => {
+  const s = state(1, 'mnpc', [1, 2, 3, 4]);
+  assert.equal(sampleToState(s, { id: 3, method: 'dcs' }).run.id, 1);
+  const flat = sampleToState({ t_s: 2, d_m: 5, x_m: 1, y_m: 2, theta_rad: 0, pm: 0.999, winner: 'magnetic', priority_mnpc: 0, priority_magnetic: 3, true_x_m: 1.1, true_y_m: 2, lateral_error_m: 0.1 }, { id: 3, method: 'dcs' });
+  assert.equal(flat.localization.d_m, 5);
+  assert.equal(flat.run.id, 3);
+  assert.equal(flat.navigators[3].eligible, false);
+  assert.equal(flat.navigators[2].priority, 3);
+  assert.equal(flat.truth.lateral_error_m, 0.1);
+  const w = normalizeWorld({ polylines: [[[0, 0], [1, 1]]], circles: [{ x_m: 1, y_m: 2, radius_m: 0.5 }], manholes: [{ x_m: 3, y_m: 4 }], desired_path: [[0, 0]] });
+  assert.deepEqual(w.circles[0], [1, 2, 0.5]);
+  assert.deepEqual(w.manholes[0], [3, 4]);
+  assert.deepEqual(w.disturbed_areas, []);
+});

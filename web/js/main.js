@@ -1,0 +1,535 @@
+// MagNav dashboard: wires the model, the live link, the panels and the controls.
+import { Api, Auth, Live } from './connection.js';
+import { Charts, loadCharts } from './charts.js';
+import { MapView } from './map.js';
+import { Model, normalizeWorld, sampleToState } from './model.js';
+import {
+  METHODS, MISSION_LABELS, NAVIGATORS, NAVIGATOR_LABELS, USES, escapeHtml, fmt, isNum, meanStd, reasonText, summarize,
+} from './format.js';
+
+const $ = (id) => document.getElementById(id);
+const auth = new Auth();
+const api = new Api(auth);
+const model = new Model();
+let liveState = null;          // the latest live state (kept while replaying)
+let routes = [];
+let runs = [];
+const localAlerts = new Map(); // id -> {severity, text, t, expires}
+let nodesLoading = null;
+let replay = null;             // {run, states, transitions, i, playing, lastTick}
+
+// ---------------------------------------------------------------- live link
+const live = new Live(auth, {
+  onMessage(msg) {
+    if (msg.type === 'snapshot') {
+      if (msg.world) model.setWorld(normalizeWorld(msg.world));
+      if (msg.state) onLiveState(msg.state);
+      refreshLists();
+    } else if (msg.type === 'state') {
+      onLiveState(msg);
+    } else if (msg.type === 'event') {
+      model.applyEvent(msg);
+      if (msg.code === 'run_ended' || msg.code === 'teach_stored' || msg.code === 'route_stored') refreshLists();
+    } else if (msg.type === 'error') {
+      addLocalAlert(`cmd-${Date.now()}`, 'error', `Command rejected: ${msg.text || msg.code}`, 15000);
+      if (msg.code === 'forbidden' || msg.code === 'unauthorized') tokenRejected();
+    }
+  },
+  onScan(scan) { if (!replay) model.applyScan(scan); },
+  onStatus(st) { renderConnection(st); },
+});
+
+let prevMission = null;
+function onLiveState(s) {
+  liveState = s;
+  if (s.mission !== prevMission) {
+    if (prevMission) refreshLists();
+    prevMission = s.mission;
+  }
+  if (replay) return;
+  ensureRoute(s.route);
+  model.applyState(s);
+}
+
+async function ensureRoute(route) {
+  const key = route ? `${route.id}/${route.version}` : null;
+  if (key === model.routeKey() || (nodesLoading && nodesLoading.key === key)) return;
+  if (!route) { model.setRouteNodes(null, null); return; }
+  const job = { key };
+  nodesLoading = job;
+  try {
+    const nodes = await api.get(`/api/v1/routes/${route.id}/versions/${route.version}/nodes`);
+    if (nodesLoading === job) { model.setRouteNodes(route, nodes); mapView.fitted = false; }
+  } catch (e) {
+    if (nodesLoading === job) model.setRouteNodes(route, null);
+    addLocalAlert('nodes', 'warning', `Route nodes unavailable: ${e.message}`, 10000);
+  } finally {
+    if (nodesLoading === job) nodesLoading = null;
+  }
+}
+
+// ---------------------------------------------------------------- panels
+const mapView = new MapView($('map'), model, {
+  follow: () => $('follow').checked,
+  setFollow: (v) => { $('follow').checked = v; },
+  showLidar: () => $('show-lidar').checked,
+  showObjects: () => $('show-objects').checked,
+});
+let charts = null;
+
+function buildCards() {
+  $('nav-cards').innerHTML = NAVIGATORS.map((n) => `
+    <article class="card" data-testid="nav-card-${n}" data-nav="${n}" data-eligible="" data-winner="false" aria-label="${NAVIGATOR_LABELS[n]} navigator">
+      <h4><span>${NAVIGATOR_LABELS[n]}</span><span class="drive">DRIVING</span><span class="prio" data-testid="nav-priority-${n}">—</span></h4>
+      <div class="elig" data-testid="nav-eligible-${n}">—</div>
+      <ul class="ev"></ul>
+    </article>`).join('');
+}
+
+function renderNavigators(s) {
+  const ev = (s && s.evidence) || {};
+  const ages = ev.ages_s || {};
+  $('winner').textContent = s && s.winner ? NAVIGATOR_LABELS[s.winner] || s.winner : 'none';
+  $('winner').dataset.value = (s && s.winner) || '';
+  $('switches').textContent = String(model.winnerChanges);
+  $('nav-t').textContent = s ? fmt(s.t_s, 1) : '—';
+  for (const name of NAVIGATORS) {
+    const card = document.querySelector(`[data-nav="${name}"]`);
+    const n = s && (s.navigators || []).find((x) => x.name === name);
+    if (!n) { card.dataset.eligible = ''; card.dataset.winner = 'false'; continue; }
+    card.dataset.eligible = String(!!n.eligible);
+    card.dataset.winner = String(s.winner === name);
+    card.dataset.priority = String(n.priority);
+    card.querySelector('.prio').textContent = isNum(n.priority) ? `p=${n.priority.toFixed(0)}` : '—';
+    const r = reasonText(n);
+    card.querySelector('.elig').textContent = n.eligible ? `✓ eligible (α=${fmt(n.alpha, 0)})` : `✗ ${r.short}${r.evidence ? ': ' + r.evidence : ''}`;
+    const lines = [];
+    const lidarTh = isNum(ev.lidar_threshold_m) ? ev.lidar_threshold_m : 1.0;
+    const pmTh = isNum(ev.pm_threshold) ? ev.pm_threshold : 0.998;
+    if (USES[name].includes('lidar')) {
+      for (const [k, v] of [['dgl', ev.dgl_m], ['dgr', ev.dgr_m]]) {
+        const bad = isNum(v) && v > lidarTh;
+        lines.push(`<li class="${bad ? 'bad' : 'ok'}">|${k}| ${isNum(v) ? v.toFixed(2) + ' m' : 'absent'} ${bad ? '>' : '≤'} ${lidarTh.toFixed(1)} m</li>`);
+      }
+    }
+    if (USES[name].includes('magnetometer')) {
+      const bad = isNum(ev.pm) && ev.pm < pmTh;
+      lines.push(`<li class="${bad ? 'bad' : 'ok'}">pm ${fmt(ev.pm, 4)} ${bad ? '<' : '≥'} ${pmTh.toFixed(3)}</li>`);
+    }
+    const ageText = USES[name].map((k) => `${k} ${isNum(ages[k]) ? (ages[k] * 1000).toFixed(0) + ' ms' : '—'}`).join(', ');
+    lines.push(`<li>age: ${ageText}</li>`);
+    lines.push(`<li>ω ${fmt(n.omega_radps, 3)} rad/s${isNum(n.lateral_offset_m) ? `, offset ${n.lateral_offset_m.toFixed(2)} m` : ''}</li>`);
+    card.querySelector('.ev').innerHTML = lines.join('');
+  }
+  $('evidence').textContent = s ? `bz_t ${fmt(ev.bz_t_gauss, 4)} G, bz_n ${fmt(ev.bz_n_gauss, 4)} G · gl_t ${fmt(ev.gl_t_m)} / gl_n ${fmt(ev.gl_n_m)} m · gr_t ${fmt(ev.gr_t_m)} / gr_n ${fmt(ev.gr_n_m)} m · LIDAR ${ev.lidar_reliable ? 'reliable' : 'unreliable'}, magnetometer ${ev.magnetometer_reliable ? 'reliable' : 'unreliable'}` : '';
+}
+
+function renderStatus(s) {
+  const m = $('mission');
+  const mission = s ? s.mission : 'unknown';
+  m.dataset.state = mission;
+  m.textContent = MISSION_LABELS[mission] || mission;
+  $('estop').classList.toggle('engaged', mission === 'estopped');
+  const r = s && s.route;
+  $('st-route').textContent = r ? `${r.name} v${r.version}` : '—';
+  $('st-method').textContent = s && s.run ? s.run.method : '—';
+  const loc = (s && s.localization) || {};
+  $('st-d').textContent = s ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
+  const v = s && s.command ? s.command.v_mps : null;
+  $('st-speed').textContent = isNum(v) ? `${v.toFixed(2)} m/s` : '—';
+  $('st-speed').dataset.value = isNum(v) ? String(v) : '';
+  $('st-laterr').textContent = s && s.truth ? fmt(s.truth.lateral_error_m, 2, 'm') : 'n/a';
+  $('st-stop').textContent = s ? (s.stop && s.stop !== 'none' ? s.stop + (s.detail ? ` (${s.detail})` : '') : 'none') : '—';
+}
+
+function renderConnection(st) {
+  const el = $('st-conn');
+  const dot = $('conn-dot');
+  const now = performance.now();
+  let state = st.state;
+  let text;
+  if (state === 'live') {
+    const age = st.lastMsgMs ? now - st.lastMsgMs : null;
+    if (age !== null && age > 2000) state = 'stale';
+    text = `${state === 'stale' ? 'stale' : 'live'} · ${st.rateHz.toFixed(0)} Hz · lag ${age === null ? '—' : age.toFixed(0) + ' ms'}${isNum(st.rttMs) ? ` · rtt ${st.rttMs.toFixed(0)} ms` : ''}`;
+  } else if (state === 'offline') {
+    const inS = st.retryAtMs ? Math.max(0, (st.retryAtMs - now) / 1000) : 0;
+    text = `disconnected — reconnecting in ${inS.toFixed(0)} s (attempt ${st.attempt})`;
+  } else {
+    text = state === 'reconnecting' ? 'reconnecting…' : 'connecting…';
+  }
+  el.textContent = text;
+  el.dataset.state = state;
+  el.parentElement.dataset.state = state;
+  dot.className = state === 'live' ? 'live' : state === 'stale' ? 'stale' : 'offline';
+  if (state === 'offline' || state === 'reconnecting') {
+    addLocalAlert('connection', 'error', st.everConnected ? `Connection to the server lost (${st.closedReason || 'network'}); reconnecting automatically.` : 'Cannot reach the server; retrying.');
+  } else if (state === 'live' && localAlerts.has('connection')) {
+    localAlerts.delete('connection');
+    addLocalAlert('reconnected', 'info', 'Reconnected to the server.', 8000);
+  }
+}
+
+const SEV_RANK = { critical: 0, error: 1, warning: 2, info: 3 };
+function addLocalAlert(id, severity, text, ttlMs = 0) {
+  const prev = localAlerts.get(id);
+  if (prev && prev.text === text && prev.severity === severity) return;
+  localAlerts.set(id, { id, severity, text, t: new Date(), expires: ttlMs ? performance.now() + ttlMs : 0, local: true });
+  alertsDirty = true;
+}
+let alertsDirty = true;
+model.on((what) => { if (what === 'events') alertsDirty = true; });
+
+function renderAlerts() {
+  const now = performance.now();
+  for (const [id, a] of localAlerts) if (a.expires && a.expires < now) { localAlerts.delete(id); alertsDirty = true; }
+  if (!alertsDirty) return;
+  alertsDirty = false;
+  const all = [...model.events.values(), ...localAlerts.values()];
+  all.sort((a, b) => (SEV_RANK[a.severity] ?? 4) - (SEV_RANK[b.severity] ?? 4));
+  $('alerts').innerHTML = all.length ? all.map((a) => `
+    <li data-testid="alert" data-severity="${escapeHtml(a.severity || 'info')}" data-id="${escapeHtml(a.id)}">
+      <span class="sev">${escapeHtml(a.severity || 'info')}</span>
+      <span class="txt">${escapeHtml(a.text || a.code || a.id)}${isNum(a.t_s) ? ` <span class="muted">t=${a.t_s.toFixed(1)} s</span>` : ''}</span>
+      ${a.local ? `<button data-dismiss="${escapeHtml(a.id)}" aria-label="Dismiss alert">✕</button>` : ''}
+    </li>`).join('') : '<li class="muted" data-severity="none">No active alerts.</li>';
+  $('alert-count').textContent = all.length ? `${all.length} active` : '';
+}
+$('alerts').addEventListener('click', (e) => {
+  const id = e.target.dataset && e.target.dataset.dismiss;
+  if (id) { localAlerts.delete(id); alertsDirty = true; }
+});
+
+// ---------------------------------------------------------------- controls
+function fillSelect(sel, items, keep = true) {
+  const prev = sel.value;
+  sel.innerHTML = items.map(([v, label]) => `<option value="${escapeHtml(v)}">${escapeHtml(label)}</option>`).join('');
+  if (keep && items.some(([v]) => String(v) === prev)) sel.value = prev;
+}
+fillSelect($('method'), METHODS);
+
+async function refreshLists() {
+  const tasks = [
+    api.get('/api/v1/scenarios').then((list) => {
+      const current = liveState && liveState.scenario;
+      fillSelect($('scenario'), (list || []).map((s) => [s.name, s.description ? `${s.name} — ${s.description}` : s.name]));
+      if (current) $('scenario').value = current;
+    }),
+    api.get('/api/v1/routes').then((list) => {
+      routes = list || [];
+      fillSelect($('route'), routes.map((r) => [r.id, `${r.name} (#${r.id}, v${r.latest_version}, ${fmt(r.length_m, 0)} m)`]));
+      if (!routes.some((r) => String(r.id) === $('route').value) && routes.length) $('route').value = String(routes[routes.length - 1].id);
+      return refreshVersions();
+    }),
+    api.get('/api/v1/runs').then((list) => { runs = list || []; renderRuns(); }),
+    api.get('/api/v1/world').then((w) => { if (w) { model.setWorld(normalizeWorld(w)); mapView.fitted = false; } }),
+  ];
+  const results = await Promise.allSettled(tasks);
+  const failed = results.filter((r) => r.status === 'rejected');
+  if (failed.length) addLocalAlert('lists', 'warning', `Some lists could not be loaded: ${failed[0].reason.message}`, 10000);
+  updateControls();
+}
+
+async function refreshVersions() {
+  const id = $('route').value;
+  if (!id) { fillSelect($('version'), []); return; }
+  const list = await api.get(`/api/v1/routes/${id}/versions`);
+  const items = (list || []).map((v) => [v.version, `v${v.version} (${v.node_count} nodes)`]);
+  fillSelect($('version'), items, false);
+  if (items.length) $('version').value = String(items[items.length - 1][0]);
+}
+$('route').addEventListener('change', () => refreshVersions().catch(() => {}));
+
+async function act(label, fn) {
+  try {
+    const r = await fn();
+    return r;
+  } catch (e) {
+    addLocalAlert(`act-${label}`, 'error', `${label} failed: ${e.message}`, 15000);
+    if (e.status === 401 || e.status === 403) tokenRejected();
+    return undefined;
+  } finally {
+    updateControls();
+  }
+}
+
+function tokenRejected() {
+  addLocalAlert('token', 'error', 'The server refused the operator token: controls locked again.', 20000);
+  auth.set(null);
+}
+
+const currentRunId = () => liveState && liveState.run && liveState.run.id;
+
+async function estop() {
+  if (!auth.operator) { addLocalAlert('estop-viewer', 'warning', 'E-STOP needs the operator token (viewer is read-only).', 6000); return; }
+  live.command('estop');
+  await act('E-STOP', () => api.post('/api/v1/robot/estop'));
+}
+
+$('estop').addEventListener('click', estop);
+$('release').addEventListener('click', () => act('Release', () => api.post('/api/v1/robot/release', { to: $('release-to').value })));
+$('start').addEventListener('click', () => act('Start', () => {
+  const body = { route_id: Number($('route').value), method: $('method').value, speed: Number($('speed').value) };
+  if ($('version').value) body.version = Number($('version').value);
+  return api.post('/api/v1/runs', body);
+}));
+$('pause').addEventListener('click', () => act('Pause', () => api.post(`/api/v1/runs/${currentRunId()}/pause`)));
+$('resume').addEventListener('click', () => act('Resume', () => api.post(`/api/v1/runs/${currentRunId()}/resume`)));
+$('stop').addEventListener('click', () => act('Stop', () => (currentRunId() ? api.post(`/api/v1/runs/${currentRunId()}/stop`) : Promise.resolve(live.command('stop')))));
+$('teach-start').addEventListener('click', () => act('Teach start', () => api.post('/api/v1/teach/start', { name: $('teach-name').value || 'route' })));
+$('teach-stop').addEventListener('click', () => act('Teach stop', async () => {
+  const r = await api.post('/api/v1/teach/stop');
+  if (r && r.route_id) addLocalAlert('taught', 'info', `Stored route #${r.route_id} version ${r.version}.`, 10000);
+  refreshLists();
+  return r;
+}));
+$('scenario-select').addEventListener('click', () => act('Scenario', async () => {
+  await api.post('/api/v1/scenarios/select', { name: $('scenario').value });
+  refreshLists();
+}));
+
+function updateControls() {
+  const op = auth.operator && !replay;
+  const mission = liveState ? liveState.mission : null;
+  const idleLike = ['idle', 'done', 'failed'].includes(mission);
+  const running = ['repeating', 'obstacle_stop'].includes(mission);
+  const en = {
+    'scenario-select': op && idleLike && !!$('scenario').value,
+    start: op && idleLike && !!$('route').value,
+    pause: op && running,
+    resume: op && mission === 'paused',
+    stop: op && (running || mission === 'paused'),
+    'teach-start': op && idleLike,
+    'teach-stop': op && mission === 'teaching',
+  };
+  for (const [id, on] of Object.entries(en)) $(id).disabled = !on;
+  document.querySelectorAll('[data-teleop]').forEach((b) => { b.disabled = !(op && mission === 'teaching'); });
+  for (const id of ['scenario', 'route', 'version', 'method', 'speed', 'teach-name']) $(id).disabled = !op;
+  $('estop').disabled = !auth.operator;
+  $('release').disabled = !(auth.operator && mission === 'estopped');
+  $('release-to').disabled = !auth.operator;
+  $('estop').setAttribute('aria-label', auth.operator ? 'Emergency stop (Escape or Space)' : 'Emergency stop: operator token required');
+  $('controls-note').textContent = auth.operator ? (replay ? 'replaying: controls act on live only after "Back to live"' : 'operator') : 'read-only: enter the operator token';
+  const role = $('role');
+  role.textContent = auth.operator ? 'Operator' : 'Viewer (read-only)';
+  role.classList.toggle('operator', auth.operator);
+  $('token').hidden = auth.operator;
+  $('unlock').hidden = auth.operator;
+  $('lock').hidden = !auth.operator;
+}
+
+$('unlock-form').addEventListener('submit', (e) => {
+  e.preventDefault();
+  auth.set($('token').value);
+  $('token').value = '';
+  live.rehello();
+  updateControls();
+});
+$('lock').addEventListener('click', () => { auth.set(null); updateControls(); });
+auth.on(() => updateControls());
+
+// Teleop: hold buttons or keys while teaching; sent at 10 Hz (server deadman 0.5 s).
+const TELEOP = { fwd: [0.5, 0], back: [-0.3, 0], left: [0, 0.5], right: [0, -0.5], stop: [0, 0] };
+const held = new Set();
+let teleopTimer = null;
+function teleopSend() {
+  let v = 0; let w = 0;
+  for (const k of held) { v += TELEOP[k][0]; w += TELEOP[k][1]; }
+  live.command('teleop', { v_mps: v, omega_radps: w });
+}
+function teleopPress(k) {
+  if (!(auth.operator && liveState && liveState.mission === 'teaching')) return;
+  held.add(k);
+  teleopSend();
+  if (!teleopTimer) teleopTimer = setInterval(() => (held.size ? teleopSend() : teleopRelease()), 100);
+}
+function teleopRelease(k) {
+  if (k) held.delete(k);
+  if (held.size === 0 && teleopTimer) { clearInterval(teleopTimer); teleopTimer = null; live.command('teleop', { v_mps: 0, omega_radps: 0 }); }
+}
+document.querySelectorAll('[data-teleop]').forEach((b) => {
+  const k = b.dataset.teleop;
+  b.addEventListener('pointerdown', () => teleopPress(k));
+  for (const ev of ['pointerup', 'pointerleave', 'pointercancel']) b.addEventListener(ev, () => teleopRelease(k));
+});
+
+const KEY_TELEOP = { ArrowUp: 'fwd', w: 'fwd', ArrowDown: 'back', s: 'back', ArrowLeft: 'left', a: 'left', ArrowRight: 'right', d: 'right' };
+document.addEventListener('keydown', (e) => {
+  const typing = e.target instanceof HTMLInputElement && e.target.type !== 'checkbox' && e.target.type !== 'range';
+  if (e.key === 'Escape' || (e.key === ' ' && !typing && !(e.target instanceof HTMLSelectElement))) {
+    e.preventDefault();
+    estop();
+    return;
+  }
+  if (typing || e.ctrlKey || e.metaKey || e.altKey) return;
+  const k = KEY_TELEOP[e.key.length === 1 ? e.key.toLowerCase() : e.key];
+  if (k && liveState && liveState.mission === 'teaching') { e.preventDefault(); if (!e.repeat) teleopPress(k); return; }
+  if (e.key === 'f') $('follow').click();
+  else if (e.key === 'l') $('show-lidar').click();
+  else if (e.key === 'o') $('show-objects').click();
+});
+document.addEventListener('keyup', (e) => {
+  const k = KEY_TELEOP[e.key.length === 1 ? e.key.toLowerCase() : e.key];
+  if (k) teleopRelease(k);
+});
+window.addEventListener('blur', () => { held.clear(); teleopRelease(); });
+// Space on a focused button would also click it: the E-STOP handler above already ran.
+document.addEventListener('keyup', (e) => { if (e.key === ' ' && e.target instanceof HTMLButtonElement) e.preventDefault(); }, true);
+
+$('fit').addEventListener('click', () => { $('follow').checked = false; mapView.fit(); });
+for (const id of ['follow', 'show-lidar', 'show-objects']) $(id).addEventListener('change', () => { mapView.dirty = true; });
+
+// ---------------------------------------------------------------- runs and replay
+function statOf(run, ...keys) {
+  const s = run.stats || {};
+  for (const k of keys) if (isNum(s[k])) return s[k];
+  return null;
+}
+function completed(run) { return run.outcome === 'done' || run.outcome === 'completed' || (run.stats && run.stats.completed === true); }
+
+function renderRuns() {
+  const sorted = [...runs].sort((a, b) => b.id - a.id);
+  $('runs').innerHTML = sorted.length ? sorted.map((r) => {
+    const route = routes.find((x) => x.id === r.route_id);
+    return `<tr data-run="${r.id}" class="${replay && replay.run.id === r.id ? 'selected' : ''}">
+      <td>${r.id}</td><td>${escapeHtml(route ? route.name : '#' + r.route_id)} v${escapeHtml(r.version ?? '')}</td>
+      <td>${escapeHtml(r.method || '')}</td><td>${escapeHtml(r.scenario || '')}${r.seed !== undefined ? ` (seed ${escapeHtml(r.seed)})` : ''}</td>
+      <td>${escapeHtml(r.started || '')}</td><td>${escapeHtml(r.outcome || (r.ended ? '' : 'running'))}</td>
+      <td class="num">${meanStd(statOf(r, 'mean_abs_lateral_error_m', 'lateral_error_mean_m'), statOf(r, 'std_lateral_error_m', 'std_abs_lateral_error_m', 'lateral_error_std_m'))}</td>
+      <td class="num">${fmt(statOf(r, 'distance_m'), 1)}</td><td class="num">${fmt(statOf(r, 'switches'), 0)}</td>
+      <td><button data-replay="${r.id}" data-testid="replay-run-${r.id}" aria-label="Replay run ${r.id}">Replay</button></td></tr>`;
+  }).join('') : '<tr><td colspan="10" class="muted">No stored runs yet.</td></tr>';
+  // Table 2: per method, the mean (std) over runs of each run's mean lateral error.
+  const byMethod = new Map();
+  for (const r of runs) {
+    if (!byMethod.has(r.method)) byMethod.set(r.method, []);
+    byMethod.get(r.method).push(r);
+  }
+  $('table2').innerHTML = [...byMethod.entries()].map(([m, rs]) => {
+    const s = summarize(rs.map((r) => statOf(r, 'mean_abs_lateral_error_m', 'lateral_error_mean_m')));
+    return `<tr><td>${escapeHtml(m)}</td><td class="num">${rs.length}</td><td class="num">${rs.filter(completed).length}/${rs.length}</td><td class="num">${meanStd(s.mean, s.std)}</td></tr>`;
+  }).join('') || '<tr><td colspan="4" class="muted">—</td></tr>';
+}
+$('runs').addEventListener('click', (e) => {
+  const id = e.target.dataset && e.target.dataset.replay;
+  if (id) startReplay(Number(id));
+});
+$('runs-refresh').addEventListener('click', () => refreshLists());
+
+async function startReplay(id) {
+  const run = runs.find((r) => r.id === id) || { id };
+  try {
+    const [samples, transitions] = await Promise.all([
+      api.get(`/api/v1/runs/${id}/samples?format=json`),
+      api.get(`/api/v1/runs/${id}/transitions?format=json`).catch(() => []),
+    ]);
+    const rows = Array.isArray(samples) ? samples : (samples && (samples.samples || samples.rows)) || [];
+    if (!rows.length) { addLocalAlert('replay', 'warning', `Run ${id} has no stored samples.`, 8000); return; }
+    const route = routes.find((r) => r.id === run.route_id);
+    replay = { run, states: rows.map((s) => sampleToState(s, run)), transitions: transitions || [], i: 0, playing: false, lastTick: 0 };
+    for (const st of replay.states) if (!st.route && route) st.route = { id: route.id, name: route.name, version: run.version, length_m: route.length_m };
+    model.source = 'replay';
+    model.resetRun();
+    if (replay.states[0].route) await ensureRoute(replay.states[0].route);
+    $('replay-bar').hidden = false;
+    $('replay-title').textContent = `REPLAY of run ${id} (${run.method || ''}) — live view paused`;
+    $('replay-pos').max = String(replay.states.length - 1);
+    $('transitions').innerHTML = replay.transitions.map((t, k) => `<tr data-tr="${k}"><td class="num">${fmt(t.t_s, 1)}</td><td class="num">${fmt(t.d_m, 1)}</td><td>${escapeHtml(t.from ?? '')}</td><td>${escapeHtml(t.to ?? '')}</td><td>${escapeHtml(t.reason ?? '')}</td></tr>`).join('') || '<tr><td colspan="5" class="muted">none</td></tr>';
+    seekReplay(0);
+    renderRuns();
+    updateControls();
+  } catch (e) {
+    addLocalAlert('replay', 'error', `Replay of run ${id} failed: ${e.message}`, 10000);
+  }
+}
+
+function seekReplay(i) {
+  if (!replay) return;
+  i = Math.max(0, Math.min(replay.states.length - 1, i));
+  if (i < replay.i || i === 0) { model.resetRun(); model.resetProfile(); replay.applied = -1; }
+  for (let k = (replay.applied ?? -1) + 1; k <= i; k++) model.applyState(replay.states[k]);
+  replay.applied = i;
+  replay.i = i;
+  $('replay-pos').value = String(i);
+  const s = replay.states[i];
+  const t0 = replay.states[0].t_s || 0;
+  const t1 = replay.states[replay.states.length - 1].t_s || 0;
+  $('replay-time').textContent = `${fmt((s.t_s || 0) - t0, 1)} / ${fmt(t1 - t0, 1)} s`;
+}
+$('replay-pos').addEventListener('input', () => seekReplay(Number($('replay-pos').value)));
+$('replay-play').addEventListener('click', () => {
+  if (!replay) return;
+  replay.playing = !replay.playing;
+  replay.lastTick = performance.now();
+  if (replay.playing && replay.i >= replay.states.length - 1) seekReplay(0);
+  $('replay-play').textContent = replay.playing ? 'Pause' : 'Play';
+});
+$('transitions').addEventListener('click', (e) => {
+  const tr = e.target.closest('tr[data-tr]');
+  if (!tr || !replay) return;
+  const t = replay.transitions[Number(tr.dataset.tr)];
+  const k = replay.states.findIndex((s) => isNum(s.t_s) && s.t_s >= t.t_s);
+  if (k >= 0) seekReplay(k);
+});
+function tickReplay(now) {
+  if (!replay || !replay.playing) return;
+  const dt = ((now - replay.lastTick) / 1000) * Number($('replay-speed').value);
+  replay.lastTick = now;
+  const target = (replay.states[replay.i].t_s || 0) + dt;
+  let k = replay.i;
+  while (k < replay.states.length - 1 && (replay.states[k + 1].t_s || 0) <= target) k++;
+  if (k === replay.i && k < replay.states.length - 1 && !isNum(replay.states[k + 1].t_s)) k++;
+  if (k !== replay.i) seekReplay(k);
+  if (replay.i >= replay.states.length - 1) { replay.playing = false; $('replay-play').textContent = 'Play'; }
+}
+$('replay-exit').addEventListener('click', () => {
+  replay = null;
+  model.source = 'live';
+  model.resetRun();
+  $('replay-bar').hidden = true;
+  $('transitions').innerHTML = '';
+  if (liveState) { ensureRoute(liveState.route); model.applyState(liveState); }
+  renderRuns();
+  updateControls();
+});
+
+// ---------------------------------------------------------------- render loop
+let lastDom = 0;
+let stateDirty = true;
+model.on((what) => { if (what === 'state' || what === 'scan' || what === 'world' || what === 'route') { stateDirty = true; mapView.dirty = true; } });
+
+function frame(now) {
+  tickReplay(now);
+  if (mapView.dirty) mapView.draw();
+  if (now - lastDom > 100) {
+    lastDom = now;
+    if (stateDirty) {
+      stateDirty = false;
+      renderStatus(model.state);
+      renderNavigators(model.state);
+      if (charts) charts.update();
+      updateControls();
+    }
+    renderConnection(live.status);
+    renderAlerts();
+  }
+  requestAnimationFrame(frame);
+}
+
+async function main() {
+  buildCards();
+  updateControls();
+  renderAlerts();
+  if (await loadCharts()) {
+    charts = new Charts({ priority: $('chart-priority'), magnetic: $('chart-magnetic'), geometric: $('chart-geometric') }, model);
+    model.on((what) => { if (what === 'route' && charts) charts.update(true); });
+  } else {
+    new Charts({ priority: $('chart-priority'), magnetic: $('chart-magnetic'), geometric: $('chart-geometric') }, model);
+    addLocalAlert('charts', 'warning', 'Charts unavailable: web/vendor/uplot missing (run tools/install-deps.sh).');
+  }
+  live.start();
+  refreshLists();
+  requestAnimationFrame(frame);
+  window.magnav = { model, live, auth }; // for debugging in the console
+}
+main();

@@ -1,0 +1,198 @@
+// Map panel: world geometry, route polyline, trails, poses, LIDAR points, lateral windows and the
+// obstacle box. Canvas 2D, world x east / y north (y up on screen). Pointer drag pans, wheel and
+// pinch zoom, "Follow" keeps the robot in the middle.
+import { NAVIGATOR_COLORS, isNum } from './format.js';
+import { scanToWorld } from './scan.js';
+
+export class MapView {
+  constructor(canvas, model, opts) {
+    this.canvas = canvas;
+    this.model = model;
+    this.opts = opts; // {showObjects(), showLidar(), follow(), setFollow(bool)}
+    this.scale = 8;     // px per metre
+    this.cx = 0; this.cy = 0; // world point at the canvas centre
+    this.fitted = false;
+    this.dirty = true;
+    this.pointers = new Map();
+    this.installInput();
+    new ResizeObserver(() => { this.dirty = true; }).observe(canvas);
+  }
+
+  installInput() {
+    const c = this.canvas;
+    c.addEventListener('pointerdown', (e) => { c.setPointerCapture(e.pointerId); this.pointers.set(e.pointerId, [e.offsetX, e.offsetY]); });
+    c.addEventListener('pointermove', (e) => {
+      if (!this.pointers.has(e.pointerId)) return;
+      const [px, py] = this.pointers.get(e.pointerId);
+      if (this.pointers.size === 1) {
+        this.cx -= (e.offsetX - px) / this.scale;
+        this.cy += (e.offsetY - py) / this.scale;
+        if (Math.abs(e.offsetX - px) + Math.abs(e.offsetY - py) > 2) this.opts.setFollow(false);
+      } else if (this.pointers.size === 2) {
+        const other = [...this.pointers.entries()].find(([id]) => id !== e.pointerId)[1];
+        const d0 = Math.hypot(px - other[0], py - other[1]);
+        const d1 = Math.hypot(e.offsetX - other[0], e.offsetY - other[1]);
+        if (d0 > 0) this.zoom(d1 / d0);
+      }
+      this.pointers.set(e.pointerId, [e.offsetX, e.offsetY]);
+      this.dirty = true;
+    });
+    const up = (e) => this.pointers.delete(e.pointerId);
+    c.addEventListener('pointerup', up);
+    c.addEventListener('pointercancel', up);
+    c.addEventListener('wheel', (e) => { e.preventDefault(); this.zoom(e.deltaY < 0 ? 1.2 : 1 / 1.2); }, { passive: false });
+  }
+
+  zoom(f) { this.scale = Math.min(400, Math.max(0.2, this.scale * f)); this.dirty = true; }
+
+  fit() {
+    const pts = [];
+    const w = this.model.world;
+    if (w) { w.polylines.forEach((l) => pts.push(...l)); pts.push(...w.desired_path); }
+    const nodes = this.model.nodes && this.model.nodes.nodes;
+    if (nodes) nodes.forEach((n) => pts.push([n.x_m, n.y_m]));
+    const good = pts.filter((p) => isNum(p[0]) && isNum(p[1]));
+    if (!good.length) return false;
+    const xs = good.map((p) => p[0]); const ys = good.map((p) => p[1]);
+    const [x0, x1, y0, y1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+    this.cx = (x0 + x1) / 2; this.cy = (y0 + y1) / 2;
+    const W = this.canvas.clientWidth || 400; const H = this.canvas.clientHeight || 300;
+    this.scale = Math.max(0.2, Math.min(W / Math.max(1, x1 - x0), H / Math.max(1, y1 - y0)) * 0.9);
+    this.fitted = true;
+    this.dirty = true;
+    return true;
+  }
+
+  robotPose() {
+    const s = this.model.state;
+    if (!s) return null;
+    const tp = s.truth && s.truth.pose;
+    if (tp && isNum(tp.x_m)) return { ...tp, kind: 'true' };
+    const pe = s.localization && s.localization.pose_estimate;
+    if (pe && isNum(pe.x_m)) return { ...pe, kind: 'estimate' };
+    return null;
+  }
+
+  draw() {
+    const c = this.canvas;
+    const dpr = window.devicePixelRatio || 1;
+    const W = c.clientWidth; const H = c.clientHeight;
+    if (!W || !H) return;
+    if (c.width !== Math.round(W * dpr) || c.height !== Math.round(H * dpr)) { c.width = Math.round(W * dpr); c.height = Math.round(H * dpr); }
+    if (!this.fitted) this.fit();
+    const robot = this.robotPose();
+    if (robot && this.opts.follow()) { this.cx = robot.x_m; this.cy = robot.y_m; }
+    const ctx = c.getContext('2d');
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    ctx.fillStyle = '#f7f7f2';
+    ctx.fillRect(0, 0, W, H);
+    const sx = (x) => W / 2 + (x - this.cx) * this.scale;
+    const sy = (y) => H / 2 - (y - this.cy) * this.scale;
+    const line = (pts, close = false) => {
+      ctx.beginPath();
+      let started = false;
+      for (const [x, y] of pts) {
+        if (!isNum(x) || !isNum(y)) { started = false; continue; }
+        if (!started) { ctx.moveTo(sx(x), sy(y)); started = true; } else ctx.lineTo(sx(x), sy(y));
+      }
+      if (close) ctx.closePath();
+    };
+    const m = this.model;
+    const w = m.world;
+    if (w) {
+      ctx.fillStyle = 'rgba(255,140,0,0.15)'; ctx.strokeStyle = 'rgba(255,140,0,0.6)'; ctx.lineWidth = 1;
+      w.disturbed_areas.forEach((a) => { line(a, true); ctx.fill(); ctx.stroke(); });
+      ctx.strokeStyle = '#555'; ctx.lineWidth = 2;
+      w.polylines.forEach((l) => { line(l); ctx.stroke(); });
+      ctx.fillStyle = '#6a9a55';
+      w.circles.forEach(([x, y, r]) => { ctx.beginPath(); ctx.arc(sx(x), sy(y), Math.max(1.5, r * this.scale), 0, 2 * Math.PI); ctx.fill(); });
+      ctx.fillStyle = '#7b3fa0';
+      w.manholes.forEach(([x, y]) => {
+        ctx.beginPath(); ctx.arc(sx(x), sy(y), Math.max(3, 0.3 * this.scale), 0, 2 * Math.PI); ctx.fill();
+      });
+      if (w.desired_path.length) {
+        ctx.setLineDash([6, 4]); ctx.strokeStyle = '#999'; ctx.lineWidth = 1.5; line(w.desired_path); ctx.stroke(); ctx.setLineDash([]);
+      }
+    }
+    const nodes = m.nodes && m.nodes.nodes;
+    if (nodes && nodes.length) {
+      ctx.strokeStyle = '#1f4e9a'; ctx.lineWidth = 3; line(nodes.map((n) => [n.x_m, n.y_m])); ctx.stroke();
+    }
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = 'rgba(214,39,40,0.8)'; line(m.trailEst); ctx.stroke();
+    ctx.strokeStyle = 'rgba(20,20,20,0.7)'; line(m.trailTrue); ctx.stroke();
+
+    const s = m.state;
+    if (s && robot) {
+      this.drawSensors(ctx, s, robot, sx, sy, line);
+      if (this.opts.showObjects() && s.truth && Array.isArray(s.truth.objects)) {
+        for (const o of s.truth.objects) {
+          if (!isNum(o.x_m)) continue;
+          ctx.fillStyle = o.kind === 'pedestrian' ? 'rgba(230,120,0,0.85)' : 'rgba(90,90,160,0.85)';
+          ctx.beginPath(); ctx.arc(sx(o.x_m), sy(o.y_m), Math.max(3, (o.radius_m || 0.3) * this.scale), 0, 2 * Math.PI); ctx.fill();
+        }
+      }
+      const pe = s.localization && s.localization.pose_estimate;
+      if (pe && isNum(pe.x_m)) this.drawRobot(ctx, pe, sx(pe.x_m), sy(pe.y_m), NAVIGATOR_COLORS[s.winner] || '#d62728', false);
+      const tp = s.truth && s.truth.pose;
+      if (tp && isNum(tp.x_m)) this.drawRobot(ctx, tp, sx(tp.x_m), sy(tp.y_m), '#222', true);
+    }
+    // Scale bar.
+    const meters = niceLength(100 / this.scale);
+    ctx.fillStyle = '#222'; ctx.fillRect(12, H - 16, meters * this.scale, 3);
+    ctx.font = '12px system-ui, sans-serif'; ctx.fillText(`${meters} m`, 12, H - 22);
+    this.dirty = false;
+  }
+
+  drawSensors(ctx, s, pose, sx, sy, line) {
+    const c = Math.cos(pose.theta_rad); const sn = Math.sin(pose.theta_rad);
+    const toW = (lx, ly) => [pose.x_m + c * lx - sn * ly, pose.y_m + sn * lx + c * ly];
+    const lw = s.lateral_window || {};
+    const R = isNum(lw.range_m) ? lw.range_m : 6;
+    const A = isNum(lw.angle_rad) ? lw.angle_rad : Math.PI / 6;
+    const ev = s.evidence || {};
+    const wedge = (a0, a1, bad) => {
+      const pts = [[0, 0]];
+      for (let k = 0; k <= 12; k++) { const a = a0 + ((a1 - a0) * k) / 12; pts.push([R * Math.cos(a), R * Math.sin(a)]); }
+      line(pts.map(([x, y]) => toW(x, y)), true);
+      ctx.fillStyle = bad ? 'rgba(214,39,40,0.12)' : 'rgba(31,119,180,0.10)';
+      ctx.strokeStyle = bad ? 'rgba(214,39,40,0.7)' : 'rgba(31,119,180,0.6)';
+      ctx.lineWidth = 1; ctx.fill(); ctx.stroke();
+    };
+    const th = isNum(ev.lidar_threshold_m) ? ev.lidar_threshold_m : 1.0;
+    wedge(Math.PI / 2 - A, Math.PI / 2, isNum(ev.dgl_m) && ev.dgl_m > th);
+    wedge(-Math.PI / 2, -Math.PI / 2 + A, isNum(ev.dgr_m) && ev.dgr_m > th);
+    // Measured lateral distances as ticks.
+    ctx.lineWidth = 2; ctx.strokeStyle = '#1f77b4';
+    if (isNum(ev.gl_t_m)) { line([toW(0, 0), toW(0, ev.gl_t_m)]); ctx.stroke(); }
+    if (isNum(ev.gr_t_m)) { line([toW(0, 0), toW(0, -ev.gr_t_m)]); ctx.stroke(); }
+    const ob = s.obstacle || {};
+    const L = isNum(ob.box_length_m) ? ob.box_length_m : 1.0;
+    const B = isNum(ob.box_width_m) ? ob.box_width_m : 0.8;
+    line([toW(0, B / 2), toW(L, B / 2), toW(L, -B / 2), toW(0, -B / 2)], true);
+    ctx.fillStyle = ob.inside ? 'rgba(214,39,40,0.45)' : 'rgba(0,0,0,0.05)';
+    ctx.strokeStyle = ob.inside ? '#d62728' : '#444';
+    ctx.fill(); ctx.stroke();
+    if (this.opts.showLidar() && this.model.scan) {
+      const p = scanToWorld(this.model.scan, pose);
+      ctx.fillStyle = 'rgba(0,150,136,0.9)';
+      for (let i = 0; i < p.length; i += 2) ctx.fillRect(sx(p[i]) - 1.5, sy(p[i + 1]) - 1.5, 3, 3);
+    }
+  }
+
+  drawRobot(ctx, pose, x, y, color, hollow) {
+    const r = Math.max(6, 0.35 * this.scale);
+    const a = -pose.theta_rad;
+    ctx.save(); ctx.translate(x, y); ctx.rotate(a);
+    ctx.beginPath(); ctx.moveTo(r * 1.4, 0); ctx.lineTo(-r, r * 0.8); ctx.lineTo(-r * 0.6, 0); ctx.lineTo(-r, -r * 0.8); ctx.closePath();
+    ctx.lineWidth = 2;
+    if (hollow) { ctx.strokeStyle = color; ctx.stroke(); } else { ctx.fillStyle = color; ctx.fill(); }
+    ctx.restore();
+  }
+}
+
+function niceLength(m) {
+  const p = 10 ** Math.floor(Math.log10(m));
+  for (const k of [1, 2, 5, 10]) if (k * p >= m) return k * p;
+  return 10 * p;
+}

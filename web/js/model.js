@@ -1,0 +1,206 @@
+// The dashboard's data model: what every panel draws. Fed by the live WebSocket or by a replay of
+// a stored run (the same code path), so replay shows exactly what live shows. No DOM here.
+import { NAVIGATORS, isNum, pt } from './format.js';
+
+const TRAIL_MAX = 20000;
+const TRAIL_STEP_M = 0.05;
+
+export class Model {
+  constructor() {
+    this.listeners = new Set();
+    this.world = null;
+    this.route = null;      // {id, name, version, length_m}
+    this.nodes = null;      // {spacing_m, nodes:[...]}
+    this.events = new Map(); // id -> event
+    this.source = 'live';   // 'live' | 'replay'
+    this.resetRun();
+  }
+
+  on(fn) { this.listeners.add(fn); return () => this.listeners.delete(fn); }
+  emit(what) { for (const fn of this.listeners) fn(what, this); }
+
+  resetRun() {
+    this.state = null;
+    this.scan = null;
+    this.trailEst = [];
+    this.trailTrue = [];
+    this.lastRunKey = null;
+    this.winnerChanges = 0;
+    this.lastWinner = undefined;
+    this.resetProfile();
+  }
+
+  resetProfile() {
+    const spacing = this.nodes && isNum(this.nodes.spacing_m) && this.nodes.spacing_m > 0 ? this.nodes.spacing_m : 0.1;
+    this.profile = {
+      spacing, x: [], bz_n: [], bz_t: [], pm: [], gl_n: [], gl_t: [], gr_n: [], gr_t: [],
+      p: NAVIGATORS.map(() => []), winner: [], version: 0, lastBin: null,
+    };
+    if (this.nodes && Array.isArray(this.nodes.nodes)) {
+      const pr = this.profile;
+      this.nodes.nodes.forEach((n, i) => {
+        this.ensureBin(i);
+        pr.bz_n[i] = num(n.bz_gauss);
+        pr.gl_n[i] = num(n.gl_m);
+        pr.gr_n[i] = num(n.gr_m);
+      });
+    }
+  }
+
+  ensureBin(i) {
+    const pr = this.profile;
+    while (pr.x.length <= i) {
+      const k = pr.x.length;
+      const nd = this.nodes && this.nodes.nodes && this.nodes.nodes[k];
+      pr.x.push(nd && isNum(nd.d_m) ? nd.d_m : k * pr.spacing);
+      for (const key of ['bz_n', 'bz_t', 'pm', 'gl_n', 'gl_t', 'gr_n', 'gr_t', 'winner']) pr[key].push(null);
+      for (const arr of pr.p) arr.push(null);
+    }
+  }
+
+  setWorld(world) { this.world = world; this.emit('world'); }
+
+  setRouteNodes(route, nodes) {
+    this.route = route;
+    this.nodes = nodes;
+    this.resetProfile();
+    this.emit('route');
+  }
+
+  routeKey() { return this.route ? `${this.route.id}/${this.route.version}` : null; }
+
+  // One state message (live or replayed sample).
+  applyState(s) {
+    const runKey = s.run ? `run ${s.run.id}` : s.mission === 'teaching' ? 'teach' : null;
+    if (runKey && runKey !== this.lastRunKey) {
+      // A new run or teach began: start the trail and the profiles afresh.
+      const keepNodes = this.nodes;
+      this.resetRun();
+      this.nodes = keepNodes;
+      this.resetProfile();
+      this.lastRunKey = runKey;
+    }
+    this.state = s;
+    const loc = s.localization || {};
+    const pe = loc.pose_estimate;
+    if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
+    const tp = s.truth && s.truth.pose;
+    if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
+    // Switches between two navigators (null winner, i.e. stopped/idle, does not count).
+    if (s.winner) {
+      if (this.lastWinner && s.winner !== this.lastWinner) this.winnerChanges++;
+      this.lastWinner = s.winner;
+    }
+    if ((s.mission === 'repeating' || s.mission === 'obstacle_stop' || s.mission === 'paused') && isNum(loc.d_m)) {
+      this.addProfile(s);
+    }
+    this.emit('state');
+  }
+
+  addProfile(s) {
+    const pr = this.profile;
+    const i = Math.max(0, Math.round(s.localization.d_m / pr.spacing));
+    if (i > 200000) return;
+    this.ensureBin(i);
+    // At high sim speed consecutive states are several bins apart: fill the bins in between
+    // (up to 2 m) with this state's values, so the profiles are lines and not dots.
+    const from = isNum(pr.lastBin) && pr.lastBin < i && i - pr.lastBin <= 20 ? pr.lastBin + 1 : i;
+    pr.lastBin = i;
+    const ev = s.evidence || {};
+    const w = (s.navigators || []).find((n) => n.name === s.winner);
+    for (let j = from; j <= i; j++) {
+      pr.bz_t[j] = num(ev.bz_t_gauss);
+      pr.pm[j] = num(ev.pm);
+      pr.gl_t[j] = num(ev.gl_t_m);
+      pr.gr_t[j] = num(ev.gr_t_m);
+      if (pr.bz_n[j] === null) pr.bz_n[j] = num(ev.bz_n_gauss);
+      if (pr.gl_n[j] === null) pr.gl_n[j] = num(ev.gl_n_m);
+      if (pr.gr_n[j] === null) pr.gr_n[j] = num(ev.gr_n_m);
+      (s.navigators || []).forEach((n) => {
+        const k = NAVIGATORS.indexOf(n.name);
+        if (k >= 0) pr.p[k][j] = num(n.priority);
+      });
+      pr.winner[j] = w ? num(w.priority) : null;
+    }
+    pr.version++;
+  }
+
+  applyScan(scan) { this.scan = scan; this.emit('scan'); }
+
+  applyEvent(e) {
+    if (e.active === false) this.events.delete(e.id);
+    else this.events.set(e.id, e);
+    this.emit('events');
+  }
+
+  clearEvents() { this.events.clear(); this.emit('events'); }
+}
+
+function num(v) { return isNum(v) ? v : null; }
+
+function pushTrail(trail, x, y) {
+  const last = trail[trail.length - 1];
+  if (last && Math.hypot(last[0] - x, last[1] - y) < TRAIL_STEP_M) return;
+  trail.push([x, y]);
+  if (trail.length > TRAIL_MAX) trail.splice(0, trail.length - TRAIL_MAX);
+}
+
+// A stored sample (GET /runs/{id}/samples) as a state message. Samples that already have the
+// state shape pass through; flat rows (one column per figure) are mapped by name.
+export function sampleToState(sm, run) {
+  if (sm.navigators && sm.localization) return { ...sm, run: sm.run || (run ? { id: run.id, method: run.method } : null) };
+  const g = (...keys) => { for (const k of keys) if (sm[k] !== undefined) return sm[k]; return null; };
+  const navigators = NAVIGATORS.map((name) => {
+    const pri = g(`priority_${name}`, `p_${name}`, `${name}_priority`);
+    const elig = g(`eligible_${name}`, `${name}_eligible`);
+    return {
+      name,
+      priority: pri,
+      alpha: g(`alpha_${name}`),
+      eligible: elig === null ? isNum(pri) && pri > 0 : !!elig,
+      why_not: g(`why_not_${name}`, `${name}_why_not`) || 'none',
+      why_not_value: g(`why_not_value_${name}`),
+      why_not_threshold: g(`why_not_threshold_${name}`),
+      omega_radps: g(`omega_${name}_radps`, `${name}_omega_radps`),
+    };
+  });
+  const hasTruth = g('true_x_m', 'truth_x_m') !== null;
+  return {
+    type: 'state', t_s: g('t_s', 'stamp_s'), mission: g('mission') || 'repeating',
+    run: run ? { id: run.id, method: run.method } : null,
+    command: { v_mps: g('v_mps', 'command_v_mps'), omega_radps: g('omega_radps', 'command_omega_radps') },
+    stop: g('stop') || 'none',
+    localization: {
+      d_m: g('d_m'), node_index: g('node_index'), theta_rad: g('theta_rad'),
+      pose_estimate: { x_m: g('x_m', 'est_x_m'), y_m: g('y_m', 'est_y_m'), theta_rad: g('theta_rad', 'est_theta_rad') },
+    },
+    evidence: {
+      bz_t_gauss: g('bz_t_gauss'), bz_n_gauss: g('bz_n_gauss'), pm: g('pm'), pm_threshold: 0.998,
+      gl_t_m: g('gl_t_m'), gl_n_m: g('gl_n_m'), gr_t_m: g('gr_t_m'), gr_n_m: g('gr_n_m'),
+      dgl_m: g('dgl_m'), dgr_m: g('dgr_m'), lidar_threshold_m: 1.0,
+      lidar_reliable: g('lidar_reliable'), magnetometer_reliable: g('magnetometer_reliable'),
+      ages_s: {},
+    },
+    navigators,
+    winner: g('winner'),
+    obstacle: { inside: !!g('obstacle') },
+    truth: hasTruth ? {
+      ground_truth: true,
+      pose: { x_m: g('true_x_m', 'truth_x_m'), y_m: g('true_y_m', 'truth_y_m'), theta_rad: g('true_theta_rad', 'truth_theta_rad') },
+      lateral_error_m: g('lateral_error_m'),
+    } : undefined,
+  };
+}
+
+// The world drawing, normalised to arrays of [x, y].
+export function normalizeWorld(w) {
+  if (!w) return null;
+  const poly = (l) => (Array.isArray(l) ? l.map(pt) : Array.isArray(l && l.points) ? l.points.map(pt) : []);
+  return {
+    polylines: (w.polylines || []).map(poly),
+    circles: (w.circles || []).map((c) => (Array.isArray(c) ? c : [c.x_m ?? c.x, c.y_m ?? c.y, c.radius_m ?? c.r])),
+    manholes: (w.manholes || []).map(pt),
+    disturbed_areas: (w.disturbed_areas || []).map(poly),
+    desired_path: poly(w.desired_path || []),
+  };
+}

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Copies the front-end files the dashboard needs from node_modules (installed by `npm ci` from the
+# committed package-lock.json) into web/vendor/, so that `magnav serve` serves them offline.
+# Idempotent; run by tools/install-deps.sh after `npm ci`. web/vendor/ is not committed.
+set -euo pipefail
+web=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+src="$web/node_modules/uplot/dist"
+if [ ! -f "$src/uPlot.esm.js" ]; then
+  echo "vendor.sh: $src missing; run 'npm ci' in $web first" >&2
+  exit 1
+fi
+mkdir -p "$web/vendor/uplot"
+for f in uPlot.esm.js uPlot.min.css; do
+  cmp -s "$src/$f" "$web/vendor/uplot/$f" || cp "$src/$f" "$web/vendor/uplot/$f"
+done
+cp "$web/node_modules/uplot/LICENSE" "$web/vendor/uplot/LICENSE" 2>/dev/null || true
