@@ -1,6 +1,12 @@
-# magnav_sim: the simulated robot and world. Depends on magnav_nav types and Eigen only.
+# magnav_sim: the simulated robot and world. Depends on magnav_nav types and Eigen only (it carries
+# its own small JSON reader for scenario files, with line/column positions in errors).
 add_library(magnav_sim STATIC
-  sim_placeholder.cc
+  geometry.cc
+  json_reader.cc
+  magnetic_field.cc
+  ray_caster.cc
+  scenario.cc
+  simulator.cc
 )
 target_include_directories(magnav_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(magnav_sim PUBLIC magnav_nav Eigen3::Eigen PRIVATE magnav_warnings)

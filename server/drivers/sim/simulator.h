@@ -2,12 +2,15 @@
 // The simulated robot and world (issue: Simulator). Contract used by the runtime, the demo and
 // the tests; the implementation lives in this folder. Ground truth is available only through
 // truth(), which the runtime and the demo use for evaluation and display, never for nav/.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "nav/options.h"
 #include "nav/route_map.h"
 #include "nav/types.h"
 #include "server/drivers/robot_driver.h"
@@ -28,6 +31,20 @@ std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
                                                     const std::string& source);
 // "campus" -> <dir>/campus.json; a path (containing '/' or ending in .json) is used as it is.
 std::string resolve_scenario(const std::string& name_or_path, const std::string& scenarios_dir);
+
+// What the server and the demo need to know about a loaded scenario without including scenario.h.
+struct ScenarioInfo {
+  std::string name, description, source;
+  int teach_day = 0;
+  int repeat_day = 0;                     // the day the scenario's repeat runs are meant for
+  std::vector<int> days;                  // every declared day
+  double desired_path_length_m = 0;
+  double wheel_base_meters = 0.5;         // nominal; must equal nav.wheel_base_meters
+  double lidar_forward_offset_meters = 0; // must equal nav.lidar_forward_offset_meters
+  int lidar_beams = 1081;
+  double speed_mps = 0.6;                 // teach speed
+};
+ScenarioInfo scenario_info(const Scenario& scenario);
 
 // Static geometry for drawing (dashboard) in world coordinates.
 struct WorldDrawing {
@@ -63,6 +80,10 @@ class Simulator : public drivers::RobotDriver {
   nav::Pose2 start_pose() const;  // first point and direction of the desired path
   WorldDrawing drawing() const;
   const Scenario& scenario() const;
+  // The true magnetic field [G] (x east, y north, z up) at a world point now, vehicles included.
+  // Evaluation and tests only.
+  std::array<double, 3> field_gauss(double x_m, double y_m, double z_m) const;
+  int day() const;
 
  private:
   struct Impl;

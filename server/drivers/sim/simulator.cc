@@ -1,0 +1,743 @@
+#include "server/drivers/sim/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "nav/teach_recorder.h"
+#include "server/drivers/sim/geometry.h"
+#include "server/drivers/sim/magnetic_field.h"
+#include "server/drivers/sim/ray_caster.h"
+#include "server/drivers/sim/rng.h"
+#include "server/drivers/sim/scenario.h"
+
+namespace magnav::sim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool on_day(const std::vector<int>& days, int day) {
+  return days.empty() || std::find(days.begin(), days.end(), day) != days.end();
+}
+
+struct Pedestrian {
+  int group = 0;
+  int member = 0;
+  bool active = false;
+  bool finished = false;  // its walk is over; it stands until the robot is far away
+  bool gone = false;
+  Vec2 pos = Vec2::Zero();
+  double progress_m = 0;       // along its own walk
+  double lateral_jitter_m = 0; // fixed per member
+  double speed_factor = 1;
+  double sway_phase = 0;
+  double robot_travel_at_start = 0;
+};
+
+struct VehicleState {
+  const Vehicle* spec = nullptr;
+  bool present = false;
+  Box box;
+  std::vector<Dipole> dipoles;  // world frame, now
+};
+
+// --- path tracking ------------------------------------------------------------------------
+PathLine::Projection track(const PathLine& line, const Vec2& p, std::size_t* segment,
+                                  bool* tracked) {
+  PathLine::Projection pr;
+  if (!*tracked) {
+    pr = line.project(p);
+    *tracked = true;
+  } else {
+    // Search a window around the last segment so that a path passing near itself does not
+    // make the projection jump.
+    const std::size_t first = *segment > 20 ? *segment - 20 : 0;
+    pr = line.project(p, first, *segment + 40);
+  }
+  *segment = pr.segment;
+  return pr;
+}
+
+
+}  // namespace
+
+struct Simulator::Impl {
+  std::shared_ptr<const Scenario> sc;
+  SimOptions opt;
+  const DaySpec* day = nullptr;
+  PathLine desired;
+  RayCaster static_geometry;
+  std::vector<Box> bicycles;
+  DipoleField static_field;
+  Vec3 earth_gauss;
+  double earth_azimuth = 0;  // of the undisturbed horizontal field: the compass's declination fix
+
+  // Robot (true).
+  nav::Pose2 pose;
+  double wheel_rate_l = 0, wheel_rate_r = 0;  // rad/s
+  double enc_angle_l = 0, enc_angle_r = 0;    // wheel rotation since start [rad]
+  std::int64_t ticks_l = 0, ticks_r = 0;      // reported at the last cycle
+  double true_travel = 0;
+  bool collided = false;
+
+  double t = 0;
+  double period = 0.025;
+  int substeps = 5;
+  double next_mag_t = 0, next_scan_t = 0;
+
+  Rng rng_wheels, rng_mag, rng_lidar, rng_peds;
+  std::vector<Pedestrian> peds;
+  std::vector<VehicleState> vehicles;
+
+  // Along-path tracking of the robot on the desired path (pedestrian triggers).
+  std::size_t desired_segment = 0;
+  bool desired_tracked = false;
+  double robot_along_desired = 0;
+  // Reference (taught) trajectory.
+  PathLine reference;
+  std::size_t ref_segment = 0;
+  bool ref_tracked = false;
+  double ref_along = nav::kNaN, ref_lateral = nav::kNaN;
+
+  nav::OdometrySample odo;
+  nav::MagnetometerSample mag;
+  nav::LidarScan scan;
+  drivers::GroundTruth truth;
+  std::vector<double> beam_cos, beam_sin;
+  std::vector<std::uint8_t> beam_usable;
+
+  Impl(std::shared_ptr<const Scenario> s, const SimOptions& o)
+      : sc(std::move(s)), opt(o), rng_wheels(o.seed, stream_id("wheels")),
+        rng_mag(o.seed, stream_id("magnetometer")), rng_lidar(o.seed, stream_id("lidar")),
+        rng_peds(o.seed, stream_id("pedestrians")) {
+    day = sc->find_day(opt.day);
+    if (!day) {
+      throw ScenarioError(sc->source + ": days: day " + std::to_string(opt.day) +
+                          " is not listed in the scenario");
+    }
+    if (!(opt.control_rate_hz > 0 && opt.control_rate_hz <= 1000)) {
+      throw ScenarioError("SimOptions.control_rate_hz must be in (0, 1000]");
+    }
+    period = 1.0 / opt.control_rate_hz;
+    substeps = std::max(1, static_cast<int>(std::ceil(sc->robot.physics_rate_hz * period - 1e-9)));
+    desired = PathLine(sc->desired_path);
+    earth_gauss = sc->earth_field_gauss + day->earth_field_offset_gauss;
+    earth_azimuth = std::atan2(sc->earth_field_gauss.y(), sc->earth_field_gauss.x());
+    build_geometry();
+    std::vector<Dipole> dipoles = sc->manholes;
+    for (const auto& a : sc->disturbed_areas) dipoles.insert(dipoles.end(), a.dipoles.begin(), a.dipoles.end());
+    static_field = DipoleField(std::move(dipoles));
+    for (const Vehicle& v : sc->vehicles) {
+      if (!on_day(v.days, opt.day)) continue;
+      VehicleState st;
+      st.spec = &v;
+      vehicles.push_back(st);
+    }
+    for (std::size_t g = 0; g < sc->pedestrians.size(); ++g) {
+      const PedestrianGroup& pg = sc->pedestrians[g];
+      if (!on_day(pg.days, opt.day)) continue;
+      Rng member_rng(pg.seed ^ opt.seed, stream_id(pg.name));
+      for (int k = 0; k < pg.count; ++k) {
+        Pedestrian p;
+        p.group = static_cast<int>(g);
+        p.member = k;
+        p.lateral_jitter_m = pg.jitter_m * member_rng.uniform(-1, 1);
+        p.speed_factor = 1.0 + 0.1 * member_rng.uniform(-1, 1);
+        p.sway_phase = member_rng.uniform(0, 2 * M_PI);
+        peds.push_back(p);
+      }
+    }
+    // LIDAR geometry.
+    const LidarSpec& L = sc->lidar;
+    scan.angle_min_rad = -0.5 * L.fov_rad;
+    scan.angle_increment_rad = L.fov_rad / (L.beams - 1);
+    scan.range_min_m = L.range_min_m;
+    scan.range_max_m = L.range_max_m;
+    scan.ranges_m.assign(static_cast<std::size_t>(L.beams), 0.0f);
+    scan.valid.assign(static_cast<std::size_t>(L.beams), 0);
+    beam_cos.resize(static_cast<std::size_t>(L.beams));
+    beam_sin.resize(static_cast<std::size_t>(L.beams));
+    beam_usable.resize(static_cast<std::size_t>(L.beams));
+    for (int i = 0; i < L.beams; ++i) {
+      const double a = scan.angle_min_rad + i * scan.angle_increment_rad;
+      beam_cos[static_cast<std::size_t>(i)] = std::cos(a);
+      beam_sin[static_cast<std::size_t>(i)] = std::sin(a);
+      beam_usable[static_cast<std::size_t>(i)] = std::abs(a) <= 0.5 * L.usable_fov_rad + 1e-9;
+    }
+    pose = start_pose();
+    update_vehicles();
+    fill_truth();
+  }
+
+  nav::Pose2 start_pose() const {
+    nav::Pose2 p;
+    p.x_m = sc->desired_path[0].x();
+    p.y_m = sc->desired_path[0].y();
+    p.theta_rad = desired.heading(0.0);
+    return p;
+  }
+
+  void build_geometry() {
+    std::vector<Segment> segs;
+    Vec2 lo(kInf, kInf), hi(-kInf, -kInf);
+    auto grow = [&](const Vec2& p) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    };
+    for (const auto& w : sc->walls) {
+      for (std::size_t i = 1; i < w.size(); ++i) segs.push_back({w[i - 1], w[i]});
+    }
+    for (const auto& b : sc->buildings) {
+      for (std::size_t i = 0; i < b.size(); ++i) segs.push_back({b[i], b[(i + 1) % b.size()]});
+    }
+    for (const auto& g : sc->bicycle_groups) {
+      for (const Box& b : bicycles_on_day(g, opt.day)) {
+        bicycles.push_back(b);
+        const auto c = box_corners(b);
+        for (int i = 0; i < 4; ++i) segs.push_back({c[static_cast<std::size_t>(i)], c[static_cast<std::size_t>((i + 1) % 4)]});
+      }
+    }
+    for (const Segment& s : segs) {
+      grow(s.a);
+      grow(s.b);
+    }
+    for (const auto& c : sc->circles) {
+      grow(c.center - Vec2::Constant(c.radius_m));
+      grow(c.center + Vec2::Constant(c.radius_m));
+    }
+    for (const Vec2& p : sc->desired_path) grow(p);
+    const Vec2 margin = Vec2::Constant(sc->lidar.range_max_m + 5.0);
+    static_geometry = RayCaster(std::move(segs), sc->circles, 1.0, lo - margin, hi + margin);
+  }
+
+  // --- vehicles ---------------------------------------------------------------------------
+  void update_vehicles() {
+    const Vec3 earth_dir = sc->earth_field_gauss.normalized();
+    for (VehicleState& v : vehicles) {
+      const Vehicle& s = *v.spec;
+      v.box = s.pose;
+      v.present = true;
+      if (!s.path.empty()) {
+        if (t < s.start_s) {
+          v.present = false;
+        } else {
+          PathLine line(s.path);
+          const double travel = std::min(line.length(), (t - s.start_s) * s.speed_mps);
+          v.box.center = line.point(travel);
+          v.box.heading_rad = line.heading(travel);
+        }
+      }
+      v.dipoles.clear();
+      if (!v.present) continue;
+      const double c = std::cos(v.box.heading_rad), sn = std::sin(v.box.heading_rad);
+      const int n = s.dipole_count;
+      for (int k = 0; k < n; ++k) {
+        const double along = n == 1 ? 0.0 : (-0.5 + (k + 0.5) / n) * s.pose.length_m;
+        Dipole d;
+        d.position_m = Vec3(v.box.center.x() + c * along, v.box.center.y() + sn * along, s.dipole_height_m);
+        const Vec3& pb = s.permanent_moment_am2;
+        const Vec3 perm(c * pb.x() - sn * pb.y(), sn * pb.x() + c * pb.y(), pb.z());
+        d.moment_am2 = (s.induced_moment_am2 * earth_dir + perm) / n;
+        v.dipoles.push_back(d);
+      }
+    }
+  }
+
+  Vec3 field_at(const Vec3& p) const {
+    Vec3 b = earth_gauss + static_field.field_gauss(p);
+    for (const VehicleState& v : vehicles) {
+      for (const Dipole& d : v.dipoles) b += dipole_field_gauss(d.moment_am2, p - d.position_m);
+    }
+    return b;
+  }
+
+  // --- pedestrians ----------------------------------------------------------------------------
+  void update_pedestrians(double dt) {
+    const Vec2 rp(pose.x_m, pose.y_m);
+    const Vec2 rfwd(std::cos(pose.theta_rad), std::sin(pose.theta_rad));
+    const Vec2 rleft(-rfwd.y(), rfwd.x());
+    for (Pedestrian& p : peds) {
+      if (p.gone) continue;
+      const PedestrianGroup& g = sc->pedestrians[static_cast<std::size_t>(p.group)];
+      if (!p.active) {
+        const bool trig = g.start_time_s >= 0 ? t >= g.start_time_s
+                                              : robot_along_desired >= g.trigger_along_m;
+        if (!trig) continue;
+        p.active = true;
+        p.robot_travel_at_start = true_travel;
+        p.pos = nominal(p, g, rp, rfwd, rleft);
+        continue;
+      }
+      const double sway = g.jitter_m * 0.3 * std::sin(0.8 * t + p.sway_phase);
+      Vec2 target = p.pos;
+      double max_speed = g.speed_mps * p.speed_factor;
+      if (!p.finished) {
+        switch (g.behaviour) {
+          case Behaviour::kWalkPast:
+          case Behaviour::kCross:
+            p.progress_m += g.speed_mps * p.speed_factor * dt;
+            if (p.progress_m >= g.distance_m) p.finished = true;
+            target = nominal(p, g, rp, rfwd, rleft) + sway * path_normal(p, g);
+            max_speed *= 1.5;  // catch up after stepping aside
+            break;
+          case Behaviour::kFollow:
+          case Behaviour::kAlongside:
+            if (true_travel - p.robot_travel_at_start >= g.distance_m) {
+              p.finished = true;
+            } else {
+              target = nominal(p, g, rp, rfwd, rleft) + sway * rleft;
+              max_speed = 2.0;  // they keep up with the robot
+            }
+            break;
+        }
+      }
+      const Vec2 step = target - p.pos;
+      const double len = step.norm();
+      const double max_step = max_speed * dt;
+      p.pos += len > max_step ? Vec2(step * (max_step / len)) : step;
+      // People step aside rather than walk into the robot.
+      const double keep = 0.5 * std::hypot(sc->robot.length_m, sc->robot.width_m) + g.radius_m + 0.1;
+      const Vec2 away = p.pos - rp;
+      const double dist = away.norm();
+      if (dist < keep) p.pos = rp + (dist > 1e-6 ? Vec2(away / dist) : rleft) * keep;
+      if (p.finished && dist > 25.0) p.gone = true;
+    }
+  }
+
+  Vec2 path_normal(const Pedestrian& p, const PedestrianGroup& g) const {
+    return desired.left_normal(g.at_along_m + (g.behaviour == Behaviour::kWalkPast ? walk_s(p, g) - g.at_along_m : 0));
+  }
+  double walk_s(const Pedestrian& p, const PedestrianGroup& g) const {
+    const double start = g.at_along_m + (g.oncoming ? 1 : -1) * p.member * g.spacing_m;
+    return start + (g.oncoming ? -1 : 1) * p.progress_m;
+  }
+
+  Vec2 nominal(const Pedestrian& p, const PedestrianGroup& g, const Vec2& rp, const Vec2& rfwd,
+               const Vec2& rleft) const {
+    switch (g.behaviour) {
+      case Behaviour::kWalkPast: {
+        const double s = walk_s(p, g);
+        return desired.point(s) + (g.lateral_m + p.lateral_jitter_m) * desired.left_normal(s);
+      }
+      case Behaviour::kCross: {
+        // Members cross side by side, staggered along the path and in time.
+        const double s = g.at_along_m + p.member * 0.6 * g.spacing_m * (p.member % 2 ? 1 : -1) * 0.5 +
+                         p.lateral_jitter_m;
+        const double side = g.lateral_m >= 0 ? 1.0 : -1.0;
+        const double lat = g.lateral_m + side * p.member * g.spacing_m - side * p.progress_m;
+        return desired.point(s) + lat * desired.left_normal(s);
+      }
+      case Behaviour::kFollow:
+        return rp - (g.gap_m + p.member * g.spacing_m) * rfwd +
+               (g.lateral_m + p.lateral_jitter_m) * rleft;
+      case Behaviour::kAlongside:
+        return rp + (g.gap_m - p.member * g.spacing_m) * rfwd +
+               (g.lateral_m + p.lateral_jitter_m) * rleft;
+    }
+    return rp;
+  }
+
+  // --- physics --------------------------------------------------------------------------------
+  void slip_at(const Vec2& p, double* sl, double* sr) const {
+    *sl = 0;
+    *sr = 0;
+    for (const SlipPatch& s : sc->robot.slip_patches) {
+      if (point_in_polygon(p, s.polygon)) {
+        *sl = s.left_slip;
+        *sr = s.right_slip;
+        return;
+      }
+    }
+  }
+
+  void integrate(const nav::Command& cmd) {
+    const RobotSpec& r = sc->robot;
+    const double h = period / substeps;
+    const double v = std::isfinite(cmd.v_mps) ? cmd.v_mps : 0.0;
+    const double w = std::isfinite(cmd.omega_radps) ? cmd.omega_radps : 0.0;
+    // The motor controller converts (v, omega) with the nominal geometry.
+    const double target_l = (v - 0.5 * w * r.wheel_base_m) / r.wheel_radius_m;
+    const double target_r = (v + 0.5 * w * r.wheel_base_m) / r.wheel_radius_m;
+    const double max_dw = r.max_accel_mps2 / r.wheel_radius_m * h;
+    const double radius_l = r.wheel_radius_m * (1.0 + r.left_scale_error);
+    const double radius_r = r.wheel_radius_m * (1.0 + r.right_scale_error);
+    const double base = r.wheel_base_m * (1.0 + r.wheel_base_error);
+    const nav::Pose2 before = pose;
+    for (int k = 0; k < substeps; ++k) {
+      wheel_rate_l += std::clamp(target_l - wheel_rate_l, -max_dw, max_dw);
+      wheel_rate_r += std::clamp(target_r - wheel_rate_r, -max_dw, max_dw);
+      const double dphi_l = wheel_rate_l * h, dphi_r = wheel_rate_r * h;
+      enc_angle_l += dphi_l;
+      enc_angle_r += dphi_r;
+      double sl = 0, sr = 0;
+      if (!r.slip_patches.empty()) slip_at(Vec2(pose.x_m, pose.y_m), &sl, &sr);
+      double dl = dphi_l * radius_l * (1.0 - sl);
+      double dr = dphi_r * radius_r * (1.0 - sr);
+      if (r.wheel_noise_m_per_sqrt_m > 0) {
+        dl += r.wheel_noise_m_per_sqrt_m * std::sqrt(std::abs(dl)) * rng_wheels.gaussian();
+        dr += r.wheel_noise_m_per_sqrt_m * std::sqrt(std::abs(dr)) * rng_wheels.gaussian();
+      }
+      const double ds = 0.5 * (dl + dr);
+      const double dth = (dr - dl) / base;
+      const double mid = pose.theta_rad + 0.5 * dth;
+      pose.x_m += ds * std::cos(mid);
+      pose.y_m += ds * std::sin(mid);
+      pose.theta_rad = wrap_angle(pose.theta_rad + dth);
+      true_travel += std::abs(ds);
+    }
+    // A robot that drives into something stops there (the wheels may still turn: they slip).
+    const Vec2 p(pose.x_m, pose.y_m);
+    const double radius = 0.5 * r.width_m;
+    bool hit = static_geometry.any_within(p, radius);
+    for (const VehicleState& veh : vehicles) {
+      if (veh.present && point_box_distance(p, veh.box) < radius) hit = true;
+    }
+    if (hit) {
+      collided = true;
+      pose = before;
+    }
+  }
+
+  // --- sensors --------------------------------------------------------------------------------
+  void sample_odometry() {
+    const RobotSpec& r = sc->robot;
+    const double per_tick = 2.0 * M_PI / r.encoder_ticks_per_rev;
+    const auto tl = static_cast<std::int64_t>(std::floor(enc_angle_l / per_tick));
+    const auto tr = static_cast<std::int64_t>(std::floor(enc_angle_r / per_tick));
+    const double m_per_tick = per_tick * r.wheel_radius_m;  // nominal calibration
+    odo.stamp_s = t;
+    odo.delta_left_m = static_cast<double>(tl - ticks_l) * m_per_tick;
+    odo.delta_right_m = static_cast<double>(tr - ticks_r) * m_per_tick;
+    ticks_l = tl;
+    ticks_r = tr;
+  }
+
+  void sample_magnetometer() {
+    const MagnetometerSpec& m = sc->magnetometer;
+    const double c = std::cos(pose.theta_rad), s = std::sin(pose.theta_rad);
+    const Vec3 p(pose.x_m + c * m.forward_offset_m, pose.y_m + s * m.forward_offset_m, m.height_m);
+    const Vec3 b = field_at(p);
+    // In the sensor frame the horizontal field points at phi = psi - theta; the compass reports
+    // the heading counter-clockwise, corrected for the nominal declination.
+    const double bx_body = c * b.x() + s * b.y();
+    const double by_body = -s * b.x() + c * b.y();
+    const double phi = std::atan2(by_body, bx_body);
+    mag.stamp_s = t;
+    mag.bz_gauss = b.z() + m.bz_bias_gauss + m.bz_noise_gauss * rng_mag.gaussian();
+    mag.theta_y_rad = wrap_angle(earth_azimuth - phi + m.heading_bias_rad +
+                                 m.heading_noise_rad * rng_mag.gaussian());
+  }
+
+  void sample_scan() {
+    const LidarSpec& L = sc->lidar;
+    const double c = std::cos(pose.theta_rad), s = std::sin(pose.theta_rad);
+    const Vec2 o(pose.x_m + c * L.forward_offset_m, pose.y_m + s * L.forward_offset_m);
+    // Dynamic objects near enough to matter.
+    struct Near {
+      Vec2 c;
+      double r;
+    };
+    Near circles[256];
+    int nc = 0;
+    for (const Pedestrian& p : peds) {
+      if (!p.active || p.gone || nc >= 256) continue;
+      const double r = sc->pedestrians[static_cast<std::size_t>(p.group)].radius_m;
+      if ((p.pos - o).norm() < L.range_max_m + r) circles[nc++] = {p.pos, r};
+    }
+    std::vector<Segment>& vsegs = vehicle_segments;
+    vsegs.clear();
+    for (const VehicleState& v : vehicles) {
+      if (!v.present) continue;
+      if ((v.box.center - o).norm() > L.range_max_m + v.box.length_m) continue;
+      const auto k = box_corners(v.box);
+      for (int i = 0; i < 4; ++i) vsegs.push_back({k[static_cast<std::size_t>(i)], k[static_cast<std::size_t>((i + 1) % 4)]});
+    }
+    scan.stamp_s = t;
+    for (std::size_t i = 0; i < beam_cos.size(); ++i) {
+      if (!beam_usable[i]) {
+        // Behind the armour: the beam sees the robot's own body.
+        scan.ranges_m[i] = static_cast<float>(0.5 * L.range_min_m);
+        scan.valid[i] = 0;
+        continue;
+      }
+      const Vec2 d(c * beam_cos[i] - s * beam_sin[i], s * beam_cos[i] + c * beam_sin[i]);
+      double best = static_geometry.cast(o, d, L.range_max_m);
+      for (int k = 0; k < nc; ++k) best = std::min(best, ray_circle(o, d, circles[k].c, circles[k].r));
+      for (const Segment& sg : vsegs) best = std::min(best, ray_segment(o, d, sg.a, sg.b));
+      const double noise_sigma = best <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
+      const double noisy = best + noise_sigma * rng_lidar.gaussian();
+      const bool dropout = L.dropout_probability > 0 && rng_lidar.uniform() < L.dropout_probability;
+      if (!std::isfinite(best) || dropout || noisy < L.range_min_m || noisy > L.range_max_m) {
+        scan.ranges_m[i] = static_cast<float>(L.range_max_m);
+        scan.valid[i] = 0;
+      } else {
+        scan.ranges_m[i] = static_cast<float>(noisy);
+        scan.valid[i] = 1;
+      }
+    }
+  }
+  std::vector<Segment> vehicle_segments;
+
+  void fill_truth() {
+    truth.stamp_s = t;
+    truth.pose = pose;
+    truth.collided = collided;
+    const Vec2 rp(pose.x_m, pose.y_m);
+    const auto pr = track(desired, rp, &desired_segment, &desired_tracked);
+    robot_along_desired = pr.s;
+    if (reference.segment_count() > 0) {
+      const auto rr = track(reference, rp, &ref_segment, &ref_tracked);
+      truth.lateral_error_m = rr.lateral;
+      truth.along_m = rr.s;
+    } else {
+      truth.lateral_error_m = pr.lateral;
+      truth.along_m = pr.s;
+    }
+    Box hull;
+    hull.center = rp;
+    hull.heading_rad = pose.theta_rad;
+    hull.length_m = sc->robot.length_m;
+    hull.width_m = sc->robot.width_m;
+    truth.min_clearance_m = nav::kNaN;
+    truth.objects.clear();
+    for (const Pedestrian& p : peds) {
+      if (!p.active || p.gone) continue;
+      const double r = sc->pedestrians[static_cast<std::size_t>(p.group)].radius_m;
+      drivers::TruthObject o;
+      o.kind = "pedestrian";
+      o.x_m = p.pos.x();
+      o.y_m = p.pos.y();
+      o.radius_m = r;
+      truth.objects.push_back(o);
+      const double clearance = point_box_distance(p.pos, hull);
+      if (!(clearance >= truth.min_clearance_m)) truth.min_clearance_m = clearance;
+    }
+    for (const VehicleState& v : vehicles) {
+      if (!v.present) continue;
+      drivers::TruthObject o;
+      o.kind = "vehicle";
+      o.x_m = v.box.center.x();
+      o.y_m = v.box.center.y();
+      o.heading_rad = v.box.heading_rad;
+      o.length_m = v.box.length_m;
+      o.width_m = v.box.width_m;
+      o.radius_m = 0.5 * std::hypot(v.box.length_m, v.box.width_m);
+      truth.objects.push_back(o);
+    }
+  }
+
+  bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) {
+    integrate(cmd);
+    t += period;
+    update_vehicles();
+    update_pedestrians(period);
+    fill_truth();
+    *frame = nav::SensorFrame{};
+    frame->stamp_s = t;
+    sample_odometry();
+    frame->odometry = &odo;
+    if (t + 1e-9 >= next_mag_t) {
+      sample_magnetometer();
+      frame->magnetometer = &mag;
+      next_mag_t += 1.0 / sc->magnetometer.rate_hz;
+      if (next_mag_t < t) next_mag_t = t + 1.0 / sc->magnetometer.rate_hz;
+    }
+    if (t + 1e-9 >= next_scan_t) {
+      sample_scan();
+      frame->scan = &scan;
+      next_scan_t += 1.0 / sc->lidar.rate_hz;
+      if (next_scan_t < t) next_scan_t = t + 1.0 / sc->lidar.rate_hz;
+    }
+    return true;
+  }
+};
+
+Simulator::Simulator(std::shared_ptr<const Scenario> scenario, const SimOptions& options)
+    : impl_(std::make_unique<Impl>(std::move(scenario), options)) {}
+Simulator::~Simulator() = default;
+
+bool Simulator::cycle(const nav::Command& cmd, nav::SensorFrame* frame) { return impl_->cycle(cmd, frame); }
+double Simulator::time_s() const { return impl_->t; }
+double Simulator::period_s() const { return impl_->period; }
+std::optional<drivers::GroundTruth> Simulator::truth() const { return impl_->truth; }
+
+void Simulator::set_reference_trajectory(std::vector<nav::Pose2> true_poses) {
+  std::vector<Vec2> pts;
+  for (const auto& p : true_poses) {
+    const Vec2 q(p.x_m, p.y_m);
+    if (pts.empty() || (q - pts.back()).norm() > 1e-3) pts.push_back(q);
+  }
+  impl_->reference = pts.size() >= 2 ? PathLine(std::move(pts)) : PathLine();
+  impl_->ref_tracked = false;
+  impl_->ref_segment = 0;
+  impl_->fill_truth();
+}
+
+void Simulator::reset_pose(const nav::Pose2& true_pose) {
+  impl_->pose = true_pose;
+  impl_->wheel_rate_l = impl_->wheel_rate_r = 0;
+  impl_->desired_tracked = false;
+  impl_->ref_tracked = false;
+  impl_->fill_truth();
+}
+
+nav::Pose2 Simulator::start_pose() const { return impl_->start_pose(); }
+const Scenario& Simulator::scenario() const { return *impl_->sc; }
+
+WorldDrawing Simulator::drawing() const {
+  WorldDrawing w;
+  const Scenario& s = *impl_->sc;
+  auto poly = [](const std::vector<Vec2>& pts, bool closed) {
+    std::vector<std::pair<double, double>> out;
+    for (const Vec2& p : pts) out.emplace_back(p.x(), p.y());
+    if (closed && !pts.empty()) out.emplace_back(pts[0].x(), pts[0].y());
+    return out;
+  };
+  for (const auto& wl : s.walls) w.polylines.push_back(poly(wl, false));
+  for (const auto& b : s.buildings) w.polylines.push_back(poly(b, true));
+  for (const Box& b : impl_->bicycles) {
+    const auto c = box_corners(b);
+    w.polylines.push_back(poly({c[0], c[1], c[2], c[3]}, true));
+  }
+  for (const auto& c : s.circles) w.circles.push_back({c.center.x(), c.center.y(), c.radius_m});
+  for (const auto& m : s.manholes) w.manholes.push_back({m.position_m.x(), m.position_m.y()});
+  for (const auto& a : s.disturbed_areas) w.disturbed_areas.push_back(poly(a.polygon, true));
+  w.desired_path = poly(s.desired_path, false);
+  return w;
+}
+
+int Simulator::day() const { return impl_->opt.day; }
+
+std::array<double, 3> Simulator::field_gauss(double x_m, double y_m, double z_m) const {
+  const Vec3 b = impl_->field_at(Vec3(x_m, y_m, z_m));
+  return {b.x(), b.y(), b.z()};
+}
+
+ScenarioInfo scenario_info(const Scenario& s) {
+  ScenarioInfo info;
+  info.name = s.name;
+  info.description = s.description;
+  info.source = s.source;
+  info.teach_day = s.teach_day;
+  info.repeat_day = s.repeat_day;
+  for (const auto& d : s.days) info.days.push_back(d.day);
+  info.desired_path_length_m = PathLine(s.desired_path).length();
+  info.wheel_base_meters = s.robot.wheel_base_m;
+  info.lidar_forward_offset_meters = s.lidar.forward_offset_m;
+  info.lidar_beams = s.lidar.beams;
+  info.speed_mps = s.robot.speed_mps;
+  return info;
+}
+
+// --- TeachDriver ------------------------------------------------------------------------------
+
+struct TeachDriver::Impl {
+  std::shared_ptr<const Scenario> sc;
+  PathLine path;
+  std::size_t segment = 0;
+  bool tracked = false;
+  bool done = false;
+  double phase1 = 0, phase2 = 0;
+  double v_prev = 0;
+  double lookahead_m = 1.2;
+  double wobble_m = 0.04;
+};
+
+TeachDriver::TeachDriver(std::shared_ptr<const Scenario> scenario, std::uint64_t seed)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->sc = std::move(scenario);
+  impl_->path = PathLine(impl_->sc->desired_path);
+  Rng rng(seed, stream_id("teach_driver"));
+  impl_->phase1 = rng.uniform(0, 2 * M_PI);
+  impl_->phase2 = rng.uniform(0, 2 * M_PI);
+}
+TeachDriver::~TeachDriver() = default;
+
+bool TeachDriver::done() const { return impl_->done; }
+
+nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
+  Impl& m = *impl_;
+  const Vec2 p(truth.pose.x_m, truth.pose.y_m);
+  const auto pr = track(m.path, p, &m.segment, &m.tracked);
+  const double len = m.path.length();
+  if (pr.s >= len - 0.02) m.done = true;
+  if (m.done) return {};
+  // A careful operator: a small slow wobble of the aim point, as a human hand does.
+  const double s_aim = pr.s + m.lookahead_m;
+  const double wob = m.wobble_m * (0.6 * std::sin(2 * M_PI * s_aim / 17.0 + m.phase1) +
+                                   0.4 * std::sin(2 * M_PI * s_aim / 41.0 + m.phase2));
+  const Vec2 aim = m.path.point(std::min(s_aim, len + m.lookahead_m)) + wob * m.path.left_normal(s_aim);
+  const Vec2 d = aim - p;
+  const double c = std::cos(truth.pose.theta_rad), sn = std::sin(truth.pose.theta_rad);
+  const double xr = c * d.x() + sn * d.y();
+  const double yr = -sn * d.x() + c * d.y();
+  const double l2 = std::max(xr * xr + yr * yr, 1e-6);
+  const double curvature = 2.0 * yr / l2;
+  double v = m.sc->robot.speed_mps;
+  // Slow down in sharp turns and at the end, wait for people in front.
+  v = std::min(v, std::max(0.15, 0.8 / (std::abs(curvature) + 1e-6)));
+  v = std::min(v, std::max(0.1, len - pr.s));
+  for (const auto& o : truth.objects) {
+    const double ox = c * (o.x_m - p.x()) + sn * (o.y_m - p.y());
+    const double oy = -sn * (o.x_m - p.x()) + c * (o.y_m - p.y());
+    if (ox > 0 && ox < 1.5 + o.radius_m && std::abs(oy) < 0.5 * m.sc->robot.width_m + o.radius_m + 0.2) v = 0;
+  }
+  nav::Command cmd;
+  cmd.v_mps = v;
+  cmd.omega_radps = std::clamp(v * curvature, -0.8, 0.8);
+  if (v == 0 && std::abs(yr) > 0.0) cmd.omega_radps = 0;
+  return cmd;
+}
+
+TeachResult run_teach(std::shared_ptr<const Scenario> scenario, const nav::NavOptions& nav_options,
+                      std::uint64_t seed, double max_duration_s) {
+  TeachResult result;
+  if (std::abs(nav_options.wheel_base_meters - scenario->robot.wheel_base_m) > 1e-9) {
+    result.error = "nav.wheel_base_meters (" + std::to_string(nav_options.wheel_base_meters) +
+                   ") differs from the scenario's robot.wheel_base_meters (" +
+                   std::to_string(scenario->robot.wheel_base_m) + ")";
+    return result;
+  }
+  if (std::abs(nav_options.lidar_forward_offset_meters - scenario->lidar.forward_offset_m) > 1e-9) {
+    result.error = "nav.lidar_forward_offset_meters differs from the scenario's "
+                   "sensors.lidar.forward_offset_meters";
+    return result;
+  }
+  SimOptions so;
+  so.day = scenario->teach_day;
+  so.seed = seed;
+  Simulator sim(scenario, so);
+  sim.reset_pose(sim.start_pose());
+  TeachDriver driver(scenario, seed);
+  nav::SensorTeacher teacher(nav_options);
+  nav::SensorFrame frame;
+  Vec2 last(kInf, kInf);
+  while (!driver.done()) {
+    if (sim.time_s() > max_duration_s) {
+      result.error = "teach run did not reach the end of the desired path within " +
+                     std::to_string(max_duration_s) + " s";
+      break;
+    }
+    const drivers::GroundTruth truth = *sim.truth();
+    const Vec2 p(truth.pose.x_m, truth.pose.y_m);
+    if ((p - last).norm() >= 0.05) {
+      result.true_trajectory.push_back(truth.pose);
+      last = p;
+    }
+    const nav::Command cmd = driver.command(truth);
+    sim.cycle(cmd, &frame);
+    if (auto err = teacher.step(frame)) {
+      result.error = "teach recorder: " + *err;
+      break;
+    }
+  }
+  result.true_trajectory.push_back(sim.truth()->pose);
+  result.duration_s = sim.time_s();
+  result.map = teacher.finish();
+  if (result.error.empty()) {
+    if (auto err = result.map.validate()) result.error = "taught map invalid: " + *err;
+  }
+  return result;
+}
+
+}  // namespace magnav::sim
