@@ -1,6 +1,16 @@
-# magnav_db: SQLite storage. Depends on magnav_nav types and SQLite only.
+# magnav_db: SQLite storage. Depends on magnav_nav types, SQLite and nlohmann-json (route files).
 add_library(magnav_db STATIC
-  db_placeholder.cc
+  checksum.cc
+  database.cc
+  route_file.cc
+  route_repository.cc
+  run_repository.cc
+  run_types.cc
+  run_writer.cc
+  schema.cc
+  sqlite.cc
 )
 target_include_directories(magnav_db PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(magnav_db PUBLIC magnav_nav SQLite::SQLite3 Threads::Threads PRIVATE magnav_warnings)
+target_link_libraries(magnav_db
+  PUBLIC magnav_nav SQLite::SQLite3 Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json magnav_warnings)

@@ -1,0 +1,348 @@
+#include "db/route_repository.h"
+
+#include <cmath>
+
+#include "db/checksum.h"
+
+namespace magnav::db {
+
+namespace {
+
+void check_name(std::string_view name) {
+  if (name.empty() || name.size() > 200) {
+    throw DbError(DbErrorCode::kInvalidArgument,
+                  "route name must be 1 to 200 bytes, is " + std::to_string(name.size()));
+  }
+  for (unsigned char c : name) {
+    if (c < 0x20 || c == 0x7f) {
+      throw DbError(DbErrorCode::kInvalidArgument, "route name holds a control character");
+    }
+  }
+}
+
+std::string_view source_text(VersionSource s) {
+  return s == VersionSource::kImport ? "import" : "teach";
+}
+
+constexpr const char* kVersionColumns =
+    "SELECT v.id, v.route_id, r.name, v.version, v.created, v.spacing_m, v.node_count, "
+    "v.length_m, v.checksum, v.source FROM route_versions v JOIN routes r ON r.id = v.route_id ";
+
+VersionInfo read_version(const sql::Statement& s) {
+  VersionInfo v;
+  v.id = s.column_int(0);
+  v.route_id = s.column_int(1);
+  v.route_name = s.column_text(2);
+  v.version = static_cast<int>(s.column_int(3));
+  v.created = s.column_text(4);
+  v.spacing_m = s.column_double(5);
+  v.node_count = static_cast<std::size_t>(s.column_int(6));
+  v.length_m = s.column_double(7);
+  v.checksum = s.column_text(8);
+  v.source = s.column_text(9);
+  return v;
+}
+
+constexpr const char* kRouteColumns =
+    "SELECT r.id, r.name, r.description, r.created, "
+    "coalesce(v.version, 0), coalesce(v.length_m, 0), coalesce(v.node_count, 0) FROM routes r "
+    "LEFT JOIN route_versions v ON v.route_id = r.id AND v.version = "
+    "(SELECT max(version) FROM route_versions WHERE route_id = r.id) ";
+
+RouteInfo read_route(const sql::Statement& s) {
+  RouteInfo r;
+  r.id = s.column_int(0);
+  r.name = s.column_text(1);
+  r.description = s.column_text(2);
+  r.created = s.column_text(3);
+  r.latest_version = static_cast<int>(s.column_int(4));
+  r.length_m = s.column_double(5);
+  r.node_count = static_cast<std::size_t>(s.column_int(6));
+  return r;
+}
+
+}  // namespace
+
+RouteRepository::RouteRepository(const std::string& path, const DbOptions& options)
+    : conn_(path, sql::Durability::kFull, options.busy_timeout_seconds, /*create=*/false) {}
+
+std::int64_t RouteRepository::insert_route(std::string_view name, std::string_view description) {
+  check_name(name);
+  sql::Statement s(conn_, "INSERT INTO routes(name, description) VALUES(?, ?)");
+  s.bind(1, name).bind(2, description);
+  try {
+    s.run();
+  } catch (const DbError& e) {
+    if (e.code() == DbErrorCode::kConflict) {
+      throw DbError(DbErrorCode::kConflict, "route name '" + std::string(name) + "' is taken");
+    }
+    throw;
+  }
+  return conn_.last_insert_rowid();
+}
+
+std::int64_t RouteRepository::create_route(std::string_view name, std::string_view description) {
+  sql::Transaction tx(conn_);
+  const std::int64_t id = insert_route(name, description);
+  tx.commit();
+  return id;
+}
+
+VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::RouteMap& map,
+                                            VersionSource source) {
+  if (auto why = map.validate()) {
+    throw DbError(DbErrorCode::kInvalidArgument, "invalid route: " + *why);
+  }
+  if (map.size() > kMaxRouteNodes) {
+    throw DbError(DbErrorCode::kInvalidArgument,
+                  "route has " + std::to_string(map.size()) + " nodes, more than the limit of " +
+                      std::to_string(kMaxRouteNodes));
+  }
+  sql::Statement next(conn_,
+                      "SELECT coalesce(max(version), 0) + 1 FROM route_versions WHERE route_id = ?");
+  next.bind(1, route_id);
+  next.step();
+  const std::int64_t version = next.column_int(0);
+  {
+    sql::Statement exists(conn_, "SELECT 1 FROM routes WHERE id = ?");
+    exists.bind(1, route_id);
+    if (!exists.step()) {
+      throw DbError(DbErrorCode::kNotFound, "no route with id " + std::to_string(route_id));
+    }
+  }
+  const std::string checksum = route_checksum(map);
+  sql::Statement ins(conn_,
+                     "INSERT INTO route_versions(route_id, version, spacing_m, node_count, "
+                     "length_m, checksum, source) VALUES(?, ?, ?, ?, ?, ?, ?)");
+  ins.bind(1, route_id)
+      .bind(2, version)
+      .bind(3, map.spacing_m())
+      .bind(4, static_cast<std::int64_t>(map.size()))
+      .bind(5, map.length_m())
+      .bind(6, checksum)
+      .bind(7, source_text(source));
+  ins.run();
+  const std::int64_t version_id = conn_.last_insert_rowid();
+  sql::Statement node(conn_,
+                      "INSERT INTO route_nodes(version_id, idx, d_m, theta_rad, bz_gauss, "
+                      "theta_y_rad, gl_m, gr_m, x_m, y_m) VALUES(?,?,?,?,?,?,?,?,?,?)");
+  const auto& ns = map.nodes();
+  for (std::size_t i = 0; i < ns.size(); ++i) {
+    const nav::RouteNode& n = ns[i];
+    node.bind(1, version_id)
+        .bind(2, static_cast<std::int64_t>(i))
+        .bind(3, n.d_m)
+        .bind(4, n.theta_rad)
+        .bind(5, n.bz_gauss)
+        .bind(6, n.theta_y_rad)
+        .bind(7, n.gl_m)  // NaN binds NULL: absent
+        .bind(8, n.gr_m)
+        .bind(9, n.x_m)
+        .bind(10, n.y_m);
+    node.run();
+    node.reset();
+  }
+  return version_where("WHERE v.id = ?", version_id, 0);
+}
+
+VersionInfo RouteRepository::save_version(std::int64_t route_id, const nav::RouteMap& map,
+                                          VersionSource source) {
+  sql::Transaction tx(conn_);
+  VersionInfo info = insert_version(route_id, map, source);
+  tx.commit();
+  return info;
+}
+
+VersionInfo RouteRepository::save_by_name(std::string_view name, std::string_view description,
+                                          const nav::RouteMap& map, VersionSource source) {
+  check_name(name);
+  sql::Transaction tx(conn_);
+  std::int64_t route_id = 0;
+  {
+    sql::Statement find(conn_, "SELECT id FROM routes WHERE name = ?");
+    find.bind(1, name);
+    route_id = find.step() ? find.column_int(0) : insert_route(name, description);
+  }
+  VersionInfo info = insert_version(route_id, map, source);
+  tx.commit();
+  return info;
+}
+
+std::vector<RouteInfo> RouteRepository::list_routes() {
+  sql::Statement s(conn_, std::string(kRouteColumns) + "ORDER BY r.id");
+  std::vector<RouteInfo> out;
+  while (s.step()) out.push_back(read_route(s));
+  return out;
+}
+
+RouteInfo RouteRepository::get_route(std::int64_t route_id) {
+  sql::Statement s(conn_, std::string(kRouteColumns) + "WHERE r.id = ?");
+  s.bind(1, route_id);
+  if (!s.step()) {
+    throw DbError(DbErrorCode::kNotFound, "no route with id " + std::to_string(route_id));
+  }
+  return read_route(s);
+}
+
+std::optional<RouteInfo> RouteRepository::find_route(std::string_view name) {
+  sql::Statement s(conn_, std::string(kRouteColumns) + "WHERE r.name = ?");
+  s.bind(1, name);
+  if (!s.step()) return std::nullopt;
+  return read_route(s);
+}
+
+void RouteRepository::update_route(std::int64_t route_id, const std::optional<std::string>& name,
+                                   const std::optional<std::string>& description) {
+  if (name) check_name(*name);
+  sql::Transaction tx(conn_);
+  get_route(route_id);
+  if (name) {
+    sql::Statement s(conn_, "UPDATE routes SET name = ? WHERE id = ?");
+    s.bind(1, *name).bind(2, route_id);
+    try {
+      s.run();
+    } catch (const DbError& e) {
+      if (e.code() == DbErrorCode::kConflict) {
+        throw DbError(DbErrorCode::kConflict, "route name '" + *name + "' is taken");
+      }
+      throw;
+    }
+  }
+  if (description) {
+    sql::Statement s(conn_, "UPDATE routes SET description = ? WHERE id = ?");
+    s.bind(1, *description).bind(2, route_id);
+    s.run();
+  }
+  tx.commit();
+}
+
+void RouteRepository::delete_route(std::int64_t route_id, bool force) {
+  sql::Transaction tx(conn_);
+  const RouteInfo route = get_route(route_id);
+  sql::Statement count(conn_,
+                       "SELECT count(*) FROM runs WHERE route_version_id IN "
+                       "(SELECT id FROM route_versions WHERE route_id = ?)");
+  count.bind(1, route_id);
+  count.step();
+  const std::int64_t runs = count.column_int(0);
+  if (runs > 0 && !force) {
+    throw DbError(DbErrorCode::kConflict,
+                  "route '" + route.name + "' is used by " + std::to_string(runs) +
+                      " run(s); delete with force to remove them too");
+  }
+  if (runs > 0) {
+    sql::Statement del(conn_,
+                       "DELETE FROM runs WHERE route_version_id IN "
+                       "(SELECT id FROM route_versions WHERE route_id = ?)");
+    del.bind(1, route_id);
+    del.run();
+  }
+  sql::Statement del(conn_, "DELETE FROM routes WHERE id = ?");
+  del.bind(1, route_id);
+  del.run();
+  tx.commit();
+}
+
+std::vector<VersionInfo> RouteRepository::list_versions(std::int64_t route_id) {
+  get_route(route_id);
+  sql::Statement s(conn_, std::string(kVersionColumns) + "WHERE v.route_id = ? ORDER BY v.version");
+  s.bind(1, route_id);
+  std::vector<VersionInfo> out;
+  while (s.step()) out.push_back(read_version(s));
+  return out;
+}
+
+VersionInfo RouteRepository::version_where(const std::string& where, std::int64_t a,
+                                           std::int64_t b) {
+  sql::Statement s(conn_, std::string(kVersionColumns) + where);
+  s.bind(1, a);
+  if (where.find("?", where.find('?') + 1) != std::string::npos) s.bind(2, b);
+  if (!s.step()) {
+    throw DbError(DbErrorCode::kNotFound,
+                  where.find("route_id") != std::string::npos
+                      ? "route " + std::to_string(a) + " has no version " + std::to_string(b)
+                      : "no route version with id " + std::to_string(a));
+  }
+  return read_version(s);
+}
+
+VersionInfo RouteRepository::get_version(std::int64_t route_id, int version) {
+  return version_where("WHERE v.route_id = ? AND v.version = ?", route_id, version);
+}
+
+StoredRoute RouteRepository::load(const VersionInfo& info) {
+  const std::string name = "route '" + info.route_name + "' version " +
+                           std::to_string(info.version) + " (version id " +
+                           std::to_string(info.id) + ")";
+  sql::Statement s(conn_,
+                   "SELECT idx, d_m, theta_rad, bz_gauss, theta_y_rad, gl_m, gr_m, x_m, y_m "
+                   "FROM route_nodes WHERE version_id = ? ORDER BY idx");
+  s.bind(1, info.id);
+  std::vector<nav::RouteNode> nodes;
+  nodes.reserve(info.node_count);
+  while (s.step()) {
+    if (s.column_int(0) != static_cast<std::int64_t>(nodes.size())) {
+      throw DbError(DbErrorCode::kCorrupt, name + ": node index " +
+                                               std::to_string(s.column_int(0)) + " missing or "
+                                               "out of order (expected " +
+                                               std::to_string(nodes.size()) + ")");
+    }
+    nodes.push_back(nav::RouteNode{s.column_double(1), s.column_double(2), s.column_double(3),
+                                   s.column_double(4), s.column_double(5), s.column_double(6),
+                                   s.column_double(7), s.column_double(8)});
+  }
+  if (nodes.size() != info.node_count) {
+    throw DbError(DbErrorCode::kCorrupt, name + ": " + std::to_string(nodes.size()) +
+                                             " nodes stored, " +
+                                             std::to_string(info.node_count) + " expected");
+  }
+  StoredRoute out{info, nav::RouteMap(std::move(nodes), info.spacing_m)};
+  const std::string actual = route_checksum(out.map);
+  if (actual != info.checksum) {
+    throw DbError(DbErrorCode::kCorrupt, name + ": checksum mismatch: stored " + info.checksum +
+                                             ", nodes give " + actual);
+  }
+  return out;
+}
+
+StoredRoute RouteRepository::load_version(std::int64_t route_id, int version) {
+  sql::Transaction tx(conn_, sql::Transaction::Mode::kRead);  // one snapshot: header + nodes
+  StoredRoute r = load(get_version(route_id, version));
+  tx.commit();
+  return r;
+}
+
+StoredRoute RouteRepository::load_version_id(std::int64_t version_id) {
+  sql::Transaction tx(conn_, sql::Transaction::Mode::kRead);
+  StoredRoute r = load(version_where("WHERE v.id = ?", version_id, 0));
+  tx.commit();
+  return r;
+}
+
+StoredRoute RouteRepository::load_latest(std::int64_t route_id) {
+  const RouteInfo route = get_route(route_id);
+  if (route.latest_version == 0) {
+    throw DbError(DbErrorCode::kNotFound, "route '" + route.name + "' has no version");
+  }
+  return load_version(route_id, route.latest_version);
+}
+
+std::string RouteRepository::export_version(std::int64_t route_id, int version,
+                                            RouteFormat format) {
+  StoredRoute r = load_version(route_id, version);
+  const RouteInfo route = get_route(route_id);
+  RouteDocument doc{route.name, route.description, std::move(r.map), r.info.checksum};
+  return export_route(doc, format);
+}
+
+VersionInfo RouteRepository::import_version(std::string_view text, RouteFormat format,
+                                            std::string_view name) {
+  RouteDocument doc = import_route(text, format);
+  const std::string chosen = name.empty() ? doc.name : std::string(name);
+  if (chosen.empty()) {
+    throw DbError(DbErrorCode::kInvalidArgument, "name: the file has no name; give one");
+  }
+  return save_by_name(chosen, doc.description, doc.map, VersionSource::kImport);
+}
+
+}  // namespace magnav::db

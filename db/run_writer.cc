@@ -1,0 +1,333 @@
+#include "db/run_writer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+namespace magnav::db {
+
+namespace {
+
+constexpr const char* kInsertSample =
+    "INSERT INTO run_samples(run_id, seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, "
+    "true_y_m, lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, dgl_m, "
+    "dgr_m, v_mps, omega_radps, stop, confidence) "
+    "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)";
+constexpr const char* kInsertTransition =
+    "INSERT OR REPLACE INTO run_transitions(run_id, seq, t_s, d_m, from_navigator, to_navigator, "
+    "reason) VALUES(?,?,?,?,?,?,?)";
+constexpr const char* kInsertEvent =
+    "INSERT INTO events(run_id, t_s, severity, code, text) VALUES(?,?,?,?,?)";
+
+}  // namespace
+
+RunWriter::RunWriter(const std::string& path, const DbOptions& options)
+    : options_(options),
+      conn_(path, sql::Durability::kNormal, options.busy_timeout_seconds, /*create=*/false),
+      ring_(options.writer_queue_capacity > 0 ? options.writer_queue_capacity : 1) {
+  if (options_.writer_batch_rows == 0) options_.writer_batch_rows = 1;
+  insert_sample_ = std::make_unique<sql::Statement>(conn_, kInsertSample);
+  insert_transition_ = std::make_unique<sql::Statement>(conn_, kInsertTransition);
+  insert_event_ = std::make_unique<sql::Statement>(conn_, kInsertEvent);
+  thread_ = std::thread([this] { run(); });
+}
+
+RunWriter::~RunWriter() {
+  {
+    std::lock_guard lk(mu_);
+    stop_ = true;
+  }
+  wake_.notify_one();
+  thread_.join();
+}
+
+std::size_t RunWriter::ring_size() const {
+  return static_cast<std::size_t>(tail_.load(std::memory_order_acquire) -
+                                  head_.load(std::memory_order_acquire));
+}
+
+bool RunWriter::offer_sample(const Sample& sample) {
+  const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+  const std::uint64_t head = head_.load(std::memory_order_acquire);
+  last_run_id_.store(sample.run_id, std::memory_order_relaxed);
+  if (tail - head >= ring_.size()) {
+    dropped_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  ring_[tail % ring_.size()] = sample;
+  tail_.store(tail + 1, std::memory_order_release);
+  // Wake the writer once per batch; otherwise it wakes within writer_max_latency_seconds.
+  if (tail + 1 - head == options_.writer_batch_rows) wake_.notify_one();
+  return true;
+}
+
+void RunWriter::record_transition(Transition transition) {
+  {
+    std::lock_guard lk(mu_);
+    records_.emplace_back(std::move(transition));
+  }
+  wake_.notify_one();
+}
+
+void RunWriter::record_event(Event event) {
+  {
+    std::lock_guard lk(mu_);
+    records_.emplace_back(std::move(event));
+  }
+  wake_.notify_one();
+}
+
+void RunWriter::flush() {
+  std::unique_lock lk(mu_);
+  const std::uint64_t ticket = ++flush_requested_;
+  wake_.notify_one();
+  flushed_.wait(lk, [&] { return flush_done_ >= ticket; });
+}
+
+RunWriter::Stats RunWriter::stats() const {
+  std::lock_guard lk(mu_);
+  Stats s = stats_;
+  s.samples_offered = tail_.load() + dropped_.load();
+  s.samples_dropped = dropped_.load();
+  return s;
+}
+
+void RunWriter::run() {
+  const auto latency = std::chrono::duration<double>(
+      options_.writer_max_latency_seconds > 0 ? options_.writer_max_latency_seconds : 0.2);
+  std::unique_lock lk(mu_);
+  for (;;) {
+    wake_.wait_for(lk, latency, [&] {
+      return stop_ || !records_.empty() || flush_requested_ > flush_done_ ||
+             ring_size() >= options_.writer_batch_rows;
+    });
+    std::vector<Record> records;
+    records.swap(records_);
+    const std::uint64_t serving = flush_requested_;
+    const bool stopping = stop_;
+    lk.unlock();
+    drain(records);
+    lk.lock();
+    flush_done_ = serving;
+    flushed_.notify_all();
+    if (stopping && records_.empty() && ring_size() == 0) break;
+  }
+}
+
+void RunWriter::write_sample(const Sample& s) {
+  sql::Statement& st = *insert_sample_;
+  st.bind(1, s.run_id).bind(2, s.seq).bind(3, s.t_s).bind(4, s.d_m);
+  st.bind(5, static_cast<std::int64_t>(s.node_index));
+  st.bind(6, s.x_m).bind(7, s.y_m).bind(8, s.theta_rad);
+  st.bind(9, s.true_x_m).bind(10, s.true_y_m).bind(11, s.lateral_error_m);
+  if (auto name = navigator_name(s.winner)) {
+    st.bind(12, *name);
+  } else {
+    st.bind_null(12);
+  }
+  for (int i = 0; i < nav::kNavigatorCount; ++i) {
+    st.bind(13 + i, s.priority[static_cast<std::size_t>(i)]);
+  }
+  st.bind(17, s.pm).bind(18, s.dgl_m).bind(19, s.dgr_m);
+  st.bind(20, s.v_mps).bind(21, s.omega_radps);
+  st.bind(22, nav::to_string(s.stop)).bind(23, s.confidence);
+  st.run();
+  st.reset();
+}
+
+void RunWriter::write_record(const Record& r) {
+  if (const auto* t = std::get_if<Transition>(&r)) {
+    sql::Statement& st = *insert_transition_;
+    st.bind(1, t->run_id).bind(2, t->seq).bind(3, t->t_s).bind(4, t->d_m);
+    if (auto n = navigator_name(t->from)) st.bind(5, *n); else st.bind_null(5);
+    if (auto n = navigator_name(t->to)) st.bind(6, *n); else st.bind_null(6);
+    st.bind(7, t->reason);
+    st.run();
+    st.reset();
+  } else {
+    const Event& e = std::get<Event>(r);
+    sql::Statement& st = *insert_event_;
+    st.bind(1, e.run_id).bind(2, e.t_s).bind(3, to_string(e.severity)).bind(4, e.code);
+    st.bind(5, e.text);
+    st.run();
+    st.reset();
+  }
+}
+
+void RunWriter::drain(std::vector<Record>& records) {
+  // The drop report rides with the records so that it is never lost either.
+  const std::uint64_t dropped = dropped_.load(std::memory_order_relaxed);
+  if (dropped > dropped_reported_) {
+    Event e;
+    const std::int64_t run = last_run_id_.load(std::memory_order_relaxed);
+    if (run > 0) e.run_id = run;
+    e.severity = Severity::kWarning;
+    e.code = "samples_dropped";
+    e.text = std::to_string(dropped - dropped_reported_) +
+             " telemetry samples dropped: the writer queue (capacity " +
+             std::to_string(ring_.size()) + ") was full; " + std::to_string(dropped) +
+             " in total";
+    records.emplace_back(std::move(e));
+    dropped_reported_ = dropped;
+  }
+  const std::uint64_t end = tail_.load(std::memory_order_acquire);
+  std::uint64_t head = head_.load(std::memory_order_relaxed);
+  std::vector<Sample> batch;
+  bool records_pending = !records.empty();
+  while (records_pending || head < end) {
+    const std::uint64_t n = std::min<std::uint64_t>(end - head, options_.writer_batch_rows);
+    batch.clear();
+    for (std::uint64_t i = 0; i < n; ++i) batch.push_back(ring_[(head + i) % ring_.size()]);
+    head += n;
+    head_.store(head, std::memory_order_release);  // room for the producer before the commit
+    std::uint64_t transitions = 0, events = 0, samples = 0, failed = 0;
+    std::string error;
+    try {
+      sql::Transaction tx(conn_);
+      if (records_pending) {
+        for (const Record& r : records) write_record(r);
+      }
+      for (const Sample& s : batch) write_sample(s);
+      tx.commit();
+      samples = batch.size();
+      if (records_pending) {
+        for (const Record& r : records) (std::holds_alternative<Transition>(r) ? transitions : events)++;
+      }
+    } catch (const DbError& e) {
+      insert_sample_->reset();
+      insert_transition_->reset();
+      insert_event_->reset();
+      error = e.what();
+      // Retry one by one so that one bad item cannot take the others with it.
+      auto alone = [&](auto&& write) {
+        try {
+          sql::Transaction tx(conn_);
+          write();
+          tx.commit();
+          return true;
+        } catch (const DbError& again) {
+          insert_sample_->reset();
+          insert_transition_->reset();
+          insert_event_->reset();
+          error = again.what();
+          ++failed;
+          return false;
+        }
+      };
+      if (records_pending) {
+        for (const Record& r : records) {
+          if (alone([&] { write_record(r); })) {
+            (std::holds_alternative<Transition>(r) ? transitions : events)++;
+          }
+        }
+      }
+      if (!batch.empty() && alone([&] {
+            for (const Sample& s : batch) write_sample(s);
+          })) {
+        samples = batch.size();
+      } else if (!batch.empty()) {
+        failed += batch.size() - 1;
+      }
+    }
+    records_pending = false;
+    std::lock_guard lk(mu_);
+    stats_.samples_written += samples;
+    stats_.transitions_written += transitions;
+    stats_.events_written += events;
+    stats_.failed_records += failed;
+    ++stats_.batches;
+    if (!error.empty()) stats_.last_error = error;
+  }
+}
+
+// ---- RunRecorder ---------------------------------------------------------------------------
+
+namespace {
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.4g", v);
+  return buf;
+}
+
+std::string name_of(std::uint8_t id) {
+  auto n = navigator_name(id);
+  return n ? std::string(*n) : std::string("none");
+}
+
+}  // namespace
+
+std::string transition_reason(std::uint8_t from, const nav::Telemetry& t) {
+  const std::uint8_t to = t.winner;
+  if (to == nav::kNoWinner) {
+    std::string r = "stop: " + std::string(nav::to_string(t.stop));
+    if (t.detail[0] != '\0') {
+      r += " (" + std::string(t.detail.data(), strnlen(t.detail.data(), t.detail.size())) + ")";
+    }
+    return r;
+  }
+  if (from == nav::kNoWinner) return name_of(to) + " drives";
+  const nav::NavigatorTelemetry& f = t.navigators[from];
+  const nav::NavigatorTelemetry& n = t.navigators[to];
+  if (!f.eligible) {
+    std::string r = name_of(from) + " ineligible: " + std::string(nav::to_string(f.why_not));
+    if (!std::isnan(f.why_not_value)) {
+      r += " (" + fmt(f.why_not_value);
+      if (!std::isnan(f.why_not_threshold)) r += " vs threshold " + fmt(f.why_not_threshold);
+      r += ")";
+    }
+    return r;
+  }
+  if (n.priority > f.priority) {
+    return name_of(to) + " eligible with higher priority (" + fmt(n.priority) + " > " +
+           fmt(f.priority) + ")";
+  }
+  return name_of(to) + " chosen by " + std::string(nav::to_string(t.method));
+}
+
+RunRecorder::RunRecorder(RunWriter& writer, std::int64_t run_id, double sample_rate_hz)
+    : writer_(writer),
+      run_id_(run_id),
+      period_s_(sample_rate_hz > 0.0 ? 1.0 / sample_rate_hz : 0.0) {}
+
+void RunRecorder::observe(const nav::Telemetry& t, const GroundTruth* truth) {
+  if (first_ || t.winner != winner_) {
+    if (!(first_ && t.winner == nav::kNoWinner)) {
+      Transition tr;
+      tr.run_id = run_id_;
+      tr.seq = next_transition_++;
+      tr.t_s = t.stamp_s;
+      tr.d_m = t.d_m;
+      tr.from = first_ ? nav::kNoWinner : winner_;
+      tr.to = t.winner;
+      tr.reason = transition_reason(tr.from, t);
+      writer_.record_transition(std::move(tr));
+    }
+    winner_ = t.winner;
+  }
+  // Keep a cycle when a period has passed (with a little slack for float stamps), when time went
+  // backwards, and on the first and the last (done) cycle.
+  const bool due = std::isnan(last_sample_t_) || !(t.stamp_s >= last_sample_t_) ||
+                   t.stamp_s - last_sample_t_ >= period_s_ * (1.0 - 1e-3) ||
+                   (t.done && t.stamp_s != last_sample_t_);
+  first_ = false;
+  if (!due) return;
+  last_sample_t_ = t.stamp_s;
+  Sample s = make_sample(t, truth);
+  s.run_id = run_id_;
+  s.seq = next_seq_++;
+  writer_.offer_sample(s);
+}
+
+void RunRecorder::event(Severity severity, std::string code, std::string text, double t_s) {
+  Event e;
+  e.run_id = run_id_;
+  e.t_s = t_s;
+  e.severity = severity;
+  e.code = std::move(code);
+  e.text = std::move(text);
+  writer_.record_event(std::move(e));
+}
+
+}  // namespace magnav::db

@@ -1,0 +1,148 @@
+#include "db/schema.h"
+
+namespace magnav::db {
+
+namespace {
+
+constexpr const char* kNow = "(strftime('%Y-%m-%dT%H:%M:%fZ','now'))";
+
+std::vector<Migration> build_migrations() {
+  const std::string now = kNow;
+  std::vector<Migration> list;
+  list.push_back({1, R"(
+CREATE TABLE routes(
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE CHECK(length(name) BETWEEN 1 AND 200),
+  description TEXT NOT NULL DEFAULT '',
+  created TEXT NOT NULL DEFAULT )" + now + R"();
+CREATE TABLE route_versions(
+  id INTEGER PRIMARY KEY,
+  route_id INTEGER NOT NULL REFERENCES routes(id) ON DELETE CASCADE,
+  version INTEGER NOT NULL CHECK(version >= 1),
+  created TEXT NOT NULL DEFAULT )" + now + R"(,
+  spacing_m REAL NOT NULL CHECK(spacing_m > 0),
+  node_count INTEGER NOT NULL CHECK(node_count >= 2),
+  length_m REAL NOT NULL,
+  checksum TEXT NOT NULL,
+  UNIQUE(route_id, version));
+CREATE TABLE route_nodes(
+  version_id INTEGER NOT NULL REFERENCES route_versions(id) ON DELETE CASCADE,
+  idx INTEGER NOT NULL,
+  d_m REAL NOT NULL,
+  theta_rad REAL NOT NULL,
+  bz_gauss REAL NOT NULL,
+  theta_y_rad REAL NOT NULL,
+  gl_m REAL,
+  gr_m REAL,
+  x_m REAL NOT NULL,
+  y_m REAL NOT NULL,
+  PRIMARY KEY(version_id, idx)) WITHOUT ROWID;
+)"});
+  list.push_back({2, R"(
+CREATE TABLE runs(
+  id INTEGER PRIMARY KEY,
+  route_version_id INTEGER NOT NULL REFERENCES route_versions(id) ON DELETE RESTRICT,
+  method TEXT NOT NULL,
+  scenario TEXT,
+  seed INTEGER,
+  started TEXT NOT NULL DEFAULT )" + now + R"(,
+  ended TEXT,
+  outcome TEXT NOT NULL DEFAULT 'running'
+    CHECK(outcome IN ('running','done','stopped','failed','estopped','interrupted')),
+  stats TEXT NOT NULL DEFAULT '{}' CHECK(json_valid(stats)));
+CREATE TABLE run_samples(
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  seq INTEGER NOT NULL,
+  t_s REAL NOT NULL,
+  d_m REAL, node_index INTEGER, x_m REAL, y_m REAL, theta_rad REAL,
+  true_x_m REAL, true_y_m REAL, lateral_error_m REAL,
+  winner TEXT,
+  p_odometry REAL, p_geometric REAL, p_magnetic REAL, p_mnpc REAL,
+  pm REAL, dgl_m REAL, dgr_m REAL,
+  v_mps REAL, omega_radps REAL,
+  stop TEXT, confidence REAL,
+  PRIMARY KEY(run_id, seq)) WITHOUT ROWID;
+CREATE TABLE run_transitions(
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  seq INTEGER NOT NULL,
+  t_s REAL NOT NULL,
+  d_m REAL,
+  from_navigator TEXT,
+  to_navigator TEXT,
+  reason TEXT NOT NULL,
+  PRIMARY KEY(run_id, seq)) WITHOUT ROWID;
+CREATE TABLE events(
+  id INTEGER PRIMARY KEY,
+  run_id INTEGER REFERENCES runs(id) ON DELETE CASCADE,
+  t_s REAL,
+  created TEXT NOT NULL DEFAULT )" + now + R"(,
+  severity TEXT NOT NULL CHECK(severity IN ('info','warning','error','critical')),
+  code TEXT NOT NULL,
+  text TEXT NOT NULL);
+)"});
+  list.push_back({3, R"(
+ALTER TABLE route_versions ADD COLUMN source TEXT NOT NULL DEFAULT 'teach'
+  CHECK(source IN ('teach','import'));
+CREATE INDEX runs_by_version ON runs(route_version_id);
+CREATE INDEX events_by_run ON events(run_id);
+)"});
+  return list;
+}
+
+}  // namespace
+
+const std::vector<Migration>& migrations() {
+  static const std::vector<Migration> list = build_migrations();
+  return list;
+}
+
+int schema_version(sql::Connection& conn) {
+  return static_cast<int>(conn.query_int("PRAGMA user_version"));
+}
+
+int migrate(sql::Connection& conn, int target) { return migrate_with(conn, migrations(), target); }
+
+int migrate_with(sql::Connection& conn, const std::vector<Migration>& list, int target) {
+  const int newest = list.empty() ? 0 : list.back().to_version;
+  for (;;) {
+    sql::Transaction tx(conn);  // re-read inside the write lock: two openers never both migrate
+    const int version = schema_version(conn);
+    const auto app_id = conn.query_int("PRAGMA application_id");
+    if (version > newest) {
+      throw DbError(DbErrorCode::kSchema,
+                    conn.path() + ": schema version " + std::to_string(version) +
+                        " is newer than this program's " + std::to_string(newest));
+    }
+    if (version == 0) {
+      if (conn.query_int("SELECT count(*) FROM sqlite_schema") != 0) {
+        throw DbError(DbErrorCode::kSchema, conn.path() + ": not a MagNav database (has tables, "
+                                                          "user_version 0)");
+      }
+    } else if (app_id != kApplicationId) {
+      throw DbError(DbErrorCode::kSchema,
+                    conn.path() + ": not a MagNav database (application_id " +
+                        std::to_string(app_id) + ")");
+    }
+    if (version >= target) return version;
+    const Migration* next = nullptr;
+    for (const Migration& m : list) {
+      if (m.to_version == version + 1) next = &m;
+    }
+    if (!next) {
+      throw DbError(DbErrorCode::kSchema,
+                    conn.path() + ": no migration from version " + std::to_string(version));
+    }
+    try {
+      conn.exec(next->sql);
+      conn.exec("PRAGMA application_id=" + std::to_string(kApplicationId) +
+                "; PRAGMA user_version=" + std::to_string(next->to_version));
+    } catch (const DbError& e) {
+      throw DbError(DbErrorCode::kSchema, "migration to version " +
+                                              std::to_string(next->to_version) +
+                                              " failed: " + e.what());
+    }
+    tx.commit();
+  }
+}
+
+}  // namespace magnav::db
