@@ -1,6 +1,12 @@
 # magnav_nav: the navigation core. Depends on the C++ standard library and Eigen only.
 add_library(magnav_nav STATIC
+  arbiter.cc
+  lateral_windows.cc
+  localizer.cc
+  navigation_core.cc
+  navigators.cc
   route_map.cc
+  teach_recorder.cc
   telemetry.cc
 )
 target_include_directories(magnav_nav PUBLIC ${PROJECT_SOURCE_DIR})

@@ -3,6 +3,7 @@
 // interpolated between samples (method.md §2).
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "nav/lateral_windows.h"
 #include "nav/options.h"
@@ -32,6 +33,7 @@ class TeachRecorder {
   // changes nothing.
   std::optional<std::string> add(const TeachSample& sample);
   std::size_t node_count() const;
+  // Travel since the first sample [m].
   double travel_m() const;
   // The map so far (at least the node at d = 0 once a sample was added).
   RouteMap finish() const;
@@ -40,7 +42,8 @@ class TeachRecorder {
   double spacing_m_;
   double backwards_tolerance_m_;
   bool has_last_ = false;
-  TeachSample last_{};
+  TeachSample last_{};        // travel_m clamped to the maximum reached so far
+  double origin_travel_m_ = 0.0;  // travel of the first sample: d = travel - origin
   std::vector<RouteNode> nodes_;
 };
 

@@ -2,3 +2,12 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/localizer/CMakeLists.txt)
   add_subdirectory(localizer)
 endif()
+
+# Fast, pure unit tests of nav/: also run under ASan+UBSan (label sanitize).
+magnav_gtest(nav_tests
+  SOURCES
+    lateral_windows_test.cc
+    teach_recorder_test.cc
+    navigation_core_test.cc
+  LIBS magnav_nav
+  LABELS nav sanitize)

@@ -1,0 +1,110 @@
+#include "nav/lateral_windows.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace magnav::nav {
+namespace {
+
+// Index range [first, last] of the beams whose bearing lies in [lo_rad, hi_rad]; empty when
+// first > last. Bearing of beam i: angle_min + i * increment (increment may be negative).
+struct BeamRange {
+  long first = 0;
+  long last = -1;
+};
+
+BeamRange beams_between(const LidarScan& scan, double lo_rad, double hi_rad) {
+  const long n = static_cast<long>(std::min(scan.ranges_m.size(), scan.valid.size()));
+  const double inc = scan.angle_increment_rad;
+  if (n == 0 || !std::isfinite(inc) || !std::isfinite(scan.angle_min_rad)) return {};
+  if (inc == 0.0) {
+    // Every beam has the same bearing.
+    if (scan.angle_min_rad >= lo_rad && scan.angle_min_rad <= hi_rad) return {0, n - 1};
+    return {};
+  }
+  // Small slack so that a beam exactly on a window edge (e.g. 90 deg) is not lost to rounding.
+  constexpr double kSlack = 1e-9;
+  double a = (lo_rad - scan.angle_min_rad) / inc;
+  double b = (hi_rad - scan.angle_min_rad) / inc;
+  if (a > b) std::swap(a, b);
+  const long first = std::max(0L, static_cast<long>(std::ceil(a - kSlack)));
+  const long last = std::min(n - 1, static_cast<long>(std::floor(b + kSlack)));
+  return {first, last};
+}
+
+bool usable(const LidarScan& scan, long i, double* range) {
+  if (scan.valid[static_cast<std::size_t>(i)] == 0) return false;
+  const double r = scan.ranges_m[static_cast<std::size_t>(i)];
+  if (!std::isfinite(r) || r <= 0.0) return false;
+  if (scan.range_max_m > 0.0 && r > scan.range_max_m) return false;
+  if (r < scan.range_min_m) return false;
+  *range = r;
+  return true;
+}
+
+// Minimum |y| = r |sin(bearing)| over usable returns with r <= R in the beam range. The sine is
+// advanced by rotation (exact start, one multiply-add per beam) instead of one sin() per beam.
+void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, double* g,
+                 int* points) {
+  if (br.first > br.last) return;
+  const double start = scan.angle_min_rad + static_cast<double>(br.first) * scan.angle_increment_rad;
+  double s = std::sin(start), c = std::cos(start);
+  const double ds = std::sin(scan.angle_increment_rad), dc = std::cos(scan.angle_increment_rad);
+  double best = kNaN;
+  int count = 0;
+  for (long i = br.first; i <= br.last; ++i) {
+    double r = 0.0;
+    if (usable(scan, i, &r) && r <= range_limit_m) {
+      const double y = r * std::abs(s);
+      if (count == 0 || y < best) best = y;
+      ++count;
+    }
+    const double s2 = s * dc + c * ds;
+    c = c * dc - s * ds;
+    s = s2;
+  }
+  *g = best;
+  *points = count;
+}
+
+}  // namespace
+
+LateralDistances compute_lateral_distances(const LidarScan& scan,
+                                           const LateralWindowOptions& options) {
+  LateralDistances out;
+  const double half_pi = 0.5 * M_PI;
+  min_lateral(scan, beams_between(scan, half_pi - options.angle_radians, half_pi),
+              options.range_meters, &out.gl_m, &out.left_points);
+  min_lateral(scan, beams_between(scan, -half_pi, -half_pi + options.angle_radians),
+              options.range_meters, &out.gr_m, &out.right_points);
+  return out;
+}
+
+ObstacleCheck check_obstacle(const LidarScan& scan, const ObstacleOptions& options) {
+  ObstacleCheck out;
+  // Only beams pointing forward (|bearing| < 90 deg) can hit a box ahead of the origin.
+  const BeamRange br = beams_between(scan, -0.5 * M_PI, 0.5 * M_PI);
+  if (br.first > br.last) return out;
+  const double half_width = 0.5 * options.box_width_meters;
+  const double start = scan.angle_min_rad + static_cast<double>(br.first) * scan.angle_increment_rad;
+  double s = std::sin(start), c = std::cos(start);
+  const double ds = std::sin(scan.angle_increment_rad), dc = std::cos(scan.angle_increment_rad);
+  for (long i = br.first; i <= br.last; ++i) {
+    double r = 0.0;
+    if (usable(scan, i, &r) && r >= options.min_range_meters) {
+      const double x = r * c;
+      const double y = r * s;
+      if (x >= 0.0 && x <= options.box_length_meters && std::abs(y) <= half_width) {
+        if (out.points == 0 || x < out.nearest_m) out.nearest_m = x;
+        ++out.points;
+      }
+    }
+    const double s2 = s * dc + c * ds;
+    c = c * dc - s * ds;
+    s = s2;
+  }
+  out.inside = out.points >= options.min_points;
+  return out;
+}
+
+}  // namespace magnav::nav

@@ -1,0 +1,361 @@
+#include "nav/navigation_core.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "nav/angle_math.h"
+#include "nav/navigators.h"
+
+namespace magnav::nav {
+namespace {
+
+constexpr std::size_t idx(NavigatorId id) { return static_cast<std::size_t>(id); }
+
+bool finite_sample(const OdometrySample& o) {
+  return std::isfinite(o.stamp_s) && std::isfinite(o.delta_left_m) &&
+         std::isfinite(o.delta_right_m);
+}
+
+bool finite_sample(const MagnetometerSample& m) {
+  return std::isfinite(m.stamp_s) && std::isfinite(m.bz_gauss) && std::isfinite(m.theta_y_rad);
+}
+
+// The navigator a single-navigator method drives with, or kNoWinner for dcs methods.
+std::uint8_t single_navigator(Method m) {
+  switch (m) {
+    case Method::kOdometry: return static_cast<std::uint8_t>(NavigatorId::kOdometry);
+    case Method::kGeometric: return static_cast<std::uint8_t>(NavigatorId::kGeometric);
+    case Method::kMagnetic: return static_cast<std::uint8_t>(NavigatorId::kMagnetic);
+    case Method::kMnpc: return static_cast<std::uint8_t>(NavigatorId::kMnpc);
+    case Method::kDcs:
+    case Method::kDcsHysteresis: return kNoWinner;
+  }
+  return kNoWinner;
+}
+
+// A single method drives even when its readings are unreliable (the paper's comparison runs),
+// but not without them: a stale sensor it needs stops it.
+bool stale_reason(IneligibleReason r) {
+  return r == IneligibleReason::kLidarStale || r == IneligibleReason::kMagnetometerStale ||
+         r == IneligibleReason::kOdometryStale;
+}
+
+}  // namespace
+
+NavigationCore::NavigationCore(const NavOptions& options)
+    : options_(options), localizer_(options.localizer, options.arbiter.bmax_gauss) {
+  telemetry_.stop = StopReason::kNoRoute;
+}
+
+std::optional<std::string> NavigationCore::set_route(std::shared_ptr<const RouteMap> route) {
+  route_ = std::move(route);
+  started_ = false;
+  if (!route_) {
+    route_error_ = "no route";
+  } else {
+    route_error_ = route_->validate();
+  }
+  if (!route_error_) start(kNaN);
+  started_ = false;  // the first step (or an explicit start) begins the run
+  return route_error_;
+}
+
+void NavigationCore::start(double stamp_s, double d0_m, std::optional<double> theta0_rad) {
+  started_ = true;
+  done_ = false;
+  last_step_stamp_s_ = stamp_s;
+  odometry_stamp_s_ = magnetometer_stamp_s_ = lidar_stamp_s_ = kNaN;
+  magnetometer_ = MagnetometerSample{};
+  lateral_ = LateralDistances{};
+  obstacle_check_ = ObstacleCheck{};
+  obstacle_ = false;
+  obstacle_clear_since_s_ = kNaN;
+  omega_radps_ = 0.0;
+  winner_ = kNoWinner;
+  eligible_since_s_.fill(kNaN);
+  pose_ = Pose2{};
+  if (route_ && !route_error_) {
+    const RouteNode& n = route_->nearest(d0_m);
+    const double theta0 = theta0_rad.value_or(n.theta_rad);
+    localizer_.reset(route_.get(), std::isfinite(d0_m) ? d0_m : 0.0, theta0);
+    pose_ = Pose2{n.x_m, n.y_m, theta0};
+  }
+}
+
+void NavigationCore::set_detail(const char* text) {
+  std::strncpy(telemetry_.detail.data(), text, telemetry_.detail.size() - 1);
+  telemetry_.detail.back() = '\0';
+}
+
+void NavigationCore::stop(StopReason reason, const char* detail) {
+  telemetry_.stop = reason;
+  telemetry_.command = Command{};
+  omega_radps_ = 0.0;
+  if (detail != nullptr && telemetry_.detail[0] == '\0') set_detail(detail);
+}
+
+bool NavigationCore::validate_frame(const SensorFrame& f) {
+  if (!std::isfinite(f.stamp_s)) {
+    stop(StopReason::kInvalidInput, "frame stamp_s is not finite");
+    return false;
+  }
+  if (std::isfinite(last_step_stamp_s_) && f.stamp_s < last_step_stamp_s_) {
+    std::snprintf(telemetry_.detail.data(), telemetry_.detail.size(),
+                  "frame time went backwards by %.6g s", last_step_stamp_s_ - f.stamp_s);
+    stop(StopReason::kTimeBackwards, nullptr);
+    return false;
+  }
+  return true;
+}
+
+const Telemetry& NavigationCore::step(const SensorFrame& frame) {
+  Telemetry& t = telemetry_;
+  t.stop = StopReason::kNone;
+  t.detail[0] = '\0';
+  t.stamp_s = frame.stamp_s;
+  t.method = method_;
+  t.command = Command{};
+
+  if (!route_) {
+    stop(StopReason::kNoRoute, "no route set");
+    return t;
+  }
+  if (route_error_) {
+    stop(StopReason::kInvalidRoute, route_error_->c_str());
+    return t;
+  }
+  if (!validate_frame(frame)) return t;
+  if (!started_) start(frame.stamp_s);
+
+  // Ingest every valid sample; an invalid one is dropped and stops this cycle.
+  const char* invalid = nullptr;
+  bool backwards = false;
+  if (const OdometrySample* o = frame.odometry) {
+    if (!finite_sample(*o)) {
+      invalid = "odometry sample has NaN/inf";
+    } else if (std::isfinite(odometry_stamp_s_) && o->stamp_s < odometry_stamp_s_) {
+      invalid = "odometry stamp went backwards";
+      backwards = true;
+    } else {
+      const double ds = 0.5 * (o->delta_left_m + o->delta_right_m);
+      const double dth = (o->delta_right_m - o->delta_left_m) / options_.wheel_base_meters;
+      localizer_.predict(ds, dth);
+      const double heading = localizer_.estimate().theta_rad;
+      const double mid = heading - 0.5 * dth;
+      pose_.x_m += ds * std::cos(mid);
+      pose_.y_m += ds * std::sin(mid);
+      pose_.theta_rad = heading;
+      odometry_stamp_s_ = o->stamp_s;
+    }
+  }
+  if (const MagnetometerSample* m = frame.magnetometer) {
+    if (!finite_sample(*m)) {
+      invalid = "magnetometer sample has NaN/inf";
+    } else if (std::isfinite(magnetometer_stamp_s_) && m->stamp_s < magnetometer_stamp_s_) {
+      invalid = "magnetometer stamp went backwards";
+      backwards = true;
+    } else {
+      magnetometer_ = *m;
+      magnetometer_stamp_s_ = m->stamp_s;
+      localizer_.update_magnetic(m->bz_gauss, m->theta_y_rad);
+      pose_.theta_rad = localizer_.estimate().theta_rad;
+    }
+  }
+  bool new_scan = false;
+  if (const LidarScan* s = frame.scan) {
+    const std::size_t beams = s->ranges_m.size();
+    if (beams == 0) {
+      invalid = "empty LIDAR scan";
+    } else if (s->valid.size() != beams) {
+      invalid = "LIDAR scan: valid[] and ranges_m[] differ in size";
+    } else if (options_.expected_beam_count > 0 &&
+               beams != static_cast<std::size_t>(options_.expected_beam_count)) {
+      invalid = "LIDAR scan: wrong beam count";
+    } else if (!std::isfinite(s->stamp_s) || !std::isfinite(s->angle_min_rad) ||
+               !std::isfinite(s->angle_increment_rad) || !(s->angle_increment_rad > 0.0)) {
+      invalid = "LIDAR scan: stamp or angles not finite (or increment <= 0)";
+    } else if (std::isfinite(lidar_stamp_s_) && s->stamp_s < lidar_stamp_s_) {
+      invalid = "LIDAR stamp went backwards";
+      backwards = true;
+    } else {
+      // A valid beam with a NaN/inf range is invalid input, not "no return".
+      bool bad_range = false;
+      for (std::size_t i = 0; i < beams; ++i) {
+        if (s->valid[i] && !std::isfinite(s->ranges_m[i])) {
+          bad_range = true;
+          break;
+        }
+      }
+      if (bad_range) {
+        invalid = "LIDAR scan: a valid beam has a NaN/inf range";
+      } else {
+        lateral_ = compute_lateral_distances(*s, options_.lateral);
+        obstacle_check_ = check_obstacle(*s, options_.obstacle);
+        lidar_stamp_s_ = s->stamp_s;
+        new_scan = true;
+      }
+    }
+  }
+  if (backwards && invalid != nullptr) {
+    std::snprintf(t.detail.data(), t.detail.size(), "%s", invalid);
+  }
+
+  // Obstacle state: stop while the box holds returns, resume after clear_time_seconds clear.
+  if (new_scan) {
+    if (obstacle_check_.inside) {
+      obstacle_ = true;
+      obstacle_clear_since_s_ = kNaN;
+    } else if (obstacle_) {
+      if (!std::isfinite(obstacle_clear_since_s_)) obstacle_clear_since_s_ = lidar_stamp_s_;
+      if (lidar_stamp_s_ - obstacle_clear_since_s_ >= options_.obstacle.clear_time_seconds) {
+        obstacle_ = false;
+        obstacle_clear_since_s_ = kNaN;
+      }
+    }
+  }
+
+  // Localization and the map node.
+  const LocalizerEstimate& est = localizer_.estimate();
+  const std::size_t node_index = route_->nearest_index(est.d_m);
+  const RouteNode& node = (*route_)[node_index];
+  t.node_index = static_cast<std::uint32_t>(node_index);
+  t.d_m = est.d_m;
+  t.d_sigma_m = est.d_sigma_m;
+  t.theta_rad = est.theta_rad;
+  t.localization_confidence = est.confidence;
+  t.pose_estimate = pose_;
+  t.odometry_d_m = est.odometry_d_m;
+
+  // Evidence.
+  auto age = [&](double stamp) {
+    return std::isfinite(stamp) ? std::max(0.0, frame.stamp_s - stamp) : kNaN;
+  };
+  ArbiterInputs in;
+  in.gl_n_m = node.gl_m;
+  in.gr_n_m = node.gr_m;
+  in.gl_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.gl_m : kNaN;
+  in.gr_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.gr_m : kNaN;
+  in.bz_n_gauss = node.bz_gauss;
+  in.bz_t_gauss = magnetometer_.bz_gauss;
+  in.odometry_age_s = age(odometry_stamp_s_);
+  in.magnetometer_age_s = age(magnetometer_stamp_s_);
+  in.lidar_age_s = age(lidar_stamp_s_);
+  const ArbiterAssessment a = assess(in, options_.arbiter);
+
+  t.bz_t_gauss = in.bz_t_gauss;
+  t.bz_n_gauss = in.bz_n_gauss;
+  t.pm = a.pm;
+  t.theta_y_t_rad = magnetometer_.theta_y_rad;
+  t.theta_y_n_rad = node.theta_y_rad;
+  t.gl_t_m = in.gl_t_m;
+  t.gl_n_m = in.gl_n_m;
+  t.gr_t_m = in.gr_t_m;
+  t.gr_n_m = in.gr_n_m;
+  t.dgl_m = a.dgl_m;
+  t.dgr_m = a.dgr_m;
+  t.odometry_age_s = in.odometry_age_s;
+  t.magnetometer_age_s = in.magnetometer_age_s;
+  t.lidar_age_s = in.lidar_age_s;
+  t.lidar_reliable = a.lidar_fresh && a.lidar_reliable;
+  t.magnetometer_reliable = a.magnetometer_fresh && a.magnetometer_reliable;
+  t.obstacle = obstacle_;
+  t.obstacle_distance_m = std::isfinite(lidar_stamp_s_) ? obstacle_check_.nearest_m : kNaN;
+  t.obstacle_points = std::isfinite(lidar_stamp_s_) ? obstacle_check_.points : 0;
+
+  // Every navigator runs every cycle, on the same snapshot.
+  NavigatorInputs ni;
+  ni.theta_n_rad = node.theta_rad;
+  ni.theta_t_rad = est.theta_rad;
+  ni.theta_y_n_rad = node.theta_y_rad;
+  ni.theta_y_t_rad = magnetometer_.theta_y_rad;
+  ni.gl_n_m = in.gl_n_m;
+  ni.gl_t_m = in.gl_t_m;
+  ni.gr_n_m = in.gr_n_m;
+  ni.gr_t_m = in.gr_t_m;
+  const ControlOptions& c = options_.control;
+  std::array<NavigatorOutput, kNavigatorCount> outs;
+  outs[idx(NavigatorId::kOdometry)] = odometry_navigator(ni, c);
+  outs[idx(NavigatorId::kGeometric)] = geometric_navigator(ni, c);
+  outs[idx(NavigatorId::kMagnetic)] = magnetic_navigator(ni, c);
+  outs[idx(NavigatorId::kMnpc)] = mnpc_navigator(ni, c);
+  for (std::size_t i = 0; i < kNavigatorCount; ++i) {
+    NavigatorTelemetry& nt = t.navigators[i];
+    nt.omega_radps = outs[i].omega_radps;
+    nt.deflection = outs[i].deflection;
+    nt.lateral_offset_m = outs[i].lateral_offset_m;
+    nt.alpha = a.alpha[i];
+    nt.priority = a.priority[i];
+    nt.eligible = a.navigators[i].eligible;
+    nt.why_not = a.navigators[i].why_not;
+    nt.why_not_value = a.navigators[i].value;
+    nt.why_not_threshold = a.navigators[i].threshold;
+    if (nt.eligible) {
+      if (!std::isfinite(eligible_since_s_[i])) eligible_since_s_[i] = frame.stamp_s;
+    } else {
+      eligible_since_s_[i] = kNaN;
+    }
+  }
+
+  // The management module.
+  std::uint8_t winner = kNoWinner;
+  const std::uint8_t single = single_navigator(method_);
+  if (single != kNoWinner) {
+    winner = stale_reason(a.navigators[single].why_not) ? kNoWinner : single;
+  } else if (method_ == Method::kDcsHysteresis) {
+    std::array<double, kNavigatorCount> eligible_for{};
+    for (std::size_t i = 0; i < kNavigatorCount; ++i) {
+      eligible_for[i] =
+          std::isfinite(eligible_since_s_[i]) ? frame.stamp_s - eligible_since_s_[i] : 0.0;
+    }
+    winner = hysteresis_winner(a, winner_, eligible_for, options_.arbiter.hysteresis_dwell_seconds);
+  } else {
+    winner = highest_priority(a);
+  }
+  t.winner = winner;
+  winner_ = winner;
+
+  const double dt = std::isfinite(last_step_stamp_s_) ? frame.stamp_s - last_step_stamp_s_ : 0.0;
+  last_step_stamp_s_ = frame.stamp_s;
+
+  // Stops, most fundamental first.
+  if (done_ || est.d_m >= route_->length_m() - options_.route_end_tolerance_meters) {
+    done_ = true;
+  }
+  t.done = done_;
+  if (invalid != nullptr) {
+    stop(backwards ? StopReason::kTimeBackwards : StopReason::kInvalidInput, invalid);
+    return t;
+  }
+  if (!a.odometry_fresh) {
+    std::snprintf(t.detail.data(), t.detail.size(), "no odometry for %.3g s (timeout %.3g s)",
+                  in.odometry_age_s, options_.arbiter.odometry_timeout_seconds);
+    stop(StopReason::kOdometryStale, nullptr);
+    return t;
+  }
+  if (done_) {
+    stop(StopReason::kRouteEnd, "reached the end of the route");
+    return t;
+  }
+  if (obstacle_) {
+    stop(StopReason::kObstacle, "obstacle in the front box");
+    return t;
+  }
+  if (winner == kNoWinner) {
+    stop(StopReason::kNoEligibleNavigator, "the method's navigator has no fresh readings");
+    return t;
+  }
+
+  // Drive: constant speed, the winner's omega, slew-limited.
+  const double proposed = outs[winner].omega_radps;
+  const double max_step = options_.control.max_omega_rate_radps2 * std::max(0.0, dt);
+  double omega = omega_radps_ + std::clamp(proposed - omega_radps_, -max_step, max_step);
+  if (!std::isfinite(omega)) omega = 0.0;
+  omega = std::clamp(omega, -options_.control.max_omega_radps, options_.control.max_omega_radps);
+  omega_radps_ = omega;
+  t.command = Command{options_.control.speed_mps, omega};
+  return t;
+}
+
+}  // namespace magnav::nav

@@ -1,0 +1,79 @@
+#include "nav/navigators.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "nav/angle_math.h"
+
+namespace magnav::nav {
+
+double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m) {
+  double sum = 0.0;
+  int count = 0;
+  if (std::isfinite(gl_n_m) && std::isfinite(gl_t_m)) {
+    sum += gl_n_m - gl_t_m;
+    ++count;
+  }
+  if (std::isfinite(gr_n_m) && std::isfinite(gr_t_m)) {
+    sum += gr_t_m - gr_n_m;
+    ++count;
+  }
+  return count > 0 ? sum / count : kNaN;
+}
+
+double control_law(double heading_error_rad, double lateral_offset_m, const ControlOptions& c) {
+  double correction = 0.0;
+  if (std::isfinite(lateral_offset_m)) {
+    correction = std::clamp(-c.lateral_gain_rad_per_meter * lateral_offset_m,
+                            -c.max_lateral_correction_rad, c.max_lateral_correction_rad);
+  }
+  const double heading = std::isfinite(heading_error_rad) ? heading_error_rad : 0.0;
+  return std::clamp(c.heading_gain_per_second * (heading + correction), -c.max_omega_radps,
+                    c.max_omega_radps);
+}
+
+namespace {
+double difference(double a, double b) {
+  return std::isfinite(a) && std::isfinite(b) ? a - b : kNaN;
+}
+}  // namespace
+
+NavigatorOutput odometry_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  NavigatorOutput out;
+  out.heading_error_rad = wrap_pi(in.theta_n_rad - in.theta_t_rad);
+  out.deflection = {out.heading_error_rad, kNaN, kNaN};
+  out.omega_radps = control_law(out.heading_error_rad, kNaN, c);
+  return out;
+}
+
+NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  NavigatorOutput out;
+  out.heading_error_rad = wrap_pi(in.theta_n_rad - in.theta_t_rad);
+  out.deflection = {difference(in.gl_n_m, in.gl_t_m), difference(in.gr_t_m, in.gr_n_m),
+                    out.heading_error_rad};
+  out.lateral_offset_m = lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m);
+  out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c);
+  return out;
+}
+
+NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  NavigatorOutput out;
+  const double e = difference(in.theta_y_n_rad, in.theta_y_t_rad);
+  out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
+  out.deflection = {out.heading_error_rad, kNaN, kNaN};
+  out.omega_radps = control_law(out.heading_error_rad, kNaN, c);
+  return out;
+}
+
+NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  NavigatorOutput out;
+  const double e = difference(in.theta_y_n_rad, in.theta_y_t_rad);
+  out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
+  out.deflection = {out.heading_error_rad, difference(in.gl_n_m, in.gl_t_m),
+                    difference(in.gr_t_m, in.gr_n_m)};
+  out.lateral_offset_m = lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m);
+  out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c);
+  return out;
+}
+
+}  // namespace magnav::nav

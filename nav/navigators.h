@@ -1,0 +1,45 @@
+#pragma once
+// method.md §5: the four navigators (paper eqs. 1-4) and the control law they share.
+// Each returns its deflection vector and the angular velocity that drives it to zero.
+// Signs: angles counter-clockwise; a positive lateral offset means the robot is LEFT of the
+// taught path, so the command turns right (negative omega).
+#include <array>
+
+#include "nav/options.h"
+#include "nav/types.h"
+
+namespace magnav::nav {
+
+// What a navigator sees at node n (map) and now (t). NaN g = absent.
+struct NavigatorInputs {
+  double theta_n_rad = 0.0, theta_t_rad = 0.0;      // odometric heading: map, localized
+  double theta_y_n_rad = kNaN, theta_y_t_rad = kNaN; // magnetic azimuth: map, measured
+  double gl_n_m = kNaN, gl_t_m = kNaN, gr_n_m = kNaN, gr_t_m = kNaN;
+};
+
+struct NavigatorOutput {
+  std::array<double, 3> deflection{kNaN, kNaN, kNaN};
+  double heading_error_rad = kNaN;  // the heading component the law uses
+  double lateral_offset_m = kNaN;   // the lateral offset the law uses (NaN: none)
+  double omega_radps = 0.0;
+};
+
+// Lateral offset from the two windows: the mean of gl_n - gl_t and gr_t - gr_n over the sides
+// present in both map and scan; NaN when neither is.
+double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m);
+
+// The shared control law: omega = k_theta * (heading_error + clamp(-k_lat * lateral, +-max_lat)),
+// clamped to +-max_omega. A NaN lateral offset contributes nothing. Slew limiting is applied
+// once, to the command, by NavigationCore.
+double control_law(double heading_error_rad, double lateral_offset_m, const ControlOptions& c);
+
+// Eq. 1: e_o = theta_n - theta_t.
+NavigatorOutput odometry_navigator(const NavigatorInputs& in, const ControlOptions& c);
+// Eq. 2: e_l = (gl_n - gl_t, gr_t - gr_n, theta_n - theta_t).
+NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOptions& c);
+// Eq. 3: e_m = theta_y,n - theta_y,t.
+NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptions& c);
+// Eq. 4: e_c = (theta_y,n - theta_y,t, gl_n - gl_t, gr_t - gr_n).
+NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& c);
+
+}  // namespace magnav::nav

@@ -1,0 +1,88 @@
+// method.md §3: the lateral windows and the obstacle box, on hand-built scans.
+#include "nav/lateral_windows.h"
+
+#include <gtest/gtest.h>
+
+#include "nav_test_util.h"
+
+namespace magnav::nav {
+namespace {
+
+using testing::add_point;
+using testing::add_wall;
+using testing::empty_scan;
+
+TEST(LateralWindows, WallsGiveTheirLateralDistance) {
+  LidarScan s = empty_scan(0.0);
+  add_wall(s, 2.0);
+  add_wall(s, -3.5);
+  const LateralDistances g = compute_lateral_distances(s, LateralWindowOptions{});
+  // The beam at exactly +90 deg hits the wall perpendicularly: min |y| = 2.0 (float ranges).
+  EXPECT_NEAR(g.gl_m, 2.0, 1e-5);
+  EXPECT_NEAR(g.gr_m, 3.5, 1e-5);
+  // Left window [60, 90] deg at 0.25 deg: 121 beams; range <= 6 m: r = 2/sin(b) <= 6 for all.
+  EXPECT_EQ(g.left_points, 121);
+  // Right: 3.5/sin(b) <= 6 needs sin(b) >= 0.583 (b >= 35.7 deg): all of [60, 90] qualify.
+  EXPECT_EQ(g.right_points, 121);
+}
+
+TEST(LateralWindows, AbsentWhenNothingWithinRadius) {
+  LidarScan s = empty_scan(0.0);
+  add_wall(s, 7.0);  // beyond R = 6 m everywhere
+  const LateralDistances g = compute_lateral_distances(s, LateralWindowOptions{});
+  EXPECT_TRUE(std::isnan(g.gl_m));
+  EXPECT_TRUE(std::isnan(g.gr_m));
+  EXPECT_EQ(g.left_points, 0);
+}
+
+TEST(LateralWindows, OnlyTheWindowBearingsCount) {
+  LidarScan s = empty_scan(0.0);
+  add_point(s, 1.0, 0.5);   // bearing 26.6 deg: outside [60, 90]
+  add_point(s, 1.0, 3.0);   // bearing 71.6 deg: inside, |y| = 3
+  add_point(s, -0.5, 1.0);  // bearing 116.6 deg: behind the window
+  add_point(s, 0.5, -2.0);  // bearing -76 deg: right window, |y| = 2
+  const LateralDistances g = compute_lateral_distances(s, LateralWindowOptions{});
+  EXPECT_NEAR(g.gl_m, 3.0, 3e-3);  // on the nearest beam: bearing off by <= 0.125 deg
+  EXPECT_EQ(g.left_points, 1);
+  EXPECT_NEAR(g.gr_m, 2.0, 1e-2);
+  EXPECT_EQ(g.right_points, 1);
+}
+
+TEST(LateralWindows, InvalidBeamsAreIgnored) {
+  LidarScan s = empty_scan(0.0);
+  add_wall(s, 2.0);
+  for (auto& v : s.valid) v = 0;
+  const LateralDistances g = compute_lateral_distances(s, LateralWindowOptions{});
+  EXPECT_TRUE(std::isnan(g.gl_m));
+}
+
+TEST(ObstacleBox, PointsInsideTheBoxStop) {
+  ObstacleOptions o;  // 1.0 m long, 0.8 m wide, 2 points
+  LidarScan s = empty_scan(0.0);
+  add_point(s, 0.7, 0.1);
+  EXPECT_FALSE(check_obstacle(s, o).inside);  // one point is below min_points
+  add_point(s, 0.6, -0.2);
+  const ObstacleCheck c = check_obstacle(s, o);
+  EXPECT_TRUE(c.inside);
+  EXPECT_EQ(c.points, 2);
+  EXPECT_NEAR(c.nearest_m, 0.6, 2e-3);
+}
+
+TEST(ObstacleBox, PointsOutsideTheBoxDoNot) {
+  ObstacleOptions o;
+  LidarScan s = empty_scan(0.0);
+  add_point(s, 1.2, 0.0);    // too far
+  add_point(s, 1.3, 0.05);
+  add_point(s, 0.5, 0.6);    // too wide
+  add_point(s, 0.5, 0.65);
+  add_point(s, 0.05, 0.0);   // nearer than min_range (the robot's body)
+  add_point(s, 0.05, 0.01);
+  add_point(s, -0.5, 0.0);   // behind
+  const ObstacleCheck c = check_obstacle(s, o);
+  EXPECT_FALSE(c.inside);
+  EXPECT_EQ(c.points, 0);
+  EXPECT_TRUE(std::isnan(c.nearest_m));
+}
+
+}  // namespace
+}  // namespace magnav::nav

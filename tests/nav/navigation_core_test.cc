@@ -1,0 +1,187 @@
+// NavigationCore::step: stops with reasons, obstacle stop and resume, methods, telemetry.
+#include "nav/navigation_core.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "nav_test_util.h"
+
+namespace magnav::nav {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Drives a NavigationCore on a straight 50 m route with walls at 2 m (left) and 3 m (right),
+// field 0.45 G, azimuth 0.3 rad, at 40 Hz.
+class CoreFixture : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    core_ = std::make_unique<NavigationCore>(options_);
+    route_ = testing::straight_route(50.0);
+    ASSERT_FALSE(core_->set_route(route_));
+    core_->start(0.0);
+    scan_ = testing::empty_scan(0.0);
+    testing::add_wall(scan_, 2.0);
+    testing::add_wall(scan_, -3.0);
+  }
+
+  // One cycle at t with the robot moving `ds` metres straight.
+  const Telemetry& cycle(double ds = 0.015, bool odo = true, bool mag = true, bool lidar = true) {
+    t_ += 0.025;
+    odo_ = OdometrySample{t_, ds, ds};
+    mag_ = MagnetometerSample{t_, bz_, theta_y_};
+    scan_.stamp_s = t_;
+    SensorFrame f{t_, odo ? &odo_ : nullptr, mag ? &mag_ : nullptr, lidar ? &scan_ : nullptr};
+    return core_->step(f);
+  }
+
+  NavOptions options_;
+  std::unique_ptr<NavigationCore> core_;
+  std::shared_ptr<RouteMap> route_;
+  LidarScan scan_;
+  OdometrySample odo_;
+  MagnetometerSample mag_;
+  double t_ = 0.0;
+  double bz_ = 0.45, theta_y_ = 0.3;
+};
+
+TEST_F(CoreFixture, DrivesWithMnpcWhenEverythingAgrees) {
+  const Telemetry* t = nullptr;
+  for (int i = 0; i < 40; ++i) t = &cycle();
+  EXPECT_EQ(t->stop, StopReason::kNone) << to_string(t->stop) << " " << t->detail.data();
+  EXPECT_EQ(t->winner, static_cast<std::uint8_t>(NavigatorId::kMnpc));
+  EXPECT_DOUBLE_EQ(t->command.v_mps, options_.control.speed_mps);
+  EXPECT_NEAR(t->command.omega_radps, 0.0, 1e-9);
+  EXPECT_NEAR(t->d_m, 40 * 0.015, 0.05);
+  EXPECT_NEAR(t->gl_t_m, 2.0, 1e-5);
+  EXPECT_NEAR(t->gr_t_m, 3.0, 1e-5);
+  EXPECT_NEAR(t->pm, 1.0, 1e-12);
+  for (const auto& n : t->navigators) EXPECT_TRUE(n.eligible);
+}
+
+TEST_F(CoreFixture, NoRouteAndInvalidRouteStop) {
+  NavigationCore core(options_);
+  SensorFrame f{1.0, nullptr, nullptr, nullptr};
+  EXPECT_EQ(core.step(f).stop, StopReason::kNoRoute);
+  auto bad = std::make_shared<RouteMap>(std::vector<RouteNode>{RouteNode{}});
+  EXPECT_TRUE(core.set_route(bad));
+  const Telemetry& t = core.step(f);
+  EXPECT_EQ(t.stop, StopReason::kInvalidRoute);
+  EXPECT_NE(std::string(t.detail.data()).find("2 nodes"), std::string::npos) << t.detail.data();
+  EXPECT_EQ(t.command.v_mps, 0.0);
+}
+
+TEST_F(CoreFixture, InvalidInputStopsWithAReasonAndNeverNaN) {
+  for (int i = 0; i < 10; ++i) cycle();
+  auto check = [&](const Telemetry& t, StopReason expected, const char* name) {
+    EXPECT_EQ(t.stop, expected) << name << ": " << to_string(t.stop);
+    EXPECT_EQ(t.command.v_mps, 0.0) << name;
+    EXPECT_EQ(t.command.omega_radps, 0.0) << name;
+    EXPECT_TRUE(std::isfinite(t.command.v_mps) && std::isfinite(t.command.omega_radps));
+    EXPECT_NE(t.detail[0], '\0') << name << ": a stop names its reason";
+  };
+  // NaN / inf in each sensor.
+  for (double bad : {kNaN, kInf, -kInf}) {
+    t_ += 0.025;
+    odo_ = OdometrySample{t_, bad, 0.015};
+    mag_ = MagnetometerSample{t_, bz_, theta_y_};
+    SensorFrame f{t_, &odo_, &mag_, &scan_};
+    check(core_->step(f), StopReason::kInvalidInput, "odometry");
+    t_ += 0.025;
+    odo_ = OdometrySample{t_, 0.015, 0.015};
+    mag_ = MagnetometerSample{t_, bad, theta_y_};
+    f = SensorFrame{t_, &odo_, &mag_, &scan_};
+    check(core_->step(f), StopReason::kInvalidInput, "magnetometer bz");
+    t_ += 0.025;
+    odo_ = OdometrySample{t_, 0.015, 0.015};
+    mag_ = MagnetometerSample{t_, bz_, bad};
+    f = SensorFrame{t_, &odo_, &mag_, &scan_};
+    check(core_->step(f), StopReason::kInvalidInput, "magnetometer theta_y");
+    LidarScan s = scan_;
+    s.stamp_s = t_ += 0.025;
+    s.ranges_m[900] = static_cast<float>(bad);
+    s.valid[900] = 1;
+    odo_ = OdometrySample{t_, 0.015, 0.015};
+    f = SensorFrame{t_, &odo_, nullptr, &s};
+    check(core_->step(f), StopReason::kInvalidInput, "scan range");
+    t_ += 0.025;
+    f = SensorFrame{bad, &odo_, nullptr, nullptr};
+    check(core_->step(f), StopReason::kInvalidInput, "frame stamp");
+  }
+  // Empty scan, wrong beam count, mismatched valid[].
+  {
+    LidarScan s = scan_;
+    s.stamp_s = t_ += 0.025;
+    s.ranges_m.clear();
+    s.valid.clear();
+    odo_ = OdometrySample{t_, 0.015, 0.015};
+    SensorFrame f{t_, &odo_, nullptr, &s};
+    check(core_->step(f), StopReason::kInvalidInput, "empty scan");
+    s = testing::empty_scan(t_ += 0.025, 1080);
+    odo_ = OdometrySample{t_, 0.015, 0.015};
+    f = SensorFrame{t_, &odo_, nullptr, &s};
+    check(core_->step(f), StopReason::kInvalidInput, "wrong beam count");
+    s = scan_;
+    s.stamp_s = t_ += 0.025;
+    s.valid.pop_back();
+    odo_ = OdometrySample{t_, 0.015, 0.015};
+    f = SensorFrame{t_, &odo_, nullptr, &s};
+    check(core_->step(f), StopReason::kInvalidInput, "valid size");
+  }
+  // Time going backwards: the frame, and one sensor's stamp.
+  {
+    SensorFrame f{t_ - 1.0, nullptr, nullptr, nullptr};
+    check(core_->step(f), StopReason::kTimeBackwards, "frame time");
+    t_ += 0.025;
+    odo_ = OdometrySample{t_ - 5.0, 0.015, 0.015};
+    f = SensorFrame{t_, &odo_, nullptr, nullptr};
+    check(core_->step(f), StopReason::kTimeBackwards, "odometry time");
+  }
+  // And it recovers once the input is good again.
+  const Telemetry& t = cycle();
+  EXPECT_EQ(t.stop, StopReason::kNone) << to_string(t.stop) << " " << t.detail.data();
+}
+
+TEST_F(CoreFixture, StaleOdometryStops) {
+  for (int i = 0; i < 10; ++i) cycle();
+  const Telemetry* t = nullptr;
+  for (int i = 0; i < 5; ++i) t = &cycle(0.0, /*odo=*/false);
+  // 5 cycles * 25 ms = 125 ms > 100 ms timeout.
+  EXPECT_EQ(t->stop, StopReason::kOdometryStale);
+  EXPECT_GT(t->odometry_age_s, options_.arbiter.odometry_timeout_seconds);
+  EXPECT_FALSE(t->navigators[0].eligible);
+  EXPECT_EQ(t->navigators[0].why_not, IneligibleReason::kOdometryStale);
+  EXPECT_EQ(t->command.v_mps, 0.0);
+}
+
+TEST_F(CoreFixture, ObstacleStopsAndResumesAfterClearTime) {
+  for (int i = 0; i < 10; ++i) cycle();
+  LidarScan clear = scan_;
+  testing::add_point(scan_, 0.6, 0.05);
+  testing::add_point(scan_, 0.6, -0.05);
+  const Telemetry& t = cycle();
+  EXPECT_EQ(t.stop, StopReason::kObstacle);
+  EXPECT_TRUE(t.obstacle);
+  EXPECT_NEAR(t.obstacle_distance_m, 0.6, 0.01);
+  EXPECT_EQ(t.command.v_mps, 0.0);
+  EXPECT_EQ(t.command.omega_radps, 0.0);
+  scan_ = clear;
+  // Clear for less than clear_time (0.5 s): still stopped; then it drives again.
+  int stopped_cycles = 0;
+  for (int i = 0; i < 40 && cycle(0.0).stop == StopReason::kObstacle; ++i) ++stopped_cycles;
+  EXPECT_EQ(stopped_cycles, 20);  // first clear scan starts the clock; 20 * 25 ms = 0.5 s
+  EXPECT_GT(cycle().command.v_mps, 0.0);
+}
+
+TEST_F(CoreFixture, RouteEndStops) {
+  const Telemetry* t = nullptr;
+  for (int i = 0; i < 2000 && (t == nullptr || !t->done); ++i) t = &cycle(0.05);
+  ASSERT_TRUE(t->done);
+  EXPECT_EQ(t->stop, StopReason::kRouteEnd);
+  EXPECT_GE(t->d_m, 50.0 - options_.route_end_tolerance_meters - 0.05);
+}
+
+}  // namespace
+}  // namespace magnav::nav
