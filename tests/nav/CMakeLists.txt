@@ -9,5 +9,7 @@ magnav_gtest(nav_tests
     lateral_windows_test.cc
     teach_recorder_test.cc
     navigation_core_test.cc
+    navigators_test.cc
+    arbiter_table_test.cc
   LIBS magnav_nav
   LABELS nav sanitize)
