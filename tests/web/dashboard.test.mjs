@@ -62,7 +62,7 @@ async function startServer() {
   } else {
     cmd = magnav;
     args = ['serve', '--config', path.join(source, 'config/magnav.json'), '--listen', `127.0.0.1:${port}`,
-      '--db', path.join(tmp, 'magnav.db'), '--scenario', scenario, '--speed', '10', '--web-root', path.join(source, 'web')];
+      '--db', path.join(tmp, 'magnav.db'), '--scenario', scenario, '--speed', '10'];
   }
   const child = spawn(cmd, args, { cwd: source, env, stdio: ['ignore', 'pipe', 'pipe'] });
   child.stdout.on('data', (d) => { serverLog += d; });
@@ -144,7 +144,8 @@ test('operator: teach if needed, run at x10, winner changes, E-STOP, release, st
   await page.getByTestId('token-input').fill(TOKEN);
   await page.getByTestId('unlock').click();
   await page.getByTestId('role').filter({ hasText: 'Operator' }).waitFor({ timeout: 5000 });
-  await waitMission(page, ['idle', 'done', 'failed'], 30000);
+  // The server may be teaching its default route on a fresh database (auto-teach): wait for it.
+  await waitMission(page, ['idle', 'done', 'failed'], GUARD_MS);
 
   // A route: teach one if the database has none.
   let routes = await (await fetch(`${base}/api/v1/routes`)).json();
@@ -166,10 +167,14 @@ test('operator: teach if needed, run at x10, winner changes, E-STOP, release, st
     await page.getByRole('button', { name: 'Refresh runs' }).click();
   }
   await page.waitForFunction(() => document.querySelector('[data-testid="route"]').options.length > 0, null, { timeout: 10000 });
-  await page.getByTestId('method').selectOption('dcs');
-  await page.getByTestId('speed').selectOption('10');
-  await page.getByTestId('start').click();
-  await waitMission(page, ['repeating', 'obstacle_stop'], 20000);
+  const startRun = async () => {
+    await page.getByTestId('method').selectOption('dcs');
+    await page.getByTestId('speed').selectOption('10');
+    await page.waitForFunction(() => !document.querySelector('[data-testid="start"]').disabled, null, { timeout: 20000 });
+    await page.getByTestId('start').click();
+    await waitMission(page, ['repeating', 'obstacle_stop'], 20000);
+  };
+  await startRun();
 
   // The navigator panel updates: its time stamp moves and the cards show priorities.
   const t0 = await page.getByTestId('nav-time').textContent();
@@ -184,8 +189,9 @@ test('operator: teach if needed, run at x10, winner changes, E-STOP, release, st
   await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: shotPath, fullPage: true });
 
-  // E-STOP (button), state e-stopped and speed 0.
-  if (!['repeating', 'obstacle_stop', 'paused'].includes(await mission(page))) throw new Error(`run ended before E-STOP: ${await mission(page)}`);
+  // E-STOP (button), state e-stopped and speed 0. If the first switch came so late that the run
+  // has already ended, E-STOP a second run.
+  if (!['repeating', 'obstacle_stop', 'paused'].includes(await mission(page))) await startRun();
   await page.getByTestId('estop').click();
   await waitMission(page, 'estopped', 10000);
   await page.waitForFunction(() => Number(document.querySelector('[data-testid="status-speed"]').dataset.value) === 0, null, { timeout: 10000 });

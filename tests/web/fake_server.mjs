@@ -220,13 +220,19 @@ const server = http.createServer(async (req, res) => {
 const wss = new WebSocketServer({ server, path: '/ws' });
 wss.on('connection', (ws) => {
   clients.add(ws);
-  ws.send(JSON.stringify({ type: 'snapshot', state: stateMsg(), route: null, run, world }));
+  ws.send(JSON.stringify({ type: 'snapshot', state: stateMsg(), route: null, run, world, events: [], operator: false, token_required: !!token }));
   ws.on('message', (data, isBinary) => {
     if (isBinary) return;
     const msg = JSON.parse(String(data));
+    if (msg.type === 'hello') {
+      ws.operator = !token || msg.token === token;
+      if (msg.token !== undefined && !ws.operator) ws.send(JSON.stringify({ type: 'error', code: 'forbidden', text: 'wrong operator token: read-only viewer' }));
+      ws.send(JSON.stringify({ type: 'hello_ack', operator: ws.operator }));
+    }
     if (msg.type === 'command') {
-      if (token && msg.token !== token) return ws.send(JSON.stringify({ type: 'error', code: 'forbidden', text: 'operator token required' }));
+      if (token && msg.token !== token && !ws.operator) return ws.send(JSON.stringify({ type: 'error', code: 'forbidden', text: 'commands need the operator token', id: msg.id ?? null }));
       if (msg.command === 'estop') { mission = 'estopped'; event('estop', 'critical', 'estop', 'E-STOP engaged'); }
+      ws.send(JSON.stringify({ type: 'ack', command: msg.command, id: msg.id ?? null, ok: true }));
     }
   });
   ws.on('close', () => clients.delete(ws));

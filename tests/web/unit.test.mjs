@@ -119,6 +119,13 @@ test('replay samples: state-shaped pass through, flat rows are mapped', () => {
   assert.equal(flat.navigators[3].eligible, false);
   assert.equal(flat.navigators[2].priority, 3);
   assert.equal(flat.truth.lateral_error_m, 0.1);
+  // The server's stored sample (winner only): the winner has its alpha, the others are unknown.
+  const srv = sampleToState({ t_s: 1, d_m: 2, x_m: 0, y_m: 0, theta_rad: 0, v_mps: 0.6, omega_radps: 0, winner: 'geometric', pm: 0.9, confidence: 0.8, stop: 'none', truth_x_m: null, truth_y_m: null, lateral_error_m: null }, { id: 4, method: 'dcs' });
+  assert.equal(srv.navigators[1].priority, 2);
+  assert.equal(srv.navigators[1].eligible, true);
+  assert.equal(srv.navigators[3].eligible, null);
+  assert.equal(srv.truth, undefined);
+  assert.equal(srv.command.v_mps, 0.6);
   const w = normalizeWorld({ polylines: [[[0, 0], [1, 1]]], circles: [{ x_m: 1, y_m: 2, radius_m: 0.5 }], manholes: [{ x_m: 3, y_m: 4 }], desired_path: [[0, 0]] });
   assert.deepEqual(w.circles[0], [1, 2, 0.5]);
   assert.deepEqual(w.manholes[0], [3, 4]);

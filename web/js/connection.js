@@ -68,6 +68,8 @@ export class Live {
     this.status = { state: 'connecting', attempt: 0, retryAtMs: null, lastMsgMs: null, rateHz: 0, rttMs: null, everConnected: false, closedReason: '' };
     this.arrivals = [];
     this.stopped = false;
+    this.pending = new Map();
+    this.nextId = 0;
   }
 
   url() {
@@ -95,7 +97,8 @@ export class Live {
       if (typeof ev.data === 'string') {
         let msg;
         try { msg = JSON.parse(ev.data); } catch { return; }
-        if (msg.type === 'state' || msg.type === 'snapshot') this.countArrival(now);
+        if (msg.type === 'state' || msg.type === 'snapshot') this.countArrival(now, msg.type === 'state' ? msg : msg.state);
+        if (this.settle(msg)) return;
         this.onMessage(msg);
       } else {
         try { this.onScan(parseScan(ev.data)); } catch (e) { console.warn(e.message); }
@@ -115,7 +118,12 @@ export class Live {
     this.send(msg);
   }
 
-  countArrival(now) {
+  countArrival(now, state) {
+    // Lag: server publish time to arrival here, when the server stamps it (same clock on
+    // loopback; a skewed tablet clock shows as a negative or huge figure, which is dropped).
+    const pub = state && state.published_unix_s;
+    const lag = typeof pub === 'number' ? Date.now() - pub * 1000 : null;
+    this.status.lagMs = lag !== null && lag > -1000 && lag < 60000 ? Math.max(0, lag) : null;
     this.arrivals.push(now);
     while (this.arrivals.length && now - this.arrivals[0] > 2000) this.arrivals.shift();
     this.status.lastMsgMs = now;
@@ -148,11 +156,34 @@ export class Live {
     return true;
   }
 
-  command(command, args) {
+  command(command, args, id) {
     const msg = { type: 'command', command };
     if (this.auth.token !== null) msg.token = this.auth.token;
     if (args) msg.args = args;
+    if (id !== undefined) msg.id = id;
     return this.send(msg);
+  }
+
+  // A command that waits for the server's ack (or error) with the same id. Resolves
+  // {ok:true} | {ok:false, text}; {ok:false, text:'timeout'} after timeoutMs, or at once when the
+  // socket is not open.
+  request(command, args, timeoutMs = 1500) {
+    const id = `c${++this.nextId}`;
+    return new Promise((resolve) => {
+      if (!this.command(command, args, id)) { resolve({ ok: false, text: 'not connected' }); return; }
+      const timer = setTimeout(() => { this.pending.delete(id); resolve({ ok: false, text: 'timeout' }); }, timeoutMs);
+      this.pending.set(id, (msg) => { clearTimeout(timer); resolve(msg.type === 'ack' ? { ok: true } : { ok: false, text: msg.text || msg.code }); });
+    });
+  }
+
+  // Called for every JSON message: settles a pending request. True when it was one.
+  settle(msg) {
+    if ((msg.type !== 'ack' && msg.type !== 'error') || msg.id == null) return false;
+    const fn = this.pending.get(msg.id);
+    if (!fn) return false;
+    this.pending.delete(msg.id);
+    fn(msg);
+    return true;
   }
 
   // For a token change: reconnect so that the hello carries it.

@@ -7,6 +7,9 @@ export const NAVIGATOR_LABELS = {
 export const NAVIGATOR_COLORS = {
   odometry: '#8c6d1f', geometric: '#1f77b4', magnetic: '#d62728', mnpc: '#2ca02c',
 };
+// The paper's order of priority constants (config nav.arbiter.alpha_*), for stored samples that
+// record only the winner.
+export const DEFAULT_ALPHA = { odometry: 1, geometric: 2, magnetic: 3, mnpc: 4 };
 export const METHODS = [
   ['dcs', 'DCS (paper: highest priority drives)'],
   ['dcs_hysteresis', 'DCS + hysteresis (extension)'],
@@ -38,6 +41,7 @@ export function deg(rad) {
 // n: one entry of state.navigators. Returns {short, evidence}.
 export function reasonText(n) {
   if (!n || n.eligible) return { short: 'eligible', evidence: '' };
+  if (n.eligible === null || n.eligible === undefined) return { short: 'not recorded', evidence: '' };
   const v = n.why_not_value;
   const th = n.why_not_threshold;
   switch (n.why_not) {

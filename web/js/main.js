@@ -17,19 +17,26 @@ let runs = [];
 const localAlerts = new Map(); // id -> {severity, text, t, expires}
 let nodesLoading = null;
 let replay = null;             // {run, states, transitions, i, playing, lastTick}
+let tokenRequired = true;      // from the snapshot: false on a loopback server without a token
 
 // ---------------------------------------------------------------- live link
 const live = new Live(auth, {
   onMessage(msg) {
     if (msg.type === 'snapshot') {
       if (msg.world) model.setWorld(normalizeWorld(msg.world));
+      model.events.clear();
+      for (const e of msg.events || []) model.applyEvent(e);
+      model.emit('events');
+      tokenRequired = msg.token_required !== false;
       if (msg.state) onLiveState(msg.state);
       refreshLists();
     } else if (msg.type === 'state') {
       onLiveState(msg);
     } else if (msg.type === 'event') {
       model.applyEvent(msg);
-      if (msg.code === 'run_ended' || msg.code === 'teach_stored' || msg.code === 'route_stored') refreshLists();
+      if (['run_ended', 'run_done', 'teach_done', 'teach_stored', 'route_stored'].includes(msg.code)) refreshLists();
+    } else if (msg.type === 'hello_ack') {
+      if (auth.token && msg.operator === false) tokenRejected();
     } else if (msg.type === 'error') {
       addLocalAlert(`cmd-${Date.now()}`, 'error', `Command rejected: ${msg.text || msg.code}`, 15000);
       if (msg.code === 'forbidden' || msg.code === 'unauthorized') tokenRejected();
@@ -46,7 +53,7 @@ function onLiveState(s) {
     if (prevMission) refreshLists();
     prevMission = s.mission;
   }
-  if (replay) return;
+  if (replay) { $('replay-live').textContent = MISSION_LABELS[s.mission] || s.mission; return; }
   ensureRoute(s.route);
   model.applyState(s);
 }
@@ -97,12 +104,12 @@ function renderNavigators(s) {
     const card = document.querySelector(`[data-nav="${name}"]`);
     const n = s && (s.navigators || []).find((x) => x.name === name);
     if (!n) { card.dataset.eligible = ''; card.dataset.winner = 'false'; continue; }
-    card.dataset.eligible = String(!!n.eligible);
+    card.dataset.eligible = n.eligible === null || n.eligible === undefined ? 'unknown' : String(!!n.eligible);
     card.dataset.winner = String(s.winner === name);
     card.dataset.priority = String(n.priority);
     card.querySelector('.prio').textContent = isNum(n.priority) ? `p=${n.priority.toFixed(0)}` : '—';
     const r = reasonText(n);
-    card.querySelector('.elig').textContent = n.eligible ? `✓ eligible (α=${fmt(n.alpha, 0)})` : `✗ ${r.short}${r.evidence ? ': ' + r.evidence : ''}`;
+    card.querySelector('.elig').textContent = n.eligible ? `✓ eligible (α=${fmt(n.alpha, 0)})` : n.eligible == null ? 'eligibility not recorded in the stored samples' : `✗ ${r.short}${r.evidence ? ': ' + r.evidence : ''}`;
     const lines = [];
     const lidarTh = isNum(ev.lidar_threshold_m) ? ev.lidar_threshold_m : 1.0;
     const pmTh = isNum(ev.pm_threshold) ? ev.pm_threshold : 0.998;
@@ -132,9 +139,10 @@ function renderStatus(s) {
   $('estop').classList.toggle('engaged', mission === 'estopped');
   const r = s && s.route;
   $('st-route').textContent = r ? `${r.name} v${r.version}` : '—';
-  $('st-method').textContent = s && s.run ? s.run.method : '—';
+  $('st-method').textContent = s && s.run ? s.run.method : s && s.method ? `${s.method} (no run)` : '—';
   const loc = (s && s.localization) || {};
-  $('st-d').textContent = s ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
+  if (s && s.mission === 'teaching' && s.teach) $('st-d').textContent = `teach ${fmt(s.teach.travel_m, 1)} m, ${s.teach.nodes} nodes`;
+  else $('st-d').textContent = s ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
   const v = s && s.command ? s.command.v_mps : null;
   $('st-speed').textContent = isNum(v) ? `${v.toFixed(2)} m/s` : '—';
   $('st-speed').dataset.value = isNum(v) ? String(v) : '';
@@ -151,7 +159,8 @@ function renderConnection(st) {
   if (state === 'live') {
     const age = st.lastMsgMs ? now - st.lastMsgMs : null;
     if (age !== null && age > 2000) state = 'stale';
-    text = `${state === 'stale' ? 'stale' : 'live'} · ${st.rateHz.toFixed(0)} Hz · lag ${age === null ? '—' : age.toFixed(0) + ' ms'}${isNum(st.rttMs) ? ` · rtt ${st.rttMs.toFixed(0)} ms` : ''}`;
+    const lag = isNum(st.lagMs) && age !== null ? st.lagMs + age : age;
+    text = `${state === 'stale' ? 'stale' : 'live'} · ${st.rateHz.toFixed(0)} Hz · lag ${lag === null ? '—' : lag.toFixed(0) + ' ms'}${isNum(st.rttMs) ? ` · rtt ${st.rttMs.toFixed(0)} ms` : ''}`;
   } else if (state === 'offline') {
     const inS = st.retryAtMs ? Math.max(0, (st.retryAtMs - now) / 1000) : 0;
     text = `disconnected — reconnecting in ${inS.toFixed(0)} s (attempt ${st.attempt})`;
@@ -260,10 +269,11 @@ function tokenRejected() {
 
 const currentRunId = () => liveState && liveState.run && liveState.run.id;
 
+// E-STOP: over the open WebSocket (fastest); if that is not acknowledged, over REST.
 async function estop() {
   if (!auth.operator) { addLocalAlert('estop-viewer', 'warning', 'E-STOP needs the operator token (viewer is read-only).', 6000); return; }
-  live.command('estop');
-  await act('E-STOP', () => api.post('/api/v1/robot/estop'));
+  const r = await live.request('estop', undefined, 1000);
+  if (!r.ok) await act('E-STOP', () => api.post('/api/v1/robot/estop'));
 }
 
 $('estop').addEventListener('click', estop);
@@ -309,7 +319,8 @@ function updateControls() {
   $('release').disabled = !(auth.operator && mission === 'estopped');
   $('release-to').disabled = !auth.operator;
   $('estop').setAttribute('aria-label', auth.operator ? 'Emergency stop (Escape or Space)' : 'Emergency stop: operator token required');
-  $('controls-note').textContent = auth.operator ? (replay ? 'replaying: controls act on live only after "Back to live"' : 'operator') : 'read-only: enter the operator token';
+  $('controls-note').textContent = auth.operator ? (replay ? 'replaying: controls act on live only after "Back to live"' : 'operator')
+    : tokenRequired ? 'read-only: enter the operator token' : 'read-only: this server has no token, Unlock with an empty field';
   const role = $('role');
   role.textContent = auth.operator ? 'Operator' : 'Viewer (read-only)';
   role.classList.toggle('operator', auth.operator);
@@ -443,9 +454,10 @@ async function startReplay(id) {
   }
 }
 
-function seekReplay(i) {
+function seekReplay(i, setClock = true) {
   if (!replay) return;
   i = Math.max(0, Math.min(replay.states.length - 1, i));
+  if (setClock) replay.clock = replay.states[i].t_s || 0;
   if (i < replay.i || i === 0) { model.resetRun(); model.resetProfile(); replay.applied = -1; }
   for (let k = (replay.applied ?? -1) + 1; k <= i; k++) model.applyState(replay.states[k]);
   replay.applied = i;
@@ -475,11 +487,10 @@ function tickReplay(now) {
   if (!replay || !replay.playing) return;
   const dt = ((now - replay.lastTick) / 1000) * Number($('replay-speed').value);
   replay.lastTick = now;
-  const target = (replay.states[replay.i].t_s || 0) + dt;
+  replay.clock += dt;
   let k = replay.i;
-  while (k < replay.states.length - 1 && (replay.states[k + 1].t_s || 0) <= target) k++;
-  if (k === replay.i && k < replay.states.length - 1 && !isNum(replay.states[k + 1].t_s)) k++;
-  if (k !== replay.i) seekReplay(k);
+  while (k < replay.states.length - 1 && (!isNum(replay.states[k + 1].t_s) || replay.states[k + 1].t_s <= replay.clock)) k++;
+  if (k !== replay.i) seekReplay(k, false);
   if (replay.i >= replay.states.length - 1) { replay.playing = false; $('replay-play').textContent = 'Play'; }
 }
 $('replay-exit').addEventListener('click', () => {

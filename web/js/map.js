@@ -129,7 +129,17 @@ export class MapView {
         for (const o of s.truth.objects) {
           if (!isNum(o.x_m)) continue;
           ctx.fillStyle = o.kind === 'pedestrian' ? 'rgba(230,120,0,0.85)' : 'rgba(90,90,160,0.85)';
-          ctx.beginPath(); ctx.arc(sx(o.x_m), sy(o.y_m), Math.max(3, (o.radius_m || 0.3) * this.scale), 0, 2 * Math.PI); ctx.fill();
+          if (isNum(o.length_m) && isNum(o.width_m) && o.length_m > 0) {
+            // Vehicles (and anything with a footprint): a rotated rectangle.
+            const h = isNum(o.heading_rad) ? o.heading_rad : 0;
+            const c = Math.cos(h); const sn = Math.sin(h);
+            const corner = (lx, ly) => [o.x_m + c * lx - sn * ly, o.y_m + sn * lx + c * ly];
+            const L2 = o.length_m / 2; const W2 = o.width_m / 2;
+            line([corner(L2, W2), corner(L2, -W2), corner(-L2, -W2), corner(-L2, W2)], true);
+            ctx.fill();
+          } else {
+            ctx.beginPath(); ctx.arc(sx(o.x_m), sy(o.y_m), Math.max(3, (o.radius_m || 0.3) * this.scale), 0, 2 * Math.PI); ctx.fill();
+          }
         }
       }
       const pe = s.localization && s.localization.pose_estimate;

@@ -1,6 +1,6 @@
 // The dashboard's data model: what every panel draws. Fed by the live WebSocket or by a replay of
 // a stored run (the same code path), so replay shows exactly what live shows. No DOM here.
-import { NAVIGATORS, isNum, pt } from './format.js';
+import { DEFAULT_ALPHA, NAVIGATORS, isNum, pt } from './format.js';
 
 const TRAIL_MAX = 20000;
 const TRAIL_STEP_M = 0.05;
@@ -150,28 +150,32 @@ function pushTrail(trail, x, y) {
 export function sampleToState(sm, run) {
   if (sm.navigators && sm.localization) return { ...sm, run: sm.run || (run ? { id: run.id, method: run.method } : null) };
   const g = (...keys) => { for (const k of keys) if (sm[k] !== undefined) return sm[k]; return null; };
+  const winner = g('winner');
+  const recorded = NAVIGATORS.some((name) => g(`priority_${name}`, `p_${name}`, `${name}_priority`) !== null);
   const navigators = NAVIGATORS.map((name) => {
-    const pri = g(`priority_${name}`, `p_${name}`, `${name}_priority`);
+    let pri = g(`priority_${name}`, `p_${name}`, `${name}_priority`);
     const elig = g(`eligible_${name}`, `${name}_eligible`);
+    // Samples that record only the winner: the winner had its alpha, the others are unknown.
+    if (!recorded) pri = name === winner ? g(`alpha_${name}`) ?? DEFAULT_ALPHA[name] : null;
     return {
       name,
       priority: pri,
-      alpha: g(`alpha_${name}`),
-      eligible: elig === null ? isNum(pri) && pri > 0 : !!elig,
+      alpha: g(`alpha_${name}`) ?? DEFAULT_ALPHA[name],
+      eligible: elig !== null ? !!elig : recorded ? isNum(pri) && pri > 0 : name === winner ? true : null,
       why_not: g(`why_not_${name}`, `${name}_why_not`) || 'none',
       why_not_value: g(`why_not_value_${name}`),
       why_not_threshold: g(`why_not_threshold_${name}`),
       omega_radps: g(`omega_${name}_radps`, `${name}_omega_radps`),
     };
   });
-  const hasTruth = g('true_x_m', 'truth_x_m') !== null;
+  const hasTruth = isNum(g('true_x_m', 'truth_x_m'));
   return {
     type: 'state', t_s: g('t_s', 'stamp_s'), mission: g('mission') || 'repeating',
     run: run ? { id: run.id, method: run.method } : null,
     command: { v_mps: g('v_mps', 'command_v_mps'), omega_radps: g('omega_radps', 'command_omega_radps') },
     stop: g('stop') || 'none',
     localization: {
-      d_m: g('d_m'), node_index: g('node_index'), theta_rad: g('theta_rad'),
+      d_m: g('d_m'), node_index: g('node_index'), theta_rad: g('theta_rad'), confidence: g('confidence'),
       pose_estimate: { x_m: g('x_m', 'est_x_m'), y_m: g('y_m', 'est_y_m'), theta_rad: g('theta_rad', 'est_theta_rad') },
     },
     evidence: {
@@ -182,8 +186,8 @@ export function sampleToState(sm, run) {
       ages_s: {},
     },
     navigators,
-    winner: g('winner'),
-    obstacle: { inside: !!g('obstacle') },
+    winner,
+    obstacle: { inside: !!g('obstacle') || g('stop') === 'obstacle' },
     truth: hasTruth ? {
       ground_truth: true,
       pose: { x_m: g('true_x_m', 'truth_x_m'), y_m: g('true_y_m', 'truth_y_m'), theta_rad: g('true_theta_rad', 'truth_theta_rad') },
