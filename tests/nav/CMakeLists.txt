@@ -11,5 +11,12 @@ magnav_gtest(nav_tests
     navigation_core_test.cc
     navigators_test.cc
     arbiter_table_test.cc
+    closed_loop_test.cc
   LIBS magnav_nav
   LABELS nav sanitize)
+
+# Replaces the global operator new to count allocations: its own binary, not under sanitizers.
+magnav_gtest(nav_allocation_tests
+  SOURCES allocation_test.cc
+  LIBS magnav_nav
+  LABELS nav)

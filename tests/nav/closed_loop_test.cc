@@ -1,0 +1,118 @@
+// Closed loop on a tiny kinematic world: the signs of the whole chain (scan -> lateral offset ->
+// omega -> motion) are right, and pure heading followers cannot remove a lateral offset, which
+// is physically why the odometry and magnetic navigators drift in the paper (Table 2).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "nav/navigation_core.h"
+#include "nav/teach_recorder.h"
+#include "nav_test_util.h"
+
+namespace magnav::nav {
+namespace {
+
+constexpr double kLeftWallY = 2.0, kRightWallY = -3.0;  // world y of two long walls [m]
+constexpr double kDeviation = 0.3;                      // magnetic azimuth = heading + this
+constexpr double kDt = 0.025;
+
+// Scan of the two walls from the true pose; only the beams near +-90 deg (the lateral windows)
+// are simulated, which keeps the test fast.
+void scan_walls(LidarScan& s, const Pose2& p) {
+  for (std::size_t i = 0; i < s.ranges_m.size(); ++i) {
+    const double b = testing::bearing(s, i);
+    if (std::abs(b) < 50.0 * M_PI / 180.0 || std::abs(b) > 100.0 * M_PI / 180.0) continue;
+    const double phi = p.theta_rad + b;
+    const double sp = std::sin(phi);
+    s.valid[i] = 0;
+    if (std::abs(sp) < 1e-9) continue;
+    const double r = ((sp > 0 ? kLeftWallY : kRightWallY) - p.y_m) / sp;
+    if (r > 0.1 && r < 30.0) {
+      s.ranges_m[i] = static_cast<float>(r);
+      s.valid[i] = 1;
+    }
+  }
+}
+
+double bz_at(double x_m) {  // a few anomalies so that the localizer has landmarks
+  double bz = 0.45;
+  for (double c : {7.0, 19.0, 33.0, 48.0}) bz += 0.02 * std::exp(-0.5 * std::pow((x_m - c) / 0.6, 2));
+  return bz;
+}
+
+std::shared_ptr<RouteMap> teach(const NavOptions& o) {
+  SensorTeacher teacher(o);
+  LidarScan scan = testing::empty_scan(0.0);
+  Pose2 p;
+  for (int k = 0; k <= 60.0 / (0.6 * kDt); ++k) {
+    const double t = k * kDt;
+    const double ds = k == 0 ? 0.0 : 0.6 * kDt;
+    p.x_m += ds;
+    OdometrySample odo{t, ds, ds};
+    MagnetometerSample mag{t, bz_at(p.x_m), p.theta_rad + kDeviation};
+    scan.stamp_s = t;
+    scan_walls(scan, p);
+    SensorFrame f{t, &odo, &mag, &scan};
+    EXPECT_FALSE(teacher.step(f));
+  }
+  return std::make_shared<RouteMap>(teacher.finish());
+}
+
+struct Result {
+  double final_lateral_m;
+  double max_abs_omega;
+};
+
+Result repeat(Method method, double y0_m) {
+  NavOptions o;
+  static const auto route = teach(o);
+  NavigationCore core(o);
+  EXPECT_FALSE(core.set_route(route));
+  core.set_method(method);
+  core.start(0.0);
+  Pose2 truth{0.0, y0_m, 0.0};
+  LidarScan scan = testing::empty_scan(0.0);
+  Command cmd;
+  Result r{0.0, 0.0};
+  const double half_base = 0.5 * o.wheel_base_meters;
+  for (int k = 1; k < 40.0 / (0.6 * kDt); ++k) {  // 40 m
+    const double t = k * kDt;
+    // Apply the last command for one period (exact unicycle increments).
+    const double ds = cmd.v_mps * kDt;
+    const double dth = cmd.omega_radps * kDt;
+    truth.x_m += ds * std::cos(truth.theta_rad + 0.5 * dth);
+    truth.y_m += ds * std::sin(truth.theta_rad + 0.5 * dth);
+    truth.theta_rad += dth;
+    OdometrySample odo{t, ds - dth * half_base, ds + dth * half_base};
+    MagnetometerSample mag{t, bz_at(truth.x_m), truth.theta_rad + kDeviation};
+    scan.stamp_s = t;
+    scan_walls(scan, truth);
+    SensorFrame f{t, &odo, &mag, &scan};
+    const Telemetry& tel = core.step(f);
+    EXPECT_TRUE(std::isfinite(tel.command.omega_radps));
+    cmd = tel.command;
+    r.max_abs_omega = std::max(r.max_abs_omega, std::abs(cmd.omega_radps));
+  }
+  r.final_lateral_m = truth.y_m;
+  return r;
+}
+
+TEST(ClosedLoop, LateralCompensationConvergesHeadingFollowersKeepTheOffset) {
+  for (Method m : {Method::kDcs, Method::kMnpc, Method::kGeometric, Method::kDcsHysteresis}) {
+    for (double y0 : {0.5, -0.5}) {
+      const Result r = repeat(m, y0);
+      std::cout << to_string(m) << ": start " << y0 << " m off, after 40 m " << r.final_lateral_m
+                << " m, max |omega| " << r.max_abs_omega << " rad/s\n";
+      EXPECT_LT(std::abs(r.final_lateral_m), 0.03) << to_string(m) << " y0 " << y0;
+    }
+  }
+  for (Method m : {Method::kOdometry, Method::kMagnetic}) {
+    const Result r = repeat(m, 0.5);
+    std::cout << to_string(m) << ": start 0.5 m off, after 40 m " << r.final_lateral_m << " m\n";
+    EXPECT_NEAR(r.final_lateral_m, 0.5, 0.05) << to_string(m);  // heading only: the offset stays
+  }
+}
+
+}  // namespace
+}  // namespace magnav::nav
