@@ -20,3 +20,8 @@ magnav_gtest(nav_allocation_tests
   SOURCES allocation_test.cc
   LIBS magnav_nav
   LABELS nav)
+
+# One step with a 1081-beam scan on a 10 km map: median and p99 per step (tools/bench.sh).
+magnav_benchmark(nav_bench
+  SOURCES nav_bench.cc
+  LIBS magnav_nav)
