@@ -1,0 +1,178 @@
+// Kinematics, encoder drift statistics, determinism, teach run and ground truth.
+#include <cstring>
+
+#include <gtest/gtest.h>
+
+#include "nav/options.h"
+#include "tests/sim/test_util.h"
+
+namespace magnav::sim {
+namespace {
+
+using testing::parse;
+using testing::tiny_scenario;
+
+std::string robot_json(double left, double right, double noise) {
+  return R"("robot": {"left_scale_error": )" + std::to_string(left) +
+         R"(, "right_scale_error": )" + std::to_string(right) +
+         R"(, "wheel_noise_m_per_sqrt_m": )" + std::to_string(noise) + "}";
+}
+
+struct DriveResult {
+  double odo_travel = 0, odo_heading = 0, true_travel = 0, true_heading = 0;
+};
+
+DriveResult drive_straight(const std::shared_ptr<const Scenario>& sc, std::uint64_t seed,
+                           double seconds) {
+  SimOptions o;
+  o.seed = seed;
+  Simulator sim(sc, o);
+  nav::SensorFrame f;
+  DriveResult r;
+  const auto start = sim.truth()->pose;
+  const int cycles = static_cast<int>(seconds / sim.period_s());
+  for (int i = 0; i < cycles; ++i) {
+    sim.cycle({0.6, 0.0}, &f);
+    const double l = f.odometry->delta_left_m, rr = f.odometry->delta_right_m;
+    r.odo_travel += 0.5 * (l + rr);
+    r.odo_heading += (rr - l) / 0.5;
+  }
+  const auto end = sim.truth()->pose;
+  r.true_travel = std::hypot(end.x_m - start.x_m, end.y_m - start.y_m);
+  r.true_heading = end.theta_rad - start.theta_rad;
+  return r;
+}
+
+TEST(Encoders, ScaleErrorMakesOdometryDrift) {
+  // Left wheel 0.4% larger than nominal, right 0.1% smaller: the robot turns right while the
+  // odometry (nominal calibration) believes it drives straight.
+  auto sc = parse(tiny_scenario("", "", robot_json(0.004, -0.001, 0.0)));
+  const DriveResult r = drive_straight(sc, 1, 30.0);
+  EXPECT_NEAR(r.odo_heading, 0.0, 1e-3);
+  const double true_turn = r.odo_travel * (-0.001 - 0.004) / 0.5;  // (dr - dl) / B
+  EXPECT_NEAR(r.true_heading, true_turn, 0.1 * std::abs(true_turn));
+  // Travel: the odometry under-reads by the mean scale error (arc length ~ chord here).
+  const double half = 0.5 * std::abs(r.true_heading);
+  const double true_arc = half > 1e-9 ? r.true_travel * half / std::sin(half) : r.true_travel;
+  EXPECT_NEAR(r.odo_travel / true_arc, 1.0 / 1.0015, 2e-4);
+}
+
+TEST(Encoders, WheelNoiseGivesRandomWalkHeadingWithExpectedSpread) {
+  // Zero scale error, noise sigma_w per sqrt(m) on each wheel: heading error after travel s has
+  // std sqrt(2 s) sigma_w / B.
+  const double sigma_w = 0.003;
+  auto sc = parse(tiny_scenario("", "", robot_json(0.0, 0.0, sigma_w)));
+  double sum = 0, sum2 = 0;
+  const int runs = 40;
+  double travel = 0;
+  for (int k = 0; k < runs; ++k) {
+    const DriveResult r = drive_straight(sc, 100 + static_cast<std::uint64_t>(k), 20.0);
+    sum += r.true_heading;
+    sum2 += r.true_heading * r.true_heading;
+    travel = r.odo_travel;
+  }
+  const double mean = sum / runs;
+  const double sd = std::sqrt(sum2 / runs - mean * mean);
+  const double expected = std::sqrt(2.0 * travel) * sigma_w / 0.5;
+  EXPECT_NEAR(mean, 0.0, 3.0 * expected / std::sqrt(runs));
+  EXPECT_GT(sd, 0.6 * expected);
+  EXPECT_LT(sd, 1.4 * expected);
+}
+
+TEST(Encoders, SlipPatchInflatesOdometricTravel) {
+  auto sc = parse(tiny_scenario("", "",
+                                R"("robot": {"slip_patches": [{"polygon": [[-1,-5],[30,-5],[30,5],[-1,5]],
+       "left_slip": 0.1, "right_slip": 0.1}]})"));
+  const DriveResult r = drive_straight(sc, 1, 10.0);
+  EXPECT_NEAR(r.odo_travel * 0.9, r.true_travel, 0.02);
+}
+
+TEST(Physics, TurnsAtTheCommandedRate) {
+  auto sc = parse(tiny_scenario());
+  Simulator sim(sc, {});
+  nav::SensorFrame f;
+  for (int i = 0; i < 40; ++i) sim.cycle({0.5, 0.5}, &f);  // 1 s: the wheels ramp up
+  const double theta1 = sim.truth()->pose.theta_rad;
+  for (int i = 0; i < 40; ++i) sim.cycle({0.5, 0.5}, &f);
+  const auto p = sim.truth()->pose;
+  EXPECT_NEAR(p.theta_rad - theta1, 0.5, 0.01);  // nominal geometry: exact rate after the ramp
+  EXPECT_GT(p.y_m, 0.2);
+}
+
+std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+std::uint64_t stream_hash(std::uint64_t seed, int day) {
+  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
+  SimOptions o;
+  o.seed = seed;
+  o.day = day;
+  Simulator sim(sc, o);
+  TeachDriver driver(sc, seed);
+  nav::SensorFrame f;
+  std::uint64_t h = 1469598103934665603ull;
+  for (int i = 0; i < 1600; ++i) {
+    sim.cycle(driver.command(*sim.truth()), &f);
+    h = fnv(h, &f.odometry->delta_left_m, sizeof(double));
+    h = fnv(h, &f.odometry->delta_right_m, sizeof(double));
+    if (f.magnetometer) {
+      h = fnv(h, &f.magnetometer->bz_gauss, sizeof(double));
+      h = fnv(h, &f.magnetometer->theta_y_rad, sizeof(double));
+    }
+    if (f.scan) {
+      h = fnv(h, f.scan->ranges_m.data(), f.scan->ranges_m.size() * sizeof(float));
+      h = fnv(h, f.scan->valid.data(), f.scan->valid.size());
+    }
+  }
+  return h;
+}
+
+TEST(Determinism, SameSeedSameBytes) {
+  EXPECT_EQ(stream_hash(7, 1), stream_hash(7, 1));
+  EXPECT_NE(stream_hash(7, 1), stream_hash(8, 1));
+}
+
+TEST(Teach, SmallWorldTeachRunBuildsAValidMap) {
+  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
+  const TeachResult t = run_teach(sc, nav::NavOptions{}, 3);
+  ASSERT_EQ(t.error, "");
+  EXPECT_FALSE(t.map.validate().has_value());
+  const double length = scenario_info(*sc).desired_path_length_m;
+  EXPECT_NEAR(t.map.length_m(), length, 0.03 * length);  // odometric travel, slightly off
+  ASSERT_GT(t.true_trajectory.size(), 100u);
+  // The operator stays close to the desired path.
+  Simulator sim(sc, {});
+  sim.set_reference_trajectory(t.true_trajectory);
+  sim.reset_pose(sim.start_pose());
+  EXPECT_NEAR(sim.truth()->lateral_error_m, 0.0, 0.05);
+  EXPECT_NEAR(sim.truth()->along_m, 0.0, 0.05);
+  // Mismatched nominal wheel base between nav and scenario is refused.
+  nav::NavOptions wrong;
+  wrong.wheel_base_meters = 0.45;
+  EXPECT_NE(run_teach(sc, wrong, 3).error, "");
+}
+
+TEST(Truth, LateralErrorIsSignedLeftPositive) {
+  auto sc = parse(tiny_scenario());
+  Simulator sim(sc, {});
+  sim.reset_pose({5.0, 0.4, 0.0});
+  EXPECT_NEAR(sim.truth()->lateral_error_m, 0.4, 1e-9);
+  EXPECT_NEAR(sim.truth()->along_m, 5.0, 1e-9);
+  sim.reset_pose({6.0, -0.3, 0.0});
+  EXPECT_NEAR(sim.truth()->lateral_error_m, -0.3, 1e-9);
+}
+
+TEST(Truth, WallStopsTheRobotAndFlagsCollision) {
+  auto sc = parse(tiny_scenario(R"("walls": [{"points": [[2, -5], [2, 5]]}])"));
+  Simulator sim(sc, {});
+  nav::SensorFrame f;
+  for (int i = 0; i < 200; ++i) sim.cycle({0.6, 0.0}, &f);
+  EXPECT_TRUE(sim.truth()->collided);
+  EXPECT_LT(sim.truth()->pose.x_m, 2.0);
+}
+
+}  // namespace
+}  // namespace magnav::sim

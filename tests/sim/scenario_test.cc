@@ -1,0 +1,136 @@
+// Scenario files: every shipped one loads and runs; bad ones fail naming the field and position.
+#include <filesystem>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/sim/test_util.h"
+
+namespace magnav::sim {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::parse;
+using testing::tiny_scenario;
+
+std::string error_of(const std::string& text) {
+  try {
+    parse(text);
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
+  const std::filesystem::path dir = std::filesystem::path(MAGNAV_SOURCE_DIR) / "config/scenarios";
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    std::shared_ptr<const Scenario> sc;
+    ASSERT_NO_THROW(sc = load_scenario_file(entry.path().string()));
+    const ScenarioInfo info = scenario_info(*sc);
+    EXPECT_EQ(info.name, entry.path().stem().string());
+    EXPECT_GT(info.desired_path_length_m, 10.0);
+    EXPECT_EQ(info.wheel_base_meters, nav::NavOptions{}.wheel_base_meters);
+    for (int day : info.days) {
+      SimOptions o;
+      o.day = day;
+      Simulator sim(sc, o);
+      nav::SensorFrame f;
+      for (int i = 0; i < 3; ++i) ASSERT_TRUE(sim.cycle({0.5, 0.0}, &f));
+      ASSERT_NE(f.scan, nullptr);
+      EXPECT_EQ(f.scan->ranges_m.size(), 1081u);
+      EXPECT_FALSE(sim.truth()->collided);
+      const WorldDrawing w = sim.drawing();
+      EXPECT_GE(w.desired_path.size(), 2u);
+    }
+    ++count;
+  }
+  EXPECT_GE(count, 3);  // campus, tour, small
+}
+
+TEST(Scenario, ResolveNameOrPath) {
+  EXPECT_EQ(resolve_scenario("campus", "config/scenarios"), "config/scenarios/campus.json");
+  EXPECT_EQ(resolve_scenario("my/world.json", "config/scenarios"), "my/world.json");
+  EXPECT_EQ(resolve_scenario("x.json", "d"), "x.json");
+}
+
+TEST(ScenarioErrors, UnknownKeyNamesPathAndLine) {
+  const std::string text = tiny_scenario(R"("circles": [
+      {"center": [1, 2], "radus_m": 0.3}])");
+  const std::string e = error_of(text);
+  EXPECT_THAT(e, HasSubstr("test.json:"));
+  EXPECT_THAT(e, HasSubstr("world.circles[0]"));
+  // The missing radius_m is reported first; fix it and the typo is reported with its line.
+  EXPECT_THAT(e, HasSubstr("radius_m: missing required field"));
+  const std::string e2 = error_of(tiny_scenario(R"("circles": [
+      {"center": [1, 2], "radius_m": 0.3, "colour": "green"}])"));
+  EXPECT_THAT(e2, HasSubstr("test.json:5: world.circles[0].colour: unknown key"));
+}
+
+TEST(ScenarioErrors, BadValuesNameTheField) {
+  EXPECT_THAT(error_of(tiny_scenario(R"("circles": [{"center": [1, 2], "radius_m": -1}])")),
+              HasSubstr("world.circles[0].radius_m: value -1 is out of range"));
+  EXPECT_THAT(error_of(tiny_scenario(R"("circles": [{"center": [1], "radius_m": 1}])")),
+              HasSubstr("world.circles[0].center: must be a point"));
+  EXPECT_THAT(error_of(tiny_scenario("", "", R"("robot": {"wheel_radius_meters": "big"})")),
+              HasSubstr("robot.wheel_radius_meters: must be a number, got a string"));
+  EXPECT_THAT(error_of(tiny_scenario("", "", R"("robot": {"encoder_ticks_per_revolution": 10.5})")),
+              HasSubstr("robot.encoder_ticks_per_revolution: must be an integer"));
+  EXPECT_THAT(
+      error_of(tiny_scenario("", "", R"("pedestrians": [{"name": "a", "behaviour": "dance", "start_time_s": 1}])")),
+      HasSubstr("pedestrians[0].behaviour: \"dance\" is not one of"));
+  EXPECT_THAT(
+      error_of(tiny_scenario("", "", R"("pedestrians": [{"name": "a", "behaviour": "follow"}])")),
+      HasSubstr("pedestrians[0]: give exactly one of start_time_s, trigger_along_m"));
+  EXPECT_THAT(error_of(tiny_scenario("", R"("disturbed_areas": [{"name": "x",
+      "polygon": [[0,0],[1,0],[1,1]], "density_per_m2": 1, "moment_min_am2": 2,
+      "moment_max_am2": 1, "depth_min_m": 0, "depth_max_m": 1, "seed": 1}])")),
+              HasSubstr("magnetics.disturbed_areas[0].moment_max_am2: value 1 is out of range [2"));
+  EXPECT_THAT(error_of(R"({"name": "x", "days": [], "world": {}, "magnetics": {"earth_field_gauss": [0, 0.3, 0]}, "desired_path": [[0,0],[1,0]]})"),
+              HasSubstr("days: needs at least one day"));
+  EXPECT_THAT(error_of(tiny_scenario("", "", R"("repeat_day": 3)")),
+              HasSubstr("repeat_day: not listed in days"));
+  EXPECT_THAT(error_of(tiny_scenario(R"("bicycle_groups": [{"name": "b", "from": [0,0], "to": [1,0],
+      "days": [{"day": 7, "occupancy": 0.5}]}])")),
+              HasSubstr("world.bicycle_groups[0].days: day 7 is not listed in days"));
+}
+
+TEST(ScenarioErrors, MissingFieldAndMalformedText) {
+  EXPECT_THAT(error_of(R"({"name": "x", "days": [{"day": 0}], "world": {},
+      "desired_path": [[0,0],[1,0]]})"),
+              HasSubstr("test.json:1:1: magnetics: missing required field"));
+  EXPECT_THAT(error_of("{\n  \"name\": \"x\",\n  \"days\": [1 2]\n}"), HasSubstr("test.json:3:14: expected ']'"));
+  EXPECT_THAT(error_of("{\"name\": \"x\", \"name\": \"y\"}"), HasSubstr("duplicate key \"name\""));
+  EXPECT_THAT(error_of(""), HasSubstr("test.json:1:1: unexpected end of text"));
+  try {
+    load_scenario_file("/nonexistent/world.json");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/world.json: cannot open"));
+  }
+}
+
+TEST(ScenarioErrors, UndeclaredDayIsRejectedBySimulator) {
+  auto sc = parse(tiny_scenario());
+  SimOptions o;
+  o.day = 5;
+  EXPECT_THROW(Simulator(sc, o), ScenarioError);
+}
+
+TEST(Scenario, BicyclesDifferBetweenDaysAndAreSeeded) {
+  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
+  ASSERT_EQ(sc->bicycle_groups.size(), 1u);
+  const auto d0 = bicycles_on_day(sc->bicycle_groups[0], 0);
+  const auto d1 = bicycles_on_day(sc->bicycle_groups[0], 1);
+  const auto d1b = bicycles_on_day(sc->bicycle_groups[0], 1);
+  EXPECT_EQ(d0.size(), 9u);
+  EXPECT_LT(d1.size(), d0.size());
+  ASSERT_EQ(d1.size(), d1b.size());
+  for (std::size_t i = 0; i < d1.size(); ++i) EXPECT_EQ(d1[i].center, d1b[i].center);
+}
+
+}  // namespace
+}  // namespace magnav::sim
