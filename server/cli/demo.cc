@@ -44,7 +44,7 @@ void check_methods(config::StrictObject& o, const char* key, const std::vector<s
 
 void read_demo_options(config::StrictObject o, DemoOptions& d) {
   o.string("scenario", d.scenario);
-  o.integer("repeat_day", d.repeat_day, 0, 10000);
+  o.integer("repeat_day", d.repeat_day, -1, 10000);
   o.integer("seeds", d.seeds, 1, 100000);
   read_seed(o, "first_seed", d.first_seed);
   o.strings("methods", d.methods);
@@ -60,7 +60,7 @@ void read_tour_options(config::StrictObject o, TourOptions& t) {
   o.string("scenario", t.scenario);
   o.integer("runs", t.runs, 1, 100000);
   read_seed(o, "first_seed", t.first_seed);
-  o.integer("day", t.day, 0, 10000);
+  o.integer("day", t.day, -1, 10000);
   o.string("method", t.method);
   check_methods(o, "method", {t.method});
   o.number("teach_max_duration_seconds", t.teach_max_duration_seconds, 1.0, 1e6);

@@ -10,6 +10,7 @@
 
 #include "server/demo/parallel.h"
 #include "server/demo/progress.h"
+#include "server/drivers/sim/scenario.h"
 #include "server/drivers/sim/simulator.h"
 
 namespace magnav::demo {
@@ -72,17 +73,10 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 // Length of the scenario's desired path, for the progress estimate only.
 double desired_path_length(const std::shared_ptr<const sim::Scenario>& scenario) {
-  try {
-    sim::Simulator probe(scenario, sim::SimOptions{});
-    const auto path = probe.drawing().desired_path;
-    double len = 0.0;
-    for (std::size_t i = 1; i < path.size(); ++i) {
-      len += std::hypot(path[i].first - path[i - 1].first, path[i].second - path[i - 1].second);
-    }
-    return len;
-  } catch (...) {
-    return 0.0;
-  }
+  const auto& path = scenario->desired_path;
+  double len = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) len += (path[i] - path[i - 1]).norm();
+  return len;
 }
 
 std::string run_line(const RunResult& r) {
@@ -190,6 +184,7 @@ DemoReport run_demo_batch(std::shared_ptr<const sim::Scenario> scenario, const s
   const std::vector<nav::Method> ext = parse_methods(options.extension_methods);
   std::vector<nav::Method> all = paper;
   all.insert(all.end(), ext.begin(), ext.end());
+  rep.repeat_day = options.repeat_day >= 0 ? options.repeat_day : scenario->repeat_day;
   for (int i = 0; i < options.seeds; ++i) rep.seeds.push_back(options.first_seed + static_cast<std::uint64_t>(i));
 
   Batch batch("demo " + name, control, rep.seeds.size(), rep.seeds.size() * all.size(),
@@ -206,7 +201,7 @@ DemoReport run_demo_batch(std::shared_ptr<const sim::Scenario> scenario, const s
       spec.method = m;
       spec.seed = rep.seeds[s];
       spec.sim_seed = repeat_sim_seed(rep.seeds[s]);
-      spec.day = options.repeat_day;
+      spec.day = rep.repeat_day;
       spec.kind = "repeat";
       spec.keep_samples = control.keep_samples;
       specs.push_back(spec);
@@ -246,6 +241,7 @@ TourReport run_tour_batch(std::shared_ptr<const sim::Scenario> scenario, const s
   rep.scenario_path = path;
   rep.options = options;
   const nav::Method method = parse_methods({options.method}).front();
+  rep.day = options.day >= 0 ? options.day : scenario->repeat_day;
 
   Batch batch("tour " + name, control, 1, static_cast<std::size_t>(options.runs),
               desired_path_length(scenario));
@@ -262,7 +258,7 @@ TourReport run_tour_batch(std::shared_ptr<const sim::Scenario> scenario, const s
     spec.method = method;
     spec.seed = options.first_seed + 1 + static_cast<std::uint64_t>(i);
     spec.sim_seed = repeat_sim_seed(spec.seed);
-    spec.day = options.day;
+    spec.day = rep.day;
     spec.kind = "tour";
     spec.keep_samples = control.keep_samples;
     specs.push_back(spec);

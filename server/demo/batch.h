@@ -44,6 +44,7 @@ struct DemoReport {
   std::string scenario;             // as given
   std::string scenario_path;
   DemoOptions options;
+  int repeat_day = 3;               // the day actually used
   int threads = 1;
   std::vector<std::uint64_t> seeds;
   std::vector<std::shared_ptr<const TaughtRoute>> teach;   // per seed
@@ -61,6 +62,7 @@ struct TourReport {
   std::string scenario;
   std::string scenario_path;
   TourOptions options;
+  int day = 0;                      // the day actually used
   int threads = 1;
   std::shared_ptr<const TaughtRoute> teach;
   std::vector<RunResult> runs;

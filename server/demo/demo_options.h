@@ -29,7 +29,8 @@ struct EvaluationOptions {
 
 struct DemoOptions {
   std::string scenario = "campus";
-  int repeat_day = 3;                 // the repeat runs are made on this day (paper: 3 days later)
+  // The repeat runs are made on this day (paper: 3 days later); -1: the scenario's repeat_day.
+  int repeat_day = 3;
   int seeds = 10;                     // experiments, each: teach + one repeat per method
   std::uint64_t first_seed = 1;
   std::vector<std::string> methods{"dcs", "mnpc", "magnetic", "geometric", "odometry"};
@@ -43,7 +44,7 @@ struct TourOptions {
   std::string scenario = "tour";
   int runs = 27;                      // ROBOMEC2013: 27 guided tours
   std::uint64_t first_seed = 1;       // teach seed; run i uses first_seed + 1 + i
-  int day = 0;                        // day of the tours (the map is taught on day 0)
+  int day = -1;                       // day of the tours (map taught on day 0); -1: the scenario's repeat_day
   std::string method = "dcs";
   double teach_max_duration_seconds = 7200.0;
   EvaluationOptions evaluation;

@@ -154,7 +154,7 @@ std::string format_demo_table(const DemoReport& rep) {
   out += fmt("Table 2 on '%s': %zu seed(s) %llu..%llu, teach day 0, repeat day %d, %d thread(s), %.1f s wall\n",
              rep.scenario.c_str(), rep.seeds.size(),
              static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.front()),
-             static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.back()), o.repeat_day,
+             static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.back()), rep.repeat_day,
              rep.threads, rep.wall_time_s);
   out += fmt("lateral error from the taught path [m], weighted by distance; left the path = beyond %.2f m\n",
              o.evaluation.left_path_limit_meters);
@@ -204,7 +204,7 @@ std::string format_demo_table(const DemoReport& rep) {
 std::string format_tour_table(const TourReport& rep) {
   std::string out;
   out += fmt("Guided tours on '%s' with %s, day %d, %zu run(s), %d thread(s), %.1f s wall\n", rep.scenario.c_str(),
-             rep.options.method.c_str(), rep.options.day, rep.runs.size(), rep.threads, rep.wall_time_s);
+             rep.options.method.c_str(), rep.day, rep.runs.size(), rep.threads, rep.wall_time_s);
   if (rep.teach) {
     out += fmt("map: teach seed %llu, %zu nodes, %.1f m%s\n", static_cast<unsigned long long>(rep.teach->seed),
                rep.teach->map ? rep.teach->map->size() : 0, rep.teach->true_length_m,
@@ -307,6 +307,7 @@ json to_json(const DemoReport& rep) {
             {"extension_methods", o.extension_methods},
             {"teach_max_duration_seconds", o.teach_max_duration_seconds},
             {"evaluation", evaluation_json(o.evaluation)}}},
+          {"repeat_day", rep.repeat_day},
           {"threads", rep.threads},
           {"wall_time_s", rep.wall_time_s},
           {"teach", teach},
@@ -330,6 +331,7 @@ json to_json(const TourReport& rep) {
             {"method", o.method},
             {"teach_max_duration_seconds", o.teach_max_duration_seconds},
             {"evaluation", evaluation_json(o.evaluation)}}},
+          {"day", rep.day},
           {"threads", rep.threads},
           {"wall_time_s", rep.wall_time_s},
           {"teach", rep.teach ? teach_json(*rep.teach) : json()},

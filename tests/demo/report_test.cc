@@ -1,0 +1,105 @@
+// Statistics, summaries and the report structure on synthetic run results (no simulator).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <vector>
+
+#include "server/demo/batch.h"
+#include "server/demo/parallel.h"
+#include "server/demo/report.h"
+
+namespace magnav::demo {
+namespace {
+
+TEST(ErrorStats, DistanceWeightedMeanStdMax) {
+  ErrorStats s;
+  s.add(0.1, 1.0);
+  s.add(0.3, 3.0);
+  s.add(0.9, 0.0);  // no travel: counts for the max only
+  EXPECT_NEAR(s.mean(), (0.1 + 0.9) / 4.0, 1e-12);
+  EXPECT_NEAR(s.stddev(), std::sqrt((0.01 + 3 * 0.09) / 4.0 - 0.25 * 0.25), 1e-12);
+  EXPECT_DOUBLE_EQ(s.max, 0.9);
+  ErrorStats t;
+  t.add(0.5, 4.0);
+  s.merge(t);
+  EXPECT_NEAR(s.mean(), (0.1 + 0.9 + 2.0) / 8.0, 1e-12);
+  EXPECT_TRUE(std::isnan(ErrorStats{}.mean()));
+}
+
+RunResult make_run(nav::Method m, Outcome o, double err, int switches) {
+  RunResult r;
+  r.kind = "repeat";
+  r.method = m;
+  r.outcome = o;
+  r.lateral.add(err, 10.0);
+  r.time_by_navigator_s = {1.0, 1.0, 2.0, 4.0};
+  r.distance_by_navigator_m = {0.5, 0.5, 1.0, 3.0};
+  r.switches = switches;
+  r.transitions.push_back({0.0, 0.0, 0.0, nav::kNoWinner, 3});
+  return r;
+}
+
+TEST(Summary, PoolsRunsAndCountsOutcomes) {
+  const RunResult a = make_run(nav::Method::kDcs, Outcome::kCompleted, 0.1, 4);
+  const RunResult b = make_run(nav::Method::kDcs, Outcome::kLeftPath, 0.3, 8);
+  const RunResult c = make_run(nav::Method::kDcs, Outcome::kNotEvaluated, 9.0, 100);
+  const MethodSummary s = summarize(nav::Method::kDcs, false, {&a, &b, &c});
+  EXPECT_EQ(s.runs, 3);
+  EXPECT_EQ(s.evaluated, 2);
+  EXPECT_EQ(s.completed(), 1);
+  EXPECT_EQ(s.outcomes[static_cast<int>(Outcome::kLeftPath)], 1);
+  EXPECT_NEAR(s.lateral.mean(), 0.2, 1e-12);
+  EXPECT_NEAR(s.time_share[3], 0.5, 1e-12);
+  EXPECT_NEAR(s.distance_share[3], 0.6, 1e-12);
+  EXPECT_DOUBLE_EQ(s.switches_mean, 6.0);
+  EXPECT_EQ(s.switches_min, 4);
+  EXPECT_EQ(s.switches_max, 8);
+}
+
+TEST(Report, DemoJsonAndTableHaveEveryMethod) {
+  DemoReport rep;
+  rep.scenario = "synthetic";
+  rep.seeds = {1};
+  const std::vector<nav::Method> methods = {nav::Method::kDcs, nav::Method::kMnpc, nav::Method::kOdometry,
+                                            nav::Method::kDcsHysteresis};
+  for (nav::Method m : methods) rep.runs.push_back(make_run(m, Outcome::kCompleted, 0.1, 3));
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    rep.methods.push_back(summarize(methods[i], methods[i] == nav::Method::kDcsHysteresis, {&rep.runs[i]}));
+  }
+  const nlohmann::json j = to_json(rep);
+  ASSERT_EQ(j["methods"].size(), 4u);
+  EXPECT_EQ(j["methods"][0]["method"], "dcs");
+  EXPECT_EQ(j["methods"][0]["paper"]["mean_m"], 0.171);
+  EXPECT_TRUE(j["methods"][3]["extension"].get<bool>());
+  EXPECT_EQ(j["runs"][0]["transitions"][0]["to"], "mnpc");
+  EXPECT_EQ(j["runs"][0]["outcome"], "completed");
+  EXPECT_TRUE(j["ok"].get<bool>());
+  const std::string table = format_demo_table(rep);
+  EXPECT_NE(table.find("dcs_hysteresis"), std::string::npos);
+  EXPECT_NE(table.find("extension"), std::string::npos);
+  EXPECT_NE(table.find("switches per run"), std::string::npos);
+}
+
+TEST(Report, TourSummaryLine) {
+  TourReport rep;
+  rep.scenario = "synthetic";
+  rep.runs.push_back(make_run(nav::Method::kDcs, Outcome::kCompleted, 0.1, 3));
+  rep.runs.push_back(make_run(nav::Method::kDcs, Outcome::kTimedOut, 0.2, 3));
+  rep.summary = summarize(nav::Method::kDcs, false, {&rep.runs[0], &rep.runs[1]});
+  EXPECT_NE(format_tour_table(rep).find("completed 1/2"), std::string::npos);
+  EXPECT_EQ(to_json(rep)["completed"], 1);
+}
+
+TEST(Parallel, EveryJobOnceWhateverTheThreadCount) {
+  for (int threads : {1, 2, 7}) {
+    std::vector<int> hits(100, 0);
+    std::atomic<int> ticks{0};
+    run_jobs(hits.size(), threads, [&](std::size_t i) { hits[i] += static_cast<int>(i); }, [&] { ++ticks; }, 0.001);
+    for (std::size_t i = 0; i < hits.size(); ++i) EXPECT_EQ(hits[i], static_cast<int>(i));
+  }
+  EXPECT_GE(resolve_thread_count(0), 1);
+  EXPECT_EQ(resolve_thread_count(3), 3);
+}
+
+}  // namespace
+}  // namespace magnav::demo
