@@ -211,6 +211,16 @@ test('operator: teach if needed, run at x10, winner changes, E-STOP, release, st
   // The run is in the history; the keyboard shortcut E-STOPs too.
   await page.getByRole('button', { name: 'Refresh runs' }).click();
   await page.locator('[data-testid="runs"] tbody tr[data-run]').first().waitFor({ timeout: 10000 });
+
+  // Replay the stored run through the same panels: a winner, a trail, the transitions.
+  const runId = await page.locator('[data-testid="runs"] tbody tr[data-run]').last().getAttribute('data-run');
+  await page.getByTestId(`replay-run-${runId}`).click();
+  await page.getByTestId('replay-bar').waitFor({ state: 'visible', timeout: 10000 });
+  await page.getByTestId('replay-position').fill(String(await page.getByTestId('replay-position').getAttribute('max')));
+  await page.waitForFunction(() => window.magnav.model.trailEst.length > 1, null, { timeout: 10000 });
+  await page.locator('[data-testid="transitions"] tr[data-tr]').first().waitFor({ timeout: 10000 });
+  await page.getByTestId('replay-exit').click();
+  await page.getByTestId('replay-bar').waitFor({ state: 'hidden', timeout: 5000 });
   await page.keyboard.press('Escape');
   await waitMission(page, 'estopped', 10000);
   await page.getByTestId('release-to').selectOption('idle');

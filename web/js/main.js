@@ -99,6 +99,10 @@ function renderNavigators(s) {
   $('winner').textContent = s && s.winner ? NAVIGATOR_LABELS[s.winner] || s.winner : 'none';
   $('winner').dataset.value = (s && s.winner) || '';
   $('switches').textContent = String(model.winnerChanges);
+  const wn = s && s.winner && (s.navigators || []).find((x) => x.name === s.winner);
+  const method = s && ((s.run && s.run.method) || s.method);
+  const why = method === 'dcs' ? 'highest eligible priority' : method === 'dcs_hysteresis' ? 'arbiter with dwell time' : `method ${method}`;
+  $('winner-why').textContent = wn ? `(${why}, p=${fmt(wn.priority, 0)})` : s && s.stop && s.stop !== 'none' ? `(stopped: ${s.stop})` : '';
   $('nav-t').textContent = s ? fmt(s.t_s, 1) : '—';
   for (const name of NAVIGATORS) {
     const card = document.querySelector(`[data-nav="${name}"]`);
