@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <limits>
 
 #include "nav_test_util.h"
@@ -181,6 +182,35 @@ TEST_F(CoreFixture, RouteEndStops) {
   ASSERT_TRUE(t->done);
   EXPECT_EQ(t->stop, StopReason::kRouteEnd);
   EXPECT_GE(t->d_m, 50.0 - options_.route_end_tolerance_meters - 0.05);
+}
+
+
+// A flickering LIDAR (a pedestrian in the left window every other 0.15 s): the paper's rule
+// switches at every flicker; dcs_hysteresis drops out at once but takes MNPC back only after
+// 0.5 s of continuous eligibility, and never lets an ineligible navigator drive.
+TEST_F(CoreFixture, HysteresisSuppressesChattering) {
+  LidarScan clean = scan_;
+  LidarScan pedestrian = scan_;
+  testing::add_point(pedestrian, 0.4, 0.8);  // bearing 63 deg, |y| = 0.8 vs 2.0: off 1.2 m
+  int switches[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    core_->set_method(k == 0 ? Method::kDcs : Method::kDcsHysteresis);
+    core_->start(t_);
+    std::uint8_t last = kNoWinner;
+    for (int i = 0; i < 400; ++i) {  // 10 s
+      scan_ = (i / 6) % 2 == 0 ? clean : pedestrian;
+      const Telemetry& t = cycle();
+      ASSERT_EQ(t.stop, StopReason::kNone) << to_string(t.stop);
+      ASSERT_NE(t.winner, kNoWinner);
+      ASSERT_TRUE(t.navigators[t.winner].eligible) << "cycle " << i;
+      if (i > 0 && t.winner != last) ++switches[k];
+      last = t.winner;
+    }
+  }
+  std::cout << "winner switches in 10 s of flicker: dcs " << switches[0] << ", dcs_hysteresis "
+            << switches[1] << "\n";
+  EXPECT_GE(switches[0], 60);
+  EXPECT_LE(switches[1], 2);  // down once; the flicker never leaves MNPC eligible for 0.5 s
 }
 
 }  // namespace
