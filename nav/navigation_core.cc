@@ -130,14 +130,19 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   if (!started_) start(frame.stamp_s);
 
   // Ingest every valid sample; an invalid one is dropped and stops this cycle.
+  // The first problem found is the one reported.
   const char* invalid = nullptr;
   bool backwards = false;
+  auto reject = [&](const char* why, bool time_backwards) {
+    if (invalid != nullptr) return;
+    invalid = why;
+    backwards = time_backwards;
+  };
   if (const OdometrySample* o = frame.odometry) {
     if (!finite_sample(*o)) {
-      invalid = "odometry sample has NaN/inf";
+      reject("odometry sample has NaN/inf", false);
     } else if (std::isfinite(odometry_stamp_s_) && o->stamp_s < odometry_stamp_s_) {
-      invalid = "odometry stamp went backwards";
-      backwards = true;
+      reject("odometry stamp went backwards", true);
     } else {
       const double ds = 0.5 * (o->delta_left_m + o->delta_right_m);
       const double dth = (o->delta_right_m - o->delta_left_m) / options_.wheel_base_meters;
@@ -152,10 +157,9 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   }
   if (const MagnetometerSample* m = frame.magnetometer) {
     if (!finite_sample(*m)) {
-      invalid = "magnetometer sample has NaN/inf";
+      reject("magnetometer sample has NaN/inf", false);
     } else if (std::isfinite(magnetometer_stamp_s_) && m->stamp_s < magnetometer_stamp_s_) {
-      invalid = "magnetometer stamp went backwards";
-      backwards = true;
+      reject("magnetometer stamp went backwards", true);
     } else {
       magnetometer_ = *m;
       magnetometer_stamp_s_ = m->stamp_s;
@@ -167,18 +171,17 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   if (const LidarScan* s = frame.scan) {
     const std::size_t beams = s->ranges_m.size();
     if (beams == 0) {
-      invalid = "empty LIDAR scan";
+      reject("empty LIDAR scan", false);
     } else if (s->valid.size() != beams) {
-      invalid = "LIDAR scan: valid[] and ranges_m[] differ in size";
+      reject("LIDAR scan: valid[] and ranges_m[] differ in size", false);
     } else if (options_.expected_beam_count > 0 &&
                beams != static_cast<std::size_t>(options_.expected_beam_count)) {
-      invalid = "LIDAR scan: wrong beam count";
+      reject("LIDAR scan: wrong beam count", false);
     } else if (!std::isfinite(s->stamp_s) || !std::isfinite(s->angle_min_rad) ||
                !std::isfinite(s->angle_increment_rad) || !(s->angle_increment_rad > 0.0)) {
-      invalid = "LIDAR scan: stamp or angles not finite (or increment <= 0)";
+      reject("LIDAR scan: stamp or angles not finite (or increment <= 0)", false);
     } else if (std::isfinite(lidar_stamp_s_) && s->stamp_s < lidar_stamp_s_) {
-      invalid = "LIDAR stamp went backwards";
-      backwards = true;
+      reject("LIDAR stamp went backwards", true);
     } else {
       // A valid beam with a NaN/inf range is invalid input, not "no return".
       bool bad_range = false;
@@ -189,7 +192,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
         }
       }
       if (bad_range) {
-        invalid = "LIDAR scan: a valid beam has a NaN/inf range";
+        reject("LIDAR scan: a valid beam has a NaN/inf range", false);
       } else {
         lateral_ = compute_lateral_distances(*s, options_.lateral);
         obstacle_check_ = check_obstacle(*s, options_.obstacle);
@@ -197,9 +200,6 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
         new_scan = true;
       }
     }
-  }
-  if (backwards && invalid != nullptr) {
-    std::snprintf(t.detail.data(), t.detail.size(), "%s", invalid);
   }
 
   // Obstacle state: stop while the box holds returns, resume after clear_time_seconds clear.
