@@ -104,7 +104,8 @@ void check_index(std::int64_t index, std::size_t position, std::set<std::int64_t
 json parse_json(std::string_view text) {
   if (text.size() > kMaxImportBytes) {
     bad("the file is " + std::to_string(text.size()) + " bytes, more than the limit of " +
-        std::to_string(kMaxImportBytes));
+        std::to_string(kMaxImportBytes) + " bytes (a route holds at most " +
+        std::to_string(kMaxRouteNodes) + " nodes)");
   }
   // Bounded work: stop once there are more values than a route at the node limit can hold.
   constexpr std::size_t kMaxValues = kMaxRouteNodes * 12 + 1000;
@@ -118,7 +119,7 @@ json parse_json(std::string_view text) {
   };
   try {
     return json::parse(text.begin(), text.end(), cb);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax (with line and column), number overflow
     bad(std::string("JSON syntax: ") + e.what());
   }
 }
@@ -394,7 +395,8 @@ std::string export_csv(const RouteDocument& doc) {
 RouteDocument import_csv(std::string_view text) {
   if (text.size() > kMaxImportBytes) {
     bad("the file is " + std::to_string(text.size()) + " bytes, more than the limit of " +
-        std::to_string(kMaxImportBytes));
+        std::to_string(kMaxImportBytes) + " bytes (a route holds at most " +
+        std::to_string(kMaxRouteNodes) + " nodes)");
   }
   std::string name, description;
   double spacing = nav::RouteMap::kDefaultSpacingMeters;

@@ -1,6 +1,7 @@
 #include "db/route_repository.h"
 
 #include <cmath>
+#include <memory>
 
 #include "db/checksum.h"
 
@@ -68,16 +69,14 @@ RouteRepository::RouteRepository(const std::string& path, const DbOptions& optio
 
 std::int64_t RouteRepository::insert_route(std::string_view name, std::string_view description) {
   check_name(name);
+  sql::Statement find(conn_, "SELECT 1 FROM routes WHERE name = ?");
+  find.bind(1, name);
+  if (find.step()) {
+    throw DbError(DbErrorCode::kConflict, "route name '" + std::string(name) + "' is taken");
+  }
   sql::Statement s(conn_, "INSERT INTO routes(name, description) VALUES(?, ?)");
   s.bind(1, name).bind(2, description);
-  try {
-    s.run();
-  } catch (const DbError& e) {
-    if (e.code() == DbErrorCode::kConflict) {
-      throw DbError(DbErrorCode::kConflict, "route name '" + std::string(name) + "' is taken");
-    }
-    throw;
-  }
+  s.run();
   return conn_.last_insert_rowid();
 }
 
@@ -123,24 +122,47 @@ VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::Ro
       .bind(7, source_text(source));
   ins.run();
   const std::int64_t version_id = conn_.last_insert_rowid();
-  sql::Statement node(conn_,
-                      "INSERT INTO route_nodes(version_id, idx, d_m, theta_rad, bz_gauss, "
-                      "theta_y_rad, gl_m, gr_m, x_m, y_m) VALUES(?,?,?,?,?,?,?,?,?,?)");
+  // Multi-row INSERTs: one statement step per kRowsPerInsert nodes is faster than one per node
+  // (10,000 nodes: see the benchmark in tests/db/db_bench.cc).
+  constexpr std::size_t kRowsPerInsert = 64;
+  auto insert_sql = [](std::size_t rows) {
+    std::string q =
+        "INSERT INTO route_nodes(version_id, idx, d_m, theta_rad, bz_gauss, theta_y_rad, gl_m, "
+        "gr_m, x_m, y_m) VALUES";
+    for (std::size_t r = 0; r < rows; ++r) q += r ? ",(?,?,?,?,?,?,?,?,?,?)" : "(?,?,?,?,?,?,?,?,?,?)";
+    return q;
+  };
   const auto& ns = map.nodes();
-  for (std::size_t i = 0; i < ns.size(); ++i) {
-    const nav::RouteNode& n = ns[i];
-    node.bind(1, version_id)
-        .bind(2, static_cast<std::int64_t>(i))
-        .bind(3, n.d_m)
-        .bind(4, n.theta_rad)
-        .bind(5, n.bz_gauss)
-        .bind(6, n.theta_y_rad)
-        .bind(7, n.gl_m)  // NaN binds NULL: absent
-        .bind(8, n.gr_m)
-        .bind(9, n.x_m)
-        .bind(10, n.y_m);
-    node.run();
-    node.reset();
+  std::unique_ptr<sql::Statement> many;
+  std::unique_ptr<sql::Statement> one;
+  std::size_t i = 0;
+  while (i < ns.size()) {
+    const bool full = ns.size() - i >= kRowsPerInsert;
+    sql::Statement* st = nullptr;
+    if (full) {
+      if (!many) many = std::make_unique<sql::Statement>(conn_, insert_sql(kRowsPerInsert));
+      st = many.get();
+    } else {
+      if (!one) one = std::make_unique<sql::Statement>(conn_, insert_sql(1));
+      st = one.get();
+    }
+    const std::size_t rows = full ? kRowsPerInsert : 1;
+    for (std::size_t r = 0; r < rows; ++r, ++i) {
+      const nav::RouteNode& n = ns[i];
+      const int b = static_cast<int>(r) * 10;
+      st->bind(b + 1, version_id)
+          .bind(b + 2, static_cast<std::int64_t>(i))
+          .bind(b + 3, n.d_m)
+          .bind(b + 4, n.theta_rad)
+          .bind(b + 5, n.bz_gauss)
+          .bind(b + 6, n.theta_y_rad)
+          .bind(b + 7, n.gl_m)  // NaN binds NULL: absent
+          .bind(b + 8, n.gr_m)
+          .bind(b + 9, n.x_m)
+          .bind(b + 10, n.y_m);
+    }
+    st->run();
+    st->reset();
   }
   return version_where("WHERE v.id = ?", version_id, 0);
 }
@@ -197,16 +219,12 @@ void RouteRepository::update_route(std::int64_t route_id, const std::optional<st
   sql::Transaction tx(conn_);
   get_route(route_id);
   if (name) {
+    sql::Statement find(conn_, "SELECT 1 FROM routes WHERE name = ? AND id != ?");
+    find.bind(1, *name).bind(2, route_id);
+    if (find.step()) throw DbError(DbErrorCode::kConflict, "route name '" + *name + "' is taken");
     sql::Statement s(conn_, "UPDATE routes SET name = ? WHERE id = ?");
     s.bind(1, *name).bind(2, route_id);
-    try {
-      s.run();
-    } catch (const DbError& e) {
-      if (e.code() == DbErrorCode::kConflict) {
-        throw DbError(DbErrorCode::kConflict, "route name '" + *name + "' is taken");
-      }
-      throw;
-    }
+    s.run();
   }
   if (description) {
     sql::Statement s(conn_, "UPDATE routes SET description = ? WHERE id = ?");

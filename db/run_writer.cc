@@ -1,6 +1,7 @@
 #include "db/run_writer.h"
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -9,11 +10,27 @@ namespace magnav::db {
 
 namespace {
 
-constexpr const char* kInsertSample =
-    "INSERT INTO run_samples(run_id, seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, "
-    "true_y_m, lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, dgl_m, "
-    "dgr_m, v_mps, omega_radps, stop, confidence) "
-    "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)";
+constexpr int kSampleColumns = 23;
+constexpr std::size_t kSamplesPerInsert = 16;  // multi-row INSERT: fewer statement steps
+
+std::string insert_samples_sql(std::size_t rows) {
+  std::string q =
+      "INSERT INTO run_samples(run_id, seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, "
+      "true_y_m, lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, "
+      "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence) VALUES";
+  for (std::size_t r = 0; r < rows; ++r) {
+    q += r ? ",(" : "(";
+    for (int c = 0; c < kSampleColumns; ++c) q += c ? ",?" : "?";
+    q += ")";
+  }
+  return q;
+}
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 constexpr const char* kInsertTransition =
     "INSERT OR REPLACE INTO run_transitions(run_id, seq, t_s, d_m, from_navigator, to_navigator, "
     "reason) VALUES(?,?,?,?,?,?,?)";
@@ -27,7 +44,8 @@ RunWriter::RunWriter(const std::string& path, const DbOptions& options)
       conn_(path, sql::Durability::kNormal, options.busy_timeout_seconds, /*create=*/false),
       ring_(options.writer_queue_capacity > 0 ? options.writer_queue_capacity : 1) {
   if (options_.writer_batch_rows == 0) options_.writer_batch_rows = 1;
-  insert_sample_ = std::make_unique<sql::Statement>(conn_, kInsertSample);
+  insert_sample_ = std::make_unique<sql::Statement>(conn_, insert_samples_sql(1));
+  insert_samples_ = std::make_unique<sql::Statement>(conn_, insert_samples_sql(kSamplesPerInsert));
   insert_transition_ = std::make_unique<sql::Statement>(conn_, kInsertTransition);
   insert_event_ = std::make_unique<sql::Statement>(conn_, kInsertEvent);
   thread_ = std::thread([this] { run(); });
@@ -115,25 +133,34 @@ void RunWriter::run() {
   }
 }
 
-void RunWriter::write_sample(const Sample& s) {
-  sql::Statement& st = *insert_sample_;
-  st.bind(1, s.run_id).bind(2, s.seq).bind(3, s.t_s).bind(4, s.d_m);
-  st.bind(5, static_cast<std::int64_t>(s.node_index));
-  st.bind(6, s.x_m).bind(7, s.y_m).bind(8, s.theta_rad);
-  st.bind(9, s.true_x_m).bind(10, s.true_y_m).bind(11, s.lateral_error_m);
-  if (auto name = navigator_name(s.winner)) {
-    st.bind(12, *name);
-  } else {
-    st.bind_null(12);
+void RunWriter::write_samples(const Sample* samples, std::size_t n) {
+  while (n > 0) {
+    const std::size_t rows = n >= kSamplesPerInsert ? kSamplesPerInsert : 1;
+    sql::Statement& st = rows > 1 ? *insert_samples_ : *insert_sample_;
+    for (std::size_t r = 0; r < rows; ++r) {
+      const Sample& s = samples[r];
+      const int b = static_cast<int>(r) * kSampleColumns;
+      st.bind(b + 1, s.run_id).bind(b + 2, s.seq).bind(b + 3, s.t_s).bind(b + 4, s.d_m);
+      st.bind(b + 5, static_cast<std::int64_t>(s.node_index));
+      st.bind(b + 6, s.x_m).bind(b + 7, s.y_m).bind(b + 8, s.theta_rad);
+      st.bind(b + 9, s.true_x_m).bind(b + 10, s.true_y_m).bind(b + 11, s.lateral_error_m);
+      if (auto name = navigator_name(s.winner)) {
+        st.bind_static(b + 12, *name);  // nav::to_string returns literals
+      } else {
+        st.bind_null(b + 12);
+      }
+      for (int i = 0; i < nav::kNavigatorCount; ++i) {
+        st.bind(b + 13 + i, s.priority[static_cast<std::size_t>(i)]);
+      }
+      st.bind(b + 17, s.pm).bind(b + 18, s.dgl_m).bind(b + 19, s.dgr_m);
+      st.bind(b + 20, s.v_mps).bind(b + 21, s.omega_radps);
+      st.bind_static(b + 22, nav::to_string(s.stop)).bind(b + 23, s.confidence);
+    }
+    st.run();
+    st.reset();
+    samples += rows;
+    n -= rows;
   }
-  for (int i = 0; i < nav::kNavigatorCount; ++i) {
-    st.bind(13 + i, s.priority[static_cast<std::size_t>(i)]);
-  }
-  st.bind(17, s.pm).bind(18, s.dgl_m).bind(19, s.dgr_m);
-  st.bind(20, s.v_mps).bind(21, s.omega_radps);
-  st.bind(22, nav::to_string(s.stop)).bind(23, s.confidence);
-  st.run();
-  st.reset();
 }
 
 void RunWriter::write_record(const Record& r) {
@@ -156,6 +183,7 @@ void RunWriter::write_record(const Record& r) {
 }
 
 void RunWriter::drain(std::vector<Record>& records) {
+  const double cpu0 = thread_cpu_seconds();
   // The drop report rides with the records so that it is never lost either.
   const std::uint64_t dropped = dropped_.load(std::memory_order_relaxed);
   if (dropped > dropped_reported_) {
@@ -188,7 +216,7 @@ void RunWriter::drain(std::vector<Record>& records) {
       if (records_pending) {
         for (const Record& r : records) write_record(r);
       }
-      for (const Sample& s : batch) write_sample(s);
+      write_samples(batch.data(), batch.size());
       tx.commit();
       samples = batch.size();
       if (records_pending) {
@@ -196,6 +224,7 @@ void RunWriter::drain(std::vector<Record>& records) {
       }
     } catch (const DbError& e) {
       insert_sample_->reset();
+      insert_samples_->reset();
       insert_transition_->reset();
       insert_event_->reset();
       error = e.what();
@@ -208,6 +237,7 @@ void RunWriter::drain(std::vector<Record>& records) {
           return true;
         } catch (const DbError& again) {
           insert_sample_->reset();
+          insert_samples_->reset();
           insert_transition_->reset();
           insert_event_->reset();
           error = again.what();
@@ -222,9 +252,7 @@ void RunWriter::drain(std::vector<Record>& records) {
           }
         }
       }
-      if (!batch.empty() && alone([&] {
-            for (const Sample& s : batch) write_sample(s);
-          })) {
+      if (!batch.empty() && alone([&] { write_samples(batch.data(), batch.size()); })) {
         samples = batch.size();
       } else if (!batch.empty()) {
         failed += batch.size() - 1;
@@ -239,6 +267,9 @@ void RunWriter::drain(std::vector<Record>& records) {
     ++stats_.batches;
     if (!error.empty()) stats_.last_error = error;
   }
+  const double cpu = thread_cpu_seconds() - cpu0;
+  std::lock_guard lk(mu_);
+  stats_.writer_cpu_seconds += cpu;
 }
 
 // ---- RunRecorder ---------------------------------------------------------------------------

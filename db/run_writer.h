@@ -38,6 +38,7 @@ class RunWriter {
     std::uint64_t events_written = 0;
     std::uint64_t batches = 0;           // committed transactions
     std::uint64_t failed_records = 0;    // items that failed even when retried alone
+    double writer_cpu_seconds = 0.0;     // CPU time the writer thread spent writing
     std::string last_error;
   };
 
@@ -64,12 +65,13 @@ class RunWriter {
   void run();
   void drain(std::vector<Record>& records);
   void write_record(const Record& r);
-  void write_sample(const Sample& s);
+  void write_samples(const Sample* s, std::size_t n);
   std::size_t ring_size() const;
 
   DbOptions options_;
   sql::Connection conn_;
-  std::unique_ptr<sql::Statement> insert_sample_, insert_transition_, insert_event_;
+  std::unique_ptr<sql::Statement> insert_sample_, insert_samples_, insert_transition_,
+      insert_event_;
 
   // Sample ring: producer writes tail_, writer writes head_ (monotonic counters).
   std::vector<Sample> ring_;

@@ -27,6 +27,9 @@ namespace magnav::db::sql {
 namespace {
 
 DbErrorCode code_for(int rc) {
+  if (rc == SQLITE_CONSTRAINT_NOTNULL || rc == SQLITE_CONSTRAINT_CHECK) {
+    return DbErrorCode::kInvalidArgument;
+  }
   switch (rc & 0xff) {
     case SQLITE_BUSY:
     case SQLITE_LOCKED: return DbErrorCode::kBusy;
@@ -123,8 +126,16 @@ Statement& Statement::bind(int i, std::int64_t v) {
 }
 
 Statement& Statement::bind(int i, std::string_view v) {
-  const int rc = sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()),
+  // A default string_view has a null data(), which SQLite would bind as NULL.
+  const int rc = sqlite3_bind_text(stmt_, i, v.data() ? v.data() : "", static_cast<int>(v.size()),
                                    SQLITE_TRANSIENT);
+  if (rc != SQLITE_OK) conn_.fail(rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind_static(int i, std::string_view v) {
+  const int rc = sqlite3_bind_text(stmt_, i, v.data() ? v.data() : "", static_cast<int>(v.size()),
+                                   SQLITE_STATIC);
   if (rc != SQLITE_OK) conn_.fail(rc, "bind");
   return *this;
 }

@@ -62,6 +62,8 @@ class Statement {
   Statement& bind(int i, int v) { return bind(i, static_cast<std::int64_t>(v)); }
   Statement& bind(int i, std::string_view v);
   Statement& bind_null(int i);
+  // Text that outlives the statement's execution (string literals): no copy.
+  Statement& bind_static(int i, std::string_view v);
   template <typename T>
   Statement& bind(int i, const std::optional<T>& v) {
     return v ? bind(i, *v) : bind_null(i);

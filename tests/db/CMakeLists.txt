@@ -1,0 +1,16 @@
+# Storage tests. The crash test forks and kills children; it is kept out of the sanitizer pass
+# (fork + ASan is slow and the test exercises SQLite's recovery, not our memory use).
+magnav_gtest(magnav_db_test
+  SOURCES schema_test.cc route_repository_test.cc route_file_test.cc run_writer_test.cc
+  LIBS magnav_db nlohmann_json::nlohmann_json
+  LABELS db sanitize)
+magnav_gtest(magnav_db_crash_test
+  SOURCES crash_test.cc
+  LIBS magnav_db
+  LABELS db)
+magnav_benchmark(magnav_db_bench
+  SOURCES db_bench.cc
+  LIBS magnav_db)
+if(TARGET magnav_db_bench)
+  target_compile_definitions(magnav_db_bench PRIVATE MAGNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+endif()
