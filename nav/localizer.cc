@@ -29,8 +29,10 @@ void Localizer::reset(const RouteMap* map, double d0_m, double theta0_rad) {
   }
   for (double& v : p_) v /= sum;
   pending_variance_m2_ = 0.0;
-  equivalent_travel_m_ =
-      options_.odometry_scale_sigma > 0.0 ? sigma / options_.odometry_scale_sigma : 0.0;
+  scale_sigma_ = options_.odometry_scale_sigma;
+  residual_mean_abs_gauss_ = options_.bz_sigma_gauss / 1.25;
+  bias_gauss_ = 0.0;
+  equivalent_travel_m_ = scale_sigma_ > 0.0 ? sigma / scale_sigma_ : 0.0;
   since_update_m_ = 0.0;
   theta_rad_ = theta0_rad;
   scale_ = 1.0;
@@ -63,14 +65,19 @@ void Localizer::predict(double delta_travel_m, double delta_heading_rad) {
   estimate_.odometry_d_m += delta_travel_m;
   theta_rad_ += delta_heading_rad;
   estimate_.theta_rad = theta_rad_;
-  since_update_m_ += std::abs(delta_travel_m);
-  if (dd != 0.0) {
+  // Net (signed) travel: encoder jitter while standing still cancels out instead of adding up.
+  since_update_m_ += delta_travel_m;
+  // Diffusion from the net travel, folded in every half cell: encoder jitter while standing
+  // still (+-1 tick) cancels out instead of widening the grid.
+  diffusion_travel_m_ += dd;
+  if (std::abs(diffusion_travel_m_) >= 0.5 * resolution_m_) {
     // d/dL of (sigma_s * L)^2 with L the equivalent travel since the last narrow posterior.
-    const double ss = options_.odometry_scale_sigma;
-    const double a = std::abs(dd);
+    const double ss = scale_sigma_;
+    const double a = std::abs(diffusion_travel_m_);
+    diffusion_travel_m_ = 0.0;
     pending_variance_m2_ += ss * ss * (2.0 * equivalent_travel_m_ * a + a * a) +
                             options_.odometry_noise_sigma_meters *
-                                options_.odometry_noise_sigma_meters;
+                                options_.odometry_noise_sigma_meters * a;
     equivalent_travel_m_ += a;
   }
   // Keep the reported sigma honest between updates; fold the diffusion into the grid once it
@@ -158,16 +165,19 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
   }
 
   // Along-track: no update while (nearly) stopped.
-  if (since_update_m_ < options_.min_motion_for_update_meters) return;
+  if (std::abs(since_update_m_) < options_.min_motion_for_update_meters) return;
   since_update_m_ = 0.0;
   diffuse();
-  const double inv_sigma = 1.0 / options_.bz_sigma_gauss;
+  const double bz = bz_gauss - bias_gauss_;
+  const double bz_sigma = std::max(options_.bz_sigma_gauss, 1.25 * residual_mean_abs_gauss_);
+  estimate_.bz_sigma_gauss = bz_sigma;
+  const double inv_sigma = 1.0 / bz_sigma;
   const double p_out = options_.bz_outlier_probability;
   double sum = 0.0;
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const double z = (bz_gauss - map_bz(origin_m_ + static_cast<double>(i) * resolution_m_)) *
-                     inv_sigma;
+    const double z =
+        (bz - map_bz(origin_m_ + static_cast<double>(i) * resolution_m_)) * inv_sigma;
     p_[i] *= (1.0 - p_out) * std::exp(-0.5 * z * z) + p_out;
     sum += p_[i];
   }
@@ -184,10 +194,22 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
   for (double& v : p_) v /= sum;
   ++estimate_.magnetic_updates;
   summarize();
-  recenter();
-  if (options_.odometry_scale_sigma > 0.0) {
-    equivalent_travel_m_ = estimate_.d_sigma_m / options_.odometry_scale_sigma;
+  {
+    const double signed_residual =
+        std::clamp(bz - map_bz(estimate_.d_m), -3.0 * bz_sigma, 3.0 * bz_sigma);
+    // Plain running means over the first 1/rate updates, then exponential forgetting.
+    const double first = 1.0 / static_cast<double>(estimate_.magnetic_updates + 1);
+    const double rate = std::max(options_.bz_noise_adaptation_rate, first);
+    residual_mean_abs_gauss_ += rate * (std::abs(signed_residual) - residual_mean_abs_gauss_);
+    if (options_.bz_bias_adaptation_rate > 0.0) {
+      const double bias_rate = std::max(options_.bz_bias_adaptation_rate, first);
+      bias_gauss_ = std::clamp(bias_gauss_ + bias_rate * signed_residual,
+                               -options_.bz_bias_max_gauss, options_.bz_bias_max_gauss);
+      estimate_.bz_bias_gauss = bias_gauss_;
+    }
   }
+  recenter();
+  if (scale_sigma_ > 0.0) equivalent_travel_m_ = estimate_.d_sigma_m / scale_sigma_;
   record_fix();
 }
 
@@ -209,28 +231,24 @@ void Localizer::recenter() {
   origin_m_ += static_cast<double>(shift) * resolution_m_;
 }
 
-// d: mean of the mode (cells within 1 m of the most probable cell); sigma: std of the whole grid
-// (a second mode widens it), plus the diffusion not yet folded in.
+// d: posterior mean; sigma: posterior std plus the diffusion not yet folded in. (The mean was
+// measured steadier than the mean of the mode on long featureless stretches, where the mode
+// wanders with the noise: nav/README.md.)
 void Localizer::summarize() {
   const std::size_t n = p_.size();
-  std::size_t best = 0;
-  for (std::size_t i = 1; i < n; ++i) {
-    if (p_[i] > p_[best]) best = i;
-  }
-  const long reach = std::max(1L, std::lround(1.0 / resolution_m_));
   double w = 0.0, m = 0.0;
-  for (long i = std::max(0L, static_cast<long>(best) - reach);
-       i <= std::min(static_cast<long>(n) - 1, static_cast<long>(best) + reach); ++i) {
-    w += p_[static_cast<std::size_t>(i)];
-    m += p_[static_cast<std::size_t>(i)] * static_cast<double>(i);
+  for (std::size_t i = 0; i < n; ++i) {
+    w += p_[i];
+    m += p_[i] * static_cast<double>(i);
   }
-  const double mode_index = w > 0.0 ? m / w : static_cast<double>(best);
+  const double mean_index = w > 0.0 ? m / w : 0.5 * static_cast<double>(n - 1);
   double var = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double e = static_cast<double>(i) - mode_index;
+    const double e = static_cast<double>(i) - mean_index;
     var += p_[i] * e * e;
   }
-  estimate_.d_m = origin_m_ + mode_index * resolution_m_;
+  if (w > 0.0) var /= w;
+  estimate_.d_m = origin_m_ + mean_index * resolution_m_;
   grid_variance_m2_ = var * resolution_m_ * resolution_m_;
   set_sigma(std::sqrt(grid_variance_m2_ + pending_variance_m2_));
   estimate_.odometry_scale = scale_;
@@ -268,6 +286,11 @@ void Localizer::record_fix() {
     const double lim = options_.max_scale_correction;
     scale_ = std::clamp(slope, 1.0 - lim, 1.0 + lim);
     estimate_.odometry_scale = scale_;
+    // Standard error of the slope for fixes of about fix_sigma_meters.
+    const double slope_sigma = options_.fix_sigma_meters / (std::sqrt(fit_w_ * var_x));
+    scale_sigma_ = std::clamp(slope_sigma, options_.odometry_scale_sigma_floor,
+                              std::max(options_.odometry_scale_sigma,
+                                       options_.odometry_scale_sigma_floor));
   }
 }
 

@@ -25,6 +25,8 @@ struct LocalizerEstimate {
   double odometry_d_m = 0.0;   // d from odometry alone (no magnetic correction)
   double pm = kNaN;            // 1 - |bz_n - bz_t| / bmax at the estimate, last update
   double odometry_scale = 1.0; // estimated d per odometric metre
+  double bz_sigma_gauss = kNaN; // the bz sigma the likelihood uses now (adaptive, >= floor)
+  double bz_bias_gauss = 0.0;   // estimated offset of today's bz against the map
   bool heading_corrected = false;     // last magnetometer sample corrected theta
   std::uint32_t magnetic_updates = 0; // grid updates applied since reset
 };
@@ -64,11 +66,15 @@ class Localizer {
   double resolution_m_ = 0.05;
   double origin_m_ = 0.0;        // d of cell 0
   double pending_variance_m2_ = 0.0;
+  double diffusion_travel_m_ = 0.0;  // net travel not yet turned into diffusion
   double grid_variance_m2_ = 0.0;  // variance of the grid itself [m^2]
   double equivalent_travel_m_ = 0.0;  // (sigma of the last posterior) / odometry_scale_sigma
   double since_update_m_ = 0.0;
   double theta_rad_ = 0.0;
   double scale_ = 1.0;
+  double residual_mean_abs_gauss_ = 0.0;  // running mean |bz_t - bias - bz_map(d_est)|
+  double bias_gauss_ = 0.0;               // estimated bz_t - bz_map offset
+  double scale_sigma_ = 0.0;  // residual relative std of scale_ (prior until the fit is usable)
   // Weighted line fit d = a + scale * odo over fixes, x and y relative to the newest fix.
   double fit_w_ = 0.0, fit_x_ = 0.0, fit_y_ = 0.0, fit_xx_ = 0.0, fit_xy_ = 0.0;
   bool have_fix_ = false;

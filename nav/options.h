@@ -71,15 +71,29 @@ struct LocalizerOptions {
   double initial_sigma_meters = 0.1;         // std of d at reset()
   // Motion model. The odometry scale is estimated online (below); what is left of the scale
   // error grows the along-track variance like (odometry_scale_sigma * travel)^2 since the last
-  // narrow posterior, plus odometry_noise_sigma_meters^2 per moving increment.
-  double odometry_scale_sigma = 0.03;
-  double odometry_noise_sigma_meters = 0.002;
+  // narrow posterior, plus a random walk of odometry_noise_sigma_meters after each metre of
+  // travel (variance odometry_noise_sigma_meters^2 per metre, independent of the call rate).
+  double odometry_scale_sigma = 0.03;        // before the online scale fit is usable
+  double odometry_scale_sigma_floor = 0.003; // never assume the fitted scale better than this
+  double odometry_noise_sigma_meters = 0.01;
   // Likelihood: (1 - p_out) * exp(-z^2 / 2) + p_out, z = (bz_t - bz_map(d)) / bz_sigma.
-  double bz_sigma_gauss = 0.003;             // measurement + map noise of bz
+  double bz_sigma_gauss = 0.003;             // measurement + map noise of bz: the floor
+  // The sigma actually used is max(bz_sigma_gauss, 1.25 * running mean |bz_t - bz_map(d_est)|):
+  // the residual at the estimate, each sample clipped to 3 sigma, averaged with this weight per
+  // update. It rises on noisy sensors (hand-held, tilted) and in disturbed fields, which makes
+  // the matching more cautious there, and falls back to the floor where the field is clean.
+  double bz_noise_adaptation_rate = 0.02;
+  // A constant offset between the teach day's and today's bz (sensor offset, tilt, temperature)
+  // shifts every match by offset / gradient. It is estimated as the running mean of the signed
+  // residual (clipped to 3 sigma) with this weight per update, limited to +- bz_bias_max_gauss,
+  // and subtracted before matching. 0 disables it.
+  double bz_bias_adaptation_rate = 0.02;
+  double bz_bias_max_gauss = 0.02;
   double bz_outlier_probability = 0.2;       // robust mixture weight: one sample can never
                                              // change the odds of two cells by more than 1/p_out
-  double min_motion_for_update_meters = 0.05;// magnetic update after this much travel; none
-                                             // while (nearly) stopped
+  double min_motion_for_update_meters = 0.1; // magnetic update after this much travel (about
+                                             // one map node: map noise is independent per
+                                             // node); none while (nearly) stopped
   // Online odometry scale (d per odometric metre) from confident fixes: weighted line fit of d
   // against odometric travel with exponential forgetting.
   double fix_sigma_meters = 0.1;             // a posterior this narrow is a fix

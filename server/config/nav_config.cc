@@ -56,8 +56,12 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     l.number("window_half_width_meters", n.localizer.window_half_width_meters, 0.1, 100.0);
     l.number("initial_sigma_meters", n.localizer.initial_sigma_meters, 0.0, 100.0);
     l.number("odometry_scale_sigma", n.localizer.odometry_scale_sigma, 0.0, 1.0);
+    l.number("odometry_scale_sigma_floor", n.localizer.odometry_scale_sigma_floor, 0.0, 1.0);
     l.number("odometry_noise_sigma_meters", n.localizer.odometry_noise_sigma_meters, 0.0, 1.0);
     l.number("bz_sigma_gauss", n.localizer.bz_sigma_gauss, 1e-6, 1.0);
+    l.number("bz_noise_adaptation_rate", n.localizer.bz_noise_adaptation_rate, 0.0, 1.0);
+    l.number("bz_bias_adaptation_rate", n.localizer.bz_bias_adaptation_rate, 0.0, 1.0);
+    l.number("bz_bias_max_gauss", n.localizer.bz_bias_max_gauss, 0.0, 1.0);
     l.number("bz_outlier_probability", n.localizer.bz_outlier_probability, 1e-6, 1.0);
     l.number("min_motion_for_update_meters", n.localizer.min_motion_for_update_meters, 0.0, 10.0);
     l.number("fix_sigma_meters", n.localizer.fix_sigma_meters, 0.0, 10.0);

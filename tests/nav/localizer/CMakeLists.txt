@@ -1,0 +1,21 @@
+# Localizer tests (nav/localizer.*). Unit tests are fast and pure: also under ASan+UBSan.
+magnav_gtest(nav_localizer_tests
+  SOURCES localizer_test.cc
+  LIBS magnav_nav
+  LABELS nav sanitize)
+
+# Synthetic 1 km routes and the real route logs: print the figures of issue 3.
+magnav_gtest(nav_localizer_figures_tests
+  SOURCES localizer_synthetic_test.cc localizer_routelog_test.cc
+  LIBS magnav_nav
+  LABELS nav)
+
+# Replaces the global operator new: its own binary.
+magnav_gtest(nav_localizer_alloc_tests
+  SOURCES localizer_alloc_test.cc
+  LIBS magnav_nav
+  LABELS nav)
+
+magnav_benchmark(nav_localizer_bench
+  SOURCES localizer_bench.cc
+  LIBS magnav_nav)
