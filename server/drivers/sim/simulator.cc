@@ -207,7 +207,7 @@ struct Simulator::Impl {
     }
     for (const Vec2& p : sc->desired_path) grow(p);
     const Vec2 margin = Vec2::Constant(sc->lidar.range_max_m + 5.0);
-    static_geometry = RayCaster(std::move(segs), sc->circles, 1.0, lo - margin, hi + margin);
+    static_geometry = RayCaster(std::move(segs), sc->circles, 3.0, lo - margin, hi + margin);
   }
 
   // --- vehicles ---------------------------------------------------------------------------
@@ -465,7 +465,7 @@ struct Simulator::Impl {
       for (int k = 0; k < nc; ++k) best = std::min(best, ray_circle(o, d, circles[k].c, circles[k].r));
       for (const Segment& sg : vsegs) best = std::min(best, ray_segment(o, d, sg.a, sg.b));
       const double noise_sigma = best <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
-      const double noisy = best + noise_sigma * rng_lidar.gaussian();
+      const double noisy = best + noise_sigma * rng_lidar.fast_gaussian();
       const bool dropout = L.dropout_probability > 0 && rng_lidar.uniform() < L.dropout_probability;
       if (!std::isfinite(best) || dropout || noisy < L.range_min_m || noisy > L.range_max_m) {
         scan.ranges_m[i] = static_cast<float>(L.range_max_m);
