@@ -28,8 +28,8 @@ int main(int argc, char** argv) {
       const auto r = sim::testing::run_repeat(sc, teach, m, seed + 100);
       std::printf("\n== %-9s %s at along %.1f m, mean|lat| %.3f m (sd %.3f), %.0f s, stopped %.0f s%s\n",
                   std::string(nav::to_string(m)).c_str(),
-                  r.done ? "COMPLETED" : (r.left_path ? "LEFT PATH" : "TIMEOUT"),
-                  r.left_path ? r.left_path_along_m : r.distance_m, r.mean_abs_lateral_m,
+                  r.done ? "COMPLETED" : (r.left_path ? "LEFT PATH" : (r.stuck ? "STUCK" : "TIMEOUT")),
+                  (r.left_path || r.stuck) ? r.left_path_along_m : r.distance_m, r.mean_abs_lateral_m,
                   r.sd_lateral_m, r.duration_s, r.stopped_s, r.collided ? " (collided)" : "");
       // Per 25 m of route: worst lateral error, share of cycles with LIDAR / magnetometer
       // reliable, which navigator won most (dcs).

@@ -21,7 +21,7 @@ struct RepeatSample {
 
 struct RepeatResult {
   std::vector<RepeatSample> samples;  // every 10th cycle
-  bool done = false, collided = false, left_path = false;
+  bool done = false, collided = false, left_path = false, stuck = false;
   double left_path_along_m = NAN;
   double duration_s = 0, stopped_s = 0, distance_m = 0;
   double mean_abs_lateral_m = 0, sd_lateral_m = 0;
@@ -46,13 +46,24 @@ inline RepeatResult run_repeat(const std::shared_ptr<const Scenario>& sc, const 
   RepeatResult r;
   double sum = 0, sum2 = 0;
   long n = 0;
+  double stopped_run_s = 0;
   while (sim.time_s() < max_duration_s) {
     sim.cycle(cmd, &frame);
     const nav::Telemetry& tel = core.step(frame);
     cmd = tel.command;
     const auto truth = *sim.truth();
     ++r.cycles;
-    if (cmd.v_mps == 0) r.stopped_s += sim.period_s();
+    if (cmd.v_mps == 0) {
+      r.stopped_s += sim.period_s();
+      stopped_run_s += sim.period_s();
+    } else {
+      stopped_run_s = 0;
+    }
+    if (stopped_run_s > 120.0) {  // stopped in front of something for two minutes: stuck
+      r.stuck = true;
+      r.left_path_along_m = truth.along_m;
+      break;
+    }
     sum += std::abs(truth.lateral_error_m);
     sum2 += truth.lateral_error_m * truth.lateral_error_m;
     ++n;
