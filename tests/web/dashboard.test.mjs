@@ -139,7 +139,7 @@ test('a viewer without the token cannot press controls', async () => {
   await page.close();
 });
 
-test('operator: teach if needed, run at x10, winner changes, E-STOP, release, stop; reconnects', async () => {
+test('operator: teach if needed, run (server at x10), winner changes, E-STOP, release, stop; reconnects', async () => {
   const page = await newPage();
   await page.getByTestId('token-input').fill(TOKEN);
   await page.getByTestId('unlock').click();
@@ -169,7 +169,6 @@ test('operator: teach if needed, run at x10, winner changes, E-STOP, release, st
   await page.waitForFunction(() => document.querySelector('[data-testid="route"]').options.length > 0, null, { timeout: 10000 });
   const startRun = async () => {
     await page.getByTestId('method').selectOption('dcs');
-    await page.getByTestId('speed').selectOption('10');
     await page.waitForFunction(() => !document.querySelector('[data-testid="start"]').disabled, null, { timeout: 20000 });
     await page.getByTestId('start').click();
     await waitMission(page, ['repeating', 'obstacle_stop'], 20000);

@@ -170,6 +170,7 @@ const server = http.createServer(async (req, res) => {
     let m;
     if (req.method === 'GET' && r === 'state') return json(res, stateMsg());
     if (req.method === 'GET' && r === 'world') return json(res, world);
+    if (req.method === 'GET' && r === 'config') return json(res, { server: { sim_speed_factor: speed, operator_token: '' } });
     if (req.method === 'GET' && r === 'scenarios') return json(res, [{ name: 'fake', path: 'fake', description: 'L-shaped corridor (fake server)' }]);
     if (req.method === 'POST' && r === 'scenarios/select') return mission === 'idle' ? json(res, { name: b.name }) : problem(res, 409, 'Conflict', 'not idle');
     if (req.method === 'GET' && r === 'routes') return json(res, routes.map(({ nodes, ...x }) => x));
@@ -188,7 +189,6 @@ const server = http.createServer(async (req, res) => {
       if (!['idle', 'done', 'failed'].includes(mission)) return problem(res, 409, 'Conflict', `mission is ${mission}`);
       route = routes.find((x) => x.id === b.route_id);
       if (!route) return problem(res, 404, 'Not found', 'route');
-      if (b.speed) speed = b.speed;
       run = { id: runs.length + 1, route_id: route.id, version: route.latest_version, method: b.method || 'dcs', scenario: 'fake', seed: 1, started: new Date().toISOString(), ended: null, outcome: null, stats: {} };
       runs.push(run); samples.set(run.id, []); transitions.set(run.id, []); lastWinner = null; d = 0; mission = 'repeating';
       return json(res, run, 201);

@@ -17,6 +17,7 @@ let runs = [];
 const localAlerts = new Map(); // id -> {severity, text, t, expires}
 let nodesLoading = null;
 let replay = null;             // {run, states, transitions, i, playing, lastTick}
+let simText = '—';             // simulated seconds per wall second, from GET /api/v1/config
 let tokenRequired = true;      // from the snapshot: false on a loopback server without a token
 
 // ---------------------------------------------------------------- live link
@@ -151,6 +152,7 @@ function renderStatus(s) {
   $('st-speed').textContent = isNum(v) ? `${v.toFixed(2)} m/s` : '—';
   $('st-speed').dataset.value = isNum(v) ? String(v) : '';
   $('st-laterr').textContent = s && s.truth ? fmt(s.truth.lateral_error_m, 2, 'm') : 'n/a';
+  $('st-sim').textContent = s && s.driver && s.driver !== 'sim' ? s.driver : `${s && s.scenario ? s.scenario + ' ' : ''}${simText}`;
   $('st-stop').textContent = s ? (s.stop && s.stop !== 'none' ? s.stop + (s.detail ? ` (${s.detail})` : '') : 'none') : '—';
 }
 
@@ -235,6 +237,10 @@ async function refreshLists() {
       return refreshVersions();
     }),
     api.get('/api/v1/runs').then((list) => { runs = list || []; renderRuns(); }),
+    api.get('/api/v1/config').then((c) => {
+      const f = c && c.server && c.server.sim_speed_factor;
+      simText = isNum(f) ? `x${f}` : '—';
+    }),
     api.get('/api/v1/world').then((w) => { if (w) { model.setWorld(normalizeWorld(w)); mapView.fitted = false; } }),
   ];
   const results = await Promise.allSettled(tasks);
@@ -283,7 +289,8 @@ async function estop() {
 $('estop').addEventListener('click', estop);
 $('release').addEventListener('click', () => act('Release', () => api.post('/api/v1/robot/release', { to: $('release-to').value })));
 $('start').addEventListener('click', () => act('Start', () => {
-  const body = { route_id: Number($('route').value), method: $('method').value, speed: Number($('speed').value) };
+  const body = { route_id: Number($('route').value), method: $('method').value };
+  if ($('speed').value) body.speed_mps = Number($('speed').value);
   if ($('version').value) body.version = Number($('version').value);
   return api.post('/api/v1/runs', body);
 }));
@@ -400,6 +407,14 @@ function statOf(run, ...keys) {
   for (const k of keys) if (isNum(s[k])) return s[k];
   return null;
 }
+function driveShare(run) {
+  const d = run.stats && run.stats.drive_share;
+  if (!d) return '—';
+  const v = NAVIGATORS.map((n) => d[n]);
+  if (!v.some(isNum)) return '—';
+  const scale = v.reduce((a, b) => a + (isNum(b) ? b : 0), 0) > 1.5 ? 1 : 100; // fractions or percent
+  return v.map((x) => (isNum(x) ? (x * scale).toFixed(0) : '—')).join('/');
+}
 function completed(run) { return run.outcome === 'done' || run.outcome === 'completed' || (run.stats && run.stats.completed === true); }
 
 function renderRuns() {
@@ -411,9 +426,11 @@ function renderRuns() {
       <td>${escapeHtml(r.method || '')}</td><td>${escapeHtml(r.scenario || '')}${r.seed !== undefined ? ` (seed ${escapeHtml(r.seed)})` : ''}</td>
       <td>${escapeHtml(r.started || '')}</td><td>${escapeHtml(r.outcome || (r.ended ? '' : 'running'))}</td>
       <td class="num">${meanStd(statOf(r, 'mean_abs_lateral_error_m', 'lateral_error_mean_m'), statOf(r, 'std_lateral_error_m', 'std_abs_lateral_error_m', 'lateral_error_std_m'))}</td>
+      <td class="num">${fmt(statOf(r, 'max_abs_lateral_error_m'), 3)}</td>
       <td class="num">${fmt(statOf(r, 'distance_m'), 1)}</td><td class="num">${fmt(statOf(r, 'switches'), 0)}</td>
+      <td class="num">${fmt(statOf(r, 'obstacle_stops'), 0)}</td><td class="num">${driveShare(r)}</td>
       <td><button data-replay="${r.id}" data-testid="replay-run-${r.id}" aria-label="Replay run ${r.id}">Replay</button></td></tr>`;
-  }).join('') : '<tr><td colspan="10" class="muted">No stored runs yet.</td></tr>';
+  }).join('') : '<tr><td colspan="13" class="muted">No stored runs yet.</td></tr>';
   // Table 2: per method, the mean (std) over runs of each run's mean lateral error.
   const byMethod = new Map();
   for (const r of runs) {
