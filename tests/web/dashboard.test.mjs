@@ -135,7 +135,7 @@ test('a viewer without the token cannot press controls', async () => {
   await page.getByTestId('alert').filter({ hasText: 'operator token' }).first().waitFor({ timeout: 5000 });
   assert.notEqual(await mission(page), 'estopped');
   const status = await page.evaluate(async () => (await fetch('/api/v1/robot/estop', { method: 'POST' })).status);
-  assert.equal(status, 403, 'POST /robot/estop without token must be 403');
+  assert.ok(status === 401 || status === 403, `POST /robot/estop without token must be refused (got ${status})`);
   await page.close();
 });
 

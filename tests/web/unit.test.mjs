@@ -131,3 +131,14 @@ test('replay samples: state-shaped pass through, flat rows are mapped', () => {
   assert.deepEqual(w.manholes[0], [3, 4]);
   assert.deepEqual(w.disturbed_areas, []);
 });
+
+test('model: route nodes arriving after the first states keep what was measured', () => {
+  const m = new Model();
+  m.applyState(state(0.2, 'mnpc', [1, 2, 3, 4]));
+  m.applyState(state(0.4, 'mnpc', [1, 2, 3, 4]));
+  m.setRouteNodes({ id: 1, version: 1 }, { spacing_m: 0.1, nodes: [0, 1, 2, 3, 4, 5].map((k) => ({ d_m: k * 0.1, bz_gauss: 0.5, gl_m: 1, gr_m: 2 })) });
+  assert.equal(m.profile.p[3][4], 4);
+  assert.equal(m.profile.bz_t[3], 0.4);
+  assert.equal(m.profile.bz_n[3], 0.5, 'the map value comes from the nodes');
+  assert.equal(m.profile.x.length, 6);
+});

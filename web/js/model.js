@@ -61,9 +61,23 @@ export class Model {
   setWorld(world) { this.world = world; this.emit('world'); }
 
   setRouteNodes(route, nodes) {
+    const old = this.profile;
     this.route = route;
     this.nodes = nodes;
     this.resetProfile();
+    // Keep what was measured while the nodes were loading (same bin spacing).
+    const pr = this.profile;
+    if (old && Math.abs(old.spacing - pr.spacing) < 1e-9) {
+      for (let i = 0; i < old.x.length; i++) {
+        if (old.bz_t[i] === null && old.p[0][i] === null) continue;
+        this.ensureBin(i);
+        for (const key of ['bz_t', 'pm', 'gl_t', 'gr_t', 'winner']) pr[key][i] = old[key][i];
+        for (const key of ['bz_n', 'gl_n', 'gr_n']) if (pr[key][i] === null) pr[key][i] = old[key][i];
+        old.p.forEach((arr, k) => { pr.p[k][i] = arr[i]; });
+      }
+      pr.lastBin = old.lastBin;
+      pr.version = old.version + 1;
+    }
     this.emit('route');
   }
 
