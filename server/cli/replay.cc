@@ -1,13 +1,253 @@
-// magnav replay: placeholder until its issue lands; says so instead of pretending.
+// magnav replay: recorded logs through the same navigation core (issue 6).
+//   magnav replay --teach TEACH.csv --repeat REPEAT.csv [--repeat ...] [--json FILE]
+//   magnav replay --carmen LOG [--carmen ...] [--json FILE]
+// Route logs (format v1): the teach log becomes a RouteMap (nav::TeachRecorder), each repeat
+// log is localized by nav::Localizer with and without the magnetic correction. CARMEN logs:
+// g = (gl, gr) per scan (nav::compute_lateral_distances) and the lateral offset on revisits.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "server/cli/commands.h"
+#include "server/config/config.h"
+#include "server/drivers/replay/carmen_revisits.h"
+#include "server/drivers/replay/route_replay.h"
 
 namespace magnav::cli {
+namespace {
 
-int run_replay(const Args&) {
-  std::fprintf(stderr, "magnav replay: not implemented yet\n");
-  return 2;
+const char* kUsage =
+    "usage: magnav replay --teach TEACH.csv --repeat REPEAT.csv [--repeat ...] [options]\n"
+    "       magnav replay --carmen LOG [--carmen ...] [options]\n"
+    "  --teach FILE      route log v1 (../shared/data/README.md) taught into a route map\n"
+    "  --repeat FILE     route log v1 localized against it; where truth_along_m is present,\n"
+    "                    prints along-track |error| median/p90/max with and without the\n"
+    "                    magnetic correction\n"
+    "  --carmen FILE     CARMEN log (FLASER, ROBOTLASER1, RAWLASER1 scans; ODOM): lateral\n"
+    "                    distances per scan and lateral-offset error on revisits\n"
+    "  --json FILE       also write the figures (and the per-sample trace) as JSON\n"
+    "  --config FILE     nav options from this config (default: built-in = config/magnav.json)\n"
+    "  --window-range-m R, --window-angle-deg A   CARMEN windows (default 6 m, 30 deg)\n"
+    "exit status: 0 ok, 1 bad input (the message names file and line), 2 usage\n";
+
+nlohmann::json stats_json(const replay::ErrorStats& s) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"count", s.count}, {"median_m", num(s.median)}, {"p90_m", num(s.p90)},
+          {"max_m", num(s.max)}, {"mean_m", num(s.mean)}};
+}
+
+nlohmann::json num_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+void print_stats(const char* what, const replay::ErrorStats& s) {
+  if (s.count == 0) {
+    std::printf("  %-22s n=0\n", what);
+    return;
+  }
+  std::printf("  %-22s n=%-4zu median %.3f m  p90 %.3f m  max %.3f m\n", what, s.count, s.median,
+              s.p90, s.max);
+}
+
+int replay_route_logs(const std::string& teach_path, const std::vector<std::string>& repeats,
+                      const nav::NavOptions& nav_options, nlohmann::json* out) {
+  const auto teach = replay::load_route_log(teach_path);
+  if (!teach) {
+    std::fprintf(stderr, "magnav replay: %s\n", teach.error().c_str());
+    return 1;
+  }
+  const auto map = replay::teach_route_map(teach.value());
+  if (!map) {
+    std::fprintf(stderr, "magnav replay: %s\n", map.error().c_str());
+    return 1;
+  }
+  std::printf("teach %s: %zu samples -> route %.2f m, %zu nodes\n", teach_path.c_str(),
+              teach->rows.size(), map->length_m(), map->size());
+  (*out)["teach"] = {{"file", teach_path},
+                     {"samples", teach->rows.size()},
+                     {"route_length_m", map->length_m()},
+                     {"nodes", map->size()}};
+  replay::RepeatOptions options;
+  options.localizer = nav_options.localizer;
+  options.bmax_gauss = nav_options.arbiter.bmax_gauss;
+  nlohmann::json runs = nlohmann::json::array();
+  for (const std::string& path : repeats) {
+    const auto repeat = replay::load_route_log(path);
+    if (!repeat) {
+      std::fprintf(stderr, "magnav replay: %s\n", repeat.error().c_str());
+      return 1;
+    }
+    const replay::RepeatReport r = replay::replay_repeat(map.value(), repeat.value(), options);
+    const replay::RepeatSample& last = r.samples.back();
+    std::printf("repeat %s: %zu samples, final d %.2f m (odometry only %.2f m)\n", path.c_str(),
+                r.samples.size(), last.d_m, last.odometry_d_m);
+    nlohmann::json run = {{"file", path}, {"samples", r.samples.size()},
+                          {"has_truth", r.has_truth}};
+    if (r.has_truth) {
+      std::printf(" along-track |error| against truth_along_m:\n");
+      print_stats("magnetic correction", r.magnetic);
+      print_stats("odometry only", r.odometry);
+      run["along_track_error"] = {{"magnetic", stats_json(r.magnetic)},
+                                  {"odometry_only", stats_json(r.odometry)}};
+    } else {
+      std::printf("  no truth_along_m in this log: no error figures\n");
+    }
+    nlohmann::json trace = nlohmann::json::array();
+    for (const auto& s : r.samples) {
+      trace.push_back({{"line", s.line}, {"t_s", s.t_s}, {"d_m", s.d_m},
+                       {"d_sigma_m", s.d_sigma_m}, {"confidence", s.confidence},
+                       {"theta_rad", s.theta_rad}, {"odometry_d_m", s.odometry_d_m},
+                       {"truth_along_m", num_or_null(s.truth_along_m)}});
+    }
+    run["trace"] = std::move(trace);
+    runs.push_back(std::move(run));
+  }
+  (*out)["repeats"] = std::move(runs);
+  return 0;
+}
+
+int replay_carmen_logs(const std::vector<std::string>& logs,
+                       const replay::CarmenRevisitOptions& options, nlohmann::json* out) {
+  nlohmann::json results = nlohmann::json::array();
+  for (const std::string& path : logs) {
+    const auto log = replay::load_carmen_log(path);
+    if (!log) {
+      std::fprintf(stderr, "magnav replay: %s\n", log.error().c_str());
+      return 1;
+    }
+    const auto r = replay::evaluate_carmen_revisits(log.value(), options);
+    if (!r) {
+      std::fprintf(stderr, "magnav replay: %s\n", r.error().c_str());
+      return 1;
+    }
+    std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg; "
+                "left window present in %d scans, right in %d\n",
+                path.c_str(), r->scans_used, r->path_length_m, options.windows.range_meters,
+                options.windows.angle_radians / nav::kDegToRad, r->left_present_scans,
+                r->right_present_scans);
+    std::printf(" %zu revisits (within %.2f m and %.2f rad of a pose >= %.0f m of travel "
+                "earlier): both windows usable %d, one %d, none %d\n",
+                r->revisits.size(), options.revisit_radius_meters, options.revisit_heading_radians,
+                options.min_travel_between_meters, r->both_usable, r->one_usable, r->none_usable);
+    std::printf(" lateral-offset |error| (estimate - offset from the poses):\n");
+    print_stats("both windows usable", r->both);
+    print_stats("one window usable", r->one);
+    print_stats("any window usable", r->any);
+    std::printf(" sign check (+ = left of the earlier path): with the sign flipped the median "
+                "error where both are usable would be %.3f m\n",
+                r->both_sign_flipped.median);
+    nlohmann::json revisits = nlohmann::json::array();
+    for (const auto& v : r->revisits) {
+      revisits.push_back({{"line", r->scans[v.current].line}, {"map_line", r->scans[v.map].line},
+                          {"distance_m", v.distance_m}, {"along_offset_m", v.along_offset_m},
+                          {"heading_difference_rad", v.heading_difference_rad},
+                          {"true_offset_m", v.true_offset_m},
+                          {"left_offset_m", num_or_null(v.left_offset_m)},
+                          {"right_offset_m", num_or_null(v.right_offset_m)},
+                          {"estimate_m", num_or_null(v.estimate_m)},
+                          {"usable_windows", v.usable_windows},
+                          {"error_m", num_or_null(v.error_m)}});
+    }
+    results.push_back({{"file", path},
+                       {"scans", r->scans_used},
+                       {"path_length_m", r->path_length_m},
+                       {"window_range_m", options.windows.range_meters},
+                       {"window_angle_deg", options.windows.angle_radians / nav::kDegToRad},
+                       {"revisit_count", r->revisits.size()},
+                       {"both_usable", r->both_usable},
+                       {"one_usable", r->one_usable},
+                       {"none_usable", r->none_usable},
+                       {"error_both_usable", stats_json(r->both)},
+                       {"error_one_usable", stats_json(r->one)},
+                       {"error_any_usable", stats_json(r->any)},
+                       {"error_both_usable_sign_flipped", stats_json(r->both_sign_flipped)},
+                       {"revisits", std::move(revisits)}});
+  }
+  (*out)["carmen"] = std::move(results);
+  return 0;
+}
+
+}  // namespace
+
+int run_replay(const Args& args) {
+  std::string teach, json_path, config_path;
+  std::vector<std::string> repeats, carmen;
+  replay::CarmenRevisitOptions carmen_options;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+    if (i + 1 >= args.size()) {
+      std::fprintf(stderr, "magnav replay: %s: missing value or unknown option\n%s", a.c_str(),
+                   kUsage);
+      return 2;
+    }
+    const std::string& v = args[++i];
+    if (a == "--teach") {
+      teach = v;
+    } else if (a == "--repeat") {
+      repeats.push_back(v);
+    } else if (a == "--carmen") {
+      carmen.push_back(v);
+    } else if (a == "--json") {
+      json_path = v;
+    } else if (a == "--config") {
+      config_path = v;
+    } else if (a == "--window-range-m" || a == "--window-angle-deg") {
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !std::isfinite(x) || x <= 0.0) {
+        std::fprintf(stderr, "magnav replay: %s: not a positive number: '%s'\n", a.c_str(),
+                     v.c_str());
+        return 2;
+      }
+      if (a == "--window-range-m") {
+        carmen_options.windows.range_meters = x;
+      } else {
+        carmen_options.windows.angle_radians = x * nav::kDegToRad;
+      }
+    } else {
+      std::fprintf(stderr, "magnav replay: unknown option '%s'\n%s", a.c_str(), kUsage);
+      return 2;
+    }
+  }
+  if (teach.empty() != repeats.empty() || (teach.empty() && carmen.empty())) {
+    std::fprintf(stderr, "magnav replay: give --teach with --repeat, or --carmen\n%s", kUsage);
+    return 2;
+  }
+  nav::NavOptions nav_options;
+  if (!config_path.empty()) {
+    try {
+      nav_options = config::load_config_file(config_path).nav;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "magnav replay: %s\n", e.what());
+      return 1;
+    }
+  }
+  nlohmann::json out = nlohmann::json::object();
+  if (!teach.empty()) {
+    if (const int rc = replay_route_logs(teach, repeats, nav_options, &out); rc != 0) return rc;
+  }
+  if (!carmen.empty()) {
+    if (const int rc = replay_carmen_logs(carmen, carmen_options, &out); rc != 0) return rc;
+  }
+  if (!json_path.empty()) {
+    std::ofstream f(json_path);
+    f << out.dump(2) << "\n";
+    if (!f) {
+      std::fprintf(stderr, "magnav replay: %s: cannot write\n", json_path.c_str());
+      return 1;
+    }
+  }
+  return 0;
 }
 
 }  // namespace magnav::cli

@@ -73,6 +73,7 @@ TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
   print_stats("both usable", r->both);
   print_stats("one usable", r->one);
   print_stats("both present (any diff)", r->both_present);
+  print_stats("both, sign flipped", r->both_sign_flipped);
   ASSERT_GT(r->both.count, 5u);
   EXPECT_LE(r->both.median, 0.10);
 }

@@ -6,6 +6,7 @@ add_library(magnav_replay STATIC
   carmen_log.cc
   carmen_revisits.cc
   route_replay.cc
+  route_log_driver.cc
 )
 target_include_directories(magnav_replay PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(magnav_replay PUBLIC magnav_nav PRIVATE magnav_warnings)

@@ -94,7 +94,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   const double radius = options.revisit_radius_meters;
   SpatialGrid grid(std::max(radius, 1e-3));
   std::size_t next_to_insert = 0;
-  std::vector<double> err_both, err_one, err_any, err_both_present;
+  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
     const CarmenScanG& now = report.scans[i];
     while (next_to_insert < i &&
@@ -104,16 +104,20 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
       ++next_to_insert;
     }
     std::size_t best = i;
-    double best_distance = radius;
-    double best_heading = 0.0;
+    double best_key = 0.0, best_distance = 0.0, best_heading = 0.0;
+    const bool by_along = options.map_choice == CarmenRevisitOptions::MapChoice::kNearestAlongTrack;
     grid.for_each_near(now.pose.x_m, now.pose.y_m, [&](std::size_t j) {
       const nav::Pose2& p = report.scans[j].pose;
-      const double d = std::hypot(now.pose.x_m - p.x_m, now.pose.y_m - p.y_m);
+      const double dx = now.pose.x_m - p.x_m, dy = now.pose.y_m - p.y_m;
+      const double d = std::hypot(dx, dy);
       const double h = wrap(now.pose.theta_rad - p.theta_rad);
       if (d > radius || std::fabs(h) > options.revisit_heading_radians) return;
-      // Nearest earlier pose; ties go to the earliest.
-      if (best == i || d < best_distance || (d == best_distance && j < best)) {
+      const double along = std::fabs(std::cos(p.theta_rad) * dx + std::sin(p.theta_rad) * dy);
+      const double key = by_along ? along : d;
+      // Ties go to the earliest.
+      if (best == i || key < best_key || (key == best_key && j < best)) {
         best = j;
+        best_key = key;
         best_distance = d;
         best_heading = h;
       }
@@ -127,6 +131,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     r.heading_difference_rad = best_heading;
     const double dx = now.pose.x_m - map.pose.x_m, dy = now.pose.y_m - map.pose.y_m;
     r.true_offset_m = -std::sin(map.pose.theta_rad) * dx + std::cos(map.pose.theta_rad) * dy;
+    r.along_offset_m = std::cos(map.pose.theta_rad) * dx + std::sin(map.pose.theta_rad) * dy;
     const bool left_present = !std::isnan(map.g.gl_m) && !std::isnan(now.g.gl_m);
     const bool right_present = !std::isnan(map.g.gr_m) && !std::isnan(now.g.gr_m);
     r.present_windows = (left_present ? 1 : 0) + (right_present ? 1 : 0);
@@ -148,6 +153,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
       case 2:
         ++report.both_usable;
         err_both.push_back(r.error_m);
+        err_flipped.push_back(-r.estimate_m - r.true_offset_m);
         break;
       case 1:
         ++report.one_usable;
@@ -168,6 +174,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   report.one = summarize_abs(err_one);
   report.any = summarize_abs(err_any);
   report.both_present = summarize_abs(err_both_present);
+  report.both_sign_flipped = summarize_abs(err_flipped);
   return Result::ok(std::move(report));
 }
 

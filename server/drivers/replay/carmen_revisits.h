@@ -26,6 +26,11 @@ struct CarmenRevisitOptions {
   // A side is usable when present in both scans and |difference| <= this (the arbiter's LIDAR
   // reliability rule, method.md §6); 0 or less: presence alone.
   double usable_difference_meters = 1.0;
+  // Which earlier scan within the radius is the map. The navigator compares the scan with the
+  // node nearest to its along-track position d_t, so by default the candidate whose along-track
+  // displacement (on the candidate's heading) is smallest; alternatively the nearest in distance.
+  enum class MapChoice { kNearestAlongTrack, kNearestDistance };
+  MapChoice map_choice = MapChoice::kNearestAlongTrack;
 };
 
 // Why the windows do not fit the scan (bearings outside it by more than one beam), or nullopt.
@@ -43,6 +48,7 @@ struct CarmenRevisit {
   std::size_t current = 0;  // index into scans
   std::size_t map = 0;      // the earlier scan used as the map
   double distance_m = 0.0, heading_difference_rad = 0.0;
+  double along_offset_m = 0.0;     // current pose in the map pose's frame, x (+ = ahead)
   double true_offset_m = 0.0;      // current pose in the map pose's frame, y (+ = left)
   double left_offset_m = nav::kNaN;   // gl_n - gl_t when the left side is usable
   double right_offset_m = nav::kNaN;  // gr_t - gr_n when the right side is usable
@@ -62,6 +68,9 @@ struct CarmenRevisitReport {
   ErrorStats one;          // where exactly one is
   ErrorStats any;          // where at least one is
   ErrorStats both_present; // where both are present (no difference limit)
+  // Sign check of the convention (+ = left of the earlier path): |(-estimate) - true offset|
+  // where both are usable. Much larger than `both` when the convention matches the data.
+  ErrorStats both_sign_flipped;
   int left_present_scans = 0, right_present_scans = 0;
   double path_length_m = 0.0;
 };
