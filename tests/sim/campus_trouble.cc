@@ -49,6 +49,22 @@ int main(int argc, char** argv) {
                     100 * b[2] / b[1], 100 * b[3] / b[1], b[4] / b[1]);
       }
     }
+    // The single navigators rarely get that far on campus: start each again just before the
+    // disturbed slab (along 430 m, 20 m before it) to see what the field does to them.
+    std::printf("\n-- restarted at along 430 m (20 m before the disturbed slab at 450-505 m) --\n");
+    for (nav::Method m : {nav::Method::kMagnetic, nav::Method::kMnpc, nav::Method::kGeometric,
+                          nav::Method::kDcs}) {
+      const auto r = sim::testing::run_repeat(sc, teach, m, seed + 200, 2.5, 4000, 430.0);
+      double max_slab = 0, max_before = 0;
+      for (const auto& s : r.samples) {
+        if (s.along_m >= 450 && s.along_m <= 505) max_slab = std::max(max_slab, std::abs(s.lateral_m));
+        if (s.along_m >= 430 && s.along_m < 450) max_before = std::max(max_before, std::abs(s.lateral_m));
+      }
+      std::printf("== %-9s %s at along %.1f m; max|lat| 430-450: %.2f m, on the slab 450-505: %.2f m\n",
+                  std::string(nav::to_string(m)).c_str(),
+                  r.done ? "COMPLETED" : (r.left_path ? "LEFT PATH" : (r.stuck ? "STUCK" : "TIMEOUT")),
+                  (r.left_path || r.stuck) ? r.left_path_along_m : r.distance_m, max_before, max_slab);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

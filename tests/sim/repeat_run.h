@@ -30,7 +30,7 @@ struct RepeatResult {
 
 inline RepeatResult run_repeat(const std::shared_ptr<const Scenario>& sc, const TeachResult& teach,
                                nav::Method method, std::uint64_t seed, double leave_path_m = 2.5,
-                               double max_duration_s = 4000) {
+                               double max_duration_s = 4000, double start_along_m = 0) {
   const ScenarioInfo info = scenario_info(*sc);
   SimOptions so;
   so.day = info.repeat_day;
@@ -41,6 +41,25 @@ inline RepeatResult run_repeat(const std::shared_ptr<const Scenario>& sc, const 
   nav::NavigationCore core{nav::NavOptions{}};
   core.set_route(std::make_shared<nav::RouteMap>(teach.map));
   core.set_method(method);
+  if (start_along_m > 0) {
+    // Start on the taught trajectory at that true along-track position; the core is told the
+    // matching map distance (scaled by the odometric/true length ratio) and the map's heading.
+    std::size_t k = 0;
+    double acc = 0;
+    const auto& tr = teach.true_trajectory;
+    while (k + 1 < tr.size() && acc < start_along_m) {
+      acc += std::hypot(tr[k + 1].x_m - tr[k].x_m, tr[k + 1].y_m - tr[k].y_m);
+      ++k;
+    }
+    sim.reset_pose(tr[k]);
+    const double d0 = acc * teach.map.length_m() / std::max(1.0, acc + [&] {
+      double rest = 0;
+      for (std::size_t j = k; j + 1 < tr.size(); ++j)
+        rest += std::hypot(tr[j + 1].x_m - tr[j].x_m, tr[j + 1].y_m - tr[j].y_m);
+      return rest;
+    }());
+    core.start(sim.time_s(), d0, teach.map.nearest(d0).theta_rad);
+  }
   nav::SensorFrame frame;
   nav::Command cmd;
   RepeatResult r;

@@ -276,6 +276,10 @@ void read_sensors(Reader r, Scenario& s) {
     g.heading_noise_rad = m.degrees_or("heading_noise_degrees", g.heading_noise_rad * 180 / M_PI, 0.0, 30.0);
     g.bz_bias_gauss = m.number_or("bz_bias_gauss", g.bz_bias_gauss, -0.1, 0.1);
     g.heading_bias_rad = m.degrees_or("heading_bias_degrees", g.heading_bias_rad * 180 / M_PI, -30.0, 30.0);
+    g.heading_drift_sigma_rad =
+        m.degrees_or("heading_drift_sigma_degrees", g.heading_drift_sigma_rad * 180 / M_PI, 0.0, 30.0);
+    g.heading_drift_time_constant_s = m.number_or(
+        "heading_drift_time_constant_seconds", g.heading_drift_time_constant_s, 1.0, 1e6);
     g.height_m = m.number_or("height_meters", g.height_m, 0.0, 3.0);
     g.forward_offset_m = m.number_or("forward_offset_meters", g.forward_offset_m, -2.0, 2.0);
     m.finish();

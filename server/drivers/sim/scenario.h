@@ -122,6 +122,10 @@ struct MagnetometerSpec {
   double heading_noise_rad = 0.3 * M_PI / 180;
   double bz_bias_gauss = 0;
   double heading_bias_rad = 0;
+  // Slowly wandering heading error (thermal drift, motor currents near the sensor): first-order
+  // Gauss-Markov with this stationary std and time constant; a new draw every run.
+  double heading_drift_sigma_rad = 0;
+  double heading_drift_time_constant_s = 120;
   double height_m = 0.3;
   double forward_offset_m = 0;
 };

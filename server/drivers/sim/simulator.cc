@@ -84,6 +84,7 @@ struct Simulator::Impl {
   double period = 0.025;
   int substeps = 5;
   double next_mag_t = 0, next_scan_t = 0;
+  double heading_drift = 0, last_mag_t = 0;
 
   Rng rng_wheels, rng_mag, rng_lidar, rng_peds;
   std::vector<Pedestrian> peds;
@@ -164,6 +165,7 @@ struct Simulator::Impl {
       beam_sin[static_cast<std::size_t>(i)] = std::sin(a);
       beam_usable[static_cast<std::size_t>(i)] = std::abs(a) <= 0.5 * L.usable_fov_rad + 1e-9;
     }
+    heading_drift = sc->magnetometer.heading_drift_sigma_rad * rng_mag.gaussian();
     pose = start_pose();
     update_vehicles();
     fill_truth();
@@ -422,9 +424,15 @@ struct Simulator::Impl {
     const double bx_body = c * b.x() + s * b.y();
     const double by_body = -s * b.x() + c * b.y();
     const double phi = std::atan2(by_body, bx_body);
+    if (m.heading_drift_sigma_rad > 0) {
+      const double a = std::exp(-(t - last_mag_t) / m.heading_drift_time_constant_s);
+      heading_drift = a * heading_drift +
+                      m.heading_drift_sigma_rad * std::sqrt(1 - a * a) * rng_mag.gaussian();
+    }
+    last_mag_t = t;
     mag.stamp_s = t;
     mag.bz_gauss = b.z() + m.bz_bias_gauss + m.bz_noise_gauss * rng_mag.gaussian();
-    mag.theta_y_rad = wrap_angle(earth_azimuth - phi + m.heading_bias_rad +
+    mag.theta_y_rad = wrap_angle(earth_azimuth - phi + m.heading_bias_rad + heading_drift +
                                  m.heading_noise_rad * rng_mag.gaussian());
   }
 
