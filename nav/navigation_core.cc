@@ -42,6 +42,15 @@ bool stale_reason(IneligibleReason r) {
          r == IneligibleReason::kOdometryStale;
 }
 
+// Curvature of the taught path [rad/m] around d: heading change between the nodes at
+// d -+ half_window_m over their distance; 0 at the route ends.
+double path_curvature(const RouteMap& map, double d_m, double half_window_m) {
+  const std::size_t a = map.nearest_index(d_m - half_window_m);
+  const std::size_t b = map.nearest_index(d_m + half_window_m);
+  if (b <= a) return 0.0;
+  return heading_difference(map[b].theta_rad, map[a].theta_rad) / (map[b].d_m - map[a].d_m);
+}
+
 }  // namespace
 
 NavigationCore::NavigationCore(const NavOptions& options)
@@ -275,6 +284,9 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   ni.gr_n_m = in.gr_n_m;
   ni.gr_t_m = in.gr_t_m;
   const ControlOptions& c = options_.control;
+  ni.path_turn_rate_radps =
+      c.curvature_feedforward_gain * c.speed_mps *
+      path_curvature(*route_, est.d_m + c.curvature_preview_meters, c.curvature_half_window_meters);
   std::array<NavigatorOutput, kNavigatorCount> outs;
   outs[idx(NavigatorId::kOdometry)] = odometry_navigator(ni, c);
   outs[idx(NavigatorId::kGeometric)] = geometric_navigator(ni, c);

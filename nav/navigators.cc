@@ -21,14 +21,16 @@ double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m
   return count > 0 ? sum / count : kNaN;
 }
 
-double control_law(double heading_error_rad, double lateral_offset_m, const ControlOptions& c) {
+double control_law(double heading_error_rad, double lateral_offset_m, const ControlOptions& c,
+                   double feedforward_radps) {
   double correction = 0.0;
   if (std::isfinite(lateral_offset_m)) {
     correction = std::clamp(-c.lateral_gain_rad_per_meter * lateral_offset_m,
                             -c.max_lateral_correction_rad, c.max_lateral_correction_rad);
   }
   const double heading = std::isfinite(heading_error_rad) ? heading_error_rad : 0.0;
-  return std::clamp(c.heading_gain_per_second * (heading + correction), -c.max_omega_radps,
+  const double ff = std::isfinite(feedforward_radps) ? feedforward_radps : 0.0;
+  return std::clamp(c.heading_gain_per_second * (heading + correction) + ff, -c.max_omega_radps,
                     c.max_omega_radps);
 }
 
@@ -42,7 +44,7 @@ NavigatorOutput odometry_navigator(const NavigatorInputs& in, const ControlOptio
   NavigatorOutput out;
   out.heading_error_rad = wrap_pi(in.theta_n_rad - in.theta_t_rad);
   out.deflection = {out.heading_error_rad, kNaN, kNaN};
-  out.omega_radps = control_law(out.heading_error_rad, kNaN, c);
+  out.omega_radps = control_law(out.heading_error_rad, kNaN, c, in.path_turn_rate_radps);
   return out;
 }
 
@@ -52,7 +54,8 @@ NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOpti
   out.deflection = {difference(in.gl_n_m, in.gl_t_m), difference(in.gr_t_m, in.gr_n_m),
                     out.heading_error_rad};
   out.lateral_offset_m = lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m);
-  out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c);
+  out.omega_radps =
+      control_law(out.heading_error_rad, out.lateral_offset_m, c, in.path_turn_rate_radps);
   return out;
 }
 
@@ -61,7 +64,7 @@ NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptio
   const double e = difference(in.theta_y_n_rad, in.theta_y_t_rad);
   out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
   out.deflection = {out.heading_error_rad, kNaN, kNaN};
-  out.omega_radps = control_law(out.heading_error_rad, kNaN, c);
+  out.omega_radps = control_law(out.heading_error_rad, kNaN, c, in.path_turn_rate_radps);
   return out;
 }
 
@@ -72,7 +75,8 @@ NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& 
   out.deflection = {out.heading_error_rad, difference(in.gl_n_m, in.gl_t_m),
                     difference(in.gr_t_m, in.gr_n_m)};
   out.lateral_offset_m = lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m);
-  out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c);
+  out.omega_radps =
+      control_law(out.heading_error_rad, out.lateral_offset_m, c, in.path_turn_rate_radps);
   return out;
 }
 

@@ -15,6 +15,9 @@ struct NavigatorInputs {
   double theta_n_rad = 0.0, theta_t_rad = 0.0;      // odometric heading: map, localized
   double theta_y_n_rad = kNaN, theta_y_t_rad = kNaN; // magnetic azimuth: map, measured
   double gl_n_m = kNaN, gl_t_m = kNaN, gr_n_m = kNaN, gr_t_m = kNaN;
+  // Feed-forward: the taught path's own turn rate at the commanded speed [rad/s], from the map's
+  // theta_n (not a sensor reading); 0 = pure feedback. The same for every navigator.
+  double path_turn_rate_radps = 0.0;
 };
 
 struct NavigatorOutput {
@@ -28,10 +31,13 @@ struct NavigatorOutput {
 // present in both map and scan; NaN when neither is.
 double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m);
 
-// The shared control law: omega = k_theta * (heading_error + clamp(-k_lat * lateral, +-max_lat)),
-// clamped to +-max_omega. A NaN lateral offset contributes nothing. Slew limiting is applied
-// once, to the command, by NavigationCore.
-double control_law(double heading_error_rad, double lateral_offset_m, const ControlOptions& c);
+// The shared control law:
+//   omega = clamp(k_theta * (heading_error + clamp(-k_lat * lateral, +-max_lat)) + ff, +-max_omega)
+// A NaN heading error or lateral offset contributes nothing; ff is the path's turn rate
+// (NavigatorInputs::path_turn_rate_radps). Slew limiting is applied once, to the command, by
+// NavigationCore.
+double control_law(double heading_error_rad, double lateral_offset_m, const ControlOptions& c,
+                   double feedforward_radps = 0.0);
 
 // Eq. 1: e_o = theta_n - theta_t.
 NavigatorOutput odometry_navigator(const NavigatorInputs& in, const ControlOptions& c);

@@ -62,6 +62,13 @@ struct ControlOptions {
   double max_lateral_correction_rad = 0.5;   //     correction, clamped to this
   double max_omega_radps = 0.8;
   double max_omega_rate_radps2 = 4.0;        // slew limit on omega
+  // Feed-forward of the taught path's curvature (from the map's theta_n), shared by every
+  // navigator: omega += gain * speed * curvature at d_t + preview, the curvature being the
+  // heading change between the nodes at +-half_window over their distance. Without it the
+  // heading loop lags through corners (nav/README.md has the figures). 0 = pure feedback.
+  double curvature_feedforward_gain = 1.0;
+  double curvature_preview_meters = 0.2;
+  double curvature_half_window_meters = 0.3;
 };
 
 struct LocalizerOptions {
@@ -80,8 +87,9 @@ struct LocalizerOptions {
   double bz_sigma_gauss = 0.003;             // measurement + map noise of bz: the floor
   // The sigma actually used is max(bz_sigma_gauss, 1.25 * running mean |bz_t - bz_map(d_est)|):
   // the residual at the estimate, each sample clipped to 3 sigma, averaged with this weight per
-  // update. It rises on noisy sensors (hand-held, tilted) and in disturbed fields, which makes
-  // the matching more cautious there, and falls back to the floor where the field is clean.
+  // update (a plain mean over the first 1/rate updates). It rises on noisy sensors (hand-held,
+  // tilted) and in disturbed fields, which makes the matching more cautious there, and falls
+  // back to the floor where the field is clean. 0 disables it (sigma = bz_sigma_gauss).
   double bz_noise_adaptation_rate = 0.02;
   // A constant offset between the teach day's and today's bz (sensor offset, tilt, temperature)
   // shifts every match by offset / gradient. It is estimated as the running mean of the signed

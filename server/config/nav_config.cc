@@ -48,6 +48,9 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     c.number("max_lateral_correction_rad", n.control.max_lateral_correction_rad, 0.0, 1.6);
     c.number("max_omega_radps", n.control.max_omega_radps, 0.0, 20.0);
     c.number("max_omega_rate_radps2", n.control.max_omega_rate_radps2, 0.0, 1000.0);
+    c.number("curvature_feedforward_gain", n.control.curvature_feedforward_gain, 0.0, 2.0);
+    c.number("curvature_preview_meters", n.control.curvature_preview_meters, 0.0, 5.0);
+    c.number("curvature_half_window_meters", n.control.curvature_half_window_meters, 0.05, 5.0);
     c.finish();
   }
   {

@@ -114,5 +114,72 @@ TEST(ClosedLoop, LateralCompensationConvergesHeadingFollowersKeepTheOffset) {
   }
 }
 
+
+// A 90 deg corner of radius 1.0 m, perfect odometry, the odometry navigator: the lateral error
+// through the corner comes from the control law alone. Without the curvature feed-forward the
+// heading loop lags and the robot swings out; with it, it follows.
+double corner_max_error(double feedforward_gain) {
+  NavOptions o;
+  o.control.curvature_feedforward_gain = feedforward_gain;
+  const double v = o.control.speed_mps, radius = 1.0;
+  const double half_base = 0.5 * o.wheel_base_meters;
+  // Teach: 10 m straight, the arc, 10 m straight, as exact wheel increments.
+  SensorTeacher teacher(o);
+  std::vector<Pose2> taught;
+  Pose2 p;
+  const double arc_start = 10.0, arc_end = 10.0 + 0.5 * M_PI * radius, end = arc_end + 10.0;
+  double travel = 0.0;
+  for (int k = 0; travel < end; ++k) {
+    const double t = k * kDt;
+    const double ds = k == 0 ? 0.0 : v * kDt;
+    const double dth = (travel >= arc_start && travel < arc_end) ? ds / radius : 0.0;
+    p.x_m += ds * std::cos(p.theta_rad + 0.5 * dth);
+    p.y_m += ds * std::sin(p.theta_rad + 0.5 * dth);
+    p.theta_rad += dth;
+    travel += ds;
+    taught.push_back(p);
+    OdometrySample odo{t, ds - dth * half_base, ds + dth * half_base};
+    MagnetometerSample mag{t, 0.45, p.theta_rad + kDeviation};
+    SensorFrame f{t, &odo, &mag, nullptr};
+    EXPECT_FALSE(teacher.step(f));
+  }
+  auto route = std::make_shared<RouteMap>(teacher.finish());
+  NavigationCore core(o);
+  EXPECT_FALSE(core.set_route(route));
+  core.set_method(Method::kOdometry);
+  core.start(0.0);
+  Pose2 truth;
+  Command cmd;
+  double worst = 0.0;
+  for (int k = 1; k < 25.0 / (v * kDt); ++k) {
+    const double t = k * kDt;
+    const double ds = cmd.v_mps * kDt, dth = cmd.omega_radps * kDt;
+    truth.x_m += ds * std::cos(truth.theta_rad + 0.5 * dth);
+    truth.y_m += ds * std::sin(truth.theta_rad + 0.5 * dth);
+    truth.theta_rad += dth;
+    OdometrySample odo{t, ds - dth * half_base, ds + dth * half_base};
+    MagnetometerSample mag{t, 0.45, truth.theta_rad + kDeviation};
+    SensorFrame f{t, &odo, &mag, nullptr};
+    const Telemetry& tel = core.step(f);
+    cmd = tel.command;
+    if (tel.done) break;
+    double nearest = 1e9;  // distance to the taught trajectory (dense: 1.5 cm apart)
+    for (const Pose2& q : taught) nearest = std::min(nearest, std::hypot(q.x_m - truth.x_m, q.y_m - truth.y_m));
+    worst = std::max(worst, nearest);
+  }
+  return worst;
+}
+
+TEST(ClosedLoop, CurvatureFeedForwardFollowsCorners) {
+  const double without = corner_max_error(0.0);
+  const double with = corner_max_error(1.0);
+  std::cout << "90 deg corner, radius 1 m, 0.6 m/s: max error " << without
+            << " m without curvature feed-forward, " << with << " m with\n";
+  ::testing::Test::RecordProperty("corner_max_error_without_ff_m", std::to_string(without));
+  ::testing::Test::RecordProperty("corner_max_error_with_ff_m", std::to_string(with));
+  EXPECT_LT(with, 0.5 * without);
+  EXPECT_LT(with, 0.1);
+}
+
 }  // namespace
 }  // namespace magnav::nav
