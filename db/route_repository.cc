@@ -305,9 +305,9 @@ StoredRoute RouteRepository::load(const VersionInfo& info) {
                                                "out of order (expected " +
                                                std::to_string(nodes.size()) + ")");
     }
-    nodes.push_back(nav::RouteNode{s.column_double(1), s.column_double(2), s.column_double(3),
-                                   s.column_double(4), s.column_double(5), s.column_double(6),
-                                   s.column_double(7), s.column_double(8)});
+    nodes.push_back(nav::RouteNode{s.column_real(1), s.column_real(2), s.column_real(3),
+                                   s.column_real(4), s.column_double(5), s.column_double(6),
+                                   s.column_real(7), s.column_real(8)});  // gl/gr: NULL = NaN
   }
   if (nodes.size() != info.node_count) {
     throw DbError(DbErrorCode::kCorrupt, name + ": " + std::to_string(nodes.size()) +

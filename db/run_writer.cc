@@ -202,6 +202,7 @@ void RunWriter::drain(std::vector<Record>& records) {
   const std::uint64_t end = tail_.load(std::memory_order_acquire);
   std::uint64_t head = head_.load(std::memory_order_relaxed);
   std::vector<Sample> batch;
+  std::vector<Record> retry;
   bool records_pending = !records.empty();
   while (records_pending || head < end) {
     const std::uint64_t n = std::min<std::uint64_t>(end - head, options_.writer_batch_rows);
@@ -228,8 +229,11 @@ void RunWriter::drain(std::vector<Record>& records) {
       insert_transition_->reset();
       insert_event_->reset();
       error = e.what();
-      // Retry one by one so that one bad item cannot take the others with it.
+      // Retry one by one so that one bad item cannot take the others with it. A record that
+      // fails because the file stayed locked (kBusy) goes back to the queue for the next round.
+      bool busy = false;
       auto alone = [&](auto&& write) {
+        busy = false;
         try {
           sql::Transaction tx(conn_);
           write();
@@ -241,21 +245,25 @@ void RunWriter::drain(std::vector<Record>& records) {
           insert_transition_->reset();
           insert_event_->reset();
           error = again.what();
-          ++failed;
+          busy = again.code() == DbErrorCode::kBusy;
           return false;
         }
       };
       if (records_pending) {
-        for (const Record& r : records) {
+        for (Record& r : records) {
           if (alone([&] { write_record(r); })) {
             (std::holds_alternative<Transition>(r) ? transitions : events)++;
+          } else if (busy) {
+            retry.push_back(std::move(r));
+          } else {
+            ++failed;
           }
         }
       }
       if (!batch.empty() && alone([&] { write_samples(batch.data(), batch.size()); })) {
         samples = batch.size();
       } else if (!batch.empty()) {
-        failed += batch.size() - 1;
+        failed += batch.size();  // samples may be lost; they are counted
       }
     }
     records_pending = false;
@@ -270,6 +278,9 @@ void RunWriter::drain(std::vector<Record>& records) {
   const double cpu = thread_cpu_seconds() - cpu0;
   std::lock_guard lk(mu_);
   stats_.writer_cpu_seconds += cpu;
+  // Back to the front of the queue, in their order, for the next round.
+  records_.insert(records_.begin(), std::make_move_iterator(retry.begin()),
+                  std::make_move_iterator(retry.end()));
 }
 
 // ---- RunRecorder ---------------------------------------------------------------------------

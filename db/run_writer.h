@@ -11,7 +11,9 @@
 //    rare (changes only); the push holds the mutex only for a vector push_back, and the writer
 //    holds it only to swap the list out, so a producer waits at most that long.
 //  - If a batch fails (disk full, I/O error), its items are retried one by one; an item that
-//    still fails is counted in Stats::failed_records with the error in Stats::last_error.
+//    still fails is counted in Stats::failed_records with the error in Stats::last_error,
+//    except a transition or event that failed because the file stayed locked past the busy
+//    timeout: it goes back to the queue for the next round.
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -37,7 +39,8 @@ class RunWriter {
     std::uint64_t transitions_written = 0;
     std::uint64_t events_written = 0;
     std::uint64_t batches = 0;           // committed transactions
-    std::uint64_t failed_records = 0;    // items that failed even when retried alone
+    std::uint64_t failed_records = 0;    // items that failed even when retried alone (samples
+                                         // included)
     double writer_cpu_seconds = 0.0;     // CPU time the writer thread spent writing
     std::string last_error;
   };

@@ -169,6 +169,8 @@ double Statement::column_double(int col) const {
   return sqlite3_column_double(stmt_, col);
 }
 
+double Statement::column_real(int col) const { return sqlite3_column_double(stmt_, col); }
+
 std::int64_t Statement::column_int(int col) const { return sqlite3_column_int64(stmt_, col); }
 
 std::string Statement::column_text(int col) const {

@@ -79,6 +79,7 @@ class Statement {
 
   bool is_null(int col) const;
   double column_double(int col) const;         // NULL reads as NaN
+  double column_real(int col) const;           // NOT NULL columns: no type check (NULL: 0.0)
   std::int64_t column_int(int col) const;
   std::string column_text(int col) const;
   std::optional<std::int64_t> column_optional_int(int col) const;

@@ -1,9 +1,14 @@
-# Storage tests. The crash test forks and kills children; it is kept out of the sanitizer pass
-# (fork + ASan is slow and the test exercises SQLite's recovery, not our memory use).
+# Storage tests. Out of the sanitizer pass: the crash test (it forks and kills children 100
+# times: it exercises SQLite's recovery, not our memory use) and the 10^6-node limits test
+# (~130 MB of text; a minute under Debug+ASan).
 magnav_gtest(magnav_db_test
   SOURCES schema_test.cc route_repository_test.cc route_file_test.cc run_writer_test.cc
   LIBS magnav_db nlohmann_json::nlohmann_json
   LABELS db sanitize)
+magnav_gtest(magnav_db_limits_test
+  SOURCES limits_test.cc
+  LIBS magnav_db
+  LABELS db)
 magnav_gtest(magnav_db_crash_test
   SOURCES crash_test.cc
   LIBS magnav_db

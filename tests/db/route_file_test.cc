@@ -192,36 +192,23 @@ TEST(RouteFile, OneNodeIsTooFew) {
   for (RouteFormat f : kFormats) EXPECT_HAS(import_error(export_route(doc, f), f), "1 node");
 }
 
-// 10^6 nodes: refused with the limit named, in bounded work, whatever the format.
-TEST(RouteFile, AMillionNodesAreRefusedWithTheLimit) {
-  constexpr std::size_t kMillion = 1000000;
-  std::string csv = "# format: \"magnav-route\"\n" +
-                    std::string("index,d_m,theta_rad,bz_gauss,theta_y_rad,gl_m,gr_m,x_m,y_m\n");
-  csv.reserve(kMillion * 24);
-  for (std::size_t i = 0; i < kMillion; ++i) {
-    csv += std::to_string(i) + ',' + std::to_string(i) + ".0,0,0,0,,,0,0\n";
-  }
-  EXPECT_HAS(import_error(csv, RouteFormat::kCsv), "more than 100000 nodes");
-  csv.clear();
-  csv.shrink_to_fit();
+}  // namespace
+}  // namespace magnav::db
 
-  std::string js = R"({"format":"magnav-route","format_version":1,"spacing_m":0.1,"nodes":[)";
-  js.reserve(kMillion * 80);
-  for (std::size_t i = 0; i < kMillion; ++i) {
-    if (i) js += ',';
-    js += R"({"index":0,"d_m":0,"theta_rad":0,"bz_gauss":0,"theta_y_rad":0,"gl_m":0,"gr_m":0,"x_m":0,"y_m":0})";
-  }
-  js += "]}";
-  EXPECT_HAS(import_error(js, RouteFormat::kJson), "100000 nodes");
-  js.clear();
-  js.shrink_to_fit();
+namespace magnav::db {
+namespace {
 
-  std::string geo = R"({"type":"Feature","geometry":{"type":"LineString","coordinates":[)";
-  for (std::size_t i = 0; i < kMillion; ++i) geo += i ? ",[0,0]" : "[0,0]";
-  geo += R"(]},"properties":{"format":"magnav-route","format_version":1,"spacing_m":0.1}})";
-  EXPECT_HAS(import_error(geo, RouteFormat::kGeoJson), "100000 nodes");
-
-  EXPECT_HAS(import_error(std::string(kMaxImportBytes + 1, ' '), RouteFormat::kJson), "bytes");
+// The checksum's definition is frozen: every stored version depends on it. This value was
+// computed independently (a few lines of Python over the documented canonical bytes).
+TEST(Checksum, DefinitionIsFrozen) {
+  const nav::RouteMap map({{0.0, 0.0, 0.35, 0.0, nav::kNaN, 1.5, 0.0, -0.0},
+                           {0.1, 0.1, 0.36, 0.1, 2.0, nav::kNaN, 0.1, 0.0}},
+                          0.1);
+  EXPECT_EQ(route_checksum(map), "fnv1a64:725cc91997e066f9");
+  std::vector<nav::RouteNode> other = map.nodes();
+  other[1].bz_gauss = std::nextafter(0.36, 1.0);  // one ulp
+  EXPECT_NE(route_checksum(nav::RouteMap(other, 0.1)), route_checksum(map));
+  EXPECT_NE(route_checksum(nav::RouteMap(map.nodes(), 0.2)), route_checksum(map));
 }
 
 }  // namespace
