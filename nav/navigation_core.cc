@@ -287,6 +287,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   ni.path_turn_rate_radps =
       c.curvature_feedforward_gain * c.speed_mps *
       path_curvature(*route_, est.d_m + c.curvature_preview_meters, c.curvature_half_window_meters);
+  t.path_turn_rate_radps = ni.path_turn_rate_radps;
   std::array<NavigatorOutput, kNavigatorCount> outs;
   outs[idx(NavigatorId::kOdometry)] = odometry_navigator(ni, c);
   outs[idx(NavigatorId::kGeometric)] = geometric_navigator(ni, c);

@@ -97,6 +97,9 @@ struct Telemetry {
   int obstacle_points = 0;
 
   bool done = false;                          // reached the end of the route
+
+  // Control law (nav/README.md): the curvature feed-forward every navigator's omega includes.
+  double path_turn_rate_radps = 0.0;
 };
 
 std::string_view to_string(NavigatorId id);
