@@ -57,7 +57,10 @@ static_assert(sizeof(Report) <= PIPE_BUF, "one write() per report is atomic");
 }
 
 TEST(Crash, SigkillAtRandomMomentsNeverLosesACommittedVersion) {
-  testing::TempDir dir("crash");
+  // On tmpfs when available: a SIGKILL is a process crash, after which the kernel still holds
+  // every write() the child made, so fsync plays no part in what this test checks (power-cut
+  // safety rests on synchronous=FULL + WAL, db/README.md) and would only make it slow.
+  testing::TempDir dir("crash", /*in_memory_fs=*/true);
   const std::string path = dir.file("crash.db");
   constexpr int kKills = 100;
   std::mt19937 rng(20261213);

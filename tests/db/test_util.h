@@ -15,10 +15,14 @@ namespace magnav::db::testing {
 // A fresh, empty directory under the build tree, removed by the destructor.
 class TempDir {
  public:
-  explicit TempDir(const std::string& tag) {
+  // in_memory_fs: under /dev/shm (tmpfs) when it exists, where fsync costs nothing.
+  explicit TempDir(const std::string& tag, bool in_memory_fs = false) {
     static int counter = 0;
-    path_ = std::filesystem::path(MAGNAV_BINARY_DIR) / "tmp-db" /
-            (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    const std::filesystem::path base =
+        in_memory_fs && std::filesystem::is_directory("/dev/shm")
+            ? std::filesystem::path("/dev/shm") / "magnav-db-test"
+            : std::filesystem::path(MAGNAV_BINARY_DIR) / "tmp-db";
+    path_ = base / (tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
