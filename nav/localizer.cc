@@ -44,6 +44,9 @@ void Localizer::reset(const RouteMap* map, double d0_m, double theta0_rad) {
   estimate_.odometry_d_m = d0_m;
   estimate_.theta_rad = theta0_rad;
   summarize();
+  // A start known to within fix_sigma_meters is the first fix of the scale fit: the first
+  // anomaly then already gives a baseline.
+  if (options_.initial_sigma_meters <= options_.fix_sigma_meters) record_fix(true);
 }
 
 double Localizer::map_bz(double d_m) const {
@@ -199,8 +202,10 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
         std::clamp(bz - map_bz(estimate_.d_m), -3.0 * bz_sigma, 3.0 * bz_sigma);
     // Plain running means over the first 1/rate updates, then exponential forgetting.
     const double first = 1.0 / static_cast<double>(estimate_.magnetic_updates + 1);
-    const double rate = std::max(options_.bz_noise_adaptation_rate, first);
-    residual_mean_abs_gauss_ += rate * (std::abs(signed_residual) - residual_mean_abs_gauss_);
+    if (options_.bz_noise_adaptation_rate > 0.0) {
+      const double rate = std::max(options_.bz_noise_adaptation_rate, first);
+      residual_mean_abs_gauss_ += rate * (std::abs(signed_residual) - residual_mean_abs_gauss_);
+    }
     if (options_.bz_bias_adaptation_rate > 0.0) {
       const double bias_rate = std::max(options_.bz_bias_adaptation_rate, first);
       bias_gauss_ = std::clamp(bias_gauss_ + bias_rate * signed_residual,
@@ -210,7 +215,7 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
   }
   recenter();
   if (scale_sigma_ > 0.0) equivalent_travel_m_ = estimate_.d_sigma_m / scale_sigma_;
-  record_fix();
+  record_fix(false);
 }
 
 void Localizer::recenter() {
@@ -254,8 +259,8 @@ void Localizer::summarize() {
   estimate_.odometry_scale = scale_;
 }
 
-void Localizer::record_fix() {
-  if (!(estimate_.d_sigma_m <= options_.fix_sigma_meters)) return;
+void Localizer::record_fix(bool force) {
+  if (!force && !(estimate_.d_sigma_m <= options_.fix_sigma_meters)) return;
   const double x = estimate_.odometry_d_m, y = estimate_.d_m;
   if (have_fix_) {
     const double cx = x - last_fix_odo_m_, cy = y - last_fix_d_m_;

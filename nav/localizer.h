@@ -53,7 +53,7 @@ class Localizer {
   void recenter();
   void summarize();
   void set_sigma(double sigma_m);
-  void record_fix();
+  void record_fix(bool force);
 
   LocalizerOptions options_;
   double bmax_gauss_;

@@ -19,3 +19,11 @@ magnav_gtest(nav_localizer_alloc_tests
 magnav_benchmark(nav_localizer_bench
   SOURCES localizer_bench.cc
   LIBS magnav_nav)
+
+# In the loop: simulator teach + dcs repeat (needs the simulator and the demo library).
+if(TARGET magnav_demo)
+  magnav_gtest(nav_localizer_sim_tests
+    SOURCES localizer_sim_test.cc
+    LIBS magnav_demo
+    LABELS nav)
+endif()

@@ -54,12 +54,14 @@ double percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
-TEST(LocalizerRouteLogs, RepeatLapsAgainstLapOne) {
-  if (!std::filesystem::exists(kDir + "/square_lap1_teach.csv")) {
-    GTEST_SKIP() << "no route logs in " << kDir;
-  }
+struct LapFigures {
+  double median = 0.0, p90 = 0.0;
+};
+
+// Teaches lap 1, localizes laps 2-4 with `options`; prints per lap when `verbose`.
+LapFigures run_laps(const LocalizerOptions& options, bool verbose) {
   const std::vector<LogRow> teach = read_log(kDir + "/square_lap1_teach.csv");
-  ASSERT_GT(teach.size(), 100u);
+  EXPECT_GT(teach.size(), 100u);
   TeachRecorder recorder;
   for (const LogRow& r : teach) {
     TeachSample s;
@@ -68,16 +70,17 @@ TEST(LocalizerRouteLogs, RepeatLapsAgainstLapOne) {
     s.theta_rad = r.heading_rad;
     s.bz_gauss = r.bz_gauss;
     s.theta_y_rad = r.theta_y_rad;
-    ASSERT_FALSE(recorder.add(s).has_value());
+    EXPECT_FALSE(recorder.add(s).has_value());
   }
   const RouteMap map = recorder.finish();
-  ASSERT_FALSE(map.validate().has_value()) << *map.validate();
+  EXPECT_FALSE(map.validate().has_value());
 
   std::vector<double> all;
   for (const char* lap : {"square_lap2_repeat", "square_lap3_repeat", "square_lap4_repeat"}) {
     const std::vector<LogRow> rows = read_log(kDir + "/" + lap + ".csv");
-    ASSERT_GT(rows.size(), 100u);
-    Localizer loc(LocalizerOptions{});
+    EXPECT_GT(rows.size(), 100u);
+    if (rows.empty()) continue;
+    Localizer loc(options);
     loc.reset(&map, 0.0, rows.front().heading_rad);
     std::vector<double> err, odo_err;
     double prev_odom = rows.front().odom_m, prev_heading = rows.front().heading_rad;
@@ -92,15 +95,49 @@ TEST(LocalizerRouteLogs, RepeatLapsAgainstLapOne) {
       }
     }
     all.insert(all.end(), err.begin(), err.end());
-    std::printf("[figures] %s: along-track |error| median %.3f m, p90 %.3f m, max %.3f m "
-                "(odometry alone: median %.3f m, max %.3f m); scale %.4f\n",
-                lap, percentile(err, 0.5), percentile(err, 0.9), percentile(err, 1.0),
-                percentile(odo_err, 0.5), percentile(odo_err, 1.0), loc.estimate().odometry_scale);
+    if (verbose) {
+      std::printf("[figures] %s: along-track |error| median %.3f m, p90 %.3f m, max %.3f m "
+                  "(odometry alone: median %.3f m, max %.3f m); scale %.4f, bz sigma %.4f G, "
+                  "bz offset %+.4f G\n",
+                  lap, percentile(err, 0.5), percentile(err, 0.9), percentile(err, 1.0),
+                  percentile(odo_err, 0.5), percentile(odo_err, 1.0),
+                  loc.estimate().odometry_scale, loc.estimate().bz_sigma_gauss,
+                  loc.estimate().bz_bias_gauss);
+    }
   }
-  const double median = percentile(all, 0.5), p90 = percentile(all, 0.9);
-  std::printf("[figures] laps 2-4: along-track |error| median %.3f m, p90 %.3f m\n", median, p90);
-  EXPECT_LE(median, 0.15);
-  EXPECT_LE(p90, 0.30);
+  return {percentile(all, 0.5), percentile(all, 0.9)};
+}
+
+bool have_logs() { return std::filesystem::exists(kDir + "/square_lap1_teach.csv"); }
+
+TEST(LocalizerRouteLogs, RepeatLapsAgainstLapOne) {
+  if (!have_logs()) GTEST_SKIP() << "no route logs in " << kDir;
+  const LapFigures f = run_laps(LocalizerOptions{}, true);
+  std::printf("[figures] laps 2-4, default options: along-track |error| median %.3f m, p90 %.3f m\n",
+              f.median, f.p90);
+  EXPECT_LE(f.median, 0.15);
+  EXPECT_LE(f.p90, 0.30);
+}
+
+// The measurements behind the localizer's decisions (nav/localizer.h, tests/nav/localizer/
+// README.md): each feature switched off in turn.
+TEST(LocalizerRouteLogs, AblationOfTheAdaptiveParts) {
+  if (!have_logs()) GTEST_SKIP() << "no route logs in " << kDir;
+  const LapFigures full = run_laps(LocalizerOptions{}, false);
+  LocalizerOptions no_bias;
+  no_bias.bz_bias_adaptation_rate = 0.0;
+  LocalizerOptions no_noise;
+  no_noise.bz_noise_adaptation_rate = 0.0;
+  LocalizerOptions neither = no_bias;
+  neither.bz_noise_adaptation_rate = 0.0;
+  const LapFigures fb = run_laps(no_bias, false), fn = run_laps(no_noise, false),
+                   f0 = run_laps(neither, false);
+  std::printf("[figures] ablation on laps 2-4 (median / p90 [m]): default %.3f / %.3f; "
+              "no bz offset %.3f / %.3f; no adaptive bz sigma %.3f / %.3f; neither %.3f / %.3f\n",
+              full.median, full.p90, fb.median, fb.p90, fn.median, fn.p90, f0.median, f0.p90);
+  EXPECT_LE(full.p90, fb.p90);
+  EXPECT_LE(full.p90, fn.p90);
+  EXPECT_LE(full.p90, f0.p90);
 }
 
 }  // namespace

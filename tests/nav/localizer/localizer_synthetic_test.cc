@@ -259,5 +259,39 @@ TEST(LocalizerSynthetic, FeaturelessStretchLowersConfidenceWithoutJumping) {
   EXPECT_LE(max_after, 0.3);
 }
 
+TEST(LocalizerSynthetic, NewTwinAnomaliesNextToMappedOnesDoNotCaptureTheEstimate) {
+  // Repeat day: next to every mapped anomaly between 300 and 700 m a new one of the same shape
+  // was buried 2.5 m further on (not in the map). A filter that trusts single matches would jump
+  // onto the twin.
+  const World w = make_world(41);
+  RunSpec spec;
+  spec.seed = 41;
+  for (const Dipole& d : w.field.dipoles) {
+    if (d.s_m > 300.0 && d.s_m < 700.0) spec.disturbance.push_back({d.s_m + 2.5, d.depth_m, d.moment_g});
+  }
+  const RunResult r = run(w.field, w.map, spec);
+  print("1 km with twin anomalies 2.5 m after each mapped one (300-700 m)", r);
+  std::printf("[figures] twins: %zu\n", spec.disturbance.size());
+  EXPECT_LE(r.max, 0.5);
+  EXPECT_LE(r.max_jump_m, 0.5);
+}
+
+// The measurement behind the online odometry scale: without it the error between anomalies
+// grows with the full 3 % scale error.
+TEST(LocalizerSynthetic, AblationOfTheOnlineScale) {
+  const World w = make_world(1);
+  RunSpec spec;
+  spec.seed = 1;
+  const RunResult full = run(w.field, w.map, spec);
+  LocalizerOptions fixed_scale;
+  fixed_scale.max_scale_correction = 0.0;  // scale stays 1
+  const RunResult fixed = run(w.field, w.map, spec, fixed_scale);
+  std::printf("[figures] ablation, 1 km seed 1 (p50 / p95 / max [m]): default %.3f / %.3f / %.3f; "
+              "no online scale %.3f / %.3f / %.3f\n",
+              full.p50, full.p95, full.max, fixed.p50, fixed.p95, fixed.max);
+  EXPECT_LT(full.p95, fixed.p95);
+  EXPECT_LT(full.max, fixed.max);
+}
+
 }  // namespace
 }  // namespace magnav::nav
