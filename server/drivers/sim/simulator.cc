@@ -436,42 +436,76 @@ struct Simulator::Impl {
                                  m.heading_noise_rad * rng_mag.gaussian());
   }
 
+  // Beam index range [i0, i1] covering bearings [lo, hi] (robot frame), or false when empty.
+  bool beam_range(double lo, double hi, int* i0, int* i1) const {
+    const int n = static_cast<int>(beam_cos.size());
+    *i0 = std::max(0, static_cast<int>(std::ceil((lo - scan.angle_min_rad) / scan.angle_increment_rad)));
+    *i1 = std::min(n - 1, static_cast<int>(std::floor((hi - scan.angle_min_rad) / scan.angle_increment_rad)));
+    return *i0 <= *i1;
+  }
+
   void sample_scan() {
     const LidarSpec& L = sc->lidar;
     const double c = std::cos(pose.theta_rad), s = std::sin(pose.theta_rad);
     const Vec2 o(pose.x_m + c * L.forward_offset_m, pose.y_m + s * L.forward_offset_m);
-    // Dynamic objects near enough to matter.
-    struct Near {
-      Vec2 c;
-      double r;
+    const std::size_t n = beam_cos.size();
+    auto beam_dir = [&](std::size_t i) {
+      return Vec2(c * beam_cos[i] - s * beam_sin[i], s * beam_cos[i] + c * beam_sin[i]);
     };
-    Near circles[256];
-    int nc = 0;
+    // Moving things first, each only over the beams its angular extent covers.
+    dynamic_best.assign(n, kInf);
     for (const Pedestrian& p : peds) {
-      if (!p.active || p.gone || nc >= 256) continue;
+      if (!p.active || p.gone) continue;
       const double r = sc->pedestrians[static_cast<std::size_t>(p.group)].radius_m;
-      if ((p.pos - o).norm() < L.range_max_m + r) circles[nc++] = {p.pos, r};
+      const Vec2 d = p.pos - o;
+      const double dist = d.norm();
+      if (dist > L.range_max_m + r) continue;
+      int i0 = 0, i1 = static_cast<int>(n) - 1;
+      if (dist > r) {
+        const double b = wrap_angle(std::atan2(d.y(), d.x()) - pose.theta_rad);
+        const double half = std::asin(r / dist) + scan.angle_increment_rad;
+        if (!beam_range(b - half, b + half, &i0, &i1)) continue;
+      }
+      for (int i = i0; i <= i1; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (beam_usable[k]) dynamic_best[k] = std::min(dynamic_best[k], ray_circle(o, beam_dir(k), p.pos, r));
+      }
     }
-    std::vector<Segment>& vsegs = vehicle_segments;
-    vsegs.clear();
     for (const VehicleState& v : vehicles) {
-      if (!v.present) continue;
-      if ((v.box.center - o).norm() > L.range_max_m + v.box.length_m) continue;
-      const auto k = box_corners(v.box);
-      for (int i = 0; i < 4; ++i) vsegs.push_back({k[static_cast<std::size_t>(i)], k[static_cast<std::size_t>((i + 1) % 4)]});
+      if (!v.present || (v.box.center - o).norm() > L.range_max_m + v.box.length_m) continue;
+      const auto k4 = box_corners(v.box);
+      double lo = kInf, hi = -kInf;
+      for (const Vec2& q : k4) {
+        const double b = wrap_angle(std::atan2(q.y() - o.y(), q.x() - o.x()) - pose.theta_rad);
+        lo = std::min(lo, b);
+        hi = std::max(hi, b);
+      }
+      if (hi - lo > M_PI || point_box_distance(o, v.box) == 0.0) {
+        lo = -M_PI;
+        hi = M_PI;
+      }
+      int i0 = 0, i1 = 0;
+      if (!beam_range(lo - scan.angle_increment_rad, hi + scan.angle_increment_rad, &i0, &i1)) continue;
+      for (int i = i0; i <= i1; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (!beam_usable[k]) continue;
+        const Vec2 dir = beam_dir(k);
+        for (int e = 0; e < 4; ++e) {
+          dynamic_best[k] = std::min(dynamic_best[k],
+                                     ray_segment(o, dir, k4[static_cast<std::size_t>(e)], k4[static_cast<std::size_t>((e + 1) % 4)]));
+        }
+      }
     }
     scan.stamp_s = t;
-    for (std::size_t i = 0; i < beam_cos.size(); ++i) {
+    for (std::size_t i = 0; i < n; ++i) {
       if (!beam_usable[i]) {
         // Behind the armour: the beam sees the robot's own body.
         scan.ranges_m[i] = static_cast<float>(0.5 * L.range_min_m);
         scan.valid[i] = 0;
         continue;
       }
-      const Vec2 d(c * beam_cos[i] - s * beam_sin[i], s * beam_cos[i] + c * beam_sin[i]);
-      double best = static_geometry.cast(o, d, L.range_max_m);
-      for (int k = 0; k < nc; ++k) best = std::min(best, ray_circle(o, d, circles[k].c, circles[k].r));
-      for (const Segment& sg : vsegs) best = std::min(best, ray_segment(o, d, sg.a, sg.b));
+      const double limit = std::min(L.range_max_m, dynamic_best[i]);
+      const double best = std::min(dynamic_best[i], static_geometry.cast(o, beam_dir(i), limit));
       const double noise_sigma = best <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
       const double noisy = best + noise_sigma * rng_lidar.fast_gaussian();
       const bool dropout = L.dropout_probability > 0 && rng_lidar.uniform() < L.dropout_probability;
@@ -484,7 +518,7 @@ struct Simulator::Impl {
       }
     }
   }
-  std::vector<Segment> vehicle_segments;
+  std::vector<double> dynamic_best;
 
   void fill_truth() {
     truth.stamp_s = t;
