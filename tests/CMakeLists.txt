@@ -14,10 +14,14 @@ function(magnav_gtest name)
     MAGNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MAGNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"
     MAGNAV_SHARED_DATA_DIR="${MAGNAV_SHARED_DATA_DIR}")
+  # gtest_discover_tests splits a list of labels into separate property arguments, so the labels
+  # are joined into one ("nav-sanitize"); ctest -L takes a regex, so -L sanitize and -L nav both
+  # select it.
+  list(JOIN A_LABELS "-" labels)
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${A_LABELS}")
+    DISCOVERY_TIMEOUT 120
+    PROPERTIES LABELS "${labels}")
 endfunction()
 
 # magnav_benchmark(NAME SOURCES ... LIBS ...): Google Benchmark targets, run by tools/bench.sh,
