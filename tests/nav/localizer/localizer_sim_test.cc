@@ -1,6 +1,7 @@
 // The localizer inside the whole loop: teach on the simulator (day 0), repeat with the paper's
 // method (dcs) on the repeat day, and compare d_t with the true along-track position. Prints
 // the figures; asserts loose bounds (the simulator and the scenarios belong to other issues).
+// MAGNAV_TRACE=1 prints the error every 5 m of true travel.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -52,10 +53,10 @@ Figures run_scenario(const std::string& name, std::uint64_t seed) {
   for (const demo::RunSample& s : r.samples) {
     if (std::isfinite(s.along_true_m)) err.push_back(std::abs(s.d_est_m - s.along_true_m));
     if (std::getenv("MAGNAV_TRACE") != nullptr && s.along_true_m >= next_print) {
-      next_print = s.along_true_m + ((s.along_true_m > 48.0 && s.along_true_m < 55.0) ? 0.05 : 2.0);
-      std::printf("trace along %.1f err %+.3f conf %.2f bz_t %.4f bz_n %.4f pm %.4f\n",
-                  s.along_true_m, s.d_est_m - s.along_true_m, s.confidence, s.bz_t_gauss,
-                  s.bz_n_gauss, s.pm);
+      next_print = s.along_true_m + 5.0;
+      std::printf("trace along %.1f err %+.3f conf %.2f pm %.4f lateral %+.3f winner %d\n",
+                  s.along_true_m, s.d_est_m - s.along_true_m, s.confidence, s.pm,
+                  s.lateral_error_m, static_cast<int>(s.winner));
     }
   }
   Figures f;
