@@ -27,3 +27,11 @@ if(TARGET magnav_demo)
     LIBS magnav_demo
     LABELS nav)
 endif()
+
+# The shipped config's nav.localizer block equals the defaults (needs the strict config reader).
+if(TARGET magnav_server)
+  magnav_gtest(nav_localizer_config_tests
+    SOURCES localizer_config_test.cc
+    LIBS magnav_server
+    LABELS nav)
+endif()
