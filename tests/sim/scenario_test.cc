@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "server/drivers/sim/geometry.h"
 #include "tests/sim/test_util.h"
 
 namespace magnav::sim {
@@ -45,6 +46,14 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
       EXPECT_FALSE(sim.truth()->collided);
       const WorldDrawing w = sim.drawing();
       EXPECT_GE(w.desired_path.size(), 2u);
+      // The desired path is drivable: the robot placed every 0.5 m along it touches nothing.
+      PathLine line(sc->desired_path);
+      for (double s = 0; s <= line.length(); s += 0.5) {
+        const Vec2 p = line.point(s);
+        sim.reset_pose({p.x(), p.y(), line.heading(s)});
+        sim.cycle({}, &f);
+        ASSERT_FALSE(sim.truth()->collided) << "day " << day << ", along " << s << " m";
+      }
     }
     ++count;
   }

@@ -180,7 +180,7 @@ def tour():
     b.append([[246, 5.0], [322, 62], [310, 78], [234, 21]])
     # Leg 3 (east, y = 60): arcade north (4 m) except an open square from x = 440 to 500;
     # trees south; the truck parks south of the path at x = 465-475 on the repeat day.
-    for x0 in range(335, 600, 35):
+    for x0 in range(335, 570, 35):
         if 430 <= x0 <= 495:
             continue
         b.append(rect(x0, 64, x0 + 30, 80))
