@@ -25,3 +25,11 @@ magnav_gtest(nav_allocation_tests
 magnav_benchmark(nav_bench
   SOURCES nav_bench.cc
   LIBS magnav_nav)
+
+# The shipped config's "nav" section equals the NavOptions defaults; the loader is strict.
+if(TARGET magnav_server)
+  magnav_gtest(nav_config_tests
+    SOURCES nav_config_test.cc
+    LIBS magnav_server
+    LABELS nav)
+endif()

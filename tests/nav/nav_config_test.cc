@@ -1,0 +1,89 @@
+// config/magnav.json's "nav" section (all but the localizer block, which
+// tests/nav/localizer/localizer_config_test.cc checks) equals the NavOptions defaults key by key,
+// and the loader is strict: unknown keys, out-of-range values and a wrong alpha order are errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "server/config/config.h"
+
+namespace magnav::config {
+namespace {
+
+TEST(NavConfig, ShippedFileEqualsDefaults) {
+  const Config c = load_config_file(MAGNAV_SOURCE_DIR "/config/magnav.json");
+  const nav::NavOptions d;
+  const nav::NavOptions& n = c.nav;
+#define MAGNAV_EXPECT_FIELD(f) EXPECT_NEAR(n.f, d.f, 1e-12) << #f
+  MAGNAV_EXPECT_FIELD(lateral.range_meters);
+  MAGNAV_EXPECT_FIELD(lateral.angle_radians);
+  MAGNAV_EXPECT_FIELD(obstacle.box_length_meters);
+  MAGNAV_EXPECT_FIELD(obstacle.box_width_meters);
+  MAGNAV_EXPECT_FIELD(obstacle.min_range_meters);
+  MAGNAV_EXPECT_FIELD(obstacle.min_points);
+  MAGNAV_EXPECT_FIELD(obstacle.clear_time_seconds);
+  MAGNAV_EXPECT_FIELD(arbiter.lidar_difference_threshold_meters);
+  MAGNAV_EXPECT_FIELD(arbiter.bmax_gauss);
+  MAGNAV_EXPECT_FIELD(arbiter.pm_threshold);
+  MAGNAV_EXPECT_FIELD(arbiter.alpha_mnpc);
+  MAGNAV_EXPECT_FIELD(arbiter.alpha_magnetic);
+  MAGNAV_EXPECT_FIELD(arbiter.alpha_geometric);
+  MAGNAV_EXPECT_FIELD(arbiter.alpha_odometry);
+  MAGNAV_EXPECT_FIELD(arbiter.magnetometer_timeout_seconds);
+  MAGNAV_EXPECT_FIELD(arbiter.lidar_timeout_seconds);
+  MAGNAV_EXPECT_FIELD(arbiter.odometry_timeout_seconds);
+  MAGNAV_EXPECT_FIELD(arbiter.hysteresis_dwell_seconds);
+  MAGNAV_EXPECT_FIELD(control.speed_mps);
+  MAGNAV_EXPECT_FIELD(control.heading_gain_per_second);
+  MAGNAV_EXPECT_FIELD(control.lateral_gain_rad_per_meter);
+  MAGNAV_EXPECT_FIELD(control.max_lateral_correction_rad);
+  MAGNAV_EXPECT_FIELD(control.max_omega_radps);
+  MAGNAV_EXPECT_FIELD(control.max_omega_rate_radps2);
+  MAGNAV_EXPECT_FIELD(control.curvature_feedforward_gain);
+  MAGNAV_EXPECT_FIELD(control.curvature_preview_meters);
+  MAGNAV_EXPECT_FIELD(control.curvature_half_window_meters);
+  MAGNAV_EXPECT_FIELD(lidar_forward_offset_meters);
+  MAGNAV_EXPECT_FIELD(wheel_base_meters);
+  MAGNAV_EXPECT_FIELD(expected_beam_count);
+  MAGNAV_EXPECT_FIELD(route_end_tolerance_meters);
+#undef MAGNAV_EXPECT_FIELD
+  // The paper's fixed values (method.md §3, §6).
+  EXPECT_EQ(n.arbiter.lidar_difference_threshold_meters, 1.0);
+  EXPECT_EQ(n.arbiter.pm_threshold, 0.998);
+  EXPECT_EQ(n.arbiter.bmax_gauss, 1.0);
+  EXPECT_NEAR(n.lateral.angle_radians, 30.0 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(n.lateral.range_meters, 6.0);
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_config(nlohmann::json::parse(text), "test");
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return {};
+}
+
+TEST(NavConfig, StrictErrorsNameTheKey) {
+  EXPECT_NE(error_of(R"({"nav": {"control": {"speed": 0.6}}})").find("nav.control.speed"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"nav": {"control": {"curvature_feedforward_gain": 3}}})")
+                .find("nav.control.curvature_feedforward_gain"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"nav": {"arbiter": {"pm_threshold": 1.5}}})").find("pm_threshold"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"nav": {"arbiter": {"alpha_odometry": 5}}})").find("order"),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({"nav": {"control": {"curvature_feedforward_gain": 0}}})"), "");
+}
+
+TEST(NavConfig, WindowAngleIsDegreesInTheFile) {
+  const Config c =
+      parse_config(nlohmann::json::parse(R"({"nav": {"lateral_window": {"angle_degrees": 45}}})"),
+                   "test");
+  EXPECT_NEAR(c.nav.lateral.angle_radians, M_PI / 4.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace magnav::config
