@@ -1,8 +1,30 @@
 # magnav_server: config, runtime, HTTP/WebSocket, CLI. May depend on everything below it.
+# Beast is included by one translation unit only (http/server.cc) plus the CLI; the router and
+# the REST handlers are plain C++ so that they compile fast and are tested without sockets.
+
+# The OpenAPI document in the tree is what the server serves: embedded at configure time.
+set(MAGNAV_OPENAPI_SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/api/openapi.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MAGNAV_OPENAPI_SOURCE})
+file(READ ${MAGNAV_OPENAPI_SOURCE} MAGNAV_OPENAPI_JSON)
+file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/generated/server/api/openapi_embed.h
+  CONTENT "#pragma once\n// Generated from server/api/openapi.json by server/CMakeLists.txt.\ninline constexpr const char* kOpenApiJson = R\"MAGNAV_OPENAPI(@MAGNAV_OPENAPI_JSON@)MAGNAV_OPENAPI\";\n"
+  @ONLY)
+
 add_library(magnav_server STATIC
   config/strict_json.cc
   config/config.cc
   config/nav_config.cc
+  runtime/mission.cc
+  runtime/runtime.cc
+  runtime/sim_backend.cc
+  api/memory_store.cc
+  api/db_store.cc
+  api/router.cc
+  api/state_json.cc
+  api/handlers.cc
+  api/openapi.cc
+  api/metrics.cc
+  http/server.cc
   cli/serve.cc
   cli/demo.cc
   cli/tour.cc

@@ -1,32 +1,92 @@
-// magnav serve: minimal supervisor until the server issue lands: loads the config strictly and
-// answers GET /healthz. The full REST/WebSocket server replaces this file.
-#include <boost/asio.hpp>
-#include <boost/beast.hpp>
+// magnav serve: the supervisor. One port for REST (/api/v1), the WebSocket (/ws) and the
+// dashboard (web/); the control loop runs the simulated robot on the chosen scenario.
+#include <csignal>
+#include <filesystem>
 #include <cstdio>
+#include <cstdlib>
+#include <pthread.h>
+#include <random>
 #include <string>
+#include <thread>
 
+#include <nlohmann/json.hpp>
+
+#include "server/api/db_store.h"
+#include "server/api/handlers.h"
+#include "server/api/memory_store.h"
+#include "server/api/metrics.h"
 #include "server/cli/commands.h"
 #include "server/config/config.h"
+#include "server/http/server.h"
+#include "server/runtime/runtime.h"
+#include "server/runtime/sim_backend.h"
 
 namespace magnav::cli {
 
-namespace beast = boost::beast;
-namespace http = beast::http;
-using tcp = boost::asio::ip::tcp;
+namespace {
+
+const char* kUsage =
+    "usage: magnav serve [--config FILE] [--db FILE] [--listen HOST:PORT] [--scenario NAME|FILE]\n"
+    "                    [--speed X] [--no-auto-teach]\n"
+    "  --config FILE     config/magnav.json by default (strict: unknown keys are errors)\n"
+    "  --db FILE         SQLite database (server.database_path); \"none\": in memory only\n"
+    "  --listen H:P      address to bind, 127.0.0.1:8080 by default; port 0 picks a free one\n"
+    "  --scenario S      scenario name in server.scenarios_dir or a file (campus by default)\n"
+    "  --speed X         simulated seconds per wall second (1 = real time)\n"
+    "  --no-auto-teach   do not teach a default route when the scenario has none\n"
+    "environment: MAGNAV_OPERATOR_TOKEN sets the operator token (overrides the config)\n";
+
+bool is_loopback(const std::string& host) {
+  return host == "127.0.0.1" || host == "::1" || host == "localhost" || host.rfind("127.", 0) == 0;
+}
+
+std::string random_token() {
+  std::random_device rd;
+  std::string out;
+  const char* hex = "0123456789abcdef";
+  for (int i = 0; i < 32; ++i) out += hex[rd() % 16];
+  return out;
+}
+
+}  // namespace
 
 int run_serve(const Args& args) {
   std::string config_path = "config/magnav.json";
-  std::string listen;
+  std::string listen, db_path, scenario_arg;
+  double speed = -1;
+  bool no_auto_teach = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--help") {
-      std::printf("usage: magnav serve [--config FILE] [--listen HOST:PORT]\n");
+    const std::string& a = args[i];
+    auto value = [&](const char* what) -> std::string {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "magnav serve: %s needs a value\n%s", what, kUsage);
+        std::exit(2);
+      }
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::printf("%s", kUsage);
       return 0;
-    } else if (args[i] == "--config" && i + 1 < args.size()) {
-      config_path = args[++i];
-    } else if (args[i] == "--listen" && i + 1 < args.size()) {
-      listen = args[++i];
+    } else if (a == "--config") {
+      config_path = value("--config");
+    } else if (a == "--listen") {
+      listen = value("--listen");
+    } else if (a == "--db") {
+      db_path = value("--db");
+    } else if (a == "--scenario") {
+      scenario_arg = value("--scenario");
+    } else if (a == "--speed") {
+      const std::string v = value("--speed");
+      char* end = nullptr;
+      speed = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end || !(speed > 0) || speed > 10000) {
+        std::fprintf(stderr, "magnav serve: --speed must be a number in (0, 10000]\n");
+        return 2;
+      }
+    } else if (a == "--no-auto-teach") {
+      no_auto_teach = true;
     } else {
-      std::fprintf(stderr, "magnav serve: unknown argument '%s'\n", args[i].c_str());
+      std::fprintf(stderr, "magnav serve: unknown argument '%s'\n%s", a.c_str(), kUsage);
       return 2;
     }
   }
@@ -37,38 +97,203 @@ int run_serve(const Args& args) {
     std::fprintf(stderr, "magnav serve: %s\n", e.what());
     return 2;
   }
-  std::string host = cfg.server.listen_host;
-  int port = cfg.server.listen_port;
+  auto& so = cfg.server;
   if (!listen.empty()) {
-    auto colon = listen.rfind(':');
-    host = listen.substr(0, colon);
-    port = std::stoi(listen.substr(colon + 1));
-  }
-  boost::asio::io_context io;
-  tcp::acceptor acceptor(io, {boost::asio::ip::make_address(host), static_cast<unsigned short>(port)});
-  std::printf("magnav serve: dashboard at http://%s:%d\n", host.c_str(), port);
-  std::fflush(stdout);
-  for (;;) {
-    tcp::socket socket(io);
-    acceptor.accept(socket);
-    beast::flat_buffer buffer;
-    http::request<http::string_body> req;
-    beast::error_code ec;
-    http::read(socket, buffer, req, ec);
-    if (ec) continue;
-    http::response<http::string_body> res;
-    res.version(req.version());
-    if (req.target() == "/healthz") {
-      res.result(http::status::ok);
-      res.set(http::field::content_type, "application/json");
-      res.body() = R"({"status":"ok"})";
-    } else {
-      res.result(http::status::not_found);
-      res.body() = "not found\n";
+    const auto colon = listen.rfind(':');
+    if (colon == std::string::npos) {
+      std::fprintf(stderr, "magnav serve: --listen wants HOST:PORT\n");
+      return 2;
     }
-    res.prepare_payload();
-    http::write(socket, res, ec);
+    so.listen_host = listen.substr(0, colon);
+    if (so.listen_host.size() > 2 && so.listen_host.front() == '[') so.listen_host = so.listen_host.substr(1, so.listen_host.size() - 2);
+    try {
+      so.listen_port = std::stoi(listen.substr(colon + 1));
+    } catch (...) {
+      so.listen_port = -1;
+    }
+    if (so.listen_port < 0 || so.listen_port > 65535) {
+      std::fprintf(stderr, "magnav serve: bad port in --listen\n");
+      return 2;
+    }
   }
+  if (!db_path.empty()) so.database_path = db_path;
+  if (!scenario_arg.empty()) so.scenario = scenario_arg;
+  if (speed > 0) so.sim_speed_factor = speed;
+  if (no_auto_teach) so.auto_teach = false;
+  if (const char* env = std::getenv("MAGNAV_OPERATOR_TOKEN"); env && *env) so.operator_token = env;
+  if (so.operator_token.empty() && !is_loopback(so.listen_host)) {
+    so.operator_token = random_token();
+    std::printf("magnav serve: bound to %s without an operator token: generated one (shown once):\n"
+                "  MAGNAV_OPERATOR_TOKEN=%s\n",
+                so.listen_host.c_str(), so.operator_token.c_str());
+  }
+
+  // Signals are taken by sigwait on this thread only: block them before any thread starts.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  std::shared_ptr<const sim::Scenario> scenario;
+  std::string scenario_path = sim::resolve_scenario(so.scenario, so.scenarios_dir);
+  std::error_code exists_ec;
+  if (!std::filesystem::exists(scenario_path, exists_ec) && scenario_arg.empty()) {
+    // The configured default is not shipped (yet): take the first scenario there is.
+    const auto available = runtime::list_scenarios(so.scenarios_dir);
+    if (!available.empty()) {
+      std::printf("magnav serve: scenario %s not found: using %s\n", scenario_path.c_str(), available.front().path.c_str());
+      scenario_path = available.front().path;
+    }
+  }
+  try {
+    scenario = sim::load_scenario_file(scenario_path);
+  } catch (const std::exception& e) {
+    if (!scenario_arg.empty()) {
+      std::fprintf(stderr, "magnav serve: scenario: %s\n", e.what());
+      return 2;
+    }
+    std::printf("magnav serve: no usable scenario (%s): serving without a robot\n", e.what());
+  }
+  const std::string scenario_label = scenario ? runtime::scenario_name(scenario_path) : "none";
+
+  std::unique_ptr<api::RouteStore> store_owner;
+  if (so.database_path.empty() || so.database_path == "none") {
+    store_owner = std::make_unique<api::MemoryStore>();
+    std::printf("magnav serve: storage in memory (routes and runs last until the server stops)\n");
+  } else {
+    db::DbOptions dbo;
+    dbo.sample_rate_hz = cfg.storage.sample_rate_hz;
+    dbo.writer_queue_capacity = cfg.storage.writer_queue_capacity;
+    dbo.writer_batch_rows = cfg.storage.writer_batch_rows;
+    dbo.busy_timeout_seconds = cfg.storage.busy_timeout_seconds;
+    try {
+      store_owner = std::make_unique<api::DbStore>(so.database_path, dbo);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "magnav serve: database %s: %s\n", so.database_path.c_str(), e.what());
+      return 2;
+    }
+    std::printf("magnav serve: database %s\n", so.database_path.c_str());
+  }
+  api::RouteStore& store = *store_owner;
+
+  runtime::RuntimeOptions ro;
+  ro.speed_factor = so.sim_speed_factor;
+  ro.sample_rate_hz = cfg.storage.sample_rate_hz;
+  ro.writer_queue_capacity = cfg.storage.writer_queue_capacity;
+  ro.writer_batch_rows = cfg.storage.writer_batch_rows;
+  ro.teleop_deadman_seconds = so.teleop_deadman_seconds;
+  ro.teleop_max_rate_hz = so.teleop_max_rate_hz;
+  runtime::SteadyClock clock;
+  std::unique_ptr<runtime::Runtime> rt;
+  try {
+    rt = std::make_unique<runtime::Runtime>(
+        ro, cfg.nav, store, clock,
+        scenario ? runtime::make_sim_backend(scenario, scenario_label, so.control_rate_hz) : runtime::RobotBackend{});
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav serve: %s\n", e.what());
+    return 2;
+  }
+  api::StateCache cache(cfg.nav);
+
+  http::HttpOptions ho;
+  ho.host = so.listen_host;
+  ho.port = static_cast<unsigned short>(so.listen_port);
+  ho.web_root = so.web_root;
+  ho.body_limit_bytes = so.body_limit_bytes;
+  ho.import_body_limit_bytes = so.import_body_limit_bytes;
+  ho.header_limit_bytes = so.header_limit_bytes;
+  ho.read_timeout_seconds = so.read_timeout_seconds;
+  ho.idle_timeout_seconds = so.idle_timeout_seconds;
+  ho.ws_message_limit_bytes = so.ws_message_limit_bytes;
+  ho.ws_state_rate_hz = so.ws_state_rate_hz;
+  ho.ws_scan_rate_hz = so.ws_scan_rate_hz;
+  ho.ws_slow_client_close_seconds = so.ws_slow_client_close_seconds;
+  ho.ws_queue_limit_messages = so.ws_queue_limit_messages;
+  ho.ws_send_buffer_bytes = so.ws_send_buffer_bytes;
+  ho.allowed_origins = so.allowed_origins;
+  ho.threads = so.http_threads;
+
+  api::Router router;
+  router.set_operator_token(so.operator_token);
+  http::Server* server_ptr = nullptr;
+  api::ApiContext ctx;
+  ctx.runtime = rt.get();
+  ctx.store = &store;
+  ctx.state_cache = &cache;
+  {
+    nlohmann::json redacted = config::parse_json_file(config_path);
+    if (redacted.contains("server") && redacted["server"].is_object())
+      redacted["server"]["operator_token"] = so.operator_token.empty() ? "" : "<redacted>";
+    ctx.config_json = redacted.dump();
+  }
+  ctx.metrics_text = [&] {
+    return api::prometheus_text(rt->metrics(), server_ptr ? server_ptr->metrics() : http::ServerMetrics{},
+                                store.stored_sample_count());
+  };
+  const std::string scenarios_dir = so.scenarios_dir;
+  const double control_rate = so.control_rate_hz;
+  ctx.make_backend = [scenarios_dir, control_rate](const std::string& name) {
+    const std::string path = sim::resolve_scenario(name, scenarios_dir);
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw api::ApiError(404, "no scenario " + name);
+    try {
+      return runtime::make_sim_backend(sim::load_scenario_file(path), runtime::scenario_name(path), control_rate);
+    } catch (const std::exception& e) {
+      throw api::ApiError(422, e.what());
+    }
+  };
+  ctx.list_scenarios = [scenarios_dir] { return runtime::list_scenarios(scenarios_dir); };
+  api::register_handlers(router, ctx);
+
+  http::Server server(ho, router, *rt, cache);
+  server_ptr = &server;
+  rt->set_publish_hook([&server](std::shared_ptr<const runtime::Snapshot> s) { server.publish(std::move(s)); });
+  unsigned short port = 0;
+  try {
+    port = server.start();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav serve: cannot listen on %s:%d: %s\n", so.listen_host.c_str(), so.listen_port, e.what());
+    return 1;
+  }
+  rt->start();
+  std::printf("magnav serve: scenario %s, speed x%g, dashboard at http://%s:%u/\n", scenario_label.c_str(),
+              so.sim_speed_factor, so.listen_host.c_str(), port);
+  std::printf("magnav serve: operator token %s\n", so.operator_token.empty() ? "not required (loopback)" : "required for every change");
+  std::fflush(stdout);
+
+  std::thread teacher;
+  if (scenario && so.auto_teach && !store.find_route(scenario_label)) {
+    std::printf("magnav serve: no route for scenario '%s': teaching one in the background (the simulated "
+                "operator drives the desired path, headless); runs can start when it is stored\n",
+                scenario_label.c_str());
+    std::fflush(stdout);
+    teacher = std::thread([&store, scenario, scenario_label, nav = cfg.nav] {
+      auto result = sim::run_teach(scenario, nav, 1);
+      if (!result.error.empty()) {
+        std::printf("magnav serve: auto-teach failed: %s\n", result.error.c_str());
+      } else if (auto err = result.map.validate()) {
+        std::printf("magnav serve: auto-taught route unusable: %s\n", err->c_str());
+      } else {
+        const auto id = store.create_route(scenario_label, "auto-taught at first start");
+        const int v = store.add_version(id, result.map, result.true_trajectory);
+        std::printf("magnav serve: auto-taught route '%s' (id %lld, version %d): %zu nodes, %.1f m\n",
+                    scenario_label.c_str(), static_cast<long long>(id), v, result.map.size(), result.map.length_m());
+      }
+      std::fflush(stdout);
+    });
+  }
+
+  int sig = 0;
+  sigwait(&signals, &sig);
+  std::printf("magnav serve: %s: stopping the robot, closing the run, flushing storage\n",
+              sig == SIGINT ? "SIGINT" : "SIGTERM");
+  std::fflush(stdout);
+  rt->shutdown();
+  server.stop();
+  if (teacher.joinable()) teacher.join();
+  std::printf("magnav serve: stopped\n");
+  return 0;
 }
 
 }  // namespace magnav::cli

@@ -24,6 +24,10 @@ void read_server_options(StrictObject o, ServerOptions& s) {
   o.number("teleop_deadman_seconds", s.teleop_deadman_seconds, 0.05, 10.0);
   o.number("teleop_max_rate_hz", s.teleop_max_rate_hz, 1.0, 1000.0);
   o.number("control_rate_hz", s.control_rate_hz, 1.0, 1000.0);
+  o.size("header_limit_bytes", s.header_limit_bytes, 1024, 1u << 20);
+  o.integer("ws_send_buffer_bytes", s.ws_send_buffer_bytes, 0, 64 << 20);
+  o.integer("http_threads", s.http_threads, 1, 64);
+  o.boolean("auto_teach", s.auto_teach);
   o.finish();
 }
 

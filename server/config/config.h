@@ -32,6 +32,11 @@ struct ServerOptions {
   double teleop_deadman_seconds = 0.5;
   double teleop_max_rate_hz = 50.0;
   double control_rate_hz = 40.0;
+  // Keys below are optional in magnav.json (defaults stand when absent).
+  std::size_t header_limit_bytes = 16u << 10;
+  int ws_send_buffer_bytes = 64 << 10;          // SO_SNDBUF of WebSocket sockets (bounds a dead client)
+  int http_threads = 2;                         // io_context threads
+  bool auto_teach = true;                       // teach a default route for the scenario on first start
 };
 
 struct StorageOptions {

@@ -1,0 +1,322 @@
+#include "server/api/db_store.h"
+
+#include <nlohmann/json.hpp>
+
+#include "db/error.h"
+
+namespace magnav::api {
+
+using nlohmann::json;
+
+namespace {
+
+RouteInfo from_db(const db::RouteInfo& r) {
+  RouteInfo o;
+  o.id = r.id;
+  o.name = r.name;
+  o.description = r.description;
+  o.created = r.created;
+  o.latest_version = r.latest_version;
+  o.length_m = r.length_m;
+  o.node_count = r.node_count;
+  return o;
+}
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+double get_num(const json& j, const char* k) {
+  auto it = j.find(k);
+  return it != j.end() && it->is_number() ? it->get<double>() : nav::kNaN;
+}
+
+std::string stats_to_json(const RunStats& s) {
+  json j = {{"distance_m", num(s.distance_m)},
+            {"duration_s", num(s.duration_s)},
+            {"mean_abs_lateral_error_m", num(s.mean_abs_lateral_error_m)},
+            {"max_abs_lateral_error_m", num(s.max_abs_lateral_error_m)},
+            {"switches", s.switches},
+            {"obstacle_stops", s.obstacle_stops},
+            {"drive_share", {s.drive_share[0], s.drive_share[1], s.drive_share[2], s.drive_share[3]}}};
+  return j.dump();
+}
+
+RunStats stats_from_json(const std::string& text) {
+  RunStats s;
+  const json j = json::parse(text, nullptr, false);
+  if (!j.is_object()) return s;
+  s.distance_m = get_num(j, "distance_m");
+  s.duration_s = get_num(j, "duration_s");
+  s.mean_abs_lateral_error_m = get_num(j, "mean_abs_lateral_error_m");
+  s.max_abs_lateral_error_m = get_num(j, "max_abs_lateral_error_m");
+  if (j.contains("switches") && j["switches"].is_number_integer()) s.switches = j["switches"];
+  if (j.contains("obstacle_stops") && j["obstacle_stops"].is_number_integer()) s.obstacle_stops = j["obstacle_stops"];
+  if (j.contains("drive_share") && j["drive_share"].is_array() && j["drive_share"].size() == 4)
+    for (std::size_t i = 0; i < 4; ++i)
+      if (j["drive_share"][i].is_number()) s.drive_share[i] = j["drive_share"][i];
+  return s;
+}
+
+RunInfo from_db(const db::RunInfo& r) {
+  RunInfo o;
+  o.id = r.id;
+  o.route_id = r.route_id;
+  o.version = r.version;
+  o.method = r.method;
+  o.scenario = r.scenario;
+  o.seed = r.seed.value_or(0);
+  o.started = r.started;
+  o.ended = r.ended;
+  o.outcome = r.outcome;
+  o.stats = stats_from_json(r.stats_json);
+  return o;
+}
+
+}  // namespace
+
+DbStore::DbStore(const std::string& path, const db::DbOptions& options)
+    : database_(path, options), routes_(database_.routes()), runs_(database_.runs()),
+      writer_(database_.make_writer()) {}
+
+DbStore::~DbStore() {
+  if (writer_) writer_->flush();
+}
+
+std::vector<RouteInfo> DbStore::list_routes() {
+  std::lock_guard lock(routes_mutex_);
+  std::vector<RouteInfo> out;
+  for (const auto& r : routes_.list_routes()) out.push_back(from_db(r));
+  return out;
+}
+
+std::optional<RouteInfo> DbStore::get_route(std::int64_t id) {
+  std::lock_guard lock(routes_mutex_);
+  try {
+    return from_db(routes_.get_route(id));
+  } catch (const db::DbError& e) {
+    if (e.code() == db::DbErrorCode::kNotFound) return std::nullopt;
+    throw;
+  }
+}
+
+std::optional<RouteInfo> DbStore::find_route(const std::string& name) {
+  std::lock_guard lock(routes_mutex_);
+  auto r = routes_.find_route(name);
+  if (!r) return std::nullopt;
+  return from_db(*r);
+}
+
+std::int64_t DbStore::create_route(const std::string& name, const std::string& description) {
+  std::lock_guard lock(routes_mutex_);
+  return routes_.create_route(name, description);
+}
+
+bool DbStore::update_route(std::int64_t id, const std::optional<std::string>& name,
+                           const std::optional<std::string>& description) {
+  std::lock_guard lock(routes_mutex_);
+  try {
+    routes_.update_route(id, name, description);
+    return true;
+  } catch (const db::DbError& e) {
+    if (e.code() == db::DbErrorCode::kNotFound) return false;
+    throw;
+  }
+}
+
+DeleteResult DbStore::delete_route(std::int64_t id, bool force) {
+  std::lock_guard lock(routes_mutex_);
+  try {
+    routes_.delete_route(id, force);
+    return DeleteResult::kDeleted;
+  } catch (const db::DbError& e) {
+    if (e.code() == db::DbErrorCode::kNotFound) return DeleteResult::kNotFound;
+    if (e.code() == db::DbErrorCode::kConflict) return DeleteResult::kHasRuns;
+    throw;
+  }
+}
+
+std::vector<VersionInfo> DbStore::list_versions(std::int64_t route_id) {
+  std::lock_guard lock(routes_mutex_);
+  std::vector<VersionInfo> out;
+  for (const auto& v : routes_.list_versions(route_id)) {
+    VersionInfo o;
+    o.version = v.version;
+    o.created = v.created;
+    o.node_count = v.node_count;
+    o.length_m = v.length_m;
+    o.checksum = v.checksum;
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+int DbStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
+                         const std::vector<nav::Pose2>& true_trajectory) {
+  int version;
+  {
+    std::lock_guard lock(routes_mutex_);
+    version = routes_.save_version(route_id, map, true_trajectory.empty() ? db::VersionSource::kImport
+                                                                         : db::VersionSource::kTeach)
+                  .version;
+  }
+  if (!true_trajectory.empty()) {
+    std::lock_guard lock(local_mutex_);
+    trajectories_[{route_id, version}] = true_trajectory;
+  }
+  return version;
+}
+
+std::optional<nav::RouteMap> DbStore::load_version(std::int64_t route_id, int version) {
+  std::lock_guard lock(routes_mutex_);
+  try {
+    return routes_.load_version(route_id, version).map;
+  } catch (const db::DbError& e) {
+    if (e.code() == db::DbErrorCode::kNotFound) return std::nullopt;
+    throw;
+  }
+}
+
+std::vector<nav::Pose2> DbStore::load_trajectory(std::int64_t route_id, int version) {
+  std::lock_guard lock(local_mutex_);
+  auto it = trajectories_.find({route_id, version});
+  return it == trajectories_.end() ? std::vector<nav::Pose2>{} : it->second;
+}
+
+std::int64_t DbStore::create_run(const RunInfo& run) {
+  db::RunSpec spec;
+  {
+    std::lock_guard lock(routes_mutex_);
+    spec.route_version_id = routes_.get_version(run.route_id, run.version).id;
+  }
+  spec.method = run.method;
+  spec.scenario = run.scenario;
+  spec.seed = run.seed;
+  std::lock_guard lock(runs_mutex_);
+  return runs_.create_run(spec);
+}
+
+void DbStore::finish_run(std::int64_t id, double, const std::string& outcome, const RunStats& stats) {
+  if (writer_) writer_->flush();  // the run's rows first
+  std::lock_guard lock(runs_mutex_);
+  runs_.finish_run(id, outcome, stats_to_json(stats));
+}
+
+std::vector<RunInfo> DbStore::list_runs() {
+  std::lock_guard lock(runs_mutex_);
+  std::vector<RunInfo> out;
+  for (const auto& r : runs_.list_runs()) out.push_back(from_db(r));
+  return out;
+}
+
+std::optional<RunInfo> DbStore::get_run(std::int64_t id) {
+  std::lock_guard lock(runs_mutex_);
+  try {
+    return from_db(runs_.get_run(id));
+  } catch (const db::DbError& e) {
+    if (e.code() == db::DbErrorCode::kNotFound) return std::nullopt;
+    throw;
+  }
+}
+
+int DbStore::abort_open_runs(double) {
+  std::lock_guard lock(runs_mutex_);
+  return runs_.mark_interrupted_runs();
+}
+
+void DbStore::append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) {
+  auto& seq = next_seq_[run_id];
+  for (const auto& r : rows) {
+    db::Sample s;
+    s.run_id = run_id;
+    s.seq = seq++;
+    s.t_s = r.t_s;
+    s.d_m = r.d_m;
+    s.x_m = r.x_m;
+    s.y_m = r.y_m;
+    s.theta_rad = r.theta_rad;
+    s.true_x_m = r.truth_x_m;
+    s.true_y_m = r.truth_y_m;
+    s.lateral_error_m = r.lateral_error_m;
+    s.winner = r.winner < 0 ? nav::kNoWinner : static_cast<std::uint8_t>(r.winner);
+    s.pm = r.pm;
+    s.v_mps = r.v_mps;
+    s.omega_radps = r.omega_radps;
+    s.stop = db::stop_reason_from(r.stop);
+    s.confidence = r.confidence;
+    writer_->offer_sample(s);
+  }
+}
+
+void DbStore::append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) {
+  for (const auto& r : rows) {
+    db::Transition t;
+    t.run_id = run_id;
+    t.t_s = r.t_s;
+    t.d_m = r.d_m;
+    t.from = db::navigator_id(r.from);
+    t.to = db::navigator_id(r.to);
+    t.reason = r.reason;
+    writer_->record_transition(std::move(t));
+  }
+}
+
+void DbStore::append_events(std::int64_t run_id, const std::vector<EventRow>& rows) {
+  for (const auto& r : rows) {
+    db::Event e;
+    e.run_id = run_id;
+    e.t_s = r.t_s;
+    try {
+      e.severity = db::parse_severity(r.severity);
+    } catch (const db::DbError&) {
+      e.severity = db::Severity::kInfo;
+    }
+    e.code = r.code;
+    e.text = r.active ? r.text : r.text + " (cleared)";
+    writer_->record_event(std::move(e));
+  }
+}
+
+std::vector<SampleRow> DbStore::samples(std::int64_t run_id) {
+  std::lock_guard lock(runs_mutex_);
+  std::vector<SampleRow> out;
+  for (const auto& s : runs_.samples(run_id)) {
+    SampleRow r;
+    r.t_s = s.t_s;
+    r.d_m = s.d_m;
+    r.x_m = s.x_m;
+    r.y_m = s.y_m;
+    r.theta_rad = s.theta_rad;
+    r.v_mps = s.v_mps;
+    r.omega_radps = s.omega_radps;
+    r.winner = s.winner == nav::kNoWinner ? -1 : s.winner;
+    r.pm = s.pm;
+    r.confidence = s.confidence;
+    r.stop = std::string(nav::to_string(s.stop));
+    r.truth_x_m = s.true_x_m;
+    r.truth_y_m = s.true_y_m;
+    r.lateral_error_m = s.lateral_error_m;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<TransitionRow> DbStore::transitions(std::int64_t run_id) {
+  std::lock_guard lock(runs_mutex_);
+  std::vector<TransitionRow> out;
+  for (const auto& t : runs_.transitions(run_id)) {
+    TransitionRow r;
+    r.t_s = t.t_s;
+    r.d_m = t.d_m;
+    r.from = std::string(db::navigator_name(t.from).value_or("none"));
+    r.to = std::string(db::navigator_name(t.to).value_or("none"));
+    r.reason = t.reason;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::uint64_t DbStore::stored_sample_count() { return writer_ ? writer_->stats().samples_written : 0; }
+
+void DbStore::flush() {
+  if (writer_) writer_->flush();
+}
+
+}  // namespace magnav::api

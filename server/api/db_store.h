@@ -1,0 +1,59 @@
+#pragma once
+// RouteStore on the SQLite database of db/: one RouteRepository and one RunRepository, each
+// behind its own mutex (a repository is used by one thread at a time), and the RunWriter for
+// samples, transitions and events (fed only by the runtime's writer thread: its single
+// producer). True teach trajectories (sim reference for lateral error) are kept in memory only.
+#include <map>
+#include <memory>
+#include <mutex>
+
+#include "db/database.h"
+#include "server/api/store.h"
+
+namespace magnav::api {
+
+class DbStore final : public RouteStore {
+ public:
+  DbStore(const std::string& path, const db::DbOptions& options);
+  ~DbStore() override;
+
+  std::vector<RouteInfo> list_routes() override;
+  std::optional<RouteInfo> get_route(std::int64_t id) override;
+  std::optional<RouteInfo> find_route(const std::string& name) override;
+  std::int64_t create_route(const std::string& name, const std::string& description) override;
+  bool update_route(std::int64_t id, const std::optional<std::string>& name,
+                    const std::optional<std::string>& description) override;
+  DeleteResult delete_route(std::int64_t id, bool force) override;
+  std::vector<VersionInfo> list_versions(std::int64_t route_id) override;
+  int add_version(std::int64_t route_id, const nav::RouteMap& map,
+                  const std::vector<nav::Pose2>& true_trajectory) override;
+  std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) override;
+  std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) override;
+  std::int64_t create_run(const RunInfo& run) override;
+  void finish_run(std::int64_t id, double ended_unix_s, const std::string& outcome,
+                  const RunStats& stats) override;
+  std::vector<RunInfo> list_runs() override;
+  std::optional<RunInfo> get_run(std::int64_t id) override;
+  int abort_open_runs(double now_unix_s) override;
+  void append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) override;
+  void append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) override;
+  void append_events(std::int64_t run_id, const std::vector<EventRow>& rows) override;
+  std::vector<SampleRow> samples(std::int64_t run_id) override;
+  std::vector<TransitionRow> transitions(std::int64_t run_id) override;
+  std::uint64_t stored_sample_count() override;
+  void flush() override;
+
+ private:
+  db::Database database_;
+  std::mutex routes_mutex_;
+  db::RouteRepository routes_;
+  std::mutex runs_mutex_;
+  db::RunRepository runs_;
+  std::unique_ptr<db::RunWriter> writer_;
+  std::mutex local_mutex_;
+  std::map<std::pair<std::int64_t, int>, std::vector<nav::Pose2>> trajectories_;
+  std::map<std::int64_t, std::int64_t> next_seq_;  // writer thread only
+  std::uint64_t samples_at_start_ = 0;
+};
+
+}  // namespace magnav::api

@@ -1,0 +1,447 @@
+#include "server/api/handlers.h"
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "db/route_file.h"
+
+namespace magnav::api {
+
+using nlohmann::json;
+
+namespace {
+
+std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// The body as a JSON object: empty body -> {} (all fields optional), malformed -> 400,
+// not an object -> 422, a key outside `allowed` -> 422.
+json body_object(const Request& req, std::initializer_list<const char*> allowed) {
+  if (req.body.find_first_not_of(" \t\r\n") == std::string::npos) return json::object();
+  json j;
+  try {
+    j = json::parse(req.body);
+  } catch (const json::parse_error& e) {
+    throw ApiError(400, std::string("malformed JSON body: ") + e.what());
+  }
+  if (!j.is_object()) throw ApiError(422, "the body must be a JSON object");
+  for (const auto& [k, v] : j.items()) {
+    bool ok = false;
+    for (const char* a : allowed) ok |= k == a;
+    if (!ok) throw ApiError(422, "unknown field '" + k + "'");
+  }
+  return j;
+}
+
+std::optional<std::string> opt_string(const json& j, const char* key) {
+  auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return std::nullopt;
+  if (!it->is_string()) throw ApiError(422, std::string(key) + " must be a string");
+  return it->get<std::string>();
+}
+
+std::optional<double> opt_number(const json& j, const char* key, double min, double max) {
+  auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return std::nullopt;
+  if (!it->is_number()) throw ApiError(422, std::string(key) + " must be a number");
+  const double v = it->get<double>();
+  if (!std::isfinite(v) || v < min || v > max)
+    throw ApiError(422, std::string(key) + " must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  return v;
+}
+
+std::optional<std::int64_t> opt_integer(const json& j, const char* key, std::int64_t min, std::int64_t max) {
+  auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return std::nullopt;
+  if (!it->is_number_integer() && !it->is_number_unsigned())
+    throw ApiError(422, std::string(key) + " must be an integer");
+  const auto v = it->get<std::int64_t>();
+  if (v < min || v > max)
+    throw ApiError(422, std::string(key) + " must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  return v;
+}
+
+Response result_response(const runtime::CommandResult& r, json body) {
+  if (!r.ok()) return problem(r.status, r.detail);
+  return json_response(r.status, dump(body));
+}
+
+json route_json(const RouteInfo& r) {
+  return {{"id", r.id},
+          {"name", r.name},
+          {"description", r.description},
+          {"created", r.created.empty() ? iso8601_utc(r.created_unix_s) : r.created},
+          {"latest_version", r.latest_version},
+          {"length_m", r.length_m},
+          {"node_count", r.node_count}};
+}
+
+json stats_json(const RunStats& st) {
+  return {{"distance_m", num(st.distance_m)},
+          {"duration_s", num(st.duration_s)},
+          {"mean_abs_lateral_error_m", num(st.mean_abs_lateral_error_m)},
+          {"max_abs_lateral_error_m", num(st.max_abs_lateral_error_m)},
+          {"switches", st.switches},
+          {"obstacle_stops", st.obstacle_stops},
+          {"drive_share",
+           {{"odometry", st.drive_share[0]}, {"geometric", st.drive_share[1]},
+            {"magnetic", st.drive_share[2]}, {"mnpc", st.drive_share[3]}}}};
+}
+
+json run_json(const RunInfo& r) {
+  return {{"id", r.id},
+          {"route_id", r.route_id},
+          {"version", r.version},
+          {"method", r.method},
+          {"scenario", r.scenario},
+          {"seed", r.seed},
+          {"started", r.started.empty() ? iso8601_utc(r.started_unix_s) : r.started},
+          {"ended", !r.ended.empty() ? json(r.ended) : r.ended_unix_s ? json(iso8601_utc(*r.ended_unix_s)) : json(nullptr)},
+          {"outcome", r.outcome},
+          {"stats", stats_json(r.stats)}};
+}
+
+RouteInfo need_route(RouteStore& store, std::int64_t id) {
+  auto r = store.get_route(id);
+  if (!r) throw ApiError(404, "no route " + std::to_string(id));
+  return *r;
+}
+
+int version_param(const PathParams& p) {
+  const auto v = p.id("version");
+  if (v > 1000000) throw ApiError(404, "no such version");
+  return static_cast<int>(v);
+}
+
+nav::RouteMap need_version(RouteStore& store, std::int64_t id, int version) {
+  need_route(store, id);
+  auto m = store.load_version(id, version);
+  if (!m) throw ApiError(404, "route " + std::to_string(id) + " has no version " + std::to_string(version));
+  return *m;
+}
+
+std::string format_param(const Request& req, const char* fallback) {
+  auto it = req.query.find("format");
+  const std::string f = it == req.query.end() || it->second.empty() ? fallback : it->second;
+  return f;
+}
+
+std::string csv_num(double v) {
+  if (!std::isfinite(v)) return "";
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+
+std::string csv_text(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+Response csv_response(std::string body, const std::string& filename) {
+  Response r;
+  r.content_type = "text/csv; charset=utf-8";
+  r.body = std::move(body);
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + filename + "\"");
+  return r;
+}
+
+std::string winner_text(int w) {
+  if (w < 0 || w >= nav::kNavigatorCount) return "none";
+  return std::string(nav::to_string(static_cast<nav::NavigatorId>(w)));
+}
+
+std::string safe_file_name(const std::string& name) {
+  std::string out;
+  for (char c : name) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+  return out.empty() ? "route" : out;
+}
+
+runtime::Mission parse_release_target(const std::string& s) {
+  if (s == "idle") return runtime::Mission::kIdle;
+  if (s == "paused") return runtime::Mission::kPaused;
+  throw ApiError(422, "to must be \"idle\" or \"paused\"");
+}
+
+}  // namespace
+
+std::string iso8601_utc(double unix_s) {
+  if (!std::isfinite(unix_s) || unix_s <= 0) return "";
+  const auto secs = static_cast<std::time_t>(std::floor(unix_s));
+  const int ms = static_cast<int>((unix_s - std::floor(unix_s)) * 1000.0);
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1,
+                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  return buf;
+}
+
+void register_handlers(Router& router, const ApiContext& c) {
+  runtime::Runtime& rt = *c.runtime;
+  RouteStore& store = *c.store;
+  StateCache& cache = *c.state_cache;
+
+  router.add("GET", "/healthz", [](const Request&, const PathParams&) {
+    return json_response(200, R"({"status":"ok"})");
+  });
+  router.add("GET", "/metrics", [c](const Request&, const PathParams&) {
+    Response r;
+    r.content_type = "text/plain; version=0.0.4; charset=utf-8";
+    r.body = c.metrics_text ? c.metrics_text() : std::string();
+    return r;
+  });
+  router.add("GET", "/api/v1/openapi.json", [](const Request&, const PathParams&) {
+    return json_response(200, openapi_document());
+  });
+  router.add("GET", "/api/v1/state", [&rt, &cache](const Request&, const PathParams&) {
+    return json_response(200, *cache.encode(rt.latest()));
+  });
+  router.add("GET", "/api/v1/events", [&rt](const Request&, const PathParams&) {
+    json out = json::array();
+    for (const auto& e : rt.active_events()) out.push_back(event_json(e));
+    return json_response(200, dump(out));
+  });
+  router.add("GET", "/api/v1/config", [c](const Request&, const PathParams&) {
+    return json_response(200, c.config_json);
+  });
+  router.add("GET", "/api/v1/world", [&rt](const Request&, const PathParams&) {
+    return json_response(200, rt.world_json());
+  });
+  router.add("GET", "/api/v1/scenarios", [c, &rt](const Request&, const PathParams&) {
+    json out = json::array();
+    if (c.list_scenarios)
+      for (const auto& s : c.list_scenarios())
+        out.push_back({{"name", s.name}, {"path", s.path}, {"description", s.description},
+                       {"selected", s.name == rt.scenario()}});
+    return json_response(200, dump(out));
+  });
+  router.add("POST", "/api/v1/scenarios/select", [c, &rt](const Request& req, const PathParams&) {
+    const json b = body_object(req, {"name"});
+    const auto name = opt_string(b, "name");
+    if (!name || name->empty()) throw ApiError(422, "name is required");
+    if (!c.make_backend) throw ApiError(409, "this driver has no scenarios");
+    if (name->find("..") != std::string::npos) throw ApiError(422, "a scenario name may not contain '..'");
+    auto backend = c.make_backend(*name);
+    return result_response(rt.select_backend(std::move(backend)), {{"scenario", *name}});
+  });
+
+  // Routes.
+  router.add("GET", "/api/v1/routes", [&store](const Request&, const PathParams&) {
+    json out = json::array();
+    for (const auto& r : store.list_routes()) out.push_back(route_json(r));
+    return json_response(200, dump(out));
+  });
+  router.add("GET", "/api/v1/routes/{id}", [&store](const Request&, const PathParams& p) {
+    return json_response(200, dump(route_json(need_route(store, p.id("id")))));
+  });
+  router.add("PATCH", "/api/v1/routes/{id}", [&store](const Request& req, const PathParams& p) {
+    const auto id = p.id("id");
+    const json b = body_object(req, {"name", "description"});
+    const auto name = opt_string(b, "name");
+    const auto description = opt_string(b, "description");
+    if (name && name->empty()) throw ApiError(422, "name may not be empty");
+    if (name) {
+      auto other = store.find_route(*name);
+      if (other && other->id != id) throw ApiError(409, "a route named '" + *name + "' exists");
+    }
+    if (!store.update_route(id, name, description)) throw ApiError(404, "no route " + std::to_string(id));
+    return json_response(200, dump(route_json(need_route(store, id))));
+  });
+  router.add("DELETE", "/api/v1/routes/{id}", [&store](const Request& req, const PathParams& p) {
+    const auto id = p.id("id");
+    auto f = req.query.find("force");
+    const bool force = f != req.query.end() && (f->second == "true" || f->second == "1");
+    switch (store.delete_route(id, force)) {
+      case DeleteResult::kNotFound: throw ApiError(404, "no route " + std::to_string(id));
+      case DeleteResult::kHasRuns: throw ApiError(409, "route " + std::to_string(id) + " has runs: use ?force=true");
+      case DeleteResult::kDeleted: break;
+    }
+    Response r;
+    r.status = 204;
+    return r;
+  });
+  router.add("GET", "/api/v1/routes/{id}/versions", [&store](const Request&, const PathParams& p) {
+    const auto id = p.id("id");
+    need_route(store, id);
+    json out = json::array();
+    for (const auto& v : store.list_versions(id))
+      out.push_back({{"version", v.version}, {"created", v.created.empty() ? iso8601_utc(v.created_unix_s) : v.created},
+                     {"node_count", v.node_count}, {"length_m", v.length_m}, {"checksum", v.checksum}});
+    return json_response(200, dump(out));
+  });
+  router.add("GET", "/api/v1/routes/{id}/versions/{version}/nodes", [&store](const Request&, const PathParams& p) {
+    const auto map = need_version(store, p.id("id"), version_param(p));
+    json nodes = json::array();
+    for (const auto& n : map.nodes())
+      nodes.push_back({{"d_m", n.d_m}, {"theta_rad", n.theta_rad}, {"bz_gauss", n.bz_gauss},
+                       {"theta_y_rad", n.theta_y_rad}, {"gl_m", num(n.gl_m)}, {"gr_m", num(n.gr_m)},
+                       {"x_m", n.x_m}, {"y_m", n.y_m}});
+    return json_response(200, dump({{"spacing_m", map.spacing_m()}, {"nodes", std::move(nodes)}}));
+  });
+  router.add("GET", "/api/v1/routes/{id}/versions/{version}/export", [&store](const Request& req, const PathParams& p) {
+    const auto id = p.id("id");
+    const int version = version_param(p);
+    const auto info = need_route(store, id);
+    const auto map = need_version(store, id, version);
+    const auto format = db::parse_route_format(format_param(req, "json"));
+    db::RouteDocument doc;
+    doc.name = info.name;
+    doc.description = info.description;
+    doc.map = map;
+    Response r;
+    r.content_type = std::string(db::content_type(format));
+    r.body = db::export_route(doc, format);
+    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + safe_file_name(info.name) + "_v" +
+                                                      std::to_string(version) + "." +
+                                                      std::string(db::to_string(format)) + "\"");
+    return r;
+  });
+  router.add("POST", "/api/v1/routes/import", [&store](const Request& req, const PathParams&) {
+    const auto format = db::parse_route_format(format_param(req, "json"));
+    db::RouteDocument doc = db::import_route(req.body, format);
+    auto qn = req.query.find("name");
+    const std::string name = qn != req.query.end() && !qn->second.empty() ? qn->second : doc.name;
+    if (name.empty()) throw ApiError(422, "the route needs a name: ?name=... or a name in the file");
+    auto existing = store.find_route(name);
+    const std::int64_t id = existing ? existing->id : store.create_route(name, doc.description);
+    const int version = store.add_version(id, doc.map, {});
+    return json_response(201, dump({{"route_id", id}, {"version", version}, {"node_count", doc.map.size()},
+                                    {"length_m", doc.map.length_m()}, {"checksum", route_checksum(doc.map)}}));
+  });
+
+  // Teach.
+  router.add("POST", "/api/v1/teach/start", [&rt](const Request& req, const PathParams&) {
+    const json b = body_object(req, {"name", "description"});
+    const auto name = opt_string(b, "name");
+    if (!name || name->empty()) throw ApiError(422, "name is required");
+    const auto r = rt.start_teach(*name, opt_string(b, "description").value_or(""));
+    return result_response(r, {{"mission", "teaching"}, {"name", *name}});
+  });
+  router.add("POST", "/api/v1/teach/stop", [&rt](const Request& req, const PathParams&) {
+    body_object(req, {});
+    const auto r = rt.stop_teach();
+    return result_response(r, {{"route_id", r.id}, {"version", r.version}});
+  });
+
+  // Runs.
+  router.add("GET", "/api/v1/runs", [&store](const Request&, const PathParams&) {
+    json out = json::array();
+    for (const auto& r : store.list_runs()) out.push_back(run_json(r));
+    return json_response(200, dump(out));
+  });
+  router.add("POST", "/api/v1/runs", [&rt](const Request& req, const PathParams&) {
+    const json b = body_object(req, {"route_id", "version", "method", "speed", "speed_mps", "day", "seed"});
+    runtime::RunRequest rr;
+    const auto route_id = opt_integer(b, "route_id", 1, INT64_MAX);
+    if (!route_id) throw ApiError(422, "route_id is required");
+    rr.route_id = *route_id;
+    rr.version = static_cast<int>(opt_integer(b, "version", 1, 1000000).value_or(0));
+    const std::string method = opt_string(b, "method").value_or("dcs");
+    if (!nav::parse_method(method, &rr.method))
+      throw ApiError(422, "method must be dcs, odometry, geometric, magnetic, mnpc or dcs_hysteresis");
+    rr.speed_mps = opt_number(b, "speed_mps", 0.05, 2.0);
+    if (!rr.speed_mps) rr.speed_mps = opt_number(b, "speed", 0.05, 2.0);
+    rr.day = static_cast<int>(opt_integer(b, "day", 0, 1000).value_or(1));
+    if (auto s = opt_integer(b, "seed", 0, INT64_MAX)) rr.seed = static_cast<std::uint64_t>(*s);
+    const auto r = rt.start_run(rr);
+    return result_response(r, {{"id", r.id}, {"route_id", rr.route_id}, {"version", r.version},
+                               {"method", method}, {"outcome", "running"}});
+  });
+  router.add("GET", "/api/v1/runs/{id}", [&store](const Request&, const PathParams& p) {
+    const auto id = p.id("id");
+    auto r = store.get_run(id);
+    if (!r) throw ApiError(404, "no run " + std::to_string(id));
+    json j = run_json(*r);
+    j["sample_count"] = store.samples(id).size();
+    j["transition_count"] = store.transitions(id).size();
+    return json_response(200, dump(j));
+  });
+  for (const char* action : {"pause", "resume", "stop"}) {
+    const std::string a = action;
+    router.add("POST", "/api/v1/runs/{id}/" + a, [&rt, &store, a](const Request& req, const PathParams& p) {
+      body_object(req, {});
+      const auto id = p.id("id");
+      if (!store.get_run(id)) throw ApiError(404, "no run " + std::to_string(id));
+      const auto r = a == "pause" ? rt.pause(id) : a == "resume" ? rt.resume(id) : rt.stop(id);
+      const auto snap = rt.latest();
+      return result_response(r, {{"id", id}, {"mission", snap ? std::string(runtime::to_string(snap->mission)) : ""}});
+    });
+  }
+  router.add("GET", "/api/v1/runs/{id}/samples", [&store](const Request& req, const PathParams& p) {
+    const auto id = p.id("id");
+    if (!store.get_run(id)) throw ApiError(404, "no run " + std::to_string(id));
+    const auto rows = store.samples(id);
+    const std::string format = format_param(req, "json");
+    if (format == "csv") {
+      std::string out = "t_s,d_m,x_m,y_m,theta_rad,v_mps,omega_radps,winner,pm,confidence,stop,truth_x_m,truth_y_m,lateral_error_m\n";
+      for (const auto& s : rows)
+        out += csv_num(s.t_s) + "," + csv_num(s.d_m) + "," + csv_num(s.x_m) + "," + csv_num(s.y_m) + "," +
+               csv_num(s.theta_rad) + "," + csv_num(s.v_mps) + "," + csv_num(s.omega_radps) + "," +
+               winner_text(s.winner) + "," + csv_num(s.pm) + "," + csv_num(s.confidence) + "," + s.stop + "," +
+               csv_num(s.truth_x_m) + "," + csv_num(s.truth_y_m) + "," + csv_num(s.lateral_error_m) + "\n";
+      return csv_response(std::move(out), "run" + std::to_string(id) + "_samples.csv");
+    }
+    if (format != "json") throw ApiError(400, "format must be json or csv");
+    json out = json::array();
+    for (const auto& s : rows)
+      out.push_back({{"t_s", num(s.t_s)}, {"d_m", num(s.d_m)}, {"x_m", num(s.x_m)}, {"y_m", num(s.y_m)},
+                     {"theta_rad", num(s.theta_rad)}, {"v_mps", num(s.v_mps)}, {"omega_radps", num(s.omega_radps)},
+                     {"winner", s.winner < 0 ? json(nullptr) : json(winner_text(s.winner))}, {"pm", num(s.pm)},
+                     {"confidence", num(s.confidence)}, {"stop", s.stop}, {"truth_x_m", num(s.truth_x_m)},
+                     {"truth_y_m", num(s.truth_y_m)}, {"lateral_error_m", num(s.lateral_error_m)}});
+    return json_response(200, dump(out));
+  });
+  router.add("GET", "/api/v1/runs/{id}/transitions", [&store](const Request& req, const PathParams& p) {
+    const auto id = p.id("id");
+    if (!store.get_run(id)) throw ApiError(404, "no run " + std::to_string(id));
+    const auto rows = store.transitions(id);
+    const std::string format = format_param(req, "json");
+    if (format == "csv") {
+      std::string out = "t_s,d_m,from,to,reason\n";
+      for (const auto& t : rows)
+        out += csv_num(t.t_s) + "," + csv_num(t.d_m) + "," + t.from + "," + t.to + "," + csv_text(t.reason) + "\n";
+      return csv_response(std::move(out), "run" + std::to_string(id) + "_transitions.csv");
+    }
+    if (format != "json") throw ApiError(400, "format must be json or csv");
+    json out = json::array();
+    for (const auto& t : rows)
+      out.push_back({{"t_s", num(t.t_s)}, {"d_m", num(t.d_m)}, {"from", t.from}, {"to", t.to}, {"reason", t.reason}});
+    return json_response(200, dump(out));
+  });
+
+  // Robot.
+  router.add("POST", "/api/v1/robot/estop", [&rt](const Request& req, const PathParams&) {
+    // An e-stop must work whatever the body says: it is read but never refused for its content.
+    (void)req;
+    const auto r = rt.estop("rest");
+    return result_response(r, {{"mission", "estopped"}});
+  });
+  router.add("POST", "/api/v1/robot/release", [&rt](const Request& req, const PathParams&) {
+    const json b = body_object(req, {"to"});
+    const auto to = parse_release_target(opt_string(b, "to").value_or("idle"));
+    const auto r = rt.release(to);
+    return result_response(r, {{"mission", std::string(runtime::to_string(to))}});
+  });
+  router.add("POST", "/api/v1/robot/teleop", [&rt](const Request& req, const PathParams&) {
+    const json b = body_object(req, {"v_mps", "omega_radps"});
+    const auto v = opt_number(b, "v_mps", -5.0, 5.0);
+    const auto w = opt_number(b, "omega_radps", -10.0, 10.0);
+    if (!v || !w) throw ApiError(422, "v_mps and omega_radps are required");
+    const auto r = rt.teleop(*v, *w);
+    return result_response(r, {{"v_mps", *v}, {"omega_radps", *w}});
+  });
+}
+
+}  // namespace magnav::api

@@ -1,0 +1,235 @@
+#include "server/api/memory_store.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+
+namespace magnav::api {
+
+namespace {
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+std::string route_checksum(const nav::RouteMap& map) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](double v) {
+    unsigned char b[sizeof v];
+    std::memcpy(b, &v, sizeof v);
+    for (unsigned char c : b) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  };
+  for (const auto& n : map.nodes()) {
+    for (double v : {n.d_m, n.theta_rad, n.bz_gauss, n.theta_y_rad, n.gl_m, n.gr_m, n.x_m, n.y_m})
+      mix(v);
+  }
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+RouteInfo MemoryStore::summary(const Route& r) const {
+  RouteInfo i = r.info;
+  if (!r.versions.empty()) {
+    const auto& v = r.versions.back().info;
+    i.latest_version = v.version;
+    i.length_m = v.length_m;
+    i.node_count = v.node_count;
+  }
+  return i;
+}
+
+std::vector<RouteInfo> MemoryStore::list_routes() {
+  std::lock_guard lock(mutex_);
+  std::vector<RouteInfo> out;
+  for (const auto& [id, r] : routes_) out.push_back(summary(r));
+  return out;
+}
+
+std::optional<RouteInfo> MemoryStore::get_route(std::int64_t id) {
+  std::lock_guard lock(mutex_);
+  auto it = routes_.find(id);
+  if (it == routes_.end()) return std::nullopt;
+  return summary(it->second);
+}
+
+std::optional<RouteInfo> MemoryStore::find_route(const std::string& name) {
+  std::lock_guard lock(mutex_);
+  for (const auto& [id, r] : routes_)
+    if (r.info.name == name) return summary(r);
+  return std::nullopt;
+}
+
+std::int64_t MemoryStore::create_route(const std::string& name, const std::string& description) {
+  std::lock_guard lock(mutex_);
+  Route r;
+  r.info.id = next_route_id_++;
+  r.info.name = name;
+  r.info.description = description;
+  r.info.created_unix_s = unix_now();
+  routes_[r.info.id] = r;
+  return r.info.id;
+}
+
+bool MemoryStore::update_route(std::int64_t id, const std::optional<std::string>& name,
+                               const std::optional<std::string>& description) {
+  std::lock_guard lock(mutex_);
+  auto it = routes_.find(id);
+  if (it == routes_.end()) return false;
+  if (name) it->second.info.name = *name;
+  if (description) it->second.info.description = *description;
+  return true;
+}
+
+DeleteResult MemoryStore::delete_route(std::int64_t id, bool force) {
+  std::lock_guard lock(mutex_);
+  auto it = routes_.find(id);
+  if (it == routes_.end()) return DeleteResult::kNotFound;
+  bool has_runs = false;
+  for (const auto& [rid, run] : runs_) has_runs |= run.info.route_id == id;
+  if (has_runs && !force) return DeleteResult::kHasRuns;
+  for (auto r = runs_.begin(); r != runs_.end();) {
+    if (r->second.info.route_id == id) {
+      sample_count_ -= r->second.samples.size();
+      r = runs_.erase(r);
+    } else {
+      ++r;
+    }
+  }
+  routes_.erase(it);
+  return DeleteResult::kDeleted;
+}
+
+std::vector<VersionInfo> MemoryStore::list_versions(std::int64_t route_id) {
+  std::lock_guard lock(mutex_);
+  std::vector<VersionInfo> out;
+  auto it = routes_.find(route_id);
+  if (it != routes_.end())
+    for (const auto& v : it->second.versions) out.push_back(v.info);
+  return out;
+}
+
+int MemoryStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
+                             const std::vector<nav::Pose2>& true_trajectory) {
+  std::lock_guard lock(mutex_);
+  auto it = routes_.find(route_id);
+  if (it == routes_.end()) return 0;
+  Version v;
+  v.info.version = static_cast<int>(it->second.versions.size()) + 1;
+  v.info.created_unix_s = unix_now();
+  v.info.node_count = map.size();
+  v.info.length_m = map.length_m();
+  v.info.checksum = route_checksum(map);
+  v.map = map;
+  v.trajectory = true_trajectory;
+  it->second.versions.push_back(std::move(v));
+  return it->second.versions.back().info.version;
+}
+
+std::optional<nav::RouteMap> MemoryStore::load_version(std::int64_t route_id, int version) {
+  std::lock_guard lock(mutex_);
+  auto it = routes_.find(route_id);
+  if (it == routes_.end() || version < 1 ||
+      version > static_cast<int>(it->second.versions.size()))
+    return std::nullopt;
+  return it->second.versions[static_cast<std::size_t>(version - 1)].map;
+}
+
+std::vector<nav::Pose2> MemoryStore::load_trajectory(std::int64_t route_id, int version) {
+  std::lock_guard lock(mutex_);
+  auto it = routes_.find(route_id);
+  if (it == routes_.end() || version < 1 ||
+      version > static_cast<int>(it->second.versions.size()))
+    return {};
+  return it->second.versions[static_cast<std::size_t>(version - 1)].trajectory;
+}
+
+std::int64_t MemoryStore::create_run(const RunInfo& run) {
+  std::lock_guard lock(mutex_);
+  Run r;
+  r.info = run;
+  r.info.id = next_run_id_++;
+  runs_[r.info.id] = r;
+  return r.info.id;
+}
+
+void MemoryStore::finish_run(std::int64_t id, double ended_unix_s, const std::string& outcome,
+                             const RunStats& stats) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(id);
+  if (it == runs_.end()) return;
+  it->second.info.ended_unix_s = ended_unix_s;
+  it->second.info.outcome = outcome;
+  it->second.info.stats = stats;
+}
+
+std::vector<RunInfo> MemoryStore::list_runs() {
+  std::lock_guard lock(mutex_);
+  std::vector<RunInfo> out;
+  for (const auto& [id, r] : runs_) out.push_back(r.info);
+  return out;
+}
+
+std::optional<RunInfo> MemoryStore::get_run(std::int64_t id) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(id);
+  if (it == runs_.end()) return std::nullopt;
+  return it->second.info;
+}
+
+int MemoryStore::abort_open_runs(double now_unix_s) {
+  std::lock_guard lock(mutex_);
+  int n = 0;
+  for (auto& [id, r] : runs_) {
+    if (r.info.outcome == "running") {
+      r.info.outcome = "interrupted";
+      r.info.ended_unix_s = now_unix_s;
+      ++n;
+    }
+  }
+  return n;
+}
+
+void MemoryStore::append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(run_id);
+  if (it == runs_.end()) return;
+  it->second.samples.insert(it->second.samples.end(), rows.begin(), rows.end());
+  sample_count_ += rows.size();
+}
+
+void MemoryStore::append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(run_id);
+  if (it != runs_.end())
+    it->second.transitions.insert(it->second.transitions.end(), rows.begin(), rows.end());
+}
+
+void MemoryStore::append_events(std::int64_t run_id, const std::vector<EventRow>& rows) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(run_id);
+  if (it != runs_.end())
+    it->second.events.insert(it->second.events.end(), rows.begin(), rows.end());
+}
+
+std::vector<SampleRow> MemoryStore::samples(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(run_id);
+  return it == runs_.end() ? std::vector<SampleRow>{} : it->second.samples;
+}
+
+std::vector<TransitionRow> MemoryStore::transitions(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(run_id);
+  return it == runs_.end() ? std::vector<TransitionRow>{} : it->second.transitions;
+}
+
+std::uint64_t MemoryStore::stored_sample_count() {
+  std::lock_guard lock(mutex_);
+  return sample_count_;
+}
+
+}  // namespace magnav::api

@@ -1,0 +1,177 @@
+#include "server/api/state_json.h"
+
+#include <cmath>
+#include <bit>
+#include <cstring>
+#include <limits>
+
+namespace magnav::api {
+
+using nlohmann::json;
+
+namespace {
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json pose_json(const nav::Pose2& p) {
+  return {{"x_m", num(p.x_m)}, {"y_m", num(p.y_m)}, {"theta_rad", num(p.theta_rad)}};
+}
+
+}  // namespace
+
+json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
+  const nav::Telemetry& t = s.telemetry;
+  json j;
+  j["type"] = "state";
+  j["t_s"] = num(s.t_s);
+  j["seq"] = s.seq;
+  j["published_unix_s"] = s.published_unix_s;
+  j["mission"] = std::string(runtime::to_string(s.mission));
+  j["driver"] = s.driver;
+  j["scenario"] = s.scenario;
+  if (s.route)
+    j["route"] = {{"id", s.route->id}, {"name", s.route->name}, {"version", s.route->version},
+                  {"length_m", s.route->length_m}};
+  else
+    j["route"] = nullptr;
+  if (s.run)
+    j["run"] = {{"id", s.run->id}, {"method", s.run->method}};
+  else
+    j["run"] = nullptr;
+  j["command"] = {{"v_mps", num(s.command.v_mps)}, {"omega_radps", num(s.command.omega_radps)}};
+  j["telemetry_live"] = s.has_telemetry;
+  j["method"] = std::string(nav::to_string(t.method));
+  j["stop"] = std::string(nav::to_string(t.stop));
+  j["detail"] = std::string(t.detail.data(), strnlen(t.detail.data(), t.detail.size()));
+  j["localization"] = {{"node_index", t.node_index},
+                       {"d_m", num(t.d_m)},
+                       {"d_sigma_m", num(t.d_sigma_m)},
+                       {"theta_rad", num(t.theta_rad)},
+                       {"confidence", num(t.localization_confidence)},
+                       {"odometry_d_m", num(t.odometry_d_m)},
+                       {"pose_estimate", pose_json(s.teach_pose ? *s.teach_pose : t.pose_estimate)}};
+  j["evidence"] = {{"bz_t_gauss", num(t.bz_t_gauss)},
+                   {"bz_n_gauss", num(t.bz_n_gauss)},
+                   {"pm", num(t.pm)},
+                   {"pm_threshold", o.arbiter.pm_threshold},
+                   {"theta_y_t_rad", num(t.theta_y_t_rad)},
+                   {"theta_y_n_rad", num(t.theta_y_n_rad)},
+                   {"gl_t_m", num(t.gl_t_m)},
+                   {"gl_n_m", num(t.gl_n_m)},
+                   {"gr_t_m", num(t.gr_t_m)},
+                   {"gr_n_m", num(t.gr_n_m)},
+                   {"dgl_m", num(t.dgl_m)},
+                   {"dgr_m", num(t.dgr_m)},
+                   {"lidar_threshold_m", o.arbiter.lidar_difference_threshold_meters},
+                   {"ages_s",
+                    {{"odometry", num(t.odometry_age_s)},
+                     {"magnetometer", num(t.magnetometer_age_s)},
+                     {"lidar", num(t.lidar_age_s)}}},
+                   {"lidar_reliable", t.lidar_reliable},
+                   {"magnetometer_reliable", t.magnetometer_reliable}};
+  json navs = json::array();
+  for (int i = 0; i < nav::kNavigatorCount; ++i) {
+    const auto& n = t.navigators[static_cast<std::size_t>(i)];
+    navs.push_back({{"name", std::string(nav::to_string(static_cast<nav::NavigatorId>(i)))},
+                    {"omega_radps", num(n.omega_radps)},
+                    {"alpha", num(n.alpha)},
+                    {"priority", num(n.priority)},
+                    {"eligible", n.eligible},
+                    {"why_not", std::string(nav::to_string(n.why_not))},
+                    {"why_not_value", num(n.why_not_value)},
+                    {"why_not_threshold", num(n.why_not_threshold)},
+                    {"deflection", {num(n.deflection[0]), num(n.deflection[1]), num(n.deflection[2])}},
+                    {"lateral_offset_m", num(n.lateral_offset_m)}});
+  }
+  j["navigators"] = std::move(navs);
+  if (t.winner == nav::kNoWinner || t.winner >= nav::kNavigatorCount)
+    j["winner"] = nullptr;
+  else
+    j["winner"] = std::string(nav::to_string(static_cast<nav::NavigatorId>(t.winner)));
+  j["obstacle"] = {{"inside", t.obstacle},
+                   {"distance_m", num(t.obstacle_distance_m)},
+                   {"points", t.obstacle_points},
+                   {"box_length_m", o.obstacle.box_length_meters},
+                   {"box_width_m", o.obstacle.box_width_meters}};
+  j["lateral_window"] = {{"range_m", o.lateral.range_meters}, {"angle_rad", o.lateral.angle_radians}};
+  if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0)
+    j["teach"] = {{"nodes", s.teach_nodes}, {"travel_m", num(s.teach_travel_m)}};
+  if (s.truth) {
+    const auto& g = *s.truth;
+    json objects = json::array();
+    for (const auto& obj : g.objects)
+      objects.push_back({{"kind", obj.kind}, {"x_m", num(obj.x_m)}, {"y_m", num(obj.y_m)},
+                         {"radius_m", num(obj.radius_m)}, {"heading_rad", num(obj.heading_rad)},
+                         {"length_m", num(obj.length_m)}, {"width_m", num(obj.width_m)}});
+    j["truth"] = {{"ground_truth", true},
+                  {"t_s", num(g.stamp_s)},
+                  {"pose", pose_json(g.pose)},
+                  {"lateral_error_m", num(g.lateral_error_m)},
+                  {"along_m", num(g.along_m)},
+                  {"min_clearance_m", num(g.min_clearance_m)},
+                  {"collided", g.collided},
+                  {"objects", std::move(objects)}};
+  }
+  const auto& st = s.stats;
+  j["stats"] = {{"distance_m", num(st.distance_m)},
+                {"duration_s", num(st.duration_s)},
+                {"mean_abs_lateral_error_m", num(st.mean_abs_lateral_error_m)},
+                {"max_abs_lateral_error_m", num(st.max_abs_lateral_error_m)},
+                {"switches", st.switches},
+                {"obstacle_stops", st.obstacle_stops},
+                {"drive_share",
+                 {{"odometry", st.drive_share[0]}, {"geometric", st.drive_share[1]},
+                  {"magnetic", st.drive_share[2]}, {"mnpc", st.drive_share[3]}}}};
+  return j;
+}
+
+json event_json(const runtime::Event& e) {
+  return {{"type", "event"},       {"seq", e.seq},           {"id", e.row.id},
+          {"severity", e.row.severity}, {"code", e.row.code}, {"text", e.row.text},
+          {"t_s", num(e.row.t_s)}, {"active", e.row.active}};
+}
+
+namespace {
+template <typename T>
+void put(std::string& out, T v) {
+  static_assert(std::endian::native == std::endian::little, "scan frames are little-endian");
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.append(b, sizeof(T));
+}
+}  // namespace
+
+std::string scan_frame(const nav::LidarScan& scan) {
+  std::string out;
+  out.reserve(kScanHeaderBytes + 4 * scan.ranges_m.size());
+  out.append("MNSC", 4);
+  put<std::uint32_t>(out, kScanFrameVersion);
+  put<double>(out, scan.stamp_s);
+  put<double>(out, scan.angle_min_rad);
+  put<double>(out, scan.angle_increment_rad);
+  put<std::uint32_t>(out, static_cast<std::uint32_t>(scan.ranges_m.size()));
+  for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+    const bool valid = i < scan.valid.size() ? scan.valid[i] != 0 : true;
+    put<float>(out, valid ? scan.ranges_m[i] : std::numeric_limits<float>::quiet_NaN());
+  }
+  return out;
+}
+
+std::shared_ptr<const std::string> StateCache::encode(
+    const std::shared_ptr<const runtime::Snapshot>& s) {
+  if (!s) return std::make_shared<const std::string>("null");
+  {
+    std::lock_guard lock(mutex_);
+    if (text_ && seq_ == s->seq) return text_;
+  }
+  auto text = std::make_shared<const std::string>(
+      state_json(*s, options_).dump(-1, ' ', false, json::error_handler_t::replace));
+  std::lock_guard lock(mutex_);
+  if (!text_ || s->seq >= seq_) {
+    seq_ = s->seq;
+    text_ = text;
+  }
+  return text;
+}
+
+}  // namespace magnav::api

@@ -1,0 +1,129 @@
+#pragma once
+// What the server needs from storage: routes, versions, runs, samples, transitions, events.
+// The SQLite implementation lives behind this interface (architecture: `RouteStore`); the
+// in-memory one (memory_store.h) serves tests and runs without --db. Thread-safe: the REST
+// handlers (io threads) and the db writer thread call it concurrently.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nav/route_map.h"
+#include "nav/types.h"
+
+namespace magnav::api {
+
+struct RouteInfo {
+  std::int64_t id = 0;
+  std::string name;
+  std::string description;
+  double created_unix_s = 0;
+  std::string created;     // ISO-8601 UTC when the store keeps text (db); else from created_unix_s
+  int latest_version = 0;  // 0: no version yet
+  double length_m = 0;     // of the latest version
+  std::size_t node_count = 0;
+};
+
+struct VersionInfo {
+  int version = 0;
+  double created_unix_s = 0;
+  std::string created;
+  std::size_t node_count = 0;
+  double length_m = 0;
+  std::string checksum;  // FNV-1a 64 of the node values, hex
+};
+
+struct RunStats {
+  double distance_m = 0;
+  double duration_s = 0;
+  double mean_abs_lateral_error_m = nav::kNaN;  // ground truth, sim only
+  double max_abs_lateral_error_m = nav::kNaN;
+  int switches = 0;                  // arbitration winner changes
+  int obstacle_stops = 0;
+  std::array<double, 4> drive_share{};  // fraction of cycles each navigator drove
+};
+
+struct RunInfo {
+  std::int64_t id = 0;
+  std::int64_t route_id = 0;
+  int version = 0;
+  std::string method;
+  std::string scenario;
+  std::uint64_t seed = 0;
+  double started_unix_s = 0;
+  std::optional<double> ended_unix_s;
+  std::string started, ended;  // ISO-8601 UTC when the store keeps text (db)
+  std::string outcome;  // running, done, stopped, failed, estopped, interrupted (db/ names)
+  RunStats stats;
+};
+
+// One decimated telemetry row of a run.
+struct SampleRow {
+  double t_s = 0;
+  double d_m = 0;
+  double x_m = 0, y_m = 0, theta_rad = 0;  // pose estimate
+  double v_mps = 0, omega_radps = 0;
+  int winner = -1;  // NavigatorId or -1
+  double pm = nav::kNaN;
+  double confidence = 0;
+  std::string stop;  // StopReason
+  double truth_x_m = nav::kNaN, truth_y_m = nav::kNaN, lateral_error_m = nav::kNaN;
+};
+
+struct TransitionRow {
+  double t_s = 0;
+  double d_m = 0;
+  std::string from;  // navigator name or "none"
+  std::string to;
+  std::string reason;
+};
+
+struct EventRow {
+  double t_s = 0;
+  std::string id, severity, code, text;
+  bool active = true;
+};
+
+enum class DeleteResult { kDeleted, kNotFound, kHasRuns };
+
+class RouteStore {
+ public:
+  virtual ~RouteStore() = default;
+  virtual std::vector<RouteInfo> list_routes() = 0;
+  virtual std::optional<RouteInfo> get_route(std::int64_t id) = 0;
+  virtual std::optional<RouteInfo> find_route(const std::string& name) = 0;
+  virtual std::int64_t create_route(const std::string& name, const std::string& description) = 0;
+  // False when the route does not exist.
+  virtual bool update_route(std::int64_t id, const std::optional<std::string>& name,
+                            const std::optional<std::string>& description) = 0;
+  virtual DeleteResult delete_route(std::int64_t id, bool force) = 0;
+
+  virtual std::vector<VersionInfo> list_versions(std::int64_t route_id) = 0;
+  // Appends a version; returns its number. true_trajectory may be empty (imports).
+  virtual int add_version(std::int64_t route_id, const nav::RouteMap& map,
+                          const std::vector<nav::Pose2>& true_trajectory) = 0;
+  virtual std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) = 0;
+  virtual std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) = 0;
+
+  virtual std::int64_t create_run(const RunInfo& run) = 0;
+  virtual void finish_run(std::int64_t id, double ended_unix_s, const std::string& outcome,
+                          const RunStats& stats) = 0;
+  virtual std::vector<RunInfo> list_runs() = 0;
+  virtual std::optional<RunInfo> get_run(std::int64_t id) = 0;
+  // Runs left "running" by a crash become "interrupted"; returns how many.
+  virtual int abort_open_runs(double now_unix_s) = 0;
+
+  // Called from the db writer thread, in batches.
+  virtual void append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) = 0;
+  virtual void append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) = 0;
+  virtual void append_events(std::int64_t run_id, const std::vector<EventRow>& rows) = 0;
+  virtual std::vector<SampleRow> samples(std::int64_t run_id) = 0;
+  virtual std::vector<TransitionRow> transitions(std::int64_t run_id) = 0;
+  virtual std::uint64_t stored_sample_count() = 0;
+  virtual void flush() {}
+};
+
+std::string route_checksum(const nav::RouteMap& map);
+
+}  // namespace magnav::api

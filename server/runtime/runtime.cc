@@ -1,0 +1,842 @@
+#include "server/runtime/runtime.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace magnav::runtime {
+
+namespace {
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+std::string winner_name(std::uint8_t w) {
+  if (w == nav::kNoWinner) return "none";
+  return std::string(nav::to_string(static_cast<nav::NavigatorId>(w)));
+}
+
+}  // namespace
+
+struct Runtime::WriterItem {
+  enum class Kind { kSample, kTransition, kEvent, kJob } kind = Kind::kJob;
+  std::int64_t run_id = 0;
+  api::SampleRow sample;
+  api::TransitionRow transition;
+  api::EventRow event;
+  std::function<void(api::RouteStore&)> job;
+};
+
+Runtime::Runtime(const RuntimeOptions& options, const nav::NavOptions& nav_options,
+                 api::RouteStore& store, Clock& clock, RobotBackend backend)
+    : options_(options), nav_options_(nav_options), store_(store), clock_(clock),
+      backend_(std::move(backend)) {
+  scenario_name_ = backend_.scenario;
+  world_json_ = backend_.world_json.empty() ? "null" : backend_.world_json;
+  if (backend_.make_driver) driver_ = backend_.make_driver(1, next_seed());
+  periods_.reserve(options_.period_window);
+  busy_.reserve(options_.period_window);
+  const int aborted = store_.abort_open_runs(unix_now());
+  if (aborted > 0)
+    std::fprintf(stderr, "magnav: %d run(s) left open by an earlier crash marked aborted\n", aborted);
+}
+
+Runtime::~Runtime() { shutdown(); }
+
+void Runtime::set_publish_hook(std::function<void(std::shared_ptr<const Snapshot>)> hook) {
+  publish_hook_ = std::move(hook);
+}
+
+void Runtime::start() {
+  std::lock_guard lock(mutex_);
+  if (running_ || shut_down_) return;
+  running_ = true;
+  writer_thread_ = std::thread([this] { writer_loop(); });
+  loop_thread_ = std::thread([this] { loop(); });
+}
+
+void Runtime::shutdown() {
+  bool was_running;
+  {
+    std::lock_guard lock(mutex_);
+    if (shut_down_) return;
+    shut_down_ = true;
+    was_running = running_;
+  }
+  if (was_running) {
+    // The robot stops first: handled on the loop thread so that the driver sees a zero command.
+    std::promise<void> stopped;
+    auto done = stopped.get_future();
+    {
+      std::lock_guard lock(mutex_);
+      commands_.push_back([this, &stopped] {
+        const Mission before = mission_.state();
+        if (run_) end_run("interrupted");
+        if (mission_.teach_active() || mission_.run_active()) (void)mission_.stop();
+        command_ = {};
+        teleop_wall_s_ = -1e300;
+        if (driver_ && driver_ok_) driver_ok_ = driver_->cycle(command_, &frame_);
+        if (before != mission_.state()) on_mission_change(before);
+        publish(true);
+        std::lock_guard l(mutex_);
+        stopping_ = true;
+        stopped.set_value();
+      });
+    }
+    wake_.notify_all();
+    done.wait();
+    loop_thread_.join();
+  }
+  {
+    std::lock_guard lock(writer_mutex_);
+    writer_stopping_ = true;
+  }
+  writer_wake_.notify_all();
+  if (writer_thread_.joinable()) writer_thread_.join();
+  store_.flush();
+}
+
+std::uint64_t Runtime::next_seed() { return seed_counter_++; }
+
+CommandResult Runtime::call(std::function<CommandResult()> fn) {
+  auto promise = std::make_shared<std::promise<CommandResult>>();
+  auto future = promise->get_future();
+  {
+    std::lock_guard lock(mutex_);
+    if (!running_ || stopping_ || shut_down_) return {503, "the runtime is not running"};
+    commands_.push_back([promise, fn = std::move(fn)] { promise->set_value(fn()); });
+  }
+  wake_.notify_all();
+  if (future.wait_for(std::chrono::duration<double>(options_.command_timeout_seconds)) !=
+      std::future_status::ready)
+    return {503, "the control loop did not answer in time"};
+  return future.get();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loop thread.
+
+void Runtime::loop() {
+  double next = clock_.now_s();
+  double last_start = -1;
+  for (;;) {
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) break;
+    }
+    process_commands();
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) break;
+    }
+    const double period = driver_ ? driver_->period_s() : 0.025;
+    const double period_wall = options_.speed_factor > 0 ? period / options_.speed_factor : 0.0;
+    double now = clock_.now_s();
+    if (now >= next) {
+      cycle();
+      const double end = clock_.now_s();
+      {
+        std::lock_guard lock(mutex_);
+        ++metrics_.cycles;
+        metrics_.target_period_s = period_wall;
+        if (last_start >= 0) {
+          const double p = now - last_start;
+          if (periods_.size() < options_.period_window) {
+            periods_.push_back(p);
+            busy_.push_back(end - now);
+          } else {
+            periods_[period_next_] = p;
+            busy_[period_next_] = end - now;
+            period_next_ = (period_next_ + 1) % options_.period_window;
+          }
+          metrics_.period_max_s = std::max(metrics_.period_max_s, p);
+        }
+        if (period_wall > 0 && end - now > period_wall) ++metrics_.overruns;
+      }
+      last_start = now;
+      next += period_wall;
+      // More than one period behind (a stall, a debugger): resynchronise instead of bursting.
+      if (period_wall > 0 && end > next + period_wall) next = end;
+    }
+    if (period_wall > 0) {
+      std::unique_lock lock(mutex_);
+      clock_.wait_until(lock, wake_, next, [this] { return stopping_ || !commands_.empty(); });
+    }
+  }
+}
+
+void Runtime::process_commands() {
+  for (;;) {
+    std::function<void()> fn;
+    {
+      std::lock_guard lock(mutex_);
+      metrics_.command_queue_depth = commands_.size();
+      if (commands_.empty()) return;
+      fn = std::move(commands_.front());
+      commands_.pop_front();
+    }
+    fn();
+  }
+}
+
+void Runtime::cycle() {
+  const Mission before = mission_.state();
+  // Final guard: whatever was decided last cycle, nothing moves unless the mission allows it.
+  if (!mission_.robot_may_move() && mission_.state() != Mission::kIdle) command_ = {};
+  if (mission_.state() == Mission::kEstopped) command_ = {};
+  if (!driver_ || !driver_ok_) {
+    publish(false);
+    return;
+  }
+  driver_ok_ = driver_->cycle(command_, &frame_);
+  if (!driver_ok_) {
+    command_ = {};
+    const std::string why = driver_->error().empty() ? "driver ended" : driver_->error();
+    emit("driver", "error", "driver_failed", why, true);
+    if (run_) {
+      mission_.finish_run(false);
+      end_run("failed");
+    } else if (mission_.teach_active()) {
+      (void)mission_.stop();
+      teacher_.reset();
+    }
+    if (before != mission_.state()) on_mission_change(before);
+    publish(true);
+    return;
+  }
+  if (frame_.scan) frame_has_scan_ = true;
+  const auto truth = driver_->truth();
+  const double wall = clock_.now_s();
+  nav::Command teleop_cmd;
+  bool teleop_fresh = false;
+  {
+    std::lock_guard lock(mutex_);
+    teleop_fresh = wall - teleop_wall_s_ <= options_.teleop_deadman_seconds;
+    teleop_cmd = teleop_;
+  }
+
+  switch (mission_.state()) {
+    case Mission::kTeaching: {
+      if (teacher_) {
+        if (auto err = teacher_->step(frame_))
+          emit("teach", "warning", "teach_sample_rejected", *err, true);
+        if (truth && teacher_->recorder().node_count() > teach_trajectory_.size())
+          teach_trajectory_.push_back(truth->pose);
+      }
+      if (teleop_fresh) {
+        command_ = teleop_cmd;
+      } else if (pilot_ && truth) {
+        command_ = pilot_->command(*truth);
+        if (pilot_->done()) {
+          command_ = {};
+          finish_teach(nullptr);
+        }
+      } else {
+        command_ = {};
+      }
+      break;
+    }
+    case Mission::kRepeating:
+    case Mission::kPaused:
+    case Mission::kObstacleStop: {
+      if (!core_) break;
+      const nav::Telemetry& tel = core_->step(frame_);
+      telemetry_ = tel;
+      has_telemetry_ = true;
+      mission_.obstacle(tel.stop == nav::StopReason::kObstacle);
+      command_ = mission_.state() == Mission::kRepeating ? tel.command : nav::Command{};
+      record_telemetry(tel);
+      if (truth) {
+        if (std::isfinite(truth->lateral_error_m)) {
+          lateral_error_sum_ += std::abs(truth->lateral_error_m);
+          ++lateral_error_count_;
+          stats_.mean_abs_lateral_error_m = lateral_error_sum_ / static_cast<double>(lateral_error_count_);
+          stats_.max_abs_lateral_error_m =
+              std::isfinite(stats_.max_abs_lateral_error_m)
+                  ? std::max(stats_.max_abs_lateral_error_m, std::abs(truth->lateral_error_m))
+                  : std::abs(truth->lateral_error_m);
+        }
+        if (truth->collided) emit("collision", "critical", "collision", "the robot touched an object", true);
+      }
+      if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
+        command_ = {};
+        mission_.finish_run(true);
+        end_run("done");
+      } else if (tel.stop == nav::StopReason::kInvalidRoute) {
+        command_ = {};
+        mission_.finish_run(false);
+        end_run("failed");
+      }
+      break;
+    }
+    case Mission::kIdle:
+    case Mission::kDone:
+    case Mission::kFailed:
+      command_ = teleop_fresh && mission_.state() == Mission::kIdle ? teleop_cmd : nav::Command{};
+      break;
+    case Mission::kEstopped:
+      command_ = {};
+      break;
+  }
+  if (mission_.state() == Mission::kEstopped) command_ = {};
+  if (before != mission_.state()) on_mission_change(before);
+  publish(before != mission_.state());
+}
+
+void Runtime::record_telemetry(const nav::Telemetry& tel) {
+  ++run_cycles_;
+  if (tel.winner != nav::kNoWinner && tel.winner < 4) ++drive_cycles_[tel.winner];
+  for (int i = 0; i < 4; ++i)
+    stats_.drive_share[static_cast<std::size_t>(i)] =
+        static_cast<double>(drive_cycles_[static_cast<std::size_t>(i)]) / static_cast<double>(run_cycles_);
+  stats_.distance_m = tel.odometry_d_m;
+  stats_.duration_s = tel.stamp_s - run_start_t_s_;
+  if (!run_) return;
+  if (tel.winner != last_winner_ && mission_.state() != Mission::kPaused) {
+    api::TransitionRow tr;
+    tr.t_s = tel.stamp_s;
+    tr.d_m = tel.d_m;
+    tr.from = winner_name(last_winner_);
+    tr.to = winner_name(tel.winner);
+    if (last_winner_ < 4) {
+      const auto& prev = tel.navigators[last_winner_];
+      tr.reason = prev.eligible ? "higher_priority_eligible" : std::string(nav::to_string(prev.why_not));
+    } else {
+      tr.reason = tel.stop == nav::StopReason::kNone ? "eligible" : std::string(nav::to_string(tel.stop));
+    }
+    if (last_winner_ != nav::kNoWinner || tel.winner != nav::kNoWinner) {
+      if (last_winner_ != nav::kNoWinner && tel.winner != nav::kNoWinner) ++stats_.switches;
+      WriterItem item;
+      item.kind = WriterItem::Kind::kTransition;
+      item.run_id = run_->id;
+      item.transition = tr;
+      enqueue_writer(std::move(item), false);
+      emit("navigator", "info", "winner_changed", tr.from + " -> " + tr.to + " (" + tr.reason + ")", true);
+    }
+    last_winner_ = tel.winner;
+  }
+  if (tel.stamp_s >= next_sample_t_s_) {
+    next_sample_t_s_ = tel.stamp_s + 1.0 / options_.sample_rate_hz;
+    api::SampleRow s;
+    s.t_s = tel.stamp_s;
+    s.d_m = tel.d_m;
+    s.x_m = tel.pose_estimate.x_m;
+    s.y_m = tel.pose_estimate.y_m;
+    s.theta_rad = tel.pose_estimate.theta_rad;
+    s.v_mps = command_.v_mps;
+    s.omega_radps = command_.omega_radps;
+    s.winner = tel.winner == nav::kNoWinner ? -1 : tel.winner;
+    s.pm = tel.pm;
+    s.confidence = tel.localization_confidence;
+    s.stop = std::string(nav::to_string(tel.stop));
+    if (const auto truth = driver_->truth()) {
+      s.truth_x_m = truth->pose.x_m;
+      s.truth_y_m = truth->pose.y_m;
+      s.lateral_error_m = truth->lateral_error_m;
+    }
+    WriterItem item;
+    item.kind = WriterItem::Kind::kSample;
+    item.run_id = run_->id;
+    item.sample = std::move(s);
+    enqueue_writer(std::move(item), true);
+  }
+}
+
+void Runtime::on_mission_change(Mission before) {
+  const Mission now = mission_.state();
+  emit("mission", "info", "mission", std::string(to_string(before)) + " -> " + std::string(to_string(now)), true);
+  if (now == Mission::kObstacleStop) {
+    ++stats_.obstacle_stops;
+    emit("obstacle", "warning", "obstacle_stop", "obstacle in the stop box: waiting", true);
+  } else if (before == Mission::kObstacleStop) {
+    emit("obstacle", "warning", "obstacle_stop", "obstacle cleared", false);
+  }
+  if (now == Mission::kEstopped) emit("estop", "critical", "estop", "emergency stop: release to continue", true);
+  if (before == Mission::kEstopped) emit("estop", "critical", "estop", "released", false);
+}
+
+void Runtime::end_run(const std::string& outcome) {
+  if (!run_) return;
+  const std::int64_t id = run_->id;
+  const api::RunStats stats = stats_;
+  const double ended = unix_now();
+  WriterItem item;
+  item.kind = WriterItem::Kind::kJob;
+  item.job = [id, ended, outcome, stats](api::RouteStore& s) { s.finish_run(id, ended, outcome, stats); };
+  enqueue_writer(std::move(item), false);
+  emit("run", outcome == "done" ? "info" : "warning", "run_" + outcome,
+       "run " + std::to_string(id) + " " + outcome, false);
+  run_.reset();
+}
+
+void Runtime::finish_teach(std::promise<CommandResult>* reply) {
+  (void)reply;
+  if (!teacher_) return;
+  (void)mission_.finish_teach();
+  nav::RouteMap map = teacher_->finish();
+  teacher_.reset();
+  pilot_.reset();
+  auto traj = std::move(teach_trajectory_);
+  teach_trajectory_.clear();
+  const std::string name = teach_name_, description = teach_description_;
+  if (auto err = map.validate()) {
+    emit("teach", "error", "teach_failed", "taught route unusable: " + *err, true);
+    return;
+  }
+  emit("teach", "info", "teach_done",
+       "taught '" + name + "': " + std::to_string(map.size()) + " nodes", false);
+  WriterItem item;
+  item.kind = WriterItem::Kind::kJob;
+  item.job = [name, description, map = std::move(map), traj = std::move(traj)](api::RouteStore& s) {
+    auto existing = s.find_route(name);
+    const std::int64_t id = existing ? existing->id : s.create_route(name, description);
+    s.add_version(id, map, traj);
+  };
+  enqueue_writer(std::move(item), false);
+}
+
+void Runtime::emit(const std::string& id, const std::string& severity, const std::string& code,
+                   const std::string& text, bool active) {
+  Event e;
+  e.seq = ++event_seq_;
+  e.row.t_s = driver_ ? driver_->time_s() : 0;
+  e.row.id = id;
+  e.row.severity = severity;
+  e.row.code = code;
+  e.row.text = text;
+  e.row.active = active;
+  pending_events_.push_back(e);
+  {
+    std::lock_guard lock(mutex_);
+    std::erase_if(active_events_, [&](const Event& a) { return a.row.id == id; });
+    if (active) active_events_.push_back(e);
+  }
+  if (run_) {
+    WriterItem item;
+    item.kind = WriterItem::Kind::kEvent;
+    item.run_id = run_->id;
+    item.event = e.row;
+    enqueue_writer(std::move(item), false);
+  }
+}
+
+void Runtime::publish(bool force) {
+  const double wall = clock_.now_s();
+  if (!force && pending_events_.empty() && options_.publish_rate_hz > 0 &&
+      wall - last_publish_wall_s_ < 0.8 / options_.publish_rate_hz)
+    return;
+  last_publish_wall_s_ = wall;
+  auto s = std::make_shared<Snapshot>();
+  s->seq = ++publish_seq_;
+  s->t_s = driver_ ? driver_->time_s() : 0;
+  s->published_unix_s = unix_now();
+  s->mission = mission_.state();
+  s->driver = driver_ ? driver_->name() : "none";
+  s->scenario = backend_.scenario;
+  s->route = route_;
+  s->run = run_;
+  s->command = command_;
+  s->has_telemetry = has_telemetry_;
+  s->telemetry = telemetry_;
+  if (driver_) s->truth = driver_->truth();
+  s->stats = stats_;
+  if (teacher_) {
+    s->teach_nodes = teacher_->recorder().node_count();
+    s->teach_travel_m = teacher_->recorder().travel_m();
+    s->teach_pose = teacher_->pose();
+  }
+  if (frame_has_scan_ && frame_.scan) {
+    s->has_scan = true;
+    s->scan = *frame_.scan;
+  }
+  frame_has_scan_ = false;
+  s->events = std::move(pending_events_);
+  pending_events_.clear();
+  std::shared_ptr<const Snapshot> snap = std::move(s);
+  {
+    std::lock_guard lock(mutex_);
+    latest_ = snap;
+    ++metrics_.publications;
+  }
+  if (publish_hook_) publish_hook_(snap);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Commands (any thread; the lambdas run on the loop thread).
+
+CommandResult Runtime::start_teach(const std::string& name, const std::string& description) {
+  if (name.empty()) return {400, "a route name is required"};
+  auto fn = [this, name, description]() -> CommandResult {
+    if (auto err = mission_.start_teach()) return {409, *err};
+    const Mission before = Mission::kIdle;
+    const std::uint64_t seed = next_seed();
+    if (backend_.make_driver) {
+      driver_ = backend_.make_driver(0, seed);
+      driver_ok_ = driver_ != nullptr;
+    }
+    pilot_ = backend_.make_teach_pilot ? backend_.make_teach_pilot(seed) : std::nullopt;
+    teacher_ = std::make_unique<nav::SensorTeacher>(nav_options_);
+    teach_trajectory_.clear();
+    teach_name_ = name;
+    teach_description_ = description;
+    has_telemetry_ = false;
+    route_.reset();
+    command_ = {};
+    on_mission_change(before);
+    emit("teach", "info", "teach_started", "teaching '" + name + "'", true);
+    publish(true);
+    return {200, ""};
+  };
+  return call(fn);
+}
+
+CommandResult Runtime::stop_teach() {
+  // The loop hands the map over; this thread stores it (storage may take a while).
+  struct Taught {
+    nav::RouteMap map;
+    std::vector<nav::Pose2> traj;
+    std::string name, description;
+  };
+  auto taught = std::make_shared<Taught>();
+  CommandResult r = call([this, taught]() -> CommandResult {
+    if (mission_.state() != Mission::kTeaching || !teacher_) return {409, "not teaching"};
+    const Mission before = mission_.state();
+    (void)mission_.finish_teach();
+    taught->map = teacher_->finish();
+    taught->traj = std::move(teach_trajectory_);
+    taught->name = teach_name_;
+    taught->description = teach_description_;
+    teacher_.reset();
+    pilot_.reset();
+    command_ = {};
+    on_mission_change(before);
+    if (auto err = taught->map.validate()) {
+      emit("teach", "error", "teach_failed", "taught route unusable: " + *err, true);
+      publish(true);
+      return {409, "taught route unusable: " + *err};
+    }
+    emit("teach", "info", "teach_done",
+         "taught '" + taught->name + "': " + std::to_string(taught->map.size()) + " nodes", false);
+    publish(true);
+    return {200, ""};
+  });
+  if (!r.ok()) return r;
+  auto existing = store_.find_route(taught->name);
+  r.id = existing ? existing->id : store_.create_route(taught->name, taught->description);
+  r.version = store_.add_version(r.id, taught->map, taught->traj);
+  return r;
+}
+
+CommandResult Runtime::start_run(const RunRequest& req) {
+  auto info = store_.get_route(req.route_id);
+  if (!info) return {404, "no route " + std::to_string(req.route_id)};
+  const int version = req.version > 0 ? req.version : info->latest_version;
+  if (version <= 0) return {409, "route " + std::to_string(req.route_id) + " has no version"};
+  auto map = store_.load_version(req.route_id, version);
+  if (!map) return {404, "route " + std::to_string(req.route_id) + " has no version " + std::to_string(version)};
+  auto shared_map = std::make_shared<const nav::RouteMap>(std::move(*map));
+  auto reference = store_.load_trajectory(req.route_id, version);
+  if (reference.empty())
+    for (const auto& n : shared_map->nodes()) reference.push_back({n.x_m, n.y_m, n.theta_rad});
+  nav::NavOptions opts = nav_options_;
+  if (req.speed_mps) opts.control.speed_mps = *req.speed_mps;
+  auto core = std::make_shared<nav::NavigationCore>(opts);
+  if (auto err = core->set_route(shared_map)) return {422, "route unusable: " + *err};
+  core->set_method(req.method);
+  RouteRef ref{info->id, info->name, version, shared_map->length_m()};
+  return call([this, req, core, ref, reference]() mutable -> CommandResult {
+    if (mission_.state() == Mission::kEstopped) return {409, "e-stopped: release first"};
+    if (auto err = mission_.start_run()) return {409, *err};
+    const Mission before = Mission::kIdle;
+    const std::uint64_t seed = req.seed ? *req.seed : next_seed();
+    if (backend_.make_driver) {
+      driver_ = backend_.make_driver(req.day, seed);
+      driver_ok_ = driver_ != nullptr;
+    }
+    if (driver_ && backend_.prepare_repeat) backend_.prepare_repeat(*driver_, reference);
+    core_ = std::move(core);
+    const double t0 = driver_ ? driver_->time_s() : 0.0;
+    core_->start(t0);
+    api::RunInfo run;
+    run.route_id = ref.id;
+    run.version = ref.version;
+    run.method = std::string(nav::to_string(req.method));
+    run.scenario = backend_.scenario;
+    run.seed = seed;
+    run.started_unix_s = unix_now();
+    run.outcome = "running";
+    const std::int64_t id = store_.create_run(run);
+    run_ = RunRef{id, run.method};
+    route_ = ref;
+    stats_ = {};
+    lateral_error_sum_ = 0;
+    lateral_error_count_ = 0;
+    drive_cycles_ = {};
+    run_cycles_ = 0;
+    run_start_t_s_ = t0;
+    next_sample_t_s_ = t0;
+    last_winner_ = nav::kNoWinner;
+    has_telemetry_ = false;
+    command_ = {};
+    on_mission_change(before);
+    emit("run", "info", "run_started",
+         "run " + std::to_string(id) + ": " + ref.name + " v" + std::to_string(ref.version) + ", " + run.method,
+         true);
+    publish(true);
+    CommandResult r{201, ""};
+    r.id = id;
+    r.version = ref.version;
+    return r;
+  });
+}
+
+namespace {
+std::optional<CommandResult> check_run(const std::optional<RunRef>& run, std::int64_t id) {
+  if (!run || run->id != id) return CommandResult{409, "run " + std::to_string(id) + " is not the active run"};
+  return std::nullopt;
+}
+}  // namespace
+
+CommandResult Runtime::pause(std::int64_t run_id) {
+  return call([this, run_id]() -> CommandResult {
+    if (auto bad = check_run(run_, run_id)) return *bad;
+    const Mission before = mission_.state();
+    if (auto err = mission_.pause()) return {409, *err};
+    command_ = {};
+    on_mission_change(before);
+    publish(true);
+    return {200, ""};
+  });
+}
+
+CommandResult Runtime::resume(std::int64_t run_id) {
+  return call([this, run_id]() -> CommandResult {
+    if (auto bad = check_run(run_, run_id)) return *bad;
+    const Mission before = mission_.state();
+    if (auto err = mission_.resume()) return {409, *err};
+    on_mission_change(before);
+    publish(true);
+    return {200, ""};
+  });
+}
+
+CommandResult Runtime::stop(std::int64_t run_id) {
+  return call([this, run_id]() -> CommandResult {
+    if (auto bad = check_run(run_, run_id)) return *bad;
+    const Mission before = mission_.state();
+    if (before == Mission::kEstopped) {
+      // The run ends, the e-stop stays until released.
+      end_run("stopped");
+      publish(true);
+      return {200, ""};
+    }
+    if (auto err = mission_.stop()) return {409, *err};
+    command_ = {};
+    end_run("stopped");
+    on_mission_change(before);
+    publish(true);
+    return {200, ""};
+  });
+}
+
+CommandResult Runtime::estop(const std::string& source) {
+  return call([this, source]() -> CommandResult {
+    const Mission before = mission_.state();
+    mission_.estop();
+    command_ = {};
+    {
+      std::lock_guard lock(mutex_);
+      teleop_wall_s_ = -1e300;
+    }
+    if (before != Mission::kEstopped) {
+      on_mission_change(before);
+      emit("estop", "critical", "estop", "emergency stop (" + source + "): release to continue", true);
+    }
+    publish(true);
+    return {200, ""};
+  });
+}
+
+CommandResult Runtime::release(Mission to) {
+  return call([this, to]() -> CommandResult {
+    const Mission before = mission_.state();
+    const bool had_run = mission_.run_active();
+    const bool had_teach = mission_.teach_active();
+    if (auto err = mission_.release(to)) return {409, *err};
+    if (to == Mission::kIdle) {
+      if (had_run) end_run("estopped");
+      if (had_teach) {
+        teacher_.reset();
+        pilot_.reset();
+      }
+    }
+    command_ = {};
+    on_mission_change(before);
+    publish(true);
+    return {200, ""};
+  });
+}
+
+CommandResult Runtime::teleop(double v_mps, double omega_radps) {
+  if (!std::isfinite(v_mps) || !std::isfinite(omega_radps)) return {400, "v_mps and omega_radps must be finite"};
+  const double now = clock_.now_s();
+  {
+    std::lock_guard lock(mutex_);
+    if (now - last_teleop_request_wall_s_ < 0.9 / options_.teleop_max_rate_hz)
+      return {429, "teleop faster than " + std::to_string(options_.teleop_max_rate_hz) + " Hz"};
+    last_teleop_request_wall_s_ = now;
+  }
+  const double v = std::clamp(v_mps, -1.0, 1.0);
+  const double w = std::clamp(omega_radps, -nav_options_.control.max_omega_radps, nav_options_.control.max_omega_radps);
+  return call([this, v, w, now]() -> CommandResult {
+    const Mission m = mission_.state();
+    if (m != Mission::kIdle && m != Mission::kTeaching) return {409, "teleop is allowed while idle or teaching, not " + std::string(to_string(m))};
+    std::lock_guard lock(mutex_);
+    teleop_ = {v, w};
+    teleop_wall_s_ = now;
+    return {200, ""};
+  });
+}
+
+CommandResult Runtime::select_backend(RobotBackend backend) {
+  auto shared = std::make_shared<RobotBackend>(std::move(backend));
+  return call([this, shared]() mutable -> CommandResult {
+    const Mission m = mission_.state();
+    if (m != Mission::kIdle && m != Mission::kDone && m != Mission::kFailed)
+      return {409, "a scenario can be selected only while idle, not " + std::string(to_string(m))};
+    backend_ = std::move(*shared);
+    driver_ = backend_.make_driver ? backend_.make_driver(1, next_seed()) : nullptr;
+    driver_ok_ = driver_ != nullptr;
+    route_.reset();
+    has_telemetry_ = false;
+    {
+      std::lock_guard lock(mutex_);
+      scenario_name_ = backend_.scenario;
+      world_json_ = backend_.world_json.empty() ? "null" : backend_.world_json;
+    }
+    emit("scenario", "info", "scenario_selected", "scenario " + backend_.scenario, false);
+    publish(true);
+    return {200, ""};
+  });
+}
+
+// ---------------------------------------------------------------------------------------------
+// Readers.
+
+std::shared_ptr<const Snapshot> Runtime::latest() const {
+  std::lock_guard lock(mutex_);
+  return latest_;
+}
+
+std::vector<Event> Runtime::active_events() const {
+  std::lock_guard lock(mutex_);
+  return active_events_;
+}
+
+std::string Runtime::scenario() const {
+  std::lock_guard lock(mutex_);
+  return scenario_name_;
+}
+
+std::string Runtime::world_json() const {
+  std::lock_guard lock(mutex_);
+  return world_json_;
+}
+
+RuntimeMetrics Runtime::metrics() const {
+  RuntimeMetrics m;
+  std::vector<double> periods, busy;
+  {
+    std::lock_guard lock(mutex_);
+    m = metrics_;
+    m.command_queue_depth = commands_.size();
+    periods = periods_;
+    busy = busy_;
+  }
+  m.period_p50_s = quantile(periods, 0.5);
+  m.period_p99_s = quantile(periods, 0.99);
+  m.busy_p99_s = quantile(busy, 0.99);
+  {
+    std::lock_guard lock(const_cast<std::mutex&>(writer_mutex_));
+    m.writer_queue_depth = writer_queue_.size();
+  }
+  m.samples_dropped = samples_dropped_.load();
+  m.samples_enqueued = samples_enqueued_.load();
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer thread.
+
+void Runtime::enqueue_writer(WriterItem item, bool droppable) {
+  {
+    std::lock_guard lock(writer_mutex_);
+    if (droppable && writer_sample_rows_ >= options_.writer_queue_capacity) {
+      ++samples_dropped_;
+      return;
+    }
+    if (item.kind == WriterItem::Kind::kSample) {
+      ++writer_sample_rows_;
+      ++samples_enqueued_;
+    }
+    writer_queue_.push_back(std::make_unique<WriterItem>(std::move(item)));
+  }
+  writer_wake_.notify_one();
+}
+
+void Runtime::writer_loop() {
+  for (;;) {
+    std::deque<std::unique_ptr<WriterItem>> batch;
+    {
+      std::unique_lock lock(writer_mutex_);
+      writer_wake_.wait(lock, [this] { return writer_stopping_ || !writer_queue_.empty(); });
+      if (writer_queue_.empty() && writer_stopping_) return;
+      batch.swap(writer_queue_);
+      writer_sample_rows_ = 0;
+    }
+    // Consecutive rows of one kind and run go to the store as one batch, in order.
+    std::size_t i = 0;
+    while (i < batch.size()) {
+      auto& item = *batch[i];
+      if (item.kind == WriterItem::Kind::kJob) {
+        try {
+          item.job(store_);
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "magnav: storage job failed: %s\n", e.what());
+        }
+        ++i;
+        continue;
+      }
+      const auto kind = item.kind;
+      const auto run = item.run_id;
+      std::vector<api::SampleRow> samples;
+      std::vector<api::TransitionRow> transitions;
+      std::vector<api::EventRow> events;
+      while (i < batch.size() && batch[i]->kind == kind && batch[i]->run_id == run &&
+             samples.size() + transitions.size() + events.size() < options_.writer_batch_rows) {
+        if (kind == WriterItem::Kind::kSample) samples.push_back(std::move(batch[i]->sample));
+        if (kind == WriterItem::Kind::kTransition) transitions.push_back(std::move(batch[i]->transition));
+        if (kind == WriterItem::Kind::kEvent) events.push_back(std::move(batch[i]->event));
+        ++i;
+      }
+      try {
+        if (!samples.empty()) store_.append_samples(run, samples);
+        if (!transitions.empty()) store_.append_transitions(run, transitions);
+        if (!events.empty()) store_.append_events(run, events);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "magnav: storage write failed: %s\n", e.what());
+      }
+    }
+  }
+}
+
+}  // namespace magnav::runtime

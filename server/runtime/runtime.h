@@ -1,0 +1,247 @@
+#pragma once
+// The runtime of architecture.md: one control-loop thread per robot on the driver's (simulated)
+// clock, paced to wall time x speed; telemetry out through a latest-value mailbox; a db writer
+// thread fed by a bounded queue; commands in through a queue that the loop drains at the top of
+// every iteration (it wakes at once for a command, so an e-stop never waits for a period).
+//
+// Threads: every public method may be called from any thread, except where noted. The mission
+// state machine, the driver, the navigation core and the teacher belong to the loop thread.
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "nav/navigation_core.h"
+#include "nav/teach_recorder.h"
+#include "server/api/store.h"
+#include "server/drivers/robot_driver.h"
+#include "server/runtime/clock.h"
+#include "server/runtime/mission.h"
+
+namespace magnav::runtime {
+
+// Who drives during a teach run when no operator teleoperates (sim: sim::TeachDriver, which
+// may look at ground truth: it plays the human).
+struct TeachPilot {
+  std::function<nav::Command(const drivers::GroundTruth&)> command;
+  std::function<bool()> done;
+};
+
+// The robot side besides RobotDriver: how to make drivers and pilots, and how to prepare a
+// repeat run (sim: place the robot at the route start, set the reference trajectory).
+struct RobotBackend {
+  std::string scenario;     // name shown in state and stored with runs
+  std::string world_json;   // GET /api/v1/world; "null" when there is no world drawing
+  std::function<std::unique_ptr<drivers::RobotDriver>(int day, std::uint64_t seed)> make_driver;
+  std::function<std::optional<TeachPilot>(std::uint64_t seed)> make_teach_pilot;  // may be null
+  std::function<void(drivers::RobotDriver&, const std::vector<nav::Pose2>& reference)>
+      prepare_repeat;  // may be null
+};
+
+struct RuntimeOptions {
+  double speed_factor = 1.0;          // simulated s per wall s; 0 = as fast as possible
+  double publish_rate_hz = 40.0;      // mailbox publications per wall second, at most
+  double sample_rate_hz = 10.0;       // run samples per simulated second
+  std::size_t writer_queue_capacity = 8192;  // sample rows waiting for the writer
+  std::size_t writer_batch_rows = 2048;
+  double teleop_deadman_seconds = 0.5;
+  double teleop_max_rate_hz = 50.0;
+  double command_timeout_seconds = 5.0;  // a caller waiting for the loop gives up after this
+  std::size_t period_window = 4096;       // loop periods kept for the p50/p99 figures
+};
+
+struct CommandResult {
+  int status = 200;        // HTTP semantics: 200/201, 400, 404, 409, 429, 503
+  std::string detail;      // why, when refused
+  std::int64_t id = 0;     // run id / route id
+  int version = 0;
+  bool ok() const { return status < 300; }
+};
+
+struct RunRequest {
+  std::int64_t route_id = 0;
+  int version = 0;                 // 0: latest
+  nav::Method method = nav::Method::kDcs;
+  std::optional<double> speed_mps; // overrides nav.control.speed_mps for this run
+  int day = 1;                     // sim: repeat day (variants of the scenario)
+  std::optional<std::uint64_t> seed;
+};
+
+struct RouteRef {
+  std::int64_t id = 0;
+  std::string name;
+  int version = 0;
+  double length_m = 0;
+};
+struct RunRef {
+  std::int64_t id = 0;
+  std::string method;
+};
+
+struct Event {
+  std::uint64_t seq = 0;
+  api::EventRow row;
+};
+
+// One publication of the loop: everything the state message and the scan frame need.
+struct Snapshot {
+  std::uint64_t seq = 0;
+  double t_s = 0;                 // driver clock
+  double published_unix_s = 0;    // system clock when the loop published (latency figures)
+  Mission mission = Mission::kIdle;
+  std::string driver;
+  std::string scenario;
+  std::optional<RouteRef> route;
+  std::optional<RunRef> run;
+  nav::Command command;           // what the robot is commanded now
+  bool has_telemetry = false;     // the core stepped (repeat); otherwise telemetry is default
+  nav::Telemetry telemetry;
+  std::optional<drivers::GroundTruth> truth;
+  api::RunStats stats;
+  std::size_t teach_nodes = 0;
+  double teach_travel_m = 0;
+  std::optional<nav::Pose2> teach_pose;
+  bool has_scan = false;          // a scan newer than the previous publication
+  nav::LidarScan scan;
+  std::vector<Event> events;      // new since the previous publication (never skipped)
+};
+
+struct RuntimeMetrics {
+  std::uint64_t cycles = 0;
+  std::uint64_t overruns = 0;          // cycles that started later than one period behind
+  double period_p50_s = 0, period_p99_s = 0, period_max_s = 0;  // wall time between cycles
+  double busy_p99_s = 0;               // wall time spent inside one cycle
+  double target_period_s = 0;          // driver period / speed
+  std::size_t command_queue_depth = 0;
+  std::size_t writer_queue_depth = 0;
+  std::uint64_t samples_enqueued = 0;
+  std::uint64_t samples_dropped = 0;   // writer queue full: telemetry degraded, loop not
+  std::uint64_t publications = 0;
+};
+
+class Runtime {
+ public:
+  Runtime(const RuntimeOptions& options, const nav::NavOptions& nav_options, api::RouteStore& store,
+          Clock& clock, RobotBackend backend);
+  ~Runtime();
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+
+  // Set before start(): called on the loop thread after every publication; must not block.
+  void set_publish_hook(std::function<void(std::shared_ptr<const Snapshot>)> hook);
+  void start();
+  // Graceful: the robot stops first (one zero-command cycle), an active run is marked aborted,
+  // the writer drains and the store is flushed. Idempotent.
+  void shutdown();
+
+  CommandResult start_teach(const std::string& name, const std::string& description);
+  CommandResult stop_teach();  // stores the version; id = route, version
+  CommandResult start_run(const RunRequest& request);
+  CommandResult pause(std::int64_t run_id);
+  CommandResult resume(std::int64_t run_id);
+  CommandResult stop(std::int64_t run_id);
+  CommandResult estop(const std::string& source);
+  CommandResult release(Mission to);
+  CommandResult teleop(double v_mps, double omega_radps);
+  CommandResult select_backend(RobotBackend backend);
+
+  std::shared_ptr<const Snapshot> latest() const;
+  std::vector<Event> active_events() const;
+  RuntimeMetrics metrics() const;
+  std::string scenario() const;
+  std::string world_json() const;
+  const nav::NavOptions& nav_options() const { return nav_options_; }
+
+ private:
+  struct WriterItem;
+  CommandResult call(std::function<CommandResult()> fn);
+  void loop();
+  void writer_loop();
+  void process_commands();
+  void cycle();
+  void publish(bool force);
+  void emit(const std::string& id, const std::string& severity, const std::string& code,
+            const std::string& text, bool active);
+  void on_mission_change(Mission before);
+  void end_run(const std::string& outcome);
+  void finish_teach(std::promise<CommandResult>* reply);
+  void enqueue_writer(WriterItem item, bool droppable);
+  void record_telemetry(const nav::Telemetry& tel);
+  std::uint64_t next_seed();
+
+  RuntimeOptions options_;
+  nav::NavOptions nav_options_;
+  api::RouteStore& store_;
+  Clock& clock_;
+  std::function<void(std::shared_ptr<const Snapshot>)> publish_hook_;
+
+  // Loop-thread state.
+  RobotBackend backend_;
+  std::unique_ptr<drivers::RobotDriver> driver_;
+  bool driver_ok_ = true;
+  MissionStateMachine mission_;
+  std::shared_ptr<nav::NavigationCore> core_;
+  bool has_telemetry_ = false;
+  nav::Telemetry telemetry_;
+  nav::Command command_;
+  std::optional<RouteRef> route_;
+  std::optional<RunRef> run_;
+  api::RunStats stats_;
+  double lateral_error_sum_ = 0;
+  std::uint64_t lateral_error_count_ = 0;
+  std::array<std::uint64_t, 4> drive_cycles_{};
+  std::uint64_t run_cycles_ = 0;
+  double run_start_t_s_ = 0;
+  double next_sample_t_s_ = 0;
+  std::uint8_t last_winner_ = nav::kNoWinner;
+  std::unique_ptr<nav::SensorTeacher> teacher_;
+  std::optional<TeachPilot> pilot_;
+  std::vector<nav::Pose2> teach_trajectory_;
+  std::string teach_name_, teach_description_;
+  nav::SensorFrame frame_;
+  bool frame_has_scan_ = false;
+  std::vector<Event> pending_events_;
+  double last_publish_wall_s_ = -1e300;
+  std::uint64_t publish_seq_ = 0;
+  std::uint64_t event_seq_ = 0;
+  std::uint64_t seed_counter_ = 1;
+
+  // Shared.
+  mutable std::mutex mutex_;        // commands, mailbox, teleop, metrics, events
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> commands_;
+  bool stopping_ = false;
+  bool running_ = false;
+  bool shut_down_ = false;
+  std::shared_ptr<const Snapshot> latest_;
+  std::vector<Event> active_events_;
+  std::string scenario_name_, world_json_;
+  nav::Command teleop_;
+  double teleop_wall_s_ = -1e300;
+  double last_teleop_request_wall_s_ = -1e300;
+  std::vector<double> periods_;     // ring
+  std::vector<double> busy_;
+  std::size_t period_next_ = 0;
+  RuntimeMetrics metrics_;
+  std::thread loop_thread_;
+
+  // Writer.
+  std::mutex writer_mutex_;
+  std::condition_variable writer_wake_;
+  std::deque<std::unique_ptr<WriterItem>> writer_queue_;
+  std::size_t writer_sample_rows_ = 0;
+  bool writer_stopping_ = false;
+  std::atomic<std::uint64_t> samples_dropped_{0};
+  std::atomic<std::uint64_t> samples_enqueued_{0};
+  std::thread writer_thread_;
+};
+
+}  // namespace magnav::runtime

@@ -1,0 +1,22 @@
+#pragma once
+// The simulator as a RobotBackend: drivers per day and seed, the TeachDriver as the teach pilot,
+// robot placement and the reference trajectory for repeat runs.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "server/api/handlers.h"
+#include "server/drivers/sim/simulator.h"
+#include "server/runtime/runtime.h"
+
+namespace magnav::runtime {
+
+RobotBackend make_sim_backend(std::shared_ptr<const sim::Scenario> scenario, const std::string& name,
+                              double control_rate_hz);
+std::string world_drawing_json(const sim::WorldDrawing& w);
+// *.json files of the scenarios directory, with the description of those that load.
+std::vector<api::ScenarioInfo> list_scenarios(const std::string& dir);
+// "campus" or "config/scenarios/small.json" -> "small".
+std::string scenario_name(const std::string& name_or_path);
+
+}  // namespace magnav::runtime

@@ -1,0 +1,295 @@
+// REST handlers and the runtime as functions: no sockets. The control loop runs on a FakeClock
+// (as fast as the CPU allows, in a fixed order) with the fake corridor robot.
+#include <chrono>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "db/route_file.h"
+#include "server/api/handlers.h"
+#include "server/api/memory_store.h"
+#include "tests/server/fake_robot.h"
+
+namespace magnav::api {
+namespace {
+
+using nlohmann::json;
+
+template <typename Pred>
+bool eventually(Pred pred, double timeout_s = 20.0) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::yield();
+  }
+  return pred();
+}
+
+class ApiTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    world_ = std::make_shared<testing::FakeWorld>();
+    runtime::RuntimeOptions ro;
+    ro.speed_factor = 1.0;  // on the FakeClock: no real waiting
+    runtime_ = std::make_unique<runtime::Runtime>(ro, nav_, store_, clock_, testing::fake_backend(world_));
+    cache_ = std::make_unique<StateCache>(nav_);
+    ApiContext c;
+    c.runtime = runtime_.get();
+    c.store = &store_;
+    c.state_cache = cache_.get();
+    c.metrics_text = [] { return std::string("magnav_test 1\n"); };
+    c.list_scenarios = [] { return std::vector<ScenarioInfo>{{"corridor", "x/corridor.json", "test"}}; };
+    register_handlers(router_, c);
+    runtime_->start();
+  }
+  void TearDown() override { runtime_->shutdown(); }
+
+  Response call(const std::string& method, const std::string& target, const std::string& body = "",
+                const std::string& auth = "") {
+    Request r;
+    r.method = method;
+    r.target = target;
+    EXPECT_TRUE(parse_target(target, &r.path, &r.query));
+    r.body = body;
+    r.authorization = auth;
+    return router_.dispatch(r);
+  }
+  json call_json(const std::string& method, const std::string& target, const std::string& body, int status) {
+    const Response r = call(method, target, body);
+    EXPECT_EQ(r.status, status) << method << " " << target << " " << body << " -> " << r.body;
+    return r.body.empty() ? json() : json::parse(r.body);
+  }
+  std::string mission() {
+    auto s = runtime_->latest();
+    return s ? std::string(runtime::to_string(s->mission)) : "";
+  }
+  std::int64_t import_corridor(const std::string& name, double length_m = 30.0) {
+    db::RouteDocument doc;
+    doc.name = name;
+    doc.map = testing::teach_corridor(nav_, length_m);
+    const auto j = call_json("POST", "/api/v1/routes/import?format=json", db::export_route(doc, db::RouteFormat::kJson), 201);
+    return j["route_id"].get<std::int64_t>();
+  }
+
+  nav::NavOptions nav_;
+  MemoryStore store_;
+  runtime::FakeClock clock_;
+  std::shared_ptr<testing::FakeWorld> world_;
+  std::unique_ptr<runtime::Runtime> runtime_;
+  std::unique_ptr<StateCache> cache_;
+  Router router_;
+};
+
+TEST_F(ApiTest, OpenApiListsExactlyTheRouterRoutes) {
+  const json doc = json::parse(openapi_document());
+  EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
+  std::set<std::string> in_doc, in_router;
+  for (const auto& [path, item] : doc["paths"].items())
+    for (const auto& [method, op] : item.items()) {
+      std::string m = method;
+      for (auto& ch : m) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+      in_doc.insert(m + " " + path);
+    }
+  for (const auto& r : router_.routes()) in_router.insert(r.method + " " + r.pattern);
+  for (const auto& r : in_router) EXPECT_TRUE(in_doc.count(r)) << r << " is routed but missing from openapi.json";
+  for (const auto& d : in_doc) EXPECT_TRUE(in_router.count(d)) << d << " is in openapi.json but not routed";
+  // The served document is the same text.
+  EXPECT_EQ(call("GET", "/api/v1/openapi.json").body, openapi_document());
+}
+
+TEST_F(ApiTest, HealthStateMetricsConfigWorld) {
+  EXPECT_EQ(call("GET", "/healthz").body, R"({"status":"ok"})");
+  ASSERT_TRUE(eventually([&] { return runtime_->latest() != nullptr; }));
+  const json s = call_json("GET", "/api/v1/state", "", 200);
+  EXPECT_EQ(s["type"], "state");
+  EXPECT_EQ(s["mission"], "idle");
+  EXPECT_EQ(s["driver"], "fake");
+  EXPECT_EQ(s["navigators"].size(), 4u);
+  EXPECT_EQ(s["navigators"][3]["name"], "mnpc");
+  EXPECT_TRUE(s["truth"]["ground_truth"].get<bool>());
+  EXPECT_EQ(call("GET", "/metrics").content_type.substr(0, 10), "text/plain");
+  EXPECT_EQ(call_json("GET", "/api/v1/world", "", 200)["desired_path"].size(), 2u);
+  EXPECT_EQ(call_json("GET", "/api/v1/scenarios", "", 200)[0]["selected"], true);
+}
+
+TEST_F(ApiTest, ImportExportRoundTripAndRouteManagement) {
+  const auto id = import_corridor("corridor");
+  auto routes = call_json("GET", "/api/v1/routes", "", 200);
+  ASSERT_EQ(routes.size(), 1u);
+  EXPECT_EQ(routes[0]["name"], "corridor");
+  EXPECT_EQ(routes[0]["latest_version"], 1);
+  const auto nodes = call_json("GET", "/api/v1/routes/" + std::to_string(id) + "/versions/1/nodes", "", 200);
+  EXPECT_EQ(nodes["nodes"].size(), routes[0]["node_count"].get<std::size_t>());
+  for (const char* fmt : {"csv", "geojson", "json"}) {
+    const Response exp = call("GET", "/api/v1/routes/" + std::to_string(id) + "/versions/1/export?format=" + fmt);
+    ASSERT_EQ(exp.status, 200) << exp.body;
+    const auto j = call_json("POST", std::string("/api/v1/routes/import?name=corridor&format=") + fmt, exp.body, 201);
+    EXPECT_EQ(j["route_id"], id);
+  }
+  const auto versions = call_json("GET", "/api/v1/routes/" + std::to_string(id) + "/versions", "", 200);
+  ASSERT_EQ(versions.size(), 4u);
+  for (const auto& v : versions) EXPECT_EQ(v["checksum"], versions[0]["checksum"]);
+  call_json("PATCH", "/api/v1/routes/" + std::to_string(id), R"({"description":"the corridor"})", 200);
+  EXPECT_EQ(call_json("GET", "/api/v1/routes/" + std::to_string(id), "", 200)["description"], "the corridor");
+  EXPECT_EQ(call("DELETE", "/api/v1/routes/" + std::to_string(id)).status, 204);
+  EXPECT_EQ(call("GET", "/api/v1/routes/" + std::to_string(id)).status, 404);
+}
+
+TEST_F(ApiTest, BadInputGetsTheRightStatus) {
+  const auto id = import_corridor("corridor");
+  EXPECT_EQ(call("POST", "/api/v1/runs", "{not json").status, 400);
+  EXPECT_EQ(call("POST", "/api/v1/runs", "[1,2]").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":"one"})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":1.5})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":1,"bogus":2})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":1,"method":"teleport"})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":1,"speed_mps":1e9})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":999})").status, 404);
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":1,"version":7})").status, 404);
+  EXPECT_EQ(call("GET", "/api/v1/runs/42").status, 404);
+  EXPECT_EQ(call("POST", "/api/v1/runs/42/pause").status, 404);
+  EXPECT_EQ(call("GET", "/api/v1/routes/x").status, 400);
+  EXPECT_EQ(call("PATCH", "/api/v1/routes/" + std::to_string(id), R"({"name":5})").status, 422);
+  EXPECT_EQ(call("PATCH", "/api/v1/routes/77", R"({"name":"x"})").status, 404);
+  EXPECT_EQ(call("POST", "/api/v1/routes/import?format=json", "{\"nodes\":[]}").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/routes/import?format=xml", "x").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/routes/import?format=csv", "d_m,oops\n1,2\n").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":"fast","omega_radps":0})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/robot/release", R"({"to":"repeating"})").status, 422);
+  EXPECT_EQ(call("POST", "/api/v1/robot/release", R"({"to":"idle"})").status, 409);  // not e-stopped
+  EXPECT_EQ(call("POST", "/api/v1/teach/stop").status, 409);
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":""})").status, 422);
+  EXPECT_EQ(call("GET", "/api/v1/runs/1/samples?format=xml").status, 404);
+  EXPECT_EQ(call("PUT", "/healthz").status, 405);
+  EXPECT_EQ(mission(), "idle");
+}
+
+TEST_F(ApiTest, RunPauseResumeEstopReleaseStopAndReadBack) {
+  const auto id = import_corridor("corridor");
+  const auto run = call_json("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + R"(,"method":"dcs"})", 201);
+  const auto run_id = std::to_string(run["id"].get<std::int64_t>());
+  EXPECT_EQ(mission(), "repeating");
+  EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + "}").status, 409);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->has_telemetry && s->telemetry.d_m > 1.0; }));
+  EXPECT_EQ(call("POST", "/api/v1/runs/" + run_id + "/pause").status, 200);
+  EXPECT_EQ(mission(), "paused");
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->command.v_mps == 0.0; }));
+  EXPECT_EQ(call("POST", "/api/v1/runs/" + run_id + "/resume").status, 200);
+  EXPECT_EQ(mission(), "repeating");
+  EXPECT_EQ(call("POST", "/api/v1/robot/estop").status, 200);
+  EXPECT_EQ(mission(), "estopped");
+  EXPECT_EQ(runtime_->latest()->command.v_mps, 0.0);
+  EXPECT_EQ(call("POST", "/api/v1/runs/" + run_id + "/resume").status, 409);
+  EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.5,"omega_radps":0})").status, 409);
+  // Stays stopped: many cycles later still e-stopped with a zero command.
+  const auto cycles = runtime_->metrics().cycles;
+  ASSERT_TRUE(eventually([&] { return runtime_->metrics().cycles > cycles + 50; }));
+  EXPECT_EQ(mission(), "estopped");
+  EXPECT_EQ(runtime_->latest()->command.v_mps, 0.0);
+  EXPECT_EQ(call("POST", "/api/v1/robot/release", R"({"to":"paused"})").status, 200);
+  EXPECT_EQ(mission(), "paused");
+  EXPECT_EQ(call("POST", "/api/v1/runs/" + run_id + "/stop").status, 200);
+  EXPECT_EQ(mission(), "idle");
+  ASSERT_TRUE(eventually([&] { return call_json("GET", "/api/v1/runs/" + run_id, "", 200)["outcome"] == "stopped"; }));
+  const auto r = call_json("GET", "/api/v1/runs/" + run_id, "", 200);
+  EXPECT_GT(r["stats"]["distance_m"].get<double>(), 1.0);
+  EXPECT_GT(r["sample_count"].get<int>(), 5);
+  EXPECT_EQ(call_json("GET", "/api/v1/runs", "", 200).size(), 1u);
+  EXPECT_GT(call_json("GET", "/api/v1/runs/" + run_id + "/samples", "", 200).size(), 5u);
+  const Response csv = call("GET", "/api/v1/runs/" + run_id + "/samples?format=csv");
+  EXPECT_EQ(csv.content_type.substr(0, 8), "text/csv");
+  EXPECT_EQ(csv.body.substr(0, 8), "t_s,d_m,");
+  EXPECT_EQ(call("GET", "/api/v1/runs/" + run_id + "/transitions?format=csv").status, 200);
+  EXPECT_EQ(call("DELETE", "/api/v1/routes/" + std::to_string(id)).status, 409);
+  EXPECT_EQ(call("DELETE", "/api/v1/routes/" + std::to_string(id) + "?force=true").status, 204);
+}
+
+TEST_F(ApiTest, RunCompletesAtTheRouteEnd) {
+  const auto id = import_corridor("short", 8.0);
+  const auto run = call_json("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + "}", 201);
+  ASSERT_TRUE(eventually([&] { return mission() == "done" || mission() == "failed"; }, 60));
+  EXPECT_EQ(mission(), "done");
+  ASSERT_TRUE(eventually([&] {
+    return call_json("GET", "/api/v1/runs/" + std::to_string(run["id"].get<int>()), "", 200)["outcome"] == "done";
+  }));
+}
+
+TEST_F(ApiTest, ObstacleStopInsideRepeating) {
+  const auto id = import_corridor("corridor");
+  call_json("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + "}", 201);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->has_telemetry && s->telemetry.d_m > 0.5; }));
+  world_->obstacle = true;
+  ASSERT_TRUE(eventually([&] { return mission() == "obstacle_stop"; }));
+  EXPECT_EQ(runtime_->latest()->command.v_mps, 0.0);
+  world_->obstacle = false;
+  ASSERT_TRUE(eventually([&] { return mission() == "repeating"; }));
+}
+
+TEST_F(ApiTest, TeachStoresAVersionAndEstopWinsWhileTeaching) {
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"taught"})").status, 200);
+  EXPECT_EQ(mission(), "teaching");
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"again"})").status, 409);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->teach_nodes > 20; }));
+  const auto stored = call_json("POST", "/api/v1/teach/stop", "", 200);
+  EXPECT_EQ(stored["version"], 1);
+  EXPECT_EQ(mission(), "idle");
+  EXPECT_TRUE(store_.find_route("taught"));
+  // Teaching again until the pilot is done stores version 2 by itself.
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"taught"})").status, 200);
+  ASSERT_TRUE(eventually([&] { return mission() == "idle" && store_.find_route("taught")->latest_version == 2; }, 60));
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"third"})").status, 200);
+  EXPECT_EQ(call("POST", "/api/v1/robot/estop").status, 200);
+  EXPECT_EQ(mission(), "estopped");
+  EXPECT_EQ(call("POST", "/api/v1/robot/release", R"({"to":"paused"})").status, 409);
+  EXPECT_EQ(call("POST", "/api/v1/robot/release", R"({"to":"idle"})").status, 200);
+  EXPECT_EQ(mission(), "idle");
+}
+
+TEST_F(ApiTest, TeleopHasADeadmanAndARateLimit) {
+  EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 200);
+  EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 429);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->command.v_mps > 0.3; }));
+  // The FakeClock advances with the loop: 0.5 s later the command is gone.
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->command.v_mps == 0.0; }));
+}
+
+TEST_F(ApiTest, DriverFailureFailsTheRunAndStopsTheRobot) {
+  const auto id = import_corridor("corridor");
+  call_json("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + "}", 201);
+  world_->fail = true;
+  ASSERT_TRUE(eventually([&] { return mission() == "failed"; }));
+  EXPECT_EQ(runtime_->latest()->command.v_mps, 0.0);
+}
+
+TEST(RuntimeShutdown, AbortsTheRunAndMarksLeftoversOnRestart) {
+  nav::NavOptions nav;
+  MemoryStore store;
+  runtime::FakeClock clock;
+  auto world = std::make_shared<testing::FakeWorld>();
+  const auto route = store.create_route("c", "");
+  store.add_version(route, testing::teach_corridor(nav, 20), {});
+  {
+    runtime::Runtime rt({}, nav, store, clock, testing::fake_backend(world));
+    rt.start();
+    runtime::RunRequest rr;
+    rr.route_id = route;
+    ASSERT_EQ(rt.start_run(rr).status, 201);
+    rt.shutdown();
+    EXPECT_EQ(rt.latest()->command.v_mps, 0.0);
+    EXPECT_EQ(rt.latest()->mission, runtime::Mission::kIdle);
+  }
+  EXPECT_EQ(store.list_runs().at(0).outcome, "interrupted");
+  // A crash leaves a run "running": the next start marks it.
+  RunInfo left;
+  left.route_id = route;
+  left.outcome = "running";
+  store.create_run(left);
+  runtime::Runtime again({}, nav, store, clock, testing::fake_backend(world));
+  EXPECT_EQ(store.list_runs().at(1).outcome, "interrupted");
+}
+
+}  // namespace
+}  // namespace magnav::api
