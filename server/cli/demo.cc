@@ -112,7 +112,7 @@ constexpr const char* kDemoUsage =
     "usage: magnav demo [--scenario NAME|FILE] [--seeds N] [--first-seed S] [--json FILE]\n"
     "                   [--csv-dir DIR] [--db FILE] [--threads N] [--methods a,b,...]\n"
     "                   [--config FILE] [--demo-config FILE] [--quiet]\n\n"
-    "Teach on day 0, then repeat on the repeat day (config: demo.repeat_day, 3) with every method\n"
+    "Teach on day 0, then repeat on the repeat day (config demo.repeat_day; -1 = the scenario's, campus: 3) with every method\n"
     "(dcs, mnpc, magnetic, geometric, odometry; extension dcs_hysteresis reported separately) on\n"
     "the same maps, gains and seeds. Prints the paper's Table 2 from ground truth.\n"
     "  --scenario   a name in the scenarios dir (campus) or a path to a scenario file\n"

@@ -29,8 +29,9 @@ struct EvaluationOptions {
 
 struct DemoOptions {
   std::string scenario = "campus";
-  // The repeat runs are made on this day (paper: 3 days later); -1: the scenario's repeat_day.
-  int repeat_day = 3;
+  // The repeat runs are made on this day; -1: the scenario's repeat_day (campus: 3, the paper's
+  // "three days after the teach run").
+  int repeat_day = -1;
   int seeds = 10;                     // experiments, each: teach + one repeat per method
   std::uint64_t first_seed = 1;
   std::vector<std::string> methods{"dcs", "mnpc", "magnetic", "geometric", "odometry"};

@@ -21,7 +21,7 @@ TEST(DemoConfig, ShippedFileLoadsAndEqualsDefaults) {
   const ExperimentConfig d;
   EXPECT_EQ(c.threads, d.threads);
   EXPECT_EQ(c.demo.scenario, d.demo.scenario);
-  EXPECT_EQ(c.demo.repeat_day, 3);
+  EXPECT_EQ(c.demo.repeat_day, d.demo.repeat_day);
   EXPECT_EQ(c.demo.seeds, d.demo.seeds);
   EXPECT_EQ(c.demo.first_seed, d.demo.first_seed);
   EXPECT_EQ(c.demo.methods, d.demo.methods);
@@ -37,7 +37,7 @@ TEST(DemoConfig, ShippedFileLoadsAndEqualsDefaults) {
 
 TEST(DemoConfig, EmptyObjectGivesDefaults) {
   const ExperimentConfig c = parse_experiment_config(config::parse_json_text("{}", "d.json"), "d.json");
-  EXPECT_EQ(c.demo.repeat_day, 3);
+  EXPECT_EQ(c.demo.repeat_day, -1);
   EXPECT_EQ(c.tour.runs, 27);
 }
 
