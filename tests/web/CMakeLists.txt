@@ -20,4 +20,4 @@ add_test(NAME web_dashboard
           --source ${PROJECT_SOURCE_DIR}
           --screenshot ${PROJECT_BINARY_DIR}/web/dashboard.png
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(web_dashboard PROPERTIES LABELS "web;browser" TIMEOUT 600 RUN_SERIAL TRUE)
+set_tests_properties(web_dashboard PROPERTIES LABELS "web;browser" TIMEOUT 1500 RUN_SERIAL TRUE)

@@ -22,7 +22,7 @@ const scenario = arg('--scenario', process.env.MAGNAV_WEB_TEST_SCENARIO || 'smal
 const shotPath = path.resolve(arg('--screenshot', path.join(source, 'build/web/dashboard.png')));
 const chromiumPath = process.env.MAGNAV_CHROMIUM || '/usr/bin/chromium';
 const TOKEN = 'web-test-token';
-const GUARD_MS = Number(process.env.MAGNAV_WEB_TEST_TIMEOUT_MS || 240000); // failure guard only
+const GUARD_MS = Number(process.env.MAGNAV_WEB_TEST_TIMEOUT_MS || 420000); // failure guard only (a loaded 2-core CI machine is slow)
 
 const require = createRequire(path.join(source, 'web/package.json'));
 let chromium;
@@ -73,7 +73,7 @@ async function startServer() {
     if (child.exitCode !== null) throw new Error(`server exited with ${child.exitCode}`);
     const res = await fetch(`${base}/healthz`);
     return res.ok;
-  }, 30000);
+  }, GUARD_MS);
 }
 
 async function stopServer() {
@@ -83,9 +83,18 @@ async function stopServer() {
   if (r === null) { server.kill('SIGKILL'); await server.exited; }
 }
 
-async function newPage() {
+// Optionally through a WebSocket proxy (Playwright's routeWebSocket) that can cut the link and
+// refuse new connections: a network loss, without restarting the server.
+async function newPage({ proxy = null } = {}) {
   const page = await browser.newPage();
   page.on('pageerror', (e) => { pageErrors.push(String(e)); });
+  if (proxy) {
+    await page.routeWebSocket(/\/ws$/, (ws) => {
+      if (proxy.down) { ws.close({ code: 4000, reason: 'test: network down' }); return; }
+      ws.connectToServer();
+      proxy.sockets.push(ws);
+    });
+  }
   await page.goto(`${base}/`);
   await page.getByTestId('connection').and(page.locator('[data-state="live"]')).waitFor({ timeout: 20000 });
   return page;
@@ -139,18 +148,29 @@ test('a viewer without the token cannot press controls', async () => {
   await page.close();
 });
 
-test('operator: teach if needed, run (server at x10), winner changes, E-STOP, release, stop; reconnects', async () => {
-  const page = await newPage();
+test('operator: teach if needed, run (server at x10), winner changes, E-STOP, release, stop, replay; reconnects after a network loss', async () => {
+  const proxy = { down: false, sockets: [] };
+  const page = await newPage({ proxy });
   await page.getByTestId('token-input').fill(TOKEN);
   await page.getByTestId('unlock').click();
   await page.getByTestId('role').filter({ hasText: 'Operator' }).waitFor({ timeout: 5000 });
   // The server may be teaching its default route on a fresh database (auto-teach): wait for it.
   await waitMission(page, ['idle', 'done', 'failed'], GUARD_MS);
 
-  // A route: teach one if the database has none.
-  let routes = await (await fetch(`${base}/api/v1/routes`)).json();
+  // The scenario: if the server runs another one, load ours through the dashboard.
+  const scenarios = await (await fetch(`${base}/api/v1/scenarios`)).json();
+  const selected = scenarios.find((x) => x.selected);
+  if (!fake && scenarios.some((x) => x.name === scenario) && selected && selected.name !== scenario) {
+    await page.getByTestId('scenario').selectOption(scenario);
+    await page.getByTestId('scenario-select').click();
+    await waitFor(`scenario ${scenario} selected`, async () => (await (await fetch(`${base}/api/v1/scenarios`)).json()).some((x) => x.selected && x.name === scenario), 60000);
+    await waitMission(page, ['idle', 'done', 'failed'], GUARD_MS);
+  }
+  // A route for this scenario (the server auto-teaches one named after it); teach one if none.
+  const routeName = fake ? 'web-test' : scenario;
+  let routes = (await (await fetch(`${base}/api/v1/routes`)).json()).filter((r) => fake || r.name === routeName);
   if (!routes.length) {
-    await page.getByTestId('teach-name').fill('web-test');
+    await page.getByTestId('teach-name').fill(routeName);
     await page.getByTestId('teach-start').click();
     await waitMission(page, 'teaching', 20000);
     // The sim teach driver drives the desired path; the server stores the route when it ends (or
@@ -163,10 +183,13 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
       return false;
     }, GUARD_MS);
     await waitMission(page, ['idle', 'done'], 30000);
-    routes = await waitFor('a stored route', async () => { const r = await (await fetch(`${base}/api/v1/routes`)).json(); return r.length ? r : null; }, 20000);
-    await page.getByRole('button', { name: 'Refresh runs' }).click();
+    routes = await waitFor('a stored route', async () => { const r = (await (await fetch(`${base}/api/v1/routes`)).json()).filter((x) => fake || x.name === routeName); return r.length ? r : null; }, 20000);
   }
-  await page.waitForFunction(() => document.querySelector('[data-testid="route"]').options.length > 0, null, { timeout: 10000 });
+  await page.getByRole('button', { name: 'Refresh runs' }).click();
+  const routeId = String(routes[routes.length - 1].id);
+  await page.waitForFunction((id) => [...document.querySelector('[data-testid="route"]').options].some((o) => o.value === id), routeId, { timeout: 20000 });
+  await page.getByTestId('route').selectOption(routeId);
+  await page.waitForFunction(() => document.querySelector('[data-testid="version"]').options.length > 0, null, { timeout: 20000 });
   const startRun = async () => {
     await page.getByTestId('method').selectOption('dcs');
     await page.waitForFunction(() => !document.querySelector('[data-testid="start"]').disabled, null, { timeout: 20000 });
@@ -226,12 +249,16 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   await page.getByTestId('release').click();
   await waitMission(page, ['idle', 'done', 'failed'], 10000);
 
-  // Server restart: the dashboard says so and reconnects by itself.
-  await stopServer();
+  // Network loss: the link is cut and new connections are refused for a while; the dashboard
+  // says so, retries with backoff and reconnects by itself once the network is back.
+  proxy.down = true;
+  for (const ws of proxy.sockets.splice(0)) await ws.close({ code: 4000, reason: 'test: network lost' });
   await page.waitForFunction(() => ['offline', 'reconnecting'].includes(document.querySelector('[data-testid="connection"]').dataset.state), null, { timeout: 15000 });
   await page.getByTestId('alert').filter({ hasText: /reconnect/i }).first().waitFor({ timeout: 5000 });
-  await startServer();
+  await page.getByTestId('connection').filter({ hasText: /attempt [2-9]/ }).waitFor({ timeout: 20000 });
+  proxy.down = false;
   await page.waitForFunction(() => document.querySelector('[data-testid="connection"]').dataset.state === 'live', null, { timeout: 30000 });
+  await page.getByTestId('alert').filter({ hasText: 'Reconnected' }).first().waitFor({ timeout: 5000 });
   assert.deepEqual(pageErrors, [], 'no uncaught errors in the page');
   await page.close();
 });

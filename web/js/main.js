@@ -18,6 +18,7 @@ const localAlerts = new Map(); // id -> {severity, text, t, expires}
 let nodesLoading = null;
 let replay = null;             // {run, states, transitions, i, playing, lastTick}
 let simText = '—';             // simulated seconds per wall second, from GET /api/v1/config
+let scenarioTouched = false;   // the operator picked another scenario: do not reset the select
 let tokenRequired = true;      // from the snapshot: false on a loopback server without a token
 
 // ---------------------------------------------------------------- live link
@@ -226,9 +227,10 @@ fillSelect($('method'), METHODS);
 async function refreshLists() {
   const tasks = [
     api.get('/api/v1/scenarios').then((list) => {
-      const current = liveState && liveState.scenario;
-      fillSelect($('scenario'), (list || []).map((s) => [s.name, s.description ? `${s.name} — ${s.description}` : s.name]));
-      if (current) $('scenario').value = current;
+      const sel = (list || []).find((s) => s.selected);
+      const current = (sel && sel.name) || (liveState && liveState.scenario);
+      fillSelect($('scenario'), (list || []).map((s) => [s.name, s.description ? `${s.name} — ${s.description.slice(0, 60)}${s.description.length > 60 ? '…' : ''}` : s.name]));
+      if (current && !scenarioTouched) $('scenario').value = current;
     }),
     api.get('/api/v1/routes').then((list) => {
       routes = list || [];
@@ -304,8 +306,11 @@ $('teach-stop').addEventListener('click', () => act('Teach stop', async () => {
   refreshLists();
   return r;
 }));
+$('scenario').addEventListener('change', () => { scenarioTouched = true; });
 $('scenario-select').addEventListener('click', () => act('Scenario', async () => {
   await api.post('/api/v1/scenarios/select', { name: $('scenario').value });
+  scenarioTouched = false;
+  mapView.fitted = false;
   refreshLists();
 }));
 
