@@ -10,3 +10,24 @@ magnav_gtest(replay_data_tests
   SOURCES replay_data_test.cc
   LIBS magnav_replay
   LABELS replay data)
+
+# The command line end to end, on the MIT copy of the route logs (runs from a plain clone).
+set(_routelogs ${CMAKE_CURRENT_SOURCE_DIR}/data/routelogs)
+add_test(NAME replay_cli_route_logs
+  COMMAND magnav replay --teach ${_routelogs}/square_lap1_teach.csv
+          --repeat ${_routelogs}/square_lap3_repeat.csv
+          --json ${CMAKE_CURRENT_BINARY_DIR}/replay_cli_route_logs.json)
+set_tests_properties(replay_cli_route_logs PROPERTIES
+  PASS_REGULAR_EXPRESSION "magnetic correction +n=176 +median [0-9.]+ m +p90 [0-9.]+ m.*odometry only +n=176")
+# Bad input: a repeat log that is not a route log is an error naming file and line (exit 1).
+add_test(NAME replay_cli_bad_input
+  COMMAND magnav replay --teach ${_routelogs}/square_lap1_teach.csv
+          --repeat ${_routelogs}/README.md)
+set_tests_properties(replay_cli_bad_input PROPERTIES WILL_FAIL TRUE)
+add_test(NAME replay_cli_bad_input_message
+  COMMAND magnav replay --teach ${_routelogs}/square_lap1_teach.csv
+          --repeat ${_routelogs}/README.md)
+set_tests_properties(replay_cli_bad_input_message PROPERTIES
+  PASS_REGULAR_EXPRESSION "README.md:1: expected the comment line")
+set_tests_properties(replay_cli_route_logs replay_cli_bad_input replay_cli_bad_input_message
+  PROPERTIES LABELS replay)

@@ -97,6 +97,7 @@ TEST(CarmenLog, BadLinesAreErrorsNamingTheLine) {
       {"odom nan", "ODOM 1 2 nan 0 0 0 1 h 1\n", "l:1: ODOM: field 'theta' is not a number"},
       {"garbage", "ODOM 0 0 0 0 0 0 1 h 1\n3.14 hello\n", "l:2: not a CARMEN message: '3.14 hello'"},
       {"lowercase", "flaser 2 1 2\n", "l:1: not a CARMEN message"},
+      {"prose", "A line of text\n", "l:1: not a CARMEN message"},
       {"robotlaser short", "ROBOTLASER1 0 -1.5 3.0 1.0 30 0.01 0 3 1 2 3 0 1 2\n",
        "l:1: ROBOTLASER1: missing field 'laser_theta'"},
       {"rawlaser zero res", "RAWLASER1 0 -2.0 4.0 0 20 0.01 0 1 1 0 57 h 57\n",

@@ -83,7 +83,7 @@ class Reader {
 constexpr int kMaxBeams = 100000;
 
 bool is_message_name(std::string_view word) {
-  if (word.empty() || !(word[0] >= 'A' && word[0] <= 'Z')) return false;
+  if (word.size() < 3 || !(word[0] >= 'A' && word[0] <= 'Z')) return false;  // NEFF, SYNC, GPS...
   for (char c : word) {
     if (!((c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_')) return false;
   }
