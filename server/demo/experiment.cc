@@ -242,6 +242,9 @@ RunResult run_repeat(const RepeatSpec& spec, const nav::NavOptions& nav_options,
         s.bz_t_gauss = tel.bz_t_gauss;
         s.bz_n_gauss = tel.bz_n_gauss;
         s.pm = tel.pm;
+        s.theta_y_t_rad = tel.theta_y_t_rad;
+        s.theta_y_n_rad = tel.theta_y_n_rad;
+        s.theta_est_rad = tel.theta_rad;
         s.gl_t_m = tel.gl_t_m;
         s.gl_n_m = tel.gl_n_m;
         s.gr_t_m = tel.gr_t_m;

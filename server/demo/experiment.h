@@ -59,6 +59,7 @@ struct RunSample {
   double dgl_m = 0.0, dgr_m = 0.0;
   double lateral_error_m = 0.0;
   double bz_t_gauss = 0.0, bz_n_gauss = 0.0, pm = 0.0;
+  double theta_y_t_rad = 0.0, theta_y_n_rad = 0.0, theta_est_rad = 0.0;
   double gl_t_m = 0.0, gl_n_m = 0.0, gr_t_m = 0.0, gr_n_m = 0.0;
   std::array<double, nav::kNavigatorCount> priority{};
   std::uint8_t winner = nav::kNoWinner;

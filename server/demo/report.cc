@@ -125,13 +125,14 @@ void write_map_csv(const TaughtRoute& t, const std::string& path) {
 void write_run_csv(const RunResult& r, const std::string& path) {
   auto f = open_out(path);
   f << "t_s,d_est_m,along_true_m,x_true_m,y_true_m,theta_true_rad,x_est_m,y_est_m,lateral_error_m,"
-       "bz_t_gauss,bz_n_gauss,pm,gl_t_m,gl_n_m,gr_t_m,gr_n_m,p_odometry,p_geometric,p_magnetic,"
+       "bz_t_gauss,bz_n_gauss,pm,theta_y_t_rad,theta_y_n_rad,theta_est_rad,gl_t_m,gl_n_m,gr_t_m,gr_n_m,p_odometry,p_geometric,p_magnetic,"
        "p_mnpc,winner,v_mps,omega_radps,stop,min_clearance_m\n";
   for (const auto& s : r.samples) {
     f << num(s.t_s) << ',' << num(s.d_est_m) << ',' << num(s.along_true_m) << ',' << num(s.x_true_m) << ','
       << num(s.y_true_m) << ',' << num(s.theta_true_rad) << ',' << num(s.x_est_m) << ',' << num(s.y_est_m)
       << ',' << num(s.lateral_error_m) << ',' << num(s.bz_t_gauss) << ',' << num(s.bz_n_gauss) << ','
-      << num(s.pm) << ',' << num(s.gl_t_m) << ',' << num(s.gl_n_m) << ',' << num(s.gr_t_m) << ','
+      << num(s.pm) << ',' << num(s.theta_y_t_rad) << ',' << num(s.theta_y_n_rad) << ','
+      << num(s.theta_est_rad) << ',' << num(s.gl_t_m) << ',' << num(s.gl_n_m) << ',' << num(s.gr_t_m) << ','
       << num(s.gr_n_m);
     for (double p : s.priority) f << ',' << num(p);
     f << ',' << winner_name(s.winner) << ',' << num(s.v_mps) << ',' << num(s.omega_radps) << ','
