@@ -3,7 +3,13 @@ magnav_gtest(sim_test
   LIBS magnav_sim
   LABELS sim sanitize)
 
-# One repeat run per single-navigator method on campus (and dcs): where and why each meets trouble.
+# Whole shipped scenarios, teach runs, determinism over thousands of scans: not in the ASan pass.
+magnav_gtest(sim_slow_test
+  SOURCES slow_test.cc
+  LIBS magnav_sim
+  LABELS sim)
+
+# One repeat run per method on a scenario (default campus): where and why each meets trouble.
 add_executable(sim_campus_trouble campus_trouble.cc)
 target_link_libraries(sim_campus_trouble PRIVATE magnav_sim magnav_warnings)
 target_compile_definitions(sim_campus_trouble PRIVATE MAGNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -99,62 +99,6 @@ TEST(Physics, TurnsAtTheCommandedRate) {
   EXPECT_GT(p.y_m, 0.2);
 }
 
-std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
-
-std::uint64_t stream_hash(std::uint64_t seed, int day) {
-  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
-  SimOptions o;
-  o.seed = seed;
-  o.day = day;
-  Simulator sim(sc, o);
-  TeachDriver driver(sc, seed);
-  nav::SensorFrame f;
-  std::uint64_t h = 1469598103934665603ull;
-  for (int i = 0; i < 1600; ++i) {
-    sim.cycle(driver.command(*sim.truth()), &f);
-    h = fnv(h, &f.odometry->delta_left_m, sizeof(double));
-    h = fnv(h, &f.odometry->delta_right_m, sizeof(double));
-    if (f.magnetometer) {
-      h = fnv(h, &f.magnetometer->bz_gauss, sizeof(double));
-      h = fnv(h, &f.magnetometer->theta_y_rad, sizeof(double));
-    }
-    if (f.scan) {
-      h = fnv(h, f.scan->ranges_m.data(), f.scan->ranges_m.size() * sizeof(float));
-      h = fnv(h, f.scan->valid.data(), f.scan->valid.size());
-    }
-  }
-  return h;
-}
-
-TEST(Determinism, SameSeedSameBytes) {
-  EXPECT_EQ(stream_hash(7, 1), stream_hash(7, 1));
-  EXPECT_NE(stream_hash(7, 1), stream_hash(8, 1));
-}
-
-TEST(Teach, SmallWorldTeachRunBuildsAValidMap) {
-  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
-  const TeachResult t = run_teach(sc, nav::NavOptions{}, 3);
-  ASSERT_EQ(t.error, "");
-  EXPECT_FALSE(t.map.validate().has_value());
-  const double length = scenario_info(*sc).desired_path_length_m;
-  EXPECT_NEAR(t.map.length_m(), length, 0.03 * length);  // odometric travel, slightly off
-  ASSERT_GT(t.true_trajectory.size(), 100u);
-  // The operator stays close to the desired path.
-  Simulator sim(sc, {});
-  sim.set_reference_trajectory(t.true_trajectory);
-  sim.reset_pose(sim.start_pose());
-  EXPECT_NEAR(sim.truth()->lateral_error_m, 0.0, 0.05);
-  EXPECT_NEAR(sim.truth()->along_m, 0.0, 0.05);
-  // Mismatched nominal wheel base between nav and scenario is refused.
-  nav::NavOptions wrong;
-  wrong.wheel_base_meters = 0.45;
-  EXPECT_NE(run_teach(sc, wrong, 3).error, "");
-}
-
 TEST(Truth, LateralErrorIsSignedLeftPositive) {
   auto sc = parse(tiny_scenario());
   Simulator sim(sc, {});

@@ -23,43 +23,6 @@ std::string error_of(const std::string& text) {
   return "(no error)";
 }
 
-TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
-  const std::filesystem::path dir = std::filesystem::path(MAGNAV_SOURCE_DIR) / "config/scenarios";
-  int count = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (entry.path().extension() != ".json") continue;
-    SCOPED_TRACE(entry.path().string());
-    std::shared_ptr<const Scenario> sc;
-    ASSERT_NO_THROW(sc = load_scenario_file(entry.path().string()));
-    const ScenarioInfo info = scenario_info(*sc);
-    EXPECT_EQ(info.name, entry.path().stem().string());
-    EXPECT_GT(info.desired_path_length_m, 10.0);
-    EXPECT_EQ(info.wheel_base_meters, nav::NavOptions{}.wheel_base_meters);
-    for (int day : info.days) {
-      SimOptions o;
-      o.day = day;
-      Simulator sim(sc, o);
-      nav::SensorFrame f;
-      for (int i = 0; i < 3; ++i) ASSERT_TRUE(sim.cycle({0.5, 0.0}, &f));
-      ASSERT_NE(f.scan, nullptr);
-      EXPECT_EQ(f.scan->ranges_m.size(), 1081u);
-      EXPECT_FALSE(sim.truth()->collided);
-      const WorldDrawing w = sim.drawing();
-      EXPECT_GE(w.desired_path.size(), 2u);
-      // The desired path is drivable: the robot placed every 0.5 m along it touches nothing.
-      PathLine line(sc->desired_path);
-      for (double s = 0; s <= line.length(); s += 0.5) {
-        const Vec2 p = line.point(s);
-        sim.reset_pose({p.x(), p.y(), line.heading(s)});
-        sim.cycle({}, &f);
-        ASSERT_FALSE(sim.truth()->collided) << "day " << day << ", along " << s << " m";
-      }
-    }
-    ++count;
-  }
-  EXPECT_GE(count, 3);  // campus, tour, small
-}
-
 TEST(Scenario, ResolveNameOrPath) {
   EXPECT_EQ(resolve_scenario("campus", "config/scenarios"), "config/scenarios/campus.json");
   EXPECT_EQ(resolve_scenario("my/world.json", "config/scenarios"), "my/world.json");

@@ -61,29 +61,6 @@ TEST(Lidar, ArmourMasksTheRearQuarter) {
   EXPECT_EQ(valid, 721);
 }
 
-TEST(Lidar, RangeNoiseSigmaMatchesDatasheet) {
-  auto sc = parse(tiny_scenario(kWallAhead));
-  Simulator sim(sc, {});
-  nav::SensorFrame f;
-  const std::size_t centre = 540;  // bearing 0: the wall is exactly 5 m away
-  double sum = 0, sum2 = 0;
-  int n = 0;
-  for (int k = 0; k < 2000; ++k) {
-    ASSERT_TRUE(sim.cycle({}, &f));
-    for (std::size_t i = centre - 4; i <= centre + 4; ++i) {
-      const double a = f.scan->angle_min_rad + static_cast<double>(i) * f.scan->angle_increment_rad;
-      const double err = f.scan->ranges_m[i] - 5.0 / std::cos(a);
-      sum += err;
-      sum2 += err * err;
-      ++n;
-    }
-  }
-  const double mean = sum / n;
-  const double sigma = std::sqrt(sum2 / n - mean * mean);
-  EXPECT_NEAR(mean, 0.0, 0.001);
-  EXPECT_NEAR(sigma, 0.010, 0.0005);  // +-30 mm is about 3 sigma
-}
-
 TEST(Lidar, PedestrianOccludesTheWall) {
   // One person standing 3 m ahead on the path (a "cross" walker that barely moves).
   auto sc = parse(tiny_scenario(kWallAhead, "",

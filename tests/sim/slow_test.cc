@@ -1,0 +1,137 @@
+// The slower simulator tests (whole shipped scenarios, teach runs, thousands of scans): labelled
+// `sim` only, kept out of the sanitizer pass.
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "nav/options.h"
+#include "server/drivers/sim/geometry.h"
+#include "tests/sim/test_util.h"
+
+namespace magnav::sim {
+namespace {
+
+using testing::parse;
+using testing::tiny_scenario;
+const char* kWallAhead = R"("walls": [{"points": [[5, -20], [5, 20]]}])";
+
+TEST(Lidar, RangeNoiseSigmaMatchesDatasheet) {
+  auto sc = parse(tiny_scenario(kWallAhead));
+  Simulator sim(sc, {});
+  nav::SensorFrame f;
+  const std::size_t centre = 540;  // bearing 0: the wall is exactly 5 m away
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (int k = 0; k < 2000; ++k) {
+    ASSERT_TRUE(sim.cycle({}, &f));
+    for (std::size_t i = centre - 4; i <= centre + 4; ++i) {
+      const double a = f.scan->angle_min_rad + static_cast<double>(i) * f.scan->angle_increment_rad;
+      const double err = f.scan->ranges_m[i] - 5.0 / std::cos(a);
+      sum += err;
+      sum2 += err * err;
+      ++n;
+    }
+  }
+  const double mean = sum / n;
+  const double sigma = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 0.001);
+  EXPECT_NEAR(sigma, 0.010, 0.0005);  // +-30 mm is about 3 sigma
+}
+
+TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
+  const std::filesystem::path dir = std::filesystem::path(MAGNAV_SOURCE_DIR) / "config/scenarios";
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    std::shared_ptr<const Scenario> sc;
+    ASSERT_NO_THROW(sc = load_scenario_file(entry.path().string()));
+    const ScenarioInfo info = scenario_info(*sc);
+    EXPECT_EQ(info.name, entry.path().stem().string());
+    EXPECT_GT(info.desired_path_length_m, 10.0);
+    EXPECT_EQ(info.wheel_base_meters, nav::NavOptions{}.wheel_base_meters);
+    for (int day : info.days) {
+      SimOptions o;
+      o.day = day;
+      Simulator sim(sc, o);
+      nav::SensorFrame f;
+      for (int i = 0; i < 3; ++i) ASSERT_TRUE(sim.cycle({0.5, 0.0}, &f));
+      ASSERT_NE(f.scan, nullptr);
+      EXPECT_EQ(f.scan->ranges_m.size(), 1081u);
+      EXPECT_FALSE(sim.truth()->collided);
+      const WorldDrawing w = sim.drawing();
+      EXPECT_GE(w.desired_path.size(), 2u);
+      // The desired path is drivable: the robot placed every 0.5 m along it touches nothing.
+      PathLine line(sc->desired_path);
+      for (double s = 0; s <= line.length(); s += 0.5) {
+        const Vec2 p = line.point(s);
+        sim.reset_pose({p.x(), p.y(), line.heading(s)});
+        sim.cycle({}, &f);
+        ASSERT_FALSE(sim.truth()->collided) << "day " << day << ", along " << s << " m";
+      }
+    }
+    ++count;
+  }
+  EXPECT_GE(count, 3);  // campus, tour, small
+}
+
+std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+std::uint64_t stream_hash(std::uint64_t seed, int day) {
+  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
+  SimOptions o;
+  o.seed = seed;
+  o.day = day;
+  Simulator sim(sc, o);
+  TeachDriver driver(sc, seed);
+  nav::SensorFrame f;
+  std::uint64_t h = 1469598103934665603ull;
+  for (int i = 0; i < 1600; ++i) {
+    sim.cycle(driver.command(*sim.truth()), &f);
+    h = fnv(h, &f.odometry->delta_left_m, sizeof(double));
+    h = fnv(h, &f.odometry->delta_right_m, sizeof(double));
+    if (f.magnetometer) {
+      h = fnv(h, &f.magnetometer->bz_gauss, sizeof(double));
+      h = fnv(h, &f.magnetometer->theta_y_rad, sizeof(double));
+    }
+    if (f.scan) {
+      h = fnv(h, f.scan->ranges_m.data(), f.scan->ranges_m.size() * sizeof(float));
+      h = fnv(h, f.scan->valid.data(), f.scan->valid.size());
+    }
+  }
+  return h;
+}
+
+TEST(Determinism, SameSeedSameBytes) {
+  EXPECT_EQ(stream_hash(7, 1), stream_hash(7, 1));
+  EXPECT_NE(stream_hash(7, 1), stream_hash(8, 1));
+}
+
+TEST(Teach, SmallWorldTeachRunBuildsAValidMap) {
+  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
+  const TeachResult t = run_teach(sc, nav::NavOptions{}, 3);
+  ASSERT_EQ(t.error, "");
+  EXPECT_FALSE(t.map.validate().has_value());
+  const double length = scenario_info(*sc).desired_path_length_m;
+  EXPECT_NEAR(t.map.length_m(), length, 0.03 * length);  // odometric travel, slightly off
+  ASSERT_GT(t.true_trajectory.size(), 100u);
+  // The operator stays close to the desired path.
+  Simulator sim(sc, {});
+  sim.set_reference_trajectory(t.true_trajectory);
+  sim.reset_pose(sim.start_pose());
+  EXPECT_NEAR(sim.truth()->lateral_error_m, 0.0, 0.05);
+  EXPECT_NEAR(sim.truth()->along_m, 0.0, 0.05);
+  // Mismatched nominal wheel base between nav and scenario is refused.
+  nav::NavOptions wrong;
+  wrong.wheel_base_meters = 0.45;
+  EXPECT_NE(run_teach(sc, wrong, 3).error, "");
+}
+
+}  // namespace
+}  // namespace magnav::sim
