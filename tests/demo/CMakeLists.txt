@@ -19,17 +19,18 @@ magnav_gtest(demo_tests
   LIBS magnav_demo_cli
   LABELS demo sanitize)
 
-# The CLI on the simulator's small fixture (about 70 m): report structure, every run evaluated,
+# `demo` (run_demo of server/cli/demo.cc, via demo_runner: the same code as `magnav demo` without
+# the HTTP server, which is slow to build) on the simulator's small fixture (about 70 m): report structure, every run evaluated,
 # dcs not worse than any single method (an honest assertion: it fails when dcs is worse), and a
 # serial run identical to a parallel one.
 add_executable(check_demo_report check_demo_report.cc)
 target_link_libraries(check_demo_report PRIVATE nlohmann_json::nlohmann_json magnav_warnings)
 set(DEMO_SMALL_ARGS demo --scenario small --seeds 2 --quiet)
 add_test(NAME demo_cli_small
-  COMMAND $<TARGET_FILE:magnav> ${DEMO_SMALL_ARGS} --threads 0 --json ${CMAKE_CURRENT_BINARY_DIR}/demo_small.json
+  COMMAND $<TARGET_FILE:demo_runner> ${DEMO_SMALL_ARGS} --threads 0 --json ${CMAKE_CURRENT_BINARY_DIR}/demo_small.json
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME demo_cli_small_serial
-  COMMAND $<TARGET_FILE:magnav> ${DEMO_SMALL_ARGS} --threads 1 --json ${CMAKE_CURRENT_BINARY_DIR}/demo_small_serial.json
+  COMMAND $<TARGET_FILE:demo_runner> ${DEMO_SMALL_ARGS} --threads 1 --json ${CMAKE_CURRENT_BINARY_DIR}/demo_small_serial.json
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(demo_cli_small demo_cli_small_serial PROPERTIES FIXTURES_SETUP demo_small LABELS demo TIMEOUT 120)
 add_test(NAME demo_cli_small_report
@@ -39,6 +40,6 @@ add_test(NAME demo_cli_small_serial_equals_parallel
 set_tests_properties(demo_cli_small_report demo_cli_small_serial_equals_parallel PROPERTIES
   FIXTURES_REQUIRED demo_small LABELS demo)
 add_test(NAME demo_cli_bad_scenario_fails
-  COMMAND $<TARGET_FILE:magnav> demo --scenario /nonexistent/none.json --quiet
+  COMMAND $<TARGET_FILE:demo_runner> demo --scenario /nonexistent/none.json --quiet
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(demo_cli_bad_scenario_fails PROPERTIES WILL_FAIL TRUE LABELS demo)
