@@ -246,9 +246,11 @@ void DbStore::append_samples(std::int64_t run_id, const std::vector<SampleRow>& 
 }
 
 void DbStore::append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) {
+  auto& seq = next_transition_seq_[run_id];
   for (const auto& r : rows) {
     db::Transition t;
     t.run_id = run_id;
+    t.seq = seq++;
     t.t_s = r.t_s;
     t.d_m = r.d_m;
     t.from = db::navigator_id(r.from);

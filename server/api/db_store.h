@@ -52,7 +52,8 @@ class DbStore final : public RouteStore {
   std::unique_ptr<db::RunWriter> writer_;
   std::mutex local_mutex_;
   std::map<std::pair<std::int64_t, int>, std::vector<nav::Pose2>> trajectories_;
-  std::map<std::int64_t, std::int64_t> next_seq_;  // writer thread only
+  std::map<std::int64_t, std::int64_t> next_seq_;             // writer thread only
+  std::map<std::int64_t, std::int64_t> next_transition_seq_;  // writer thread only
   std::uint64_t samples_at_start_ = 0;
 };
 

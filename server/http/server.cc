@@ -450,7 +450,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void do_read() {
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_->options.header_limit_bytes));
-    parser_->body_limit(srv_->options.body_limit_bytes);
+    // Beast checks Content-Length against the limit while parsing the header: start with the
+    // larger (import) limit and enforce the resource's own in on_header.
+    parser_->body_limit(std::max(srv_->options.body_limit_bytes, srv_->options.import_body_limit_bytes));
     stream_.expires_after(seconds(srv_->options.idle_timeout_seconds));
     bhttp::async_read_header(stream_, buffer_, *parser_,
                              beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
@@ -458,8 +460,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void on_header(beast::error_code ec, std::size_t) {
     if (ec) return on_error(ec);
-    if (starts_with(parser_->get().target(), "/api/v1/routes/import"))
-      parser_->body_limit(srv_->options.import_body_limit_bytes);
+    const std::size_t limit = starts_with(parser_->get().target(), "/api/v1/routes/import")
+                                  ? srv_->options.import_body_limit_bytes
+                                  : srv_->options.body_limit_bytes;
+    if (const auto length = parser_->content_length(); length && *length > limit)
+      return send_problem(413, "the body exceeds the limit for this resource");
+    parser_->body_limit(limit);  // chunked bodies
     stream_.expires_after(seconds(srv_->options.read_timeout_seconds));
     bhttp::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
   }

@@ -32,7 +32,7 @@ class ApiTest : public ::testing::Test {
   void SetUp() override {
     world_ = std::make_shared<testing::FakeWorld>();
     runtime::RuntimeOptions ro;
-    ro.speed_factor = 1.0;  // on the FakeClock: no real waiting
+    ro.speed_factor = 20.0;
     runtime_ = std::make_unique<runtime::Runtime>(ro, nav_, store_, clock_, testing::fake_backend(world_));
     cache_ = std::make_unique<StateCache>(nav_);
     ApiContext c;
@@ -75,7 +75,7 @@ class ApiTest : public ::testing::Test {
 
   nav::NavOptions nav_;
   MemoryStore store_;
-  runtime::FakeClock clock_;
+  runtime::SteadyClock clock_;  // paced at 20x: teleop deadman and rate limit are wall-clock rules
   std::shared_ptr<testing::FakeWorld> world_;
   std::unique_ptr<runtime::Runtime> runtime_;
   std::unique_ptr<StateCache> cache_;
@@ -173,7 +173,11 @@ TEST_F(ApiTest, RunPauseResumeEstopReleaseStopAndReadBack) {
   const auto run_id = std::to_string(run["id"].get<std::int64_t>());
   EXPECT_EQ(mission(), "repeating");
   EXPECT_EQ(call("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + "}").status, 409);
-  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->has_telemetry && s->telemetry.d_m > 1.0; }));
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->has_telemetry && s->telemetry.d_m > 1.0; }))
+      << mission() << " stop=" << nav::to_string(runtime_->latest()->telemetry.stop) << " detail="
+      << runtime_->latest()->telemetry.detail.data() << " d=" << runtime_->latest()->telemetry.d_m << " cycles=" << runtime_->metrics().cycles
+      << " pubs=" << runtime_->metrics().publications << " seq=" << runtime_->latest()->seq << " v=" << runtime_->latest()->command.v_mps
+      << " t=" << runtime_->latest()->t_s;
   EXPECT_EQ(call("POST", "/api/v1/runs/" + run_id + "/pause").status, 200);
   EXPECT_EQ(mission(), "paused");
   ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->command.v_mps == 0.0; }));
@@ -252,7 +256,7 @@ TEST_F(ApiTest, TeleopHasADeadmanAndARateLimit) {
   EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 200);
   EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 429);
   ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->command.v_mps > 0.3; }));
-  // The FakeClock advances with the loop: 0.5 s later the command is gone.
+  // 0.5 s (wall) later the command is gone.
   ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->command.v_mps == 0.0; }));
 }
 

@@ -28,8 +28,14 @@ Router sample_router() {
   });
   r.add("POST", "/api/v1/throws", [](const Request& q, const PathParams&) -> Response {
     if (q.body == "api") throw ApiError(409, "conflict here");
-    if (q.body == "json") (void)nlohmann::json::parse("{oops");
-    if (q.body == "type") (void)nlohmann::json::parse("1").get<std::string>();
+    if (q.body == "json") {
+      const auto j = nlohmann::json::parse("{oops");
+      return json_response(200, j.dump());
+    }
+    if (q.body == "type") {
+      const auto j = nlohmann::json::parse("1");
+      return json_response(200, j.get<std::string>());
+    }
     throw std::runtime_error("boom");
   });
   return r;
