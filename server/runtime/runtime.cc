@@ -482,6 +482,8 @@ CommandResult Runtime::start_teach(const std::string& name, const std::string& d
     if (backend_.make_driver) {
       driver_ = backend_.make_driver(0, seed);
       driver_ok_ = driver_ != nullptr;
+      frame_ = {};  // its pointers belonged to the old driver
+      frame_has_scan_ = false;
     }
     pilot_ = backend_.make_teach_pilot ? backend_.make_teach_pilot(seed) : std::nullopt;
     teacher_ = std::make_unique<nav::SensorTeacher>(nav_options_);
@@ -561,6 +563,8 @@ CommandResult Runtime::start_run(const RunRequest& req) {
     if (backend_.make_driver) {
       driver_ = backend_.make_driver(req.day, seed);
       driver_ok_ = driver_ != nullptr;
+      frame_ = {};  // its pointers belonged to the old driver
+      frame_has_scan_ = false;
     }
     if (driver_ && backend_.prepare_repeat) backend_.prepare_repeat(*driver_, reference);
     core_ = std::move(core);
@@ -716,6 +720,8 @@ CommandResult Runtime::select_backend(RobotBackend backend) {
     backend_ = std::move(*shared);
     driver_ = backend_.make_driver ? backend_.make_driver(1, next_seed()) : nullptr;
     driver_ok_ = driver_ != nullptr;
+    frame_ = {};  // its pointers belonged to the old driver
+    frame_has_scan_ = false;
     route_.reset();
     has_telemetry_ = false;
     {
