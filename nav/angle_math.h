@@ -1,6 +1,6 @@
 #pragma once
 // Angle helpers for the navigators, the arbiter and the teach recorder [rad]. Header-only,
-// allocation-free. (nav/angles.h belongs to the localizer.)
+// allocation-free.
 #include <cmath>
 
 namespace magnav::nav {

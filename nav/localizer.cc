@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "nav/angles.h"
+#include "nav/angle_math.h"
 
 namespace magnav::nav {
 
@@ -154,14 +154,14 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
       const long j = static_cast<long>(ni) + k;
       if (j < 0 || j >= static_cast<long>(nodes.size())) continue;
       variation = std::max(variation,
-                           std::abs(wrap_angle(nodes[static_cast<std::size_t>(j)].theta_y_rad -
+                           std::abs(wrap_pi(nodes[static_cast<std::size_t>(j)].theta_y_rad -
                                                node.theta_y_rad)));
     }
     estimate_.heading_corrected = false;
     if (estimate_.pm >= options_.stable_field_pm_threshold &&
         variation <= options_.stable_azimuth_variation_radians) {
-      const double theta_mag = node.theta_rad + wrap_angle(theta_y_rad - node.theta_y_rad);
-      theta_rad_ += options_.heading_correction_gain * wrap_angle(theta_mag - theta_rad_);
+      const double theta_mag = node.theta_rad + wrap_pi(theta_y_rad - node.theta_y_rad);
+      theta_rad_ += options_.heading_correction_gain * wrap_pi(theta_mag - theta_rad_);
       estimate_.theta_rad = theta_rad_;
       estimate_.heading_corrected = true;
     }

@@ -1,15 +1,3 @@
-// ============================ COORDINATION NOTE FROM THE LEAD ============================
-// Two nav engineers were started by mistake. Split of nav/ between them (binding):
-// * "nav engineer v2" (whose brief says "An earlier helper got an empty brief and stopped"):
-//   owns ONLY nav/localizer.h, nav/localizer.cc, the LocalizerOptions struct in nav/options.h,
-//   the "localizer" block in server/config/nav_config.cc and in config/magnav.json, and
-//   tests/nav/localizer/** (its own CMakeLists.txt, added by tests/nav/CMakeLists.txt).
-//   Deliver the Localizer part of issue 3 (synthetic 1 km test figures, stop/disturbed tests,
-//   the real route logs in /work/shared/data/routelogs, zero allocations per update).
-// * the other nav engineer: owns everything else in nav/ and tests/nav/ and must NOT edit
-//   nav/localizer.* (call the Localizer API from NavigationCore; it is implemented by v2).
-// Delete this note from the header you own once you have read it.
-// =========================================================================================
 #pragma once
 // Every parameter the paper fixes or the project decided, with its unit in its name.
 // Defaults here equal config/magnav.json; the server loads that file strictly into these structs.
