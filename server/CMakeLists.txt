@@ -28,6 +28,7 @@ add_library(magnav_server STATIC
   cli/serve.cc
   cli/demo.cc
   cli/tour.cc
+  cli/arguments.cc
   cli/replay.cc
 )
 target_include_directories(magnav_server PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)

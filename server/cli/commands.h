@@ -14,3 +14,10 @@ int run_tour(const Args& args);
 int run_replay(const Args& args);
 
 }  // namespace magnav::cli
+
+namespace magnav::cli {
+
+// Parses a whole decimal integer in [min, max]; false (and *out unchanged) otherwise.
+bool parse_int_argument(const std::string& text, long long min, long long max, long long* out);
+
+}  // namespace magnav::cli

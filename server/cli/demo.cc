@@ -137,17 +137,6 @@ std::vector<std::string> split_commas(const std::string& s) {
   return out;
 }
 
-bool parse_int(const std::string& text, long long min, long long max, long long* out) {
-  try {
-    std::size_t used = 0;
-    const long long v = std::stoll(text, &used);
-    if (used != text.size() || v < min || v > max) return false;
-    *out = v;
-    return true;
-  } catch (...) {
-    return false;
-  }
-}
 
 }  // namespace
 
@@ -178,9 +167,9 @@ int run_demo(const Args& args) {
       demo_config_explicit = true;
     } else if (a == "--quiet") {
       quiet = true;
-    } else if (a == "--seeds" && value(&v) && parse_int(v, 1, 100000, &seeds)) {
-    } else if (a == "--first-seed" && value(&v) && parse_int(v, 0, 1000000000, &first_seed)) {
-    } else if (a == "--threads" && value(&v) && parse_int(v, 0, 4096, &threads)) {
+    } else if (a == "--seeds" && value(&v) && parse_int_argument(v, 1, 100000, &seeds)) {
+    } else if (a == "--first-seed" && value(&v) && parse_int_argument(v, 0, 1000000000, &first_seed)) {
+    } else if (a == "--threads" && value(&v) && parse_int_argument(v, 0, 4096, &threads)) {
     } else {
       std::fprintf(stderr, "magnav demo: bad or incomplete argument '%s'\n%s", a.c_str(), kDemoUsage);
       return 2;

@@ -25,17 +25,6 @@ constexpr const char* kTourUsage =
     "clearance to any pedestrian; then 'completed K/N'. Defaults from config/demo/demo.json (tour).\n"
     "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
 
-bool parse_int(const std::string& text, long long min, long long max, long long* out) {
-  try {
-    std::size_t used = 0;
-    const long long v = std::stoll(text, &used);
-    if (used != text.size() || v < min || v > max) return false;
-    *out = v;
-    return true;
-  } catch (...) {
-    return false;
-  }
-}
 
 }  // namespace
 
@@ -66,9 +55,9 @@ int run_tour(const Args& args) {
       demo_config_explicit = true;
     } else if (a == "--quiet") {
       quiet = true;
-    } else if (a == "--runs" && value(&v) && parse_int(v, 1, 100000, &runs)) {
-    } else if (a == "--seed" && value(&v) && parse_int(v, 0, 1000000000, &seed)) {
-    } else if (a == "--threads" && value(&v) && parse_int(v, 0, 4096, &threads)) {
+    } else if (a == "--runs" && value(&v) && parse_int_argument(v, 1, 100000, &runs)) {
+    } else if (a == "--seed" && value(&v) && parse_int_argument(v, 0, 1000000000, &seed)) {
+    } else if (a == "--threads" && value(&v) && parse_int_argument(v, 0, 4096, &threads)) {
     } else {
       std::fprintf(stderr, "magnav tour: bad or incomplete argument '%s'\n%s", a.c_str(), kTourUsage);
       return 2;

@@ -4,6 +4,7 @@
 add_library(magnav_demo_cli STATIC
   ${PROJECT_SOURCE_DIR}/server/cli/demo.cc
   ${PROJECT_SOURCE_DIR}/server/cli/tour.cc
+  ${PROJECT_SOURCE_DIR}/server/cli/arguments.cc
   ${PROJECT_SOURCE_DIR}/server/config/strict_json.cc
   ${PROJECT_SOURCE_DIR}/server/config/config.cc
   ${PROJECT_SOURCE_DIR}/server/config/nav_config.cc
