@@ -1,6 +1,7 @@
 # magnav_nav: the navigation core. Depends on the C++ standard library and Eigen only.
 add_library(magnav_nav STATIC
   arbiter.cc
+  compass_check.cc
   lateral_windows.cc
   localizer.cc
   navigation_core.cc

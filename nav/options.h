@@ -114,12 +114,20 @@ struct LocalizerOptions {
   double confidence_sigma_meters = 0.25;     // confidence = exp(-d_sigma / this)
 };
 
+// nav/compass_check.h: the taught map's azimuth must turn with its odometric heading.
+struct CompassCheckOptions {
+  double min_turn_radians = 90.0 * kDegToRad;  // the route must turn this much to be judged
+  double step_meters = 1.0;                    // heading / azimuth differences over this travel
+  double min_azimuth_turn_per_heading_turn = 0.5;  // slope below this: refused
+};
+
 struct NavOptions {
   LateralWindowOptions lateral;
   ObstacleOptions obstacle;
   ArbiterOptions arbiter;
   ControlOptions control;
   LocalizerOptions localizer;
+  CompassCheckOptions compass_check;
   double lidar_forward_offset_meters = 0.0;  // LIDAR origin ahead of the axle centre
   double wheel_base_meters = 0.5;            // nominal, for odometry from wheel increments
   int expected_beam_count = 1081;            // 0 = accept any count

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "db/route_file.h"
+#include "nav/compass_check.h"
 
 namespace magnav::api {
 
@@ -296,9 +297,12 @@ void register_handlers(Router& router, const ApiContext& c) {
                                                       std::string(db::to_string(format)) + "\"");
     return r;
   });
-  router.add("POST", "/api/v1/routes/import", [&store](const Request& req, const PathParams&) {
+  router.add("POST", "/api/v1/routes/import", [&store, &rt](const Request& req, const PathParams&) {
     const auto format = db::parse_route_format(format_param(req, "json"));
     db::RouteDocument doc = db::import_route(req.body, format);
+    if (auto why = nav::check_compass_sense(doc.map, rt.nav_options().compass_check)) {
+      throw ApiError(422, "invalid route: " + *why);
+    }
     auto qn = req.query.find("name");
     const std::string name = qn != req.query.end() && !qn->second.empty() ? qn->second : doc.name;
     if (name.empty()) throw ApiError(422, "the route needs a name: ?name=... or a name in the file");

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "nav/compass_check.h"
 #include "server/cli/commands.h"
 #include "server/config/config.h"
 #include "server/demo/report.h"
@@ -74,6 +75,22 @@ int replay_route_logs(const std::string& teach_path, const std::vector<std::stri
                      {"samples", teach->rows.size()},
                      {"route_length_m", map->length_m()},
                      {"nodes", map->size()}};
+  // The supervisor refuses to teach, import or drive a route whose compass turns against the
+  // robot (nav/compass_check.h); replay measures along-track localization, which uses bz only,
+  // so it says so and goes on.
+  const nav::CompassSense sense = nav::compass_sense(map.value(), nav_options.compass_check);
+  const auto sense_error = nav::check_compass_sense(map.value(), nav_options.compass_check);
+  std::printf(" compass: d(theta_y)/d(theta) %.2f over %.0f deg of turning%s\n", sense.slope,
+              sense.turned_rad * 180.0 / M_PI, sense.determined ? "" : " (too little to judge)");
+  if (sense_error) {
+    std::printf(" WARNING: %s. The supervisor would refuse this route; the along-track figures "
+                "below use bz only and are not affected, the heading estimate is.\n",
+                sense_error->c_str());
+  }
+  (*out)["teach"]["compass_sense"] = {{"slope", sense.slope},
+                                      {"turned_deg", sense.turned_rad * 180.0 / M_PI},
+                                      {"determined", sense.determined},
+                                      {"ok", !sense_error.has_value()}};
   replay::RepeatOptions options;
   options.localizer = nav_options.localizer;
   options.bmax_gauss = nav_options.arbiter.bmax_gauss;

@@ -82,6 +82,14 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     l.number("confidence_sigma_meters", n.localizer.confidence_sigma_meters, 1e-3, 100.0);
     l.finish();
   }
+  {
+    auto k = o.child("compass_check");
+    k.degrees_as_radians("min_turn_degrees", n.compass_check.min_turn_radians, 0.0, 1e6);
+    k.number("step_meters", n.compass_check.step_meters, 0.01, 100.0);
+    k.number("min_azimuth_turn_per_heading_turn",
+             n.compass_check.min_azimuth_turn_per_heading_turn, -10.0, 10.0);
+    k.finish();
+  }
   o.number("lidar_forward_offset_meters", n.lidar_forward_offset_meters, -5.0, 5.0);
   o.number("wheel_base_meters", n.wheel_base_meters, 0.01, 10.0);
   o.integer("expected_beam_count", n.expected_beam_count, 0, 100000);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "nav/compass_check.h"
+
 namespace magnav::runtime {
 
 namespace {
@@ -26,6 +28,11 @@ std::string winner_name(std::uint8_t w) {
 }
 
 }  // namespace
+
+std::optional<std::string> Runtime::taught_route_unusable(const nav::RouteMap& map) const {
+  if (auto err = map.validate()) return err;
+  return nav::check_compass_sense(map, nav_options_.compass_check);
+}
 
 struct Runtime::WriterItem {
   enum class Kind { kSample, kTransition, kEvent, kJob } kind = Kind::kJob;
@@ -388,7 +395,7 @@ void Runtime::finish_teach(std::promise<CommandResult>* reply) {
   auto traj = std::move(teach_trajectory_);
   teach_trajectory_.clear();
   const std::string name = teach_name_, description = teach_description_;
-  if (auto err = map.validate()) {
+  if (auto err = taught_route_unusable(map)) {
     emit("teach", "error", "teach_failed", "taught route unusable: " + *err, true);
     return;
   }
@@ -521,7 +528,7 @@ CommandResult Runtime::stop_teach() {
     pilot_.reset();
     command_ = {};
     on_mission_change(before);
-    if (auto err = taught->map.validate()) {
+    if (auto err = taught_route_unusable(taught->map)) {
       emit("teach", "error", "teach_failed", "taught route unusable: " + *err, true);
       publish(true);
       return {409, "taught route unusable: " + *err};

@@ -173,6 +173,9 @@ class Runtime {
   void on_mission_change(Mission before);
   void end_run(const std::string& outcome);
   void finish_teach(std::promise<CommandResult>* reply);
+  // Why a freshly taught map cannot be stored: its structure, or a compass that does not turn
+  // with the robot (nav/compass_check.h).
+  std::optional<std::string> taught_route_unusable(const nav::RouteMap& map) const;
   void enqueue_writer(WriterItem item, bool droppable);
   void record_telemetry(const nav::Telemetry& tel);
   std::uint64_t next_seed();

@@ -12,6 +12,7 @@ magnav_gtest(nav_tests
     navigators_test.cc
     arbiter_table_test.cc
     closed_loop_test.cc
+    compass_check_test.cc
   LIBS magnav_nav
   LABELS nav sanitize)
 

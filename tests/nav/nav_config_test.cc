@@ -46,6 +46,9 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(control.curvature_half_window_meters);
   MAGNAV_EXPECT_FIELD(control.lateral_integral_gain_rad_per_square_meter);
   MAGNAV_EXPECT_FIELD(control.max_lateral_integral_correction_rad);
+  MAGNAV_EXPECT_FIELD(compass_check.min_turn_radians);
+  MAGNAV_EXPECT_FIELD(compass_check.step_meters);
+  MAGNAV_EXPECT_FIELD(compass_check.min_azimuth_turn_per_heading_turn);
   MAGNAV_EXPECT_FIELD(lidar_forward_offset_meters);
   MAGNAV_EXPECT_FIELD(wheel_base_meters);
   MAGNAV_EXPECT_FIELD(expected_beam_count);

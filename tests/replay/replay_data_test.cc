@@ -1,12 +1,14 @@
 // The real recorded data through the navigation core (issue 6): route logs (magnetic
 // along-track localization) and CARMEN logs (lateral distances from real SICK scans).
 // Prints the figures; the CARMEN logs are read from ../shared/data (not copied: no data licence).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "nav/compass_check.h"
 #include "server/drivers/replay/carmen_revisits.h"
 #include "server/drivers/replay/route_replay.h"
 
@@ -67,6 +69,28 @@ TEST_P(RouteLogLaps, MagneticAlongTrackErrorBeatsOdometry) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Laps2To4, RouteLogLaps, ::testing::Values(2, 3, 4));
+
+// The route logs' theta_y is atan2(mb_y, mb_x) of the field in the device frame, which turns
+// against the heading (clockwise), although format v1 says counter-clockwise. The compass check
+// finds it on every lap: the supervisor would refuse to drive this route (the replay warns and
+// goes on, since along-track matching uses bz only).
+TEST(RouteLogCompass, TheLogsAzimuthTurnsAgainstTheHeading) {
+  const std::string dir = route_log_dir();
+  if (!fs::exists(dir + "/square_lap1_teach.csv")) GTEST_SKIP() << "route logs not found in " << dir;
+  for (const char* name : {"square_lap1_teach.csv", "square_lap2_repeat.csv",
+                           "square_lap3_repeat.csv", "square_lap4_repeat.csv"}) {
+    const auto log = load_route_log(dir + "/" + name);
+    ASSERT_TRUE(log) << log.error();
+    const auto map = teach_route_map(log.value());
+    ASSERT_TRUE(map) << map.error();
+    const nav::CompassSense s = nav::compass_sense(map.value(), nav::CompassCheckOptions{});
+    std::printf("%s: d(theta_y)/d(theta) %.2f over %.0f deg of turning\n", name, s.slope,
+                s.turned_rad * 180.0 / M_PI);
+    EXPECT_TRUE(s.determined) << name;
+    EXPECT_LT(s.slope, -0.5) << name;
+    EXPECT_TRUE(nav::check_compass_sense(map.value(), nav::CompassCheckOptions{}).has_value());
+  }
+}
 
 class CarmenLogs : public ::testing::TestWithParam<const char*> {};
 

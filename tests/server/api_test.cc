@@ -167,6 +167,33 @@ TEST_F(ApiTest, BadInputGetsTheRightStatus) {
   EXPECT_EQ(mission(), "idle");
 }
 
+// A route whose compass turns against the robot (nav/compass_check.h) is refused at import with
+// the reason, and nothing is stored.
+TEST_F(ApiTest, ImportRefusesARouteWhoseCompassTurnsAgainstTheRobot) {
+  std::vector<nav::RouteNode> nodes;
+  for (int i = 0; i <= 200; ++i) {  // 20 m, turning left at 0.1 rad per metre: 115 deg
+    nav::RouteNode n;
+    n.d_m = 0.1 * i;
+    n.theta_rad = 0.01 * i;
+    n.theta_y_rad = -0.01 * i;  // clockwise
+    n.bz_gauss = 0.45;
+    n.gl_m = n.gr_m = nav::kNaN;
+    n.x_m = n.d_m;
+    nodes.push_back(n);
+  }
+  db::RouteDocument doc;
+  doc.name = "upside-down";
+  doc.map = nav::RouteMap(nodes, 0.1);
+  const Response bad = call("POST", "/api/v1/routes/import?format=json",
+                            db::export_route(doc, db::RouteFormat::kJson));
+  EXPECT_EQ(bad.status, 422) << bad.body;
+  EXPECT_NE(bad.body.find("does not turn with the robot"), std::string::npos) << bad.body;
+  EXPECT_FALSE(store_.find_route("upside-down").has_value());
+  for (auto& n : nodes) n.theta_y_rad = 0.5 + n.theta_rad;  // counter-clockwise: accepted
+  doc.map = nav::RouteMap(nodes, 0.1);
+  call_json("POST", "/api/v1/routes/import?format=json", db::export_route(doc, db::RouteFormat::kJson), 201);
+}
+
 TEST_F(ApiTest, RunPauseResumeEstopReleaseStopAndReadBack) {
   const auto id = import_corridor("corridor");
   const auto run = call_json("POST", "/api/v1/runs", R"({"route_id":)" + std::to_string(id) + R"(,"method":"dcs"})", 201);

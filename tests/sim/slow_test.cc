@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "nav/compass_check.h"
 #include "nav/options.h"
 #include "server/drivers/sim/geometry.h"
 #include "tests/sim/test_util.h"
@@ -111,6 +112,24 @@ std::uint64_t stream_hash(std::uint64_t seed, int day) {
 TEST(Determinism, SameSeedSameBytes) {
   EXPECT_EQ(stream_hash(7, 1), stream_hash(7, 1));
   EXPECT_NE(stream_hash(7, 1), stream_hash(8, 1));
+}
+
+// The simulated compass reads counter-clockwise like the odometric heading (method.md §1): every
+// shipped scenario's taught map passes the supervisor's compass check with a slope near +1 (the
+// local deviation of the field near manholes and cars scatters it).
+TEST(Teach, EveryShippedScenarioTeachesACompassThatTurnsWithTheRobot) {
+  for (const char* name : {"small", "campus", "tour"}) {
+    auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/" + name +
+                                 ".json");
+    const TeachResult t = run_teach(sc, nav::NavOptions{}, 3);
+    ASSERT_EQ(t.error, "") << name;
+    const nav::CompassSense s = nav::compass_sense(t.map, nav::CompassCheckOptions{});
+    std::printf("%s: d(theta_y)/d(theta) %.3f over %.0f deg of turning\n", name, s.slope,
+                s.turned_rad * 180.0 / M_PI);
+    EXPECT_TRUE(s.determined) << name;
+    EXPECT_NEAR(s.slope, 1.0, 0.2) << name;
+    EXPECT_FALSE(nav::check_compass_sense(t.map, nav::CompassCheckOptions{}).has_value()) << name;
+  }
 }
 
 TEST(Teach, SmallWorldTeachRunBuildsAValidMap) {
