@@ -17,6 +17,7 @@ add_library(magnav_server STATIC
   runtime/mission.cc
   runtime/runtime.cc
   runtime/sim_backend.cc
+  runtime/replay_backend.cc
   api/memory_store.cc
   api/db_store.cc
   api/router.cc

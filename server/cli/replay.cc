@@ -19,6 +19,7 @@
 #include "server/config/config.h"
 #include "server/demo/report.h"
 #include "server/drivers/replay/carmen_revisits.h"
+#include "server/drivers/replay/route_log_driver.h"
 #include "server/drivers/replay/route_replay.h"
 
 namespace magnav::cli {
@@ -36,6 +37,8 @@ const char* kUsage =
     "  --json FILE       also write the figures (and the per-sample trace) as JSON\n"
     "  --config FILE     nav options from this config (default: built-in = config/magnav.json)\n"
     "  --window-range-m R, --window-angle-deg A   CARMEN windows (default 6 m, 30 deg)\n"
+    "  --azimuth-clockwise   route logs: theta_y is clockwise, negate it (the compass check\n"
+    "                    warns otherwise)\n"
     "exit status: 0 ok, 1 bad input (the message names file and line), 2 usage\n";
 
 nlohmann::json stats_json(const replay::ErrorStats& s) {
@@ -58,12 +61,14 @@ void print_stats(const char* what, const replay::ErrorStats& s) {
 }
 
 int replay_route_logs(const std::string& teach_path, const std::vector<std::string>& repeats,
-                      const nav::NavOptions& nav_options, nlohmann::json* out) {
-  const auto teach = replay::load_route_log(teach_path);
+                      const nav::NavOptions& nav_options, bool azimuth_clockwise,
+                      nlohmann::json* out) {
+  auto teach = replay::load_route_log(teach_path);
   if (!teach) {
     std::fprintf(stderr, "magnav replay: %s\n", teach.error().c_str());
     return 1;
   }
+  if (azimuth_clockwise) replay::flip_azimuth_sense(&teach.value());
   const auto map = replay::teach_route_map(teach.value());
   if (!map) {
     std::fprintf(stderr, "magnav replay: %s\n", map.error().c_str());
@@ -84,23 +89,27 @@ int replay_route_logs(const std::string& teach_path, const std::vector<std::stri
               sense.turned_rad * 180.0 / M_PI, sense.determined ? "" : " (too little to judge)");
   if (sense_error) {
     std::printf(" WARNING: %s. The supervisor would refuse this route; the along-track figures "
-                "below use bz only and are not affected, the heading estimate is.\n",
-                sense_error->c_str());
+                "below use bz only and are not affected, the heading estimate is. %s\n",
+                sense_error->c_str(),
+                azimuth_clockwise ? "(read as clockwise: --azimuth-clockwise)"
+                                  : "If the log's theta_y is clockwise, add --azimuth-clockwise.");
   }
   (*out)["teach"]["compass_sense"] = {{"slope", sense.slope},
                                       {"turned_deg", sense.turned_rad * 180.0 / M_PI},
                                       {"determined", sense.determined},
-                                      {"ok", !sense_error.has_value()}};
+                                      {"ok", !sense_error.has_value()},
+                                      {"azimuth_read_clockwise", azimuth_clockwise}};
   replay::RepeatOptions options;
   options.localizer = nav_options.localizer;
   options.bmax_gauss = nav_options.arbiter.bmax_gauss;
   nlohmann::json runs = nlohmann::json::array();
   for (const std::string& path : repeats) {
-    const auto repeat = replay::load_route_log(path);
+    auto repeat = replay::load_route_log(path);
     if (!repeat) {
       std::fprintf(stderr, "magnav replay: %s\n", repeat.error().c_str());
       return 1;
     }
+    if (azimuth_clockwise) replay::flip_azimuth_sense(&repeat.value());
     const replay::RepeatReport r = replay::replay_repeat(map.value(), repeat.value(), options);
     const replay::RepeatSample& last = r.samples.back();
     std::printf("repeat %s: %zu samples, final d %.2f m (odometry only %.2f m)\n", path.c_str(),
@@ -197,11 +206,16 @@ int run_replay(const Args& args) {
   std::string teach, json_path, config_path;
   std::vector<std::string> repeats, carmen;
   replay::CarmenRevisitOptions carmen_options;
+  bool azimuth_clockwise = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 0;
+    }
+    if (a == "--azimuth-clockwise") {
+      azimuth_clockwise = true;
+      continue;
     }
     if (i + 1 >= args.size()) {
       std::fprintf(stderr, "magnav replay: %s: missing value or unknown option\n%s", a.c_str(),
@@ -258,7 +272,8 @@ int run_replay(const Args& args) {
   }
   nlohmann::json out = nlohmann::json::object();
   if (!teach.empty()) {
-    if (const int rc = replay_route_logs(teach, repeats, nav_options, &out); rc != 0) return rc;
+    if (const int rc = replay_route_logs(teach, repeats, nav_options, azimuth_clockwise, &out); rc != 0)
+      return rc;
   }
   if (!carmen.empty()) {
     if (const int rc = replay_carmen_logs(carmen, carmen_options, &out); rc != 0) return rc;

@@ -4,12 +4,14 @@
 #include <filesystem>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <pthread.h>
 #include <random>
 #include <string>
 #include <thread>
 
 #include <nlohmann/json.hpp>
+#include "nav/compass_check.h"
 
 #include "server/api/db_store.h"
 #include "server/api/handlers.h"
@@ -18,6 +20,9 @@
 #include "server/cli/commands.h"
 #include "server/config/config.h"
 #include "server/http/server.h"
+#include "server/drivers/replay/route_log_driver.h"
+#include "server/drivers/replay/route_replay.h"
+#include "server/runtime/replay_backend.h"
 #include "server/runtime/runtime.h"
 #include "server/runtime/sim_backend.h"
 
@@ -28,12 +33,18 @@ namespace {
 const char* kUsage =
     "usage: magnav serve [--config FILE] [--db FILE] [--listen HOST:PORT] [--scenario NAME|FILE]\n"
     "                    [--speed X] [--no-auto-teach]\n"
+    "                    [--replay-teach TEACH.csv --replay-repeat REPEAT.csv [--azimuth-clockwise]]\n"
     "  --config FILE     config/magnav.json by default (strict: unknown keys are errors)\n"
     "  --db FILE         SQLite database (server.database_path); \"none\": in memory only\n"
     "  --listen H:P      address to bind, 127.0.0.1:8080 by default; port 0 picks a free one\n"
     "  --scenario S      scenario name in server.scenarios_dir or a file (campus by default)\n"
     "  --speed X         simulated seconds per wall second (1 = real time)\n"
     "  --no-auto-teach   do not teach a default route when the scenario has none\n"
+    "  --replay-teach F  instead of the simulator, a recorded route log (format v1): F is taught\n"
+    "                    into the route 'replay-<F's name>' (a new version only when it changed)\n"
+    "  --replay-repeat F the log each run plays; it moves on while the robot is commanded to move\n"
+    "  --azimuth-clockwise  the logs' theta_y is clockwise: negate it (the compass check refuses\n"
+    "                    a route whose azimuth turns against its heading)\n"
     "environment: MAGNAV_OPERATOR_TOKEN sets the operator token (overrides the config)\n";
 
 bool is_loopback(const std::string& host) {
@@ -55,6 +66,8 @@ int run_serve(const Args& args) {
   std::string listen, db_path, scenario_arg;
   double speed = -1;
   bool no_auto_teach = false;
+  std::string replay_teach, replay_repeat;
+  bool azimuth_clockwise = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](const char* what) -> std::string {
@@ -85,10 +98,29 @@ int run_serve(const Args& args) {
       }
     } else if (a == "--no-auto-teach") {
       no_auto_teach = true;
+    } else if (a == "--replay-teach") {
+      replay_teach = value("--replay-teach");
+    } else if (a == "--replay-repeat") {
+      replay_repeat = value("--replay-repeat");
+    } else if (a == "--azimuth-clockwise") {
+      azimuth_clockwise = true;
     } else {
       std::fprintf(stderr, "magnav serve: unknown argument '%s'\n%s", a.c_str(), kUsage);
       return 2;
     }
+  }
+  const bool replaying = !replay_teach.empty() || !replay_repeat.empty();
+  if (replaying && (replay_teach.empty() || replay_repeat.empty())) {
+    std::fprintf(stderr, "magnav serve: --replay-teach and --replay-repeat go together\n%s", kUsage);
+    return 2;
+  }
+  if (replaying && !scenario_arg.empty()) {
+    std::fprintf(stderr, "magnav serve: --scenario and --replay-* exclude each other\n%s", kUsage);
+    return 2;
+  }
+  if (azimuth_clockwise && !replaying) {
+    std::fprintf(stderr, "magnav serve: --azimuth-clockwise applies to --replay-* logs only\n%s", kUsage);
+    return 2;
   }
   config::Config cfg;
   try {
@@ -135,10 +167,43 @@ int run_serve(const Args& args) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  // Replay: both logs are read (and the teach log taught) before anything starts, so that a bad
+  // file is an error naming its line and nothing is stored.
+  std::shared_ptr<const replay::RouteLog> repeat_log;
+  std::optional<nav::RouteMap> replay_map;
+  if (replaying) {
+    auto teach = replay::load_route_log(replay_teach);
+    auto repeat = replay::load_route_log(replay_repeat);
+    for (const auto* r : {&teach, &repeat}) {
+      if (!*r) {
+        std::fprintf(stderr, "magnav serve: %s\n", r->error().c_str());
+        return 2;
+      }
+    }
+    if (azimuth_clockwise) {
+      replay::flip_azimuth_sense(&teach.value());
+      replay::flip_azimuth_sense(&repeat.value());
+    }
+    auto map = replay::teach_route_map(teach.value());
+    if (!map) {
+      std::fprintf(stderr, "magnav serve: %s\n", map.error().c_str());
+      return 2;
+    }
+    if (auto why = nav::check_compass_sense(map.value(), cfg.nav.compass_check)) {
+      std::fprintf(stderr, "magnav serve: %s: %s\n  (%s)\n", replay_teach.c_str(), why->c_str(),
+                   azimuth_clockwise ? "it was read as clockwise (--azimuth-clockwise)"
+                                     : "if the log's theta_y is clockwise, add --azimuth-clockwise");
+      return 2;
+    }
+    replay_map = std::move(map.value());
+    repeat_log = std::make_shared<const replay::RouteLog>(std::move(repeat.value()));
+  }
   std::shared_ptr<const sim::Scenario> scenario;
   std::string scenario_path = sim::resolve_scenario(so.scenario, so.scenarios_dir);
   std::error_code exists_ec;
-  if (!std::filesystem::exists(scenario_path, exists_ec) && scenario_arg.empty()) {
+  if (replaying) {
+    // no simulator
+  } else if (!std::filesystem::exists(scenario_path, exists_ec) && scenario_arg.empty()) {
     // The configured default is not shipped (yet): take the first scenario there is.
     const auto available = runtime::list_scenarios(so.scenarios_dir);
     if (!available.empty()) {
@@ -147,7 +212,7 @@ int run_serve(const Args& args) {
     }
   }
   try {
-    scenario = sim::load_scenario_file(scenario_path);
+    if (!replaying) scenario = sim::load_scenario_file(scenario_path);
   } catch (const std::exception& e) {
     if (!scenario_arg.empty()) {
       std::fprintf(stderr, "magnav serve: scenario: %s\n", e.what());
@@ -155,7 +220,9 @@ int run_serve(const Args& args) {
     }
     std::printf("magnav serve: no usable scenario (%s): serving without a robot\n", e.what());
   }
-  const std::string scenario_label = scenario ? runtime::scenario_name(scenario_path) : "none";
+  const std::string scenario_label =
+      replaying ? "replay:" + runtime::scenario_name(replay_repeat)
+                : scenario ? runtime::scenario_name(scenario_path) : "none";
 
   std::unique_ptr<api::RouteStore> store_owner;
   if (so.database_path.empty() || so.database_path == "none") {
@@ -176,6 +243,19 @@ int run_serve(const Args& args) {
     std::printf("magnav serve: database %s\n", so.database_path.c_str());
   }
   api::RouteStore& store = *store_owner;
+  if (replaying) {
+    const std::string name = "replay-" + runtime::scenario_name(replay_teach);
+    auto existing = store.find_route(name);
+    const std::int64_t id = existing ? existing->id : store.create_route(name, "taught from " + replay_teach);
+    const auto versions = store.list_versions(id);
+    const std::string checksum = api::route_checksum(*replay_map);
+    int version = versions.empty() ? 0 : versions.back().version;
+    if (versions.empty() || versions.back().checksum != checksum) version = store.add_version(id, *replay_map, {});
+    std::printf("magnav serve: replay: route '%s' (id %lld, version %d, %zu nodes, %.1f m) from %s; each run "
+                "plays %s (%zu rows) while the robot is commanded to move\n",
+                name.c_str(), static_cast<long long>(id), version, replay_map->size(), replay_map->length_m(),
+                replay_teach.c_str(), replay_repeat.c_str(), repeat_log->rows.size());
+  }
 
   runtime::RuntimeOptions ro;
   ro.speed_factor = so.sim_speed_factor;
@@ -189,7 +269,9 @@ int run_serve(const Args& args) {
   try {
     rt = std::make_unique<runtime::Runtime>(
         ro, cfg.nav, store, clock,
-        scenario ? runtime::make_sim_backend(scenario, scenario_label, so.control_rate_hz) : runtime::RobotBackend{});
+        replaying  ? runtime::make_replay_backend(repeat_log, scenario_label, cfg.nav.wheel_base_meters)
+        : scenario ? runtime::make_sim_backend(scenario, scenario_label, so.control_rate_hz)
+                   : runtime::RobotBackend{});
   } catch (const std::exception& e) {
     std::fprintf(stderr, "magnav serve: %s\n", e.what());
     return 2;
@@ -272,7 +354,8 @@ int run_serve(const Args& args) {
       auto result = sim::run_teach(scenario, nav, 1);
       if (!result.error.empty()) {
         std::printf("magnav serve: auto-teach failed: %s\n", result.error.c_str());
-      } else if (auto err = result.map.validate()) {
+      } else if (auto err = result.map.validate() ? result.map.validate()
+                                                  : nav::check_compass_sense(result.map, nav.compass_check)) {
         std::printf("magnav serve: auto-taught route unusable: %s\n", err->c_str());
       } else {
         const auto id = store.create_route(scenario_label, "auto-taught at first start");

@@ -38,5 +38,33 @@ set_tests_properties(replay_cli_unwritable_json PROPERTIES
 add_test(NAME replay_cli_unwritable_json_exit_status
   COMMAND sh -c "\"$0\" replay --teach \"$1\" --repeat \"$2\" --json /dev/null/replay.json 2>/dev/null; test $? -eq 2"
           $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap3_repeat.csv)
+# The logs' theta_y is clockwise (server/drivers/replay/README.md, "Compass sense"): replay warns,
+# and reads it right with --azimuth-clockwise.
+add_test(NAME replay_cli_compass_warning
+  COMMAND magnav replay --teach ${_routelogs}/square_lap1_teach.csv
+          --repeat ${_routelogs}/square_lap3_repeat.csv)
+set_tests_properties(replay_cli_compass_warning PROPERTIES
+  PASS_REGULAR_EXPRESSION "compass: d\\(theta_y\\)/d\\(theta\\) -1\\.[0-9]+ over [0-9]+ deg.*WARNING: the magnetic azimuth does not turn with the robot")
+add_test(NAME replay_cli_azimuth_clockwise
+  COMMAND magnav replay --teach ${_routelogs}/square_lap1_teach.csv
+          --repeat ${_routelogs}/square_lap3_repeat.csv --azimuth-clockwise)
+set_tests_properties(replay_cli_azimuth_clockwise PROPERTIES
+  PASS_REGULAR_EXPRESSION "compass: d\\(theta_y\\)/d\\(theta\\) 1\\.[0-9]+ over"
+  FAIL_REGULAR_EXPRESSION "WARNING")
+# The supervisor refuses to serve them as read (exit 2, naming the way out) before it listens,
+# and --replay-* options must come as a pair.
+add_test(NAME serve_replay_refuses_reversed_compass
+  COMMAND sh -c "\"$0\" serve --db none --listen 127.0.0.1:0 --replay-teach \"$1\" --replay-repeat \"$2\" 2>&1; test $? -eq 2"
+          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap2_repeat.csv)
+set_tests_properties(serve_replay_refuses_reversed_compass PROPERTIES
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  PASS_REGULAR_EXPRESSION "does not turn with the robot.*add --azimuth-clockwise")
+add_test(NAME serve_replay_needs_both_logs
+  COMMAND sh -c "\"$0\" serve --db none --replay-teach \"$1\" 2>&1; test $? -eq 2"
+          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv)
+set_tests_properties(serve_replay_needs_both_logs PROPERTIES
+  PASS_REGULAR_EXPRESSION "--replay-teach and --replay-repeat go together")
 set_tests_properties(replay_cli_route_logs replay_cli_bad_input replay_cli_bad_input_message
-  replay_cli_unwritable_json replay_cli_unwritable_json_exit_status PROPERTIES LABELS replay)
+  replay_cli_unwritable_json replay_cli_unwritable_json_exit_status replay_cli_compass_warning
+  replay_cli_azimuth_clockwise serve_replay_refuses_reversed_compass serve_replay_needs_both_logs
+  PROPERTIES LABELS replay)

@@ -155,6 +155,8 @@ function renderStatus(s) {
   $('st-speed').textContent = isNum(v) ? `${v.toFixed(2)} m/s` : '—';
   $('st-speed').dataset.value = isNum(v) ? String(v) : '';
   $('st-laterr').textContent = s && s.truth ? fmt(s.truth.lateral_error_m, 2, 'm') : 'n/a';
+  const along = s && s.truth ? s.truth.along_m : null;
+  $('st-alongerr').textContent = isNum(along) && isNum(loc.d_m) ? fmt(loc.d_m - along, 2, 'm') : 'n/a';
   $('st-sim').textContent = s && s.driver && s.driver !== 'sim' ? s.driver : `${s && s.scenario ? s.scenario + ' ' : ''}${simText}`;
   $('st-stop').textContent = s ? (s.stop && s.stop !== 'none' ? s.stop + (s.detail ? ` (${s.detail})` : '') : 'none') : '—';
 }

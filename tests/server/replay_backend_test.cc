@@ -1,0 +1,85 @@
+// A recorded route log as the robot (server/runtime/replay_backend.h): the runtime, the
+// navigation core and storage run on the MIT route logs in tests/replay/data (lap 1 taught, lap 2
+// played) on a FakeClock. The run must end at the route end with d near the log's truth and store
+// its samples. (Holding while stopped: tests/replay/route_log_driver_test.cc.)
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "nav/compass_check.h"
+#include "server/api/memory_store.h"
+#include "server/drivers/replay/route_log_driver.h"
+#include "server/drivers/replay/route_replay.h"
+#include "server/runtime/clock.h"
+#include "server/runtime/replay_backend.h"
+#include "server/runtime/runtime.h"
+
+namespace magnav::runtime {
+namespace {
+
+template <typename Pred>
+bool eventually(Pred pred, double timeout_s = 30.0) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::yield();  // polling a condition, not timing
+  }
+  return pred();
+}
+
+replay::RouteLog load(const char* name) {
+  auto log = replay::load_route_log(std::string(MAGNAV_SOURCE_DIR) + "/tests/replay/data/routelogs/" + name);
+  EXPECT_TRUE(log) << log.error();
+  // These logs' theta_y is clockwise (server/drivers/replay/README.md, "Compass sense").
+  replay::flip_azimuth_sense(&log.value());
+  return std::move(log.value());
+}
+
+TEST(ReplayBackend, PlaysTheRepeatLogThroughTheRuntimeToTheRouteEnd) {
+  const nav::NavOptions nav;
+  const replay::RouteLog teach = load("square_lap1_teach.csv");
+  auto repeat = std::make_shared<const replay::RouteLog>(load("square_lap2_repeat.csv"));
+  const auto map = replay::teach_route_map(teach);
+  ASSERT_TRUE(map) << map.error();
+  ASSERT_FALSE(nav::check_compass_sense(map.value(), nav.compass_check).has_value());
+
+  api::MemoryStore store;
+  const std::int64_t route = store.create_route("replay-square", "");
+  store.add_version(route, map.value(), {});
+  FakeClock clock;
+  RuntimeOptions ro;
+  ro.speed_factor = 0.0;
+  Runtime rt(ro, nav, store, clock, make_replay_backend(repeat, "replay:square_lap2", nav.wheel_base_meters));
+  rt.start();
+  // Idle: the loop runs, the recording stands still at its first row.
+  ASSERT_TRUE(eventually([&] { return rt.metrics().cycles > 200; }));
+  ASSERT_TRUE(rt.latest() != nullptr);
+  EXPECT_EQ(rt.latest()->driver, "replay");
+
+  RunRequest req;
+  req.route_id = route;
+  const CommandResult started = rt.start_run(req);
+  ASSERT_EQ(started.status, 201) << started.detail;
+  ASSERT_TRUE(eventually([&] {
+    auto r = store.get_run(started.id);
+    return r && r->outcome != "running";
+  }));
+  rt.shutdown();
+  const auto run = store.get_run(started.id);
+  ASSERT_TRUE(run.has_value());
+  EXPECT_EQ(run->outcome, "done");
+  EXPECT_EQ(run->scenario, "replay:square_lap2");
+  const auto samples = store.samples(started.id);
+  ASSERT_GT(samples.size(), 100u);
+  // The last stored d against the log's truth at its end (20.92 m): the localizer, not odometry
+  // (21.77 m at the end of the log), put it there.
+  const double last_truth = repeat->rows.back().truth_along_m;
+  EXPECT_NEAR(samples.back().d_m, last_truth, 0.35);
+  EXPECT_TRUE(std::isnan(samples.back().truth_x_m));  // a route log has no true pose
+}
+
+}  // namespace
+}  // namespace magnav::runtime
