@@ -11,7 +11,8 @@ constexpr std::size_t idx(NavigatorId id) { return static_cast<std::size_t>(id);
 
 // One window's comparison: ok, or why not.
 Eligibility compare_window(double map_m, double scan_m, double threshold_m,
-                           IneligibleReason difference, IneligibleReason presence) {
+                           IneligibleReason difference, IneligibleReason presence,
+                           bool absent_is_beyond_range, double absent_min_lateral_m) {
   Eligibility e;
   const bool map_present = std::isfinite(map_m);
   const bool scan_present = std::isfinite(scan_m);
@@ -24,12 +25,23 @@ Eligibility compare_window(double map_m, double scan_m, double threshold_m,
       return e;
     }
   } else if (map_present != scan_present) {
-    // Present on one side of the comparison, absent on the other: counts as a difference
-    // larger than the threshold (method.md §6 Decision). Value: the distance that is present.
-    e.why_not = presence;
-    e.value = map_present ? map_m : scan_m;
-    e.threshold = threshold_m;
-    return e;
+    const double present = map_present ? map_m : scan_m;
+    if (!absent_is_beyond_range || !std::isfinite(absent_min_lateral_m)) {
+      // Present on one side of the comparison, absent on the other: counts as a difference
+      // larger than the threshold (method.md §6 Decision). Value: the distance that is present.
+      e.why_not = presence;
+      e.value = present;
+      e.threshold = threshold_m;
+      return e;
+    }
+    // Absent = beyond the radius: the difference is at least this bound.
+    const double bound = absent_min_lateral_m - present;
+    if (bound > threshold_m) {
+      e.why_not = presence;
+      e.value = bound;
+      e.threshold = threshold_m;
+      return e;
+    }
   }
   e.eligible = true;  // both present and close, or absent on both (reliable, no offset)
   return e;
@@ -71,11 +83,13 @@ ArbiterAssessment assess(const ArbiterInputs& in, const ArbiterOptions& o) {
   } else {
     lidar = compare_window(in.gl_n_m, in.gl_t_m, o.lidar_difference_threshold_meters,
                            IneligibleReason::kLidarLeftDifference,
-                           IneligibleReason::kLidarLeftPresence);
+                           IneligibleReason::kLidarLeftPresence, o.absent_window_is_beyond_range,
+                           in.absent_min_lateral_m);
     if (lidar.eligible) {
       lidar = compare_window(in.gr_n_m, in.gr_t_m, o.lidar_difference_threshold_meters,
                              IneligibleReason::kLidarRightDifference,
-                             IneligibleReason::kLidarRightPresence);
+                             IneligibleReason::kLidarRightPresence, o.absent_window_is_beyond_range,
+                             in.absent_min_lateral_m);
     }
   }
   a.lidar_reliable = lidar.eligible;

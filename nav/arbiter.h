@@ -15,6 +15,10 @@ struct ArbiterInputs {
   double gl_n_m = kNaN, gl_t_m = kNaN, gr_n_m = kNaN, gr_t_m = kNaN;  // NaN = absent
   double bz_n_gauss = kNaN, bz_t_gauss = kNaN;
   double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;
+  // The least lateral distance an object beyond the window radius can have inside the window:
+  // R cos(alpha) (a return at the window's front edge, 90 deg - alpha). Used only with
+  // ArbiterOptions::absent_window_is_beyond_range.
+  double absent_min_lateral_m = kNaN;
 };
 
 struct Eligibility {

@@ -255,6 +255,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   in.odometry_age_s = age(odometry_stamp_s_);
   in.magnetometer_age_s = age(magnetometer_stamp_s_);
   in.lidar_age_s = age(lidar_stamp_s_);
+  in.absent_min_lateral_m = options_.lateral.range_meters * std::cos(options_.lateral.angle_radians);
   const ArbiterAssessment a = assess(in, options_.arbiter);
 
   t.bz_t_gauss = in.bz_t_gauss;

@@ -36,6 +36,12 @@ struct ArbiterOptions {
   double magnetometer_timeout_seconds = 0.25;
   double lidar_timeout_seconds = 0.2;
   double odometry_timeout_seconds = 0.1;
+  // A window present on one side of the comparison (map or scan) and absent on the other.
+  // false (method.md §6 Decision): counts as a difference larger than the threshold. true: absent
+  // means nothing within the window radius R, so the other side's true value is at least
+  // R cos(alpha); the difference is then at least R cos(alpha) - present, and is judged by that
+  // bound (unreliable only when the bound exceeds the threshold; the side carries no offset).
+  bool absent_window_is_beyond_range = false;
   // Extension method `dcs_hysteresis` only: a lower-priority winner must have been the best
   // eligible one for this long before it takes over from a higher one that dropped out... and
   // a higher one must be eligible this long before it takes back control.

@@ -33,6 +33,7 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     a.number("lidar_timeout_seconds", n.arbiter.lidar_timeout_seconds, 0.001, 60.0);
     a.number("odometry_timeout_seconds", n.arbiter.odometry_timeout_seconds, 0.001, 60.0);
     a.number("hysteresis_dwell_seconds", n.arbiter.hysteresis_dwell_seconds, 0.0, 60.0);
+    a.boolean("absent_window_is_beyond_range", n.arbiter.absent_window_is_beyond_range);
     a.finish();
     if (!(n.arbiter.alpha_mnpc > n.arbiter.alpha_magnetic &&
           n.arbiter.alpha_magnetic > n.arbiter.alpha_geometric &&

@@ -4,8 +4,10 @@
 // The expected winner is computed here from the rule as stated, independently of nav/arbiter.cc.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iostream>
 
+#include "nav/arbiter.h"
 #include "nav/navigation_core.h"
 #include "nav_test_util.h"
 
@@ -221,6 +223,47 @@ TEST(ArbiterTable, StaleLidarDropsGeometricAndMnpc) {
   EXPECT_EQ(t.navigators[kMnpc].why_not, IneligibleReason::kLidarStale);
   EXPECT_EQ(t.navigators[kGeometric].why_not, IneligibleReason::kLidarStale);
   EXPECT_GT(t.lidar_age_s, options.arbiter.lidar_timeout_seconds);
+}
+
+// method.md §6 Decision (default): present on one side, absent on the other is unreliable. With
+// absent_window_is_beyond_range the absent side is known to be beyond R cos(alpha), and the
+// difference is judged by that lower bound.
+TEST(ArbiterTable, AbsentWindowRuleAndItsBeyondRangeAlternative) {
+  ArbiterInputs in;
+  in.odometry_age_s = in.magnetometer_age_s = in.lidar_age_s = 0.0;
+  in.bz_n_gauss = in.bz_t_gauss = 0.45;
+  in.absent_min_lateral_m = 6.0 * std::cos(30.0 * M_PI / 180.0);  // 5.196 m
+  in.gr_n_m = in.gr_t_m = 3.0;
+  ArbiterOptions paper;
+  ArbiterOptions beyond;
+  beyond.absent_window_is_beyond_range = true;
+  const Eligibility& (*geo)(const ArbiterAssessment&) = [](const ArbiterAssessment& a) -> const Eligibility& {
+    return a.navigators[static_cast<std::size_t>(NavigatorId::kGeometric)];
+  };
+  for (int side = 0; side < 2; ++side) {  // absent in the scan, then absent in the map
+    ArbiterInputs near_edge = in;
+    (side == 0 ? near_edge.gl_n_m : near_edge.gl_t_m) = 5.5;  // a return near the window edge
+    ArbiterAssessment a = assess(near_edge, paper);
+    EXPECT_FALSE(geo(a).eligible);
+    EXPECT_EQ(geo(a).why_not, IneligibleReason::kLidarLeftPresence);
+    EXPECT_NEAR(geo(a).value, 5.5, 1e-12);
+    a = assess(near_edge, beyond);
+    EXPECT_TRUE(geo(a).eligible) << side;  // the bound 5.196 - 5.5 < 0 cannot exceed 1 m
+    EXPECT_TRUE(a.lidar_reliable);
+
+    ArbiterInputs close = in;
+    (side == 0 ? close.gl_n_m : close.gl_t_m) = 3.0;  // a wall at 3 m on one side only
+    a = assess(close, beyond);
+    EXPECT_FALSE(geo(a).eligible) << side;
+    EXPECT_EQ(geo(a).why_not, IneligibleReason::kLidarLeftPresence);
+    EXPECT_NEAR(geo(a).value, in.absent_min_lateral_m - 3.0, 1e-12);
+    EXPECT_EQ(geo(a).threshold, 1.0);
+  }
+  // Without the bound (NaN), the alternative falls back to the Decision.
+  ArbiterInputs no_bound = in;
+  no_bound.absent_min_lateral_m = kNaN;
+  no_bound.gl_n_m = 5.5;
+  EXPECT_FALSE(geo(assess(no_bound, beyond)).eligible);
 }
 
 }  // namespace

@@ -35,6 +35,7 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(arbiter.lidar_timeout_seconds);
   MAGNAV_EXPECT_FIELD(arbiter.odometry_timeout_seconds);
   MAGNAV_EXPECT_FIELD(arbiter.hysteresis_dwell_seconds);
+  MAGNAV_EXPECT_FIELD(arbiter.absent_window_is_beyond_range);
   MAGNAV_EXPECT_FIELD(control.speed_mps);
   MAGNAV_EXPECT_FIELD(control.heading_gain_per_second);
   MAGNAV_EXPECT_FIELD(control.lateral_gain_rad_per_meter);
