@@ -279,6 +279,30 @@ TEST_F(ApiTest, TeachStoresAVersionAndEstopWinsWhileTeaching) {
   EXPECT_EQ(mission(), "idle");
 }
 
+// An upside-down compass is caught when the teach run ends: nothing is stored, the reason is
+// returned and raised as an alert.
+TEST_F(ApiTest, TeachWithACompassThatTurnsAgainstTheRobotIsRefused) {
+  world_->compass_clockwise = true;
+  world_->teach_omega_radps = 0.3;  // circles: 2 m radius, 0.3 rad per 0.6 m
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"upside-down"})").status, 200);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->teach_nodes > 100; }));
+  const Response r = call("POST", "/api/v1/teach/stop");
+  EXPECT_EQ(r.status, 409) << r.body;
+  EXPECT_NE(r.body.find("does not turn with the robot"), std::string::npos) << r.body;
+  EXPECT_FALSE(store_.find_route("upside-down").has_value());
+  EXPECT_EQ(mission(), "idle");
+  bool alert = false;
+  for (const auto& e : runtime_->active_events())
+    alert = alert || (e.row.code == "teach_failed" && e.row.text.find("does not turn") != std::string::npos);
+  EXPECT_TRUE(alert);
+  // The same teach with the compass the right way round is stored.
+  world_->compass_clockwise = false;
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"upright"})").status, 200);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->teach_nodes > 100; }));
+  EXPECT_EQ(call("POST", "/api/v1/teach/stop").status, 200);
+  EXPECT_TRUE(store_.find_route("upright").has_value());
+}
+
 TEST_F(ApiTest, TeleopHasADeadmanAndARateLimit) {
   EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 200);
   EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 429);

@@ -16,6 +16,8 @@ namespace magnav::testing {
 struct FakeWorld {
   std::atomic<bool> obstacle{false};  // a pole 0.6 m ahead of the robot while true
   std::atomic<bool> fail{false};      // the driver reports a failure
+  std::atomic<bool> compass_clockwise{false};  // theta_y = -heading (an upside-down compass)
+  std::atomic<double> teach_omega_radps{0.0};  // the teach pilot turns at this rate (0: straight)
 };
 
 class FakeRobot final : public drivers::RobotDriver {
@@ -43,7 +45,7 @@ class FakeRobot final : public drivers::RobotDriver {
     pose_.theta_rad += dth;
     t_ += dt;
     odo_ = {t_, dl, dr};
-    mag_ = {t_, bz(pose_.x_m), pose_.theta_rad};
+    mag_ = {t_, bz(pose_.x_m), world_->compass_clockwise ? -pose_.theta_rad : pose_.theta_rad};
     scan_.stamp_s = t_;
     for (int i = 0; i < 1081; ++i) {
       const double a = pose_.theta_rad + scan_.angle_min_rad + i * scan_.angle_increment_rad;
@@ -86,10 +88,12 @@ class FakeRobot final : public drivers::RobotDriver {
 };
 
 // Drives straight down the corridor centre for length_m, like a careful operator.
-inline runtime::TeachPilot straight_pilot(double length_m) {
+// With world->teach_omega_radps set it drives circles instead, until stopped.
+inline runtime::TeachPilot straight_pilot(double length_m, std::shared_ptr<FakeWorld> world = nullptr) {
   auto done = std::make_shared<bool>(false);
   runtime::TeachPilot p;
-  p.command = [done, length_m](const drivers::GroundTruth& g) {
+  p.command = [done, length_m, world](const drivers::GroundTruth& g) {
+    if (world && world->teach_omega_radps != 0.0) return nav::Command{0.6, world->teach_omega_radps};
     if (g.pose.x_m >= length_m) {
       *done = true;
       return nav::Command{};
@@ -105,7 +109,9 @@ inline runtime::RobotBackend fake_backend(std::shared_ptr<FakeWorld> world, doub
   b.scenario = "corridor";
   b.world_json = R"({"polylines":[[[0,2],[100,2]],[[0,-2],[100,-2]]],"circles":[],"manholes":[],"disturbed_areas":[],"desired_path":[[0,0],[100,0]]})";
   b.make_driver = [world](int, std::uint64_t) { return std::make_unique<FakeRobot>(world); };
-  b.make_teach_pilot = [teach_length_m](std::uint64_t) { return std::optional<runtime::TeachPilot>(straight_pilot(teach_length_m)); };
+  b.make_teach_pilot = [teach_length_m, world](std::uint64_t) {
+    return std::optional<runtime::TeachPilot>(straight_pilot(teach_length_m, world));
+  };
   return b;
 }
 
