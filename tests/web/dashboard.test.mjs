@@ -203,6 +203,8 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   await page.waitForFunction((t) => document.querySelector('[data-testid="nav-time"]').textContent !== t, t0, { timeout: 10000 });
   await page.waitForFunction(() => [...document.querySelectorAll('[data-testid^="nav-card-"]')].every((c) => c.dataset.eligible !== ''), null, { timeout: 10000 });
   assert.equal(await page.getByTestId('nav-card-odometry').getAttribute('data-eligible'), 'true', 'odometry is always eligible');
+  // The along-track error (d minus the true along-track position) is shown while there is truth.
+  await page.waitForFunction(() => /^-?\d+\.\d\d m$/.test(document.querySelector('[data-testid="status-along-error"]').textContent), null, { timeout: 10000 });
 
   // The winner changes at least once during the run.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid="winner-changes"]').textContent) >= 1, null, { timeout: GUARD_MS, polling: 200 });
