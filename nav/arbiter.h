@@ -24,7 +24,10 @@ struct ArbiterInputs {
 struct Eligibility {
   bool eligible = false;
   IneligibleReason why_not = IneligibleReason::kNone;
-  double value = kNaN;      // the offending figure (difference [m], pm, age [s])
+  double value = kNaN;      // the offending figure (difference [m], pm, age [s]); for a
+                            // kLidar*Presence reason the present distance [m], or with
+                            // absent_window_is_beyond_range the lower bound of the difference
+                            // [m]
   double threshold = kNaN;  // what it was compared with
 };
 

@@ -65,8 +65,7 @@ std::optional<std::string> NavigationCore::set_route(std::shared_ptr<const Route
   if (!route_) {
     route_error_ = "no route";
   } else {
-    route_error_ = route_->validate();
-    if (!route_error_) route_error_ = check_compass_sense(*route_, options_.compass_check);
+    route_error_ = check_route(*route_, options_.compass_check);
   }
   if (!route_error_) start(kNaN);
   started_ = false;  // the first step (or an explicit start) begins the run

@@ -124,6 +124,12 @@ struct LocalizerOptions {
 struct CompassCheckOptions {
   double min_turn_radians = 90.0 * kDegToRad;  // the route must turn this much to be judged
   double step_meters = 1.0;                    // heading / azimuth differences over this travel
+  // Only steps that turn at least this much count as turns (odometric drift and encoder jitter
+  // do not, and the compass is not expected to follow them) ...
+  double min_step_turn_radians = 3.0 * kDegToRad;
+  // ... and at most this much: a turn near 180 deg within one step (a U-turn on the spot) has no
+  // sense after wrapping, so it is left out.
+  double max_step_turn_radians = 120.0 * kDegToRad;
   double min_azimuth_turn_per_heading_turn = 0.5;  // slope below this: refused
 };
 

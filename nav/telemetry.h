@@ -56,7 +56,8 @@ struct NavigatorTelemetry {
   double priority = 0.0;                     // p_i: alpha or 0
   bool eligible = false;
   IneligibleReason why_not = IneligibleReason::kNone;
-  double why_not_value = kNaN;               // the offending figure (difference, pm, age)
+  double why_not_value = kNaN;               // the offending figure (difference, pm, age; for
+                                             // a presence reason see nav/arbiter.h Eligibility)
   double why_not_threshold = kNaN;           // the threshold it was compared with
   std::array<double, 3> deflection{kNaN, kNaN, kNaN};  // e_o, e_l, e_m or e_c (method.md §5)
   double lateral_offset_m = kNaN;            // the lateral offset it used, if any

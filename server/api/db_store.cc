@@ -164,6 +164,24 @@ int DbStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
   return version;
 }
 
+RouteStore::SavedVersion DbStore::save_route(const std::string& name, const std::string& description,
+                                             const nav::RouteMap& map,
+                                             const std::vector<nav::Pose2>& true_trajectory) {
+  SavedVersion saved;
+  {
+    std::lock_guard lock(routes_mutex_);
+    const db::VersionInfo v = routes_.save_by_name(
+        name, description, map, true_trajectory.empty() ? db::VersionSource::kImport : db::VersionSource::kTeach);
+    saved.route_id = v.route_id;
+    saved.version = v.version;
+  }
+  if (!true_trajectory.empty()) {
+    std::lock_guard lock(local_mutex_);
+    trajectories_[{saved.route_id, saved.version}] = true_trajectory;
+  }
+  return saved;
+}
+
 std::optional<nav::RouteMap> DbStore::load_version(std::int64_t route_id, int version) {
   std::lock_guard lock(routes_mutex_);
   try {

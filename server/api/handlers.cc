@@ -306,10 +306,8 @@ void register_handlers(Router& router, const ApiContext& c) {
     auto qn = req.query.find("name");
     const std::string name = qn != req.query.end() && !qn->second.empty() ? qn->second : doc.name;
     if (name.empty()) throw ApiError(422, "the route needs a name: ?name=... or a name in the file");
-    auto existing = store.find_route(name);
-    const std::int64_t id = existing ? existing->id : store.create_route(name, doc.description);
-    const int version = store.add_version(id, doc.map, {});
-    return json_response(201, dump({{"route_id", id}, {"version", version}, {"node_count", doc.map.size()},
+    const RouteStore::SavedVersion saved = store.save_route(name, doc.description, doc.map, {});
+    return json_response(201, dump({{"route_id", saved.route_id}, {"version", saved.version}, {"node_count", doc.map.size()},
                                     {"length_m", doc.map.length_m()}, {"checksum", route_checksum(doc.map)}}));
   });
 

@@ -129,6 +129,33 @@ int MemoryStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
   return it->second.versions.back().info.version;
 }
 
+RouteStore::SavedVersion MemoryStore::save_route(const std::string& name, const std::string& description,
+                                                 const nav::RouteMap& map,
+                                                 const std::vector<nav::Pose2>& true_trajectory) {
+  std::lock_guard lock(mutex_);
+  Route* route = nullptr;
+  for (auto& [id, r] : routes_)
+    if (r.info.name == name) route = &r;
+  if (route == nullptr) {
+    Route r;
+    r.info.id = next_route_id_++;
+    r.info.name = name;
+    r.info.description = description;
+    r.info.created_unix_s = unix_now();
+    route = &(routes_[r.info.id] = r);
+  }
+  Version v;
+  v.info.version = static_cast<int>(route->versions.size()) + 1;
+  v.info.created_unix_s = unix_now();
+  v.info.node_count = map.size();
+  v.info.length_m = map.length_m();
+  v.info.checksum = route_checksum(map);
+  v.map = map;
+  v.trajectory = true_trajectory;
+  route->versions.push_back(std::move(v));
+  return {route->info.id, route->versions.back().info.version};
+}
+
 std::optional<nav::RouteMap> MemoryStore::load_version(std::int64_t route_id, int version) {
   std::lock_guard lock(mutex_);
   auto it = routes_.find(route_id);

@@ -19,6 +19,9 @@ class MemoryStore final : public RouteStore {
   std::vector<VersionInfo> list_versions(std::int64_t route_id) override;
   int add_version(std::int64_t route_id, const nav::RouteMap& map,
                   const std::vector<nav::Pose2>& true_trajectory) override;
+  SavedVersion save_route(const std::string& name, const std::string& description,
+                          const nav::RouteMap& map,
+                          const std::vector<nav::Pose2>& true_trajectory) override;
   std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) override;
   std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) override;
   std::int64_t create_run(const RunInfo& run) override;

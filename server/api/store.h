@@ -103,6 +103,16 @@ class RouteStore {
   // Appends a version; returns its number. true_trajectory may be empty (imports).
   virtual int add_version(std::int64_t route_id, const nav::RouteMap& map,
                           const std::vector<nav::Pose2>& true_trajectory) = 0;
+  // Teach and import: creates the route when the name is new (with this description), else
+  // appends a version, all or nothing (a failure leaves no route without a version). Returns
+  // {route id, version}.
+  struct SavedVersion {
+    std::int64_t route_id = 0;
+    int version = 0;
+  };
+  virtual SavedVersion save_route(const std::string& name, const std::string& description,
+                                  const nav::RouteMap& map,
+                                  const std::vector<nav::Pose2>& true_trajectory) = 0;
   virtual std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) = 0;
   virtual std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) = 0;
 

@@ -244,13 +244,29 @@ int run_serve(const Args& args) {
   }
   api::RouteStore& store = *store_owner;
   if (replaying) {
+    // The route is stored in one transaction (a new version only when the map changed); a
+    // storage error (name too long, too many nodes, a full disk) is an error, not a crash.
     const std::string name = "replay-" + runtime::scenario_name(replay_teach);
-    auto existing = store.find_route(name);
-    const std::int64_t id = existing ? existing->id : store.create_route(name, "taught from " + replay_teach);
-    const auto versions = store.list_versions(id);
-    const std::string checksum = api::route_checksum(*replay_map);
-    int version = versions.empty() ? 0 : versions.back().version;
-    if (versions.empty() || versions.back().checksum != checksum) version = store.add_version(id, *replay_map, {});
+    std::int64_t id = 0;
+    int version = 0;
+    try {
+      if (auto existing = store.find_route(name)) {
+        const auto versions = store.list_versions(existing->id);
+        if (!versions.empty() && versions.back().checksum == api::route_checksum(*replay_map)) {
+          id = existing->id;
+          version = versions.back().version;
+        }
+      }
+      if (version == 0) {
+        const auto saved = store.save_route(name, "taught from " + replay_teach, *replay_map, {});
+        id = saved.route_id;
+        version = saved.version;
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "magnav serve: %s: cannot store the route '%s': %s\n", replay_teach.c_str(),
+                   name.c_str(), e.what());
+      return 2;
+    }
     std::printf("magnav serve: replay: route '%s' (id %lld, version %d, %zu nodes, %.1f m) from %s; each run "
                 "plays %s (%zu rows) while the robot is commanded to move\n",
                 name.c_str(), static_cast<long long>(id), version, replay_map->size(), replay_map->length_m(),
@@ -315,7 +331,10 @@ int run_serve(const Args& args) {
   };
   const std::string scenarios_dir = so.scenarios_dir;
   const double control_rate = so.control_rate_hz;
-  ctx.make_backend = [scenarios_dir, control_rate](const std::string& name) {
+  ctx.make_backend = [scenarios_dir, control_rate, replaying](const std::string& name) {
+    if (replaying) {
+      throw api::ApiError(409, "serving a recording (--replay-*): restart magnav serve without it to load a scenario");
+    }
     const std::string path = sim::resolve_scenario(name, scenarios_dir);
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) throw api::ApiError(404, "no scenario " + name);
@@ -354,14 +373,18 @@ int run_serve(const Args& args) {
       auto result = sim::run_teach(scenario, nav, 1);
       if (!result.error.empty()) {
         std::printf("magnav serve: auto-teach failed: %s\n", result.error.c_str());
-      } else if (auto err = result.map.validate() ? result.map.validate()
-                                                  : nav::check_compass_sense(result.map, nav.compass_check)) {
+      } else if (auto err = nav::check_route(result.map, nav.compass_check)) {
         std::printf("magnav serve: auto-taught route unusable: %s\n", err->c_str());
       } else {
-        const auto id = store.create_route(scenario_label, "auto-taught at first start");
-        const int v = store.add_version(id, result.map, result.true_trajectory);
-        std::printf("magnav serve: auto-taught route '%s' (id %lld, version %d): %zu nodes, %.1f m\n",
-                    scenario_label.c_str(), static_cast<long long>(id), v, result.map.size(), result.map.length_m());
+        try {
+          const auto saved = store.save_route(scenario_label, "auto-taught at first start", result.map,
+                                              result.true_trajectory);
+          std::printf("magnav serve: auto-taught route '%s' (id %lld, version %d): %zu nodes, %.1f m\n",
+                      scenario_label.c_str(), static_cast<long long>(saved.route_id), saved.version,
+                      result.map.size(), result.map.length_m());
+        } catch (const std::exception& e) {
+          std::printf("magnav serve: auto-taught route not stored: %s\n", e.what());
+        }
       }
       std::fflush(stdout);
     });

@@ -87,6 +87,8 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     auto k = o.child("compass_check");
     k.degrees_as_radians("min_turn_degrees", n.compass_check.min_turn_radians, 0.0, 1e6);
     k.number("step_meters", n.compass_check.step_meters, 0.01, 100.0);
+    k.degrees_as_radians("min_step_turn_degrees", n.compass_check.min_step_turn_radians, 0.0, 180.0);
+    k.degrees_as_radians("max_step_turn_degrees", n.compass_check.max_step_turn_radians, 0.0, 180.0);
     k.number("min_azimuth_turn_per_heading_turn",
              n.compass_check.min_azimuth_turn_per_heading_turn, -10.0, 10.0);
     k.finish();

@@ -36,6 +36,9 @@ class RobotDriver {
   virtual double period_s() const = 0;         // control period [s]
   virtual std::optional<GroundTruth> truth() const { return std::nullopt; }
   virtual std::string error() const { return {}; }
+  // True once cycle() returned false because a recording was played to its end: no more data,
+  // which is not a failure (error() then says where it ended).
+  virtual bool finished() const { return false; }
   virtual std::string name() const = 0;        // "sim", "replay", ...
 };
 

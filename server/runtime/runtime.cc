@@ -30,8 +30,7 @@ std::string winner_name(std::uint8_t w) {
 }  // namespace
 
 std::optional<std::string> Runtime::taught_route_unusable(const nav::RouteMap& map) const {
-  if (auto err = map.validate()) return err;
-  return nav::check_compass_sense(map, nav_options_.compass_check);
+  return nav::check_route(map, nav_options_.compass_check);
 }
 
 struct Runtime::WriterItem {
@@ -208,10 +207,17 @@ void Runtime::cycle() {
   if (!driver_ok_) {
     command_ = {};
     const std::string why = driver_->error().empty() ? "driver ended" : driver_->error();
-    emit("driver", "error", "driver_failed", why, true);
+    // A recording played to its end is no failure of the robot: the run ends without reaching
+    // the route end (outcome recording_ended, an info event); a new run plays it again.
+    const bool finished = driver_->finished();
+    if (finished) {
+      emit("driver", "info", "recording_ended", why, false);
+    } else {
+      emit("driver", "error", "driver_failed", why, true);
+    }
     if (run_) {
       mission_.finish_run(false);
-      end_run("failed");
+      end_run(finished ? "recording_ended" : "failed");
     } else if (mission_.teach_active()) {
       (void)mission_.stop();
       teacher_.reset();
@@ -404,9 +410,7 @@ void Runtime::finish_teach(std::promise<CommandResult>* reply) {
   WriterItem item;
   item.kind = WriterItem::Kind::kJob;
   item.job = [name, description, map = std::move(map), traj = std::move(traj)](api::RouteStore& s) {
-    auto existing = s.find_route(name);
-    const std::int64_t id = existing ? existing->id : s.create_route(name, description);
-    s.add_version(id, map, traj);
+    s.save_route(name, description, map, traj);
   };
   enqueue_writer(std::move(item), false);
 }
@@ -483,6 +487,11 @@ void Runtime::publish(bool force) {
 CommandResult Runtime::start_teach(const std::string& name, const std::string& description) {
   if (name.empty()) return {400, "a route name is required"};
   auto fn = [this, name, description]() -> CommandResult {
+    // On the loop thread, which owns backend_.
+    if (backend_.recording) {
+      return {409, "the robot is a recording (" + backend_.scenario +
+                   "): it cannot be driven to teach; its teach log is the route"};
+    }
     if (auto err = mission_.start_teach()) return {409, *err};
     const Mission before = Mission::kIdle;
     const std::uint64_t seed = next_seed();
@@ -539,9 +548,10 @@ CommandResult Runtime::stop_teach() {
     return {200, ""};
   });
   if (!r.ok()) return r;
-  auto existing = store_.find_route(taught->name);
-  r.id = existing ? existing->id : store_.create_route(taught->name, taught->description);
-  r.version = store_.add_version(r.id, taught->map, taught->traj);
+  const api::RouteStore::SavedVersion saved =
+      store_.save_route(taught->name, taught->description, taught->map, taught->traj);
+  r.id = saved.route_id;
+  r.version = saved.version;
   return r;
 }
 

@@ -44,6 +44,8 @@ struct RobotBackend {
   std::function<std::optional<TeachPilot>(std::uint64_t seed)> make_teach_pilot;  // may be null
   std::function<void(drivers::RobotDriver&, const std::vector<nav::Pose2>& reference)>
       prepare_repeat;  // may be null
+  // A recording (replay): it cannot be steered, so there is nothing to teach with it.
+  bool recording = false;
 };
 
 struct RuntimeOptions {

@@ -15,7 +15,7 @@
 namespace magnav::nav {
 namespace {
 
-// A 7.6 x 4 m rectangle driven clockwise (four right turns of 90 deg, each over 1 m), the
+// A 7.6 x 4 m rectangle driven clockwise (three right turns of 90 deg, each over 1 m), the
 // compass reading sense * heading + a fixed offset + a local deviation of up to +-deviation_rad
 // that varies along the route (disturbed indoor field), seeded.
 std::shared_ptr<RouteMap> rectangle(double sense, double deviation_rad, unsigned seed = 7) {
@@ -65,10 +65,14 @@ TEST(CompassCheck, ClockwiseCompassIsRefusedWithTheFigures) {
   ASSERT_TRUE(why.has_value());
   EXPECT_NE(why->find("does not turn with the robot"), std::string::npos) << *why;
   EXPECT_NE(why->find("clockwise"), std::string::npos) << *why;
-  // A compass that does not turn at all (stuck, or a constant reading) is refused too.
+  // A compass that does not turn at all (stuck, or a constant reading) is refused too, and the
+  // reason says so rather than blaming the sense.
   std::vector<RouteNode> stuck = map->nodes();
   for (RouteNode& n : stuck) n.theta_y_rad = 0.3;
-  EXPECT_TRUE(check_compass_sense(RouteMap(stuck, 0.1), o).has_value());
+  const auto stuck_why = check_compass_sense(RouteMap(stuck, 0.1), o);
+  ASSERT_TRUE(stuck_why.has_value());
+  EXPECT_NE(stuck_why->find("does not follow the turns"), std::string::npos) << *stuck_why;
+  EXPECT_EQ(stuck_why->find("clockwise"), std::string::npos) << *stuck_why;
 }
 
 TEST(CompassCheck, RouteThatBarelyTurnsIsNotJudged) {
@@ -85,6 +89,62 @@ TEST(CompassCheck, RouteThatBarelyTurnsIsNotJudged) {
   loose.min_turn_radians = 10.0 * M_PI;
   EXPECT_FALSE(check_compass_sense(*reversed, loose).has_value());
   EXPECT_TRUE(check_compass_sense(*reversed, strict).has_value());
+}
+
+// Out 30 m, a U-turn on the spot (no travel: the whole turn falls between two nodes, where its
+// sense is lost to wrapping), back 30 m, with a 90 deg corner on each leg so that the route is
+// judged; compass right, 3 deg noise. The U-turn step is left out, so no seed is refused, and a
+// reversed compass is refused on every seed.
+std::shared_ptr<RouteMap> out_and_back(double sense, double uturn_rad, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 3.0 * kDegToRad);
+  std::vector<RouteNode> nodes;
+  double heading = 0.0;
+  for (int i = 0; i <= 600; ++i) {
+    if (i == 300) heading += uturn_rad;                            // on the spot
+    if ((i >= 100 && i < 110) || (i >= 450 && i < 460)) heading += 0.5 * M_PI / 10.0;  // corners
+    RouteNode n;
+    n.d_m = 0.1 * i;
+    n.theta_rad = std::remainder(heading, 2.0 * M_PI);
+    n.theta_y_rad = std::remainder(sense * heading - 0.4 + noise(rng), 2.0 * M_PI);
+    n.bz_gauss = 0.45;
+    n.gl_m = n.gr_m = kNaN;
+    nodes.push_back(n);
+  }
+  return std::make_shared<RouteMap>(std::move(nodes), 0.1);
+}
+
+TEST(CompassCheck, AUTurnOnTheSpotDoesNotDecideTheSense) {
+  const CompassCheckOptions o;
+  for (double uturn_deg : {175.0, 178.0, 180.0, -179.0}) {
+    int refused_right = 0, passed_reversed = 0;
+    for (unsigned seed = 0; seed < 200; ++seed) {
+      refused_right += check_compass_sense(*out_and_back(+1.0, uturn_deg * kDegToRad, seed), o).has_value();
+      passed_reversed += !check_compass_sense(*out_and_back(-1.0, uturn_deg * kDegToRad, seed), o).has_value();
+    }
+    EXPECT_EQ(refused_right, 0) << uturn_deg;
+    EXPECT_EQ(passed_reversed, 0) << uturn_deg;
+  }
+}
+
+// Odometric heading drift is not turning: a 400 m straight route whose odometric heading drifts
+// 0.3 deg per metre (the compass, rightly, does not follow) is not judged.
+TEST(CompassCheck, HeadingDriftOnAStraightRouteIsNotTurning) {
+  std::vector<RouteNode> nodes;
+  for (int i = 0; i <= 4000; ++i) {
+    RouteNode n;
+    n.d_m = 0.1 * i;
+    n.theta_rad = std::remainder(0.03 * kDegToRad * i, 2.0 * M_PI);
+    n.theta_y_rad = 0.7;
+    n.bz_gauss = 0.45;
+    n.gl_m = n.gr_m = kNaN;
+    nodes.push_back(n);
+  }
+  const RouteMap map(std::move(nodes), 0.1);
+  const CompassSense s = compass_sense(map, CompassCheckOptions{});
+  EXPECT_FALSE(s.determined);
+  EXPECT_EQ(s.steps, 0);
+  EXPECT_FALSE(check_compass_sense(map, CompassCheckOptions{}).has_value());
 }
 
 TEST(CompassCheck, NavigationCoreRefusesToDriveAReversedCompassRoute) {

@@ -49,6 +49,8 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(control.max_lateral_integral_correction_rad);
   MAGNAV_EXPECT_FIELD(compass_check.min_turn_radians);
   MAGNAV_EXPECT_FIELD(compass_check.step_meters);
+  MAGNAV_EXPECT_FIELD(compass_check.min_step_turn_radians);
+  MAGNAV_EXPECT_FIELD(compass_check.max_step_turn_radians);
   MAGNAV_EXPECT_FIELD(compass_check.min_azimuth_turn_per_heading_turn);
   MAGNAV_EXPECT_FIELD(lidar_forward_offset_meters);
   MAGNAV_EXPECT_FIELD(wheel_base_meters);

@@ -53,18 +53,35 @@ set_tests_properties(replay_cli_azimuth_clockwise PROPERTIES
   FAIL_REGULAR_EXPRESSION "WARNING")
 # The supervisor refuses to serve them as read (exit 2, naming the way out) before it listens,
 # and --replay-* options must come as a pair.
+# (A PASS_REGULAR_EXPRESSION makes CTest ignore the exit status: the status has its own tests, and
+# a TIMEOUT stops a server that would start listening if the refusal regressed.)
 add_test(NAME serve_replay_refuses_reversed_compass
-  COMMAND sh -c "\"$0\" serve --db none --listen 127.0.0.1:0 --replay-teach \"$1\" --replay-repeat \"$2\" 2>&1; test $? -eq 2"
-          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap2_repeat.csv)
+  COMMAND magnav serve --db none --listen 127.0.0.1:0
+          --replay-teach ${_routelogs}/square_lap1_teach.csv --replay-repeat ${_routelogs}/square_lap2_repeat.csv)
 set_tests_properties(serve_replay_refuses_reversed_compass PROPERTIES
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 20
   PASS_REGULAR_EXPRESSION "does not turn with the robot.*add --azimuth-clockwise")
+add_test(NAME serve_replay_refuses_reversed_compass_exit_status
+  COMMAND sh -c "\"$0\" serve --db none --listen 127.0.0.1:0 --replay-teach \"$1\" --replay-repeat \"$2\" >/dev/null 2>&1; test $? -eq 2"
+          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap2_repeat.csv)
+set_tests_properties(serve_replay_refuses_reversed_compass_exit_status PROPERTIES
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 20)
 add_test(NAME serve_replay_needs_both_logs
-  COMMAND sh -c "\"$0\" serve --db none --replay-teach \"$1\" 2>&1; test $? -eq 2"
-          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv)
-set_tests_properties(serve_replay_needs_both_logs PROPERTIES
+  COMMAND magnav serve --db none --replay-teach ${_routelogs}/square_lap1_teach.csv)
+set_tests_properties(serve_replay_needs_both_logs PROPERTIES TIMEOUT 20
   PASS_REGULAR_EXPRESSION "--replay-teach and --replay-repeat go together")
+add_test(NAME serve_replay_needs_both_logs_exit_status
+  COMMAND sh -c "\"$0\" serve --db none --replay-teach \"$1\" >/dev/null 2>&1; test $? -eq 2"
+          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv)
+set_tests_properties(serve_replay_needs_both_logs_exit_status PROPERTIES TIMEOUT 20)
+# A route the store refuses (a name over 200 bytes) is an error (exit 2, saying why), not a crash.
+add_test(NAME serve_replay_store_error_is_an_error
+  COMMAND sh -c "d=$(mktemp -d) && n=$(printf 'x%.0s' $(seq 1 210)) && cp \"$1\" \"$d/$n.csv\" && out=$(\"$0\" serve --db \"$d/db.sqlite\" --listen 127.0.0.1:0 --replay-teach \"$d/$n.csv\" --replay-repeat \"$2\" --azimuth-clockwise 2>&1); rc=$?; rm -rf \"$d\"; echo \"$out\"; test $rc -eq 2 && echo \"$out\" | grep -q 'cannot store the route'"
+          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap2_repeat.csv)
+set_tests_properties(serve_replay_store_error_is_an_error PROPERTIES
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 20 LABELS replay)
 set_tests_properties(replay_cli_route_logs replay_cli_bad_input replay_cli_bad_input_message
   replay_cli_unwritable_json replay_cli_unwritable_json_exit_status replay_cli_compass_warning
-  replay_cli_azimuth_clockwise serve_replay_refuses_reversed_compass serve_replay_needs_both_logs
-  PROPERTIES LABELS replay)
+  replay_cli_azimuth_clockwise serve_replay_refuses_reversed_compass
+  serve_replay_refuses_reversed_compass_exit_status serve_replay_needs_both_logs
+  serve_replay_needs_both_logs_exit_status PROPERTIES LABELS replay)

@@ -83,6 +83,7 @@ TEST(RouteLogDriver, WhileCommandedHoldsOnStopAndShiftsTheRowsAfter) {
   EXPECT_FALSE(driver.cycle(go, &f));
   EXPECT_NE(driver.error().find("end of the recording hold.csv (3 rows)"), std::string::npos)
       << driver.error();
+  EXPECT_TRUE(driver.finished());  // an end, not a failure
   EXPECT_FALSE(driver.cycle(stop, &f));  // ended stays ended
 }
 

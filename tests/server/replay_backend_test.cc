@@ -47,17 +47,20 @@ TEST(ReplayBackend, PlaysTheRepeatLogThroughTheRuntimeToTheRouteEnd) {
   ASSERT_FALSE(nav::check_compass_sense(map.value(), nav.compass_check).has_value());
 
   api::MemoryStore store;
-  const std::int64_t route = store.create_route("replay-square", "");
-  store.add_version(route, map.value(), {});
+  const std::int64_t route = store.save_route("replay-square", "", map.value(), {}).route_id;
   FakeClock clock;
   RuntimeOptions ro;
   ro.speed_factor = 0.0;
   Runtime rt(ro, nav, store, clock, make_replay_backend(repeat, "replay:square_lap2", nav.wheel_base_meters));
   rt.start();
-  // Idle: the loop runs, the recording stands still at its first row.
+  // Idle: the loop runs on the replay driver (holding at its first row: route_log_driver_test).
   ASSERT_TRUE(eventually([&] { return rt.metrics().cycles > 200; }));
   ASSERT_TRUE(rt.latest() != nullptr);
   EXPECT_EQ(rt.latest()->driver, "replay");
+  // A recording cannot be steered: teaching with it is refused, with the reason.
+  const CommandResult refused = rt.start_teach("from-a-recording", "");
+  EXPECT_EQ(refused.status, 409);
+  EXPECT_NE(refused.detail.find("recording"), std::string::npos) << refused.detail;
 
   RunRequest req;
   req.route_id = route;
@@ -79,6 +82,33 @@ TEST(ReplayBackend, PlaysTheRepeatLogThroughTheRuntimeToTheRouteEnd) {
   const double last_truth = repeat->rows.back().truth_along_m;
   EXPECT_NEAR(samples.back().d_m, last_truth, 0.35);
   EXPECT_TRUE(std::isnan(samples.back().truth_x_m));  // a route log has no true pose
+}
+
+// Lap 4's recording ends before the route end (its d reaches 20.57 of 20.90 m): the run ends as
+// recording_ended with an info event, not as a driver failure.
+TEST(ReplayBackend, ARecordingThatEndsBeforeTheRouteEndIsNotAFailure) {
+  const nav::NavOptions nav;
+  const auto map = replay::teach_route_map(load("square_lap1_teach.csv"));
+  ASSERT_TRUE(map) << map.error();
+  auto repeat = std::make_shared<const replay::RouteLog>(load("square_lap4_repeat.csv"));
+  api::MemoryStore store;
+  const auto saved = store.save_route("replay-square", "", map.value(), {});
+  FakeClock clock;
+  RuntimeOptions ro;
+  ro.speed_factor = 0.0;
+  Runtime rt(ro, nav, store, clock, make_replay_backend(repeat, "replay:square_lap4", nav.wheel_base_meters));
+  rt.start();
+  RunRequest req;
+  req.route_id = saved.route_id;
+  const CommandResult started = rt.start_run(req);
+  ASSERT_EQ(started.status, 201) << started.detail;
+  ASSERT_TRUE(eventually([&] {
+    auto r = store.get_run(started.id);
+    return r && r->outcome != "running";
+  }));
+  EXPECT_EQ(store.get_run(started.id)->outcome, "recording_ended");
+  for (const auto& e : rt.active_events()) EXPECT_NE(e.row.code, "driver_failed") << e.row.text;
+  rt.shutdown();
 }
 
 }  // namespace

@@ -41,6 +41,7 @@ bool RouteLogDriver::cycle(const nav::Command& cmd, nav::SensorFrame* frame) {
   if (next_ >= log_.rows.size()) {
     error_ = "end of the recording " + log_.source + " (" + std::to_string(log_.rows.size()) +
              " rows)";
+    finished_ = true;
     return false;
   }
   const RouteLogRow& row = log_.rows[next_];

@@ -31,6 +31,7 @@ class RouteLogDriver : public drivers::RobotDriver {
   double period_s() const override { return period_s_; }
   std::optional<drivers::GroundTruth> truth() const override;
   std::string error() const override { return error_; }
+  bool finished() const override { return finished_; }
   std::string name() const override { return "replay"; }
   std::size_t rows_played() const { return next_; }
   std::size_t row_count() const { return log_.rows.size(); }
@@ -47,6 +48,7 @@ class RouteLogDriver : public drivers::RobotDriver {
   nav::OdometrySample odometry_;
   nav::MagnetometerSample magnetometer_;
   std::string error_;
+  bool finished_ = false;
 };
 
 }  // namespace magnav::replay
