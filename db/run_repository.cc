@@ -123,7 +123,7 @@ std::vector<Sample> RunRepository::samples(std::int64_t run_id, std::int64_t fro
   sql::Statement s(conn_,
                    "SELECT seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, true_y_m, "
                    "lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, "
-                   "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence FROM run_samples "
+                   "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence, true_along_m FROM run_samples "
                    "WHERE run_id = ? AND seq >= ? ORDER BY seq LIMIT ?");
   s.bind(1, run_id).bind(2, from_seq).bind(3, limit);
   std::vector<Sample> out;
@@ -151,6 +151,7 @@ std::vector<Sample> RunRepository::samples(std::int64_t run_id, std::int64_t fro
     x.omega_radps = s.column_double(19);
     x.stop = stop_reason_from(s.column_text(20));
     x.confidence = s.column_double(21);
+    x.true_along_m = s.column_double(22);
     out.push_back(x);
   }
   return out;
@@ -225,7 +226,7 @@ std::string samples_to_csv(const std::vector<Sample>& samples) {
   std::string out =
       "seq,t_s,d_m,node_index,x_m,y_m,theta_rad,true_x_m,true_y_m,lateral_error_m,winner,"
       "p_odometry,p_geometric,p_magnetic,p_mnpc,pm,dgl_m,dgr_m,v_mps,omega_radps,stop,"
-      "confidence\n";
+      "confidence,true_along_m\n";
   for (const Sample& s : samples) {
     out += std::to_string(s.seq) + ',' + num(s.t_s) + ',' + num(s.d_m) + ',' +
            std::to_string(s.node_index) + ',' + num(s.x_m) + ',' + num(s.y_m) + ',' +
@@ -234,7 +235,7 @@ std::string samples_to_csv(const std::vector<Sample>& samples) {
     for (double p : s.priority) out += ',' + num(p);
     out += ',' + num(s.pm) + ',' + num(s.dgl_m) + ',' + num(s.dgr_m) + ',' + num(s.v_mps) + ',' +
            num(s.omega_radps) + ',' + std::string(nav::to_string(s.stop)) + ',' +
-           num(s.confidence) + '\n';
+           num(s.confidence) + ',' + num(s.true_along_m) + '\n';
   }
   return out;
 }
@@ -262,7 +263,8 @@ std::string samples_to_json(const std::vector<Sample>& samples) {
                    {"v_mps", jnum(s.v_mps)},
                    {"omega_radps", jnum(s.omega_radps)},
                    {"stop", std::string(nav::to_string(s.stop))},
-                   {"confidence", jnum(s.confidence)}});
+                   {"confidence", jnum(s.confidence)},
+                   {"true_along_m", jnum(s.true_along_m)}});
   }
   return arr.dump();
 }

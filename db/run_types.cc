@@ -35,6 +35,7 @@ Sample make_sample(const nav::Telemetry& t, const GroundTruth* truth) {
     s.true_x_m = truth->x_m;
     s.true_y_m = truth->y_m;
     s.lateral_error_m = truth->lateral_error_m;
+    s.true_along_m = truth->along_m;
   }
   s.winner = t.winner;
   for (int i = 0; i < nav::kNavigatorCount; ++i) {

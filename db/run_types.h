@@ -20,6 +20,7 @@ struct GroundTruth {
   double x_m = nav::kNaN;
   double y_m = nav::kNaN;
   double lateral_error_m = nav::kNaN;  // signed distance from the desired path [m]
+  double along_m = nav::kNaN;          // true along-track position on the taught route [m]
 };
 
 // One row of run_samples: the Telemetry fields worth keeping at 10 Hz. Fixed size, trivially
@@ -38,6 +39,7 @@ struct Sample {
   double v_mps = nav::kNaN, omega_radps = nav::kNaN;
   nav::StopReason stop = nav::StopReason::kNone;
   double confidence = nav::kNaN;         // localization confidence 0..1
+  double true_along_m = nav::kNaN;       // true along-track position (sim, replay with truth)
 };
 
 Sample make_sample(const nav::Telemetry& t, const GroundTruth* truth);

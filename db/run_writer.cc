@@ -10,14 +10,14 @@ namespace magnav::db {
 
 namespace {
 
-constexpr int kSampleColumns = 23;
+constexpr int kSampleColumns = 24;
 constexpr std::size_t kSamplesPerInsert = 16;  // multi-row INSERT: fewer statement steps
 
 std::string insert_samples_sql(std::size_t rows) {
   std::string q =
       "INSERT INTO run_samples(run_id, seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, "
       "true_y_m, lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, "
-      "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence) VALUES";
+      "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence, true_along_m) VALUES";
   for (std::size_t r = 0; r < rows; ++r) {
     q += r ? ",(" : "(";
     for (int c = 0; c < kSampleColumns; ++c) q += c ? ",?" : "?";
@@ -155,6 +155,7 @@ void RunWriter::write_samples(const Sample* samples, std::size_t n) {
       st.bind(b + 17, s.pm).bind(b + 18, s.dgl_m).bind(b + 19, s.dgr_m);
       st.bind(b + 20, s.v_mps).bind(b + 21, s.omega_radps);
       st.bind_static(b + 22, nav::to_string(s.stop)).bind(b + 23, s.confidence);
+      st.bind(b + 24, s.true_along_m);
     }
     st.run();
     st.reset();

@@ -86,6 +86,10 @@ ALTER TABLE route_versions ADD COLUMN source TEXT NOT NULL DEFAULT 'teach'
 CREATE INDEX runs_by_version ON runs(route_version_id);
 CREATE INDEX events_by_run ON events(run_id);
 )"});
+  // The true along-track position (simulator, or a replayed log with truth_along_m).
+  list.push_back({4, R"(
+ALTER TABLE run_samples ADD COLUMN true_along_m REAL;
+)"});
   return list;
 }
 

@@ -253,6 +253,7 @@ void DbStore::append_samples(std::int64_t run_id, const std::vector<SampleRow>& 
     s.true_x_m = r.truth_x_m;
     s.true_y_m = r.truth_y_m;
     s.lateral_error_m = r.lateral_error_m;
+    s.true_along_m = r.truth_along_m;
     s.winner = r.winner < 0 ? nav::kNoWinner : static_cast<std::uint8_t>(r.winner);
     s.pm = r.pm;
     s.v_mps = r.v_mps;
@@ -313,6 +314,7 @@ std::vector<SampleRow> DbStore::samples(std::int64_t run_id) {
     r.truth_x_m = s.true_x_m;
     r.truth_y_m = s.true_y_m;
     r.lateral_error_m = s.lateral_error_m;
+    r.truth_along_m = s.true_along_m;
     out.push_back(std::move(r));
   }
   return out;

@@ -375,12 +375,13 @@ void register_handlers(Router& router, const ApiContext& c) {
     const auto rows = store.samples(id);
     const std::string format = format_param(req, "json");
     if (format == "csv") {
-      std::string out = "t_s,d_m,x_m,y_m,theta_rad,v_mps,omega_radps,winner,pm,confidence,stop,truth_x_m,truth_y_m,lateral_error_m\n";
+      std::string out = "t_s,d_m,x_m,y_m,theta_rad,v_mps,omega_radps,winner,pm,confidence,stop,truth_x_m,truth_y_m,lateral_error_m,truth_along_m\n";
       for (const auto& s : rows)
         out += csv_num(s.t_s) + "," + csv_num(s.d_m) + "," + csv_num(s.x_m) + "," + csv_num(s.y_m) + "," +
                csv_num(s.theta_rad) + "," + csv_num(s.v_mps) + "," + csv_num(s.omega_radps) + "," +
                winner_text(s.winner) + "," + csv_num(s.pm) + "," + csv_num(s.confidence) + "," + s.stop + "," +
-               csv_num(s.truth_x_m) + "," + csv_num(s.truth_y_m) + "," + csv_num(s.lateral_error_m) + "\n";
+               csv_num(s.truth_x_m) + "," + csv_num(s.truth_y_m) + "," + csv_num(s.lateral_error_m) + "," +
+               csv_num(s.truth_along_m) + "\n";
       return csv_response(std::move(out), "run" + std::to_string(id) + "_samples.csv");
     }
     if (format != "json") throw ApiError(400, "format must be json or csv");
@@ -390,7 +391,8 @@ void register_handlers(Router& router, const ApiContext& c) {
                      {"theta_rad", num(s.theta_rad)}, {"v_mps", num(s.v_mps)}, {"omega_radps", num(s.omega_radps)},
                      {"winner", s.winner < 0 ? json(nullptr) : json(winner_text(s.winner))}, {"pm", num(s.pm)},
                      {"confidence", num(s.confidence)}, {"stop", s.stop}, {"truth_x_m", num(s.truth_x_m)},
-                     {"truth_y_m", num(s.truth_y_m)}, {"lateral_error_m", num(s.lateral_error_m)}});
+                     {"truth_y_m", num(s.truth_y_m)}, {"lateral_error_m", num(s.lateral_error_m)},
+                     {"truth_along_m", num(s.truth_along_m)}});
     return json_response(200, dump(out));
   });
   router.add("GET", "/api/v1/runs/{id}/transitions", [&store](const Request& req, const PathParams& p) {

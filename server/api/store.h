@@ -69,6 +69,7 @@ struct SampleRow {
   double confidence = 0;
   std::string stop;  // StopReason
   double truth_x_m = nav::kNaN, truth_y_m = nav::kNaN, lateral_error_m = nav::kNaN;
+  double truth_along_m = nav::kNaN;  // true along-track position (sim, replay with truth)
 };
 
 struct TransitionRow {

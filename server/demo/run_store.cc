@@ -23,6 +23,7 @@ db::Sample to_db_sample(const RunSample& s, std::int64_t run_id, std::int64_t se
   d.true_x_m = s.x_true_m;
   d.true_y_m = s.y_true_m;
   d.lateral_error_m = s.lateral_error_m;
+  d.true_along_m = s.along_true_m;
   d.winner = s.winner;
   d.priority = s.priority;
   d.pm = s.pm;

@@ -207,17 +207,21 @@ void Runtime::cycle() {
   if (!driver_ok_) {
     command_ = {};
     const std::string why = driver_->error().empty() ? "driver ended" : driver_->error();
-    // A recording played to its end is no failure of the robot: the run ends without reaching
-    // the route end (outcome recording_ended, an info event); a new run plays it again.
+    // A recording played to its end is no failure of the robot: the run is cut off before the
+    // route end (outcome interrupted, an info event recording_ended, the mission back to idle);
+    // a new run plays it again.
     const bool finished = driver_->finished();
     if (finished) {
       emit("driver", "info", "recording_ended", why, false);
     } else {
       emit("driver", "error", "driver_failed", why, true);
     }
-    if (run_) {
+    if (run_ && finished) {
+      (void)mission_.stop();
+      end_run("interrupted");
+    } else if (run_) {
       mission_.finish_run(false);
-      end_run(finished ? "recording_ended" : "failed");
+      end_run("failed");
     } else if (mission_.teach_active()) {
       (void)mission_.stop();
       teacher_.reset();
@@ -355,6 +359,7 @@ void Runtime::record_telemetry(const nav::Telemetry& tel) {
       s.truth_x_m = truth->pose.x_m;
       s.truth_y_m = truth->pose.y_m;
       s.lateral_error_m = truth->lateral_error_m;
+      s.truth_along_m = truth->along_m;
     }
     WriterItem item;
     item.kind = WriterItem::Kind::kSample;

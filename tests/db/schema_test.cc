@@ -1,5 +1,6 @@
 #include "db/schema.h"
 
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include "db/checksum.h"
@@ -84,6 +85,9 @@ TEST(Schema, MigratesFromEveryOlderVersionKeepingData) {
       EXPECT_EQ(runs.get_run(5).seed, 42u);
       EXPECT_EQ(runs.sample_count(5), 2);
       EXPECT_EQ(runs.events(5).size(), 1u);
+      const auto old_samples = runs.samples(5, 0, 10);
+      ASSERT_EQ(old_samples.size(), 2u);
+      EXPECT_TRUE(std::isnan(old_samples[0].true_along_m));  // column added by migration 4: NULL
     }
     // The migrated file takes new data of every kind.
     const VersionInfo v = routes.save_by_name("new", "", testing::make_route(5, 1));

@@ -2,14 +2,19 @@
 // navigation core and storage run on the MIT route logs in tests/replay/data (lap 1 taught, lap 2
 // played) on a FakeClock. The run must end at the route end with d near the log's truth and store
 // its samples. (Holding while stopped: tests/replay/route_log_driver_test.cc.)
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "nav/compass_check.h"
+#include "server/api/db_store.h"
 #include "server/api/memory_store.h"
 #include "server/drivers/replay/route_log_driver.h"
 #include "server/drivers/replay/route_replay.h"
@@ -77,21 +82,36 @@ TEST(ReplayBackend, PlaysTheRepeatLogThroughTheRuntimeToTheRouteEnd) {
   EXPECT_EQ(run->scenario, "replay:square_lap2");
   const auto samples = store.samples(started.id);
   ASSERT_GT(samples.size(), 100u);
-  // The last stored d against the log's truth at its end (20.92 m): the localizer, not odometry
-  // (21.77 m at the end of the log), put it there.
-  const double last_truth = repeat->rows.back().truth_along_m;
-  EXPECT_NEAR(samples.back().d_m, last_truth, 0.35);
-  EXPECT_TRUE(std::isnan(samples.back().truth_x_m));  // a route log has no true pose
+  // Along-track error of the stored samples against the log's truth, which they keep (a route
+  // log has no true pose): the same figure as `magnav replay` (issue 6: median <= 0.15 m), here
+  // through the runtime and the whole core.
+  std::vector<double> err;
+  for (const auto& x : samples) {
+    EXPECT_TRUE(std::isnan(x.truth_x_m));
+    if (!std::isnan(x.truth_along_m)) err.push_back(std::abs(x.d_m - x.truth_along_m));
+  }
+  ASSERT_GT(err.size(), 100u);
+  std::sort(err.begin(), err.end());
+  const double median = err[err.size() / 2];
+  std::printf("replay through the runtime, lap 2: %zu samples, along-track |error| median %.3f m, max %.3f m\n",
+              err.size(), median, err.back());
+  EXPECT_LE(median, 0.15);
+  // It ended at the route end (20.90 m less the 0.2 m tolerance), before the recording's end.
+  EXPECT_GE(samples.back().d_m, 20.9 - nav.route_end_tolerance_meters - 1e-9);
+  EXPECT_LT(samples.back().truth_along_m, repeat->rows.back().truth_along_m);
 }
 
-// Lap 4's recording ends before the route end (its d reaches 20.57 of 20.90 m): the run ends as
-// recording_ended with an info event, not as a driver failure.
+// Lap 4's recording ends before the route end (its d reaches 20.57 of 20.90 m): the run ends
+// interrupted with an info event recording_ended, not as a driver failure, and the mission is idle.
+// On SQLite (the outcome is CHECKed there), through a DbStore in memory.
 TEST(ReplayBackend, ARecordingThatEndsBeforeTheRouteEndIsNotAFailure) {
   const nav::NavOptions nav;
   const auto map = replay::teach_route_map(load("square_lap1_teach.csv"));
   ASSERT_TRUE(map) << map.error();
   auto repeat = std::make_shared<const replay::RouteLog>(load("square_lap4_repeat.csv"));
-  api::MemoryStore store;
+  const std::string path = ::testing::TempDir() + "replay_backend_test.sqlite";
+  std::filesystem::remove(path);
+  api::DbStore store(path, db::DbOptions{});
   const auto saved = store.save_route("replay-square", "", map.value(), {});
   FakeClock clock;
   RuntimeOptions ro;
@@ -106,9 +126,15 @@ TEST(ReplayBackend, ARecordingThatEndsBeforeTheRouteEndIsNotAFailure) {
     auto r = store.get_run(started.id);
     return r && r->outcome != "running";
   }));
-  EXPECT_EQ(store.get_run(started.id)->outcome, "recording_ended");
+  EXPECT_EQ(store.get_run(started.id)->outcome, "interrupted");
   for (const auto& e : rt.active_events()) EXPECT_NE(e.row.code, "driver_failed") << e.row.text;
+  ASSERT_TRUE(eventually([&] { auto s = rt.latest(); return s && s->mission == Mission::kIdle; }));
   rt.shutdown();
+  store.flush();
+  EXPECT_EQ(store.get_run(started.id)->outcome, "interrupted");  // as stored
+  const auto samples = store.samples(started.id);
+  ASSERT_GT(samples.size(), 100u);
+  EXPECT_FALSE(std::isnan(samples.back().truth_along_m));  // through SQLite (schema v4)
 }
 
 }  // namespace

@@ -126,6 +126,10 @@ test('replay samples: state-shaped pass through, flat rows are mapped', () => {
   assert.equal(srv.navigators[3].eligible, null);
   assert.equal(srv.truth, undefined);
   assert.equal(srv.command.v_mps, 0.6);
+  // A replayed log's stored sample: no true pose, but the along-track truth.
+  const rep = sampleToState({ t_s: 1, d_m: 2.1, x_m: 0, y_m: 0, theta_rad: 0, winner: 'odometry', truth_x_m: null, truth_y_m: null, lateral_error_m: null, truth_along_m: 2.0 }, { id: 5, method: 'dcs' });
+  assert.equal(rep.truth.along_m, 2.0);
+  assert.equal(rep.truth.pose.x_m, null);
   const w = normalizeWorld({ polylines: [[[0, 0], [1, 1]]], circles: [{ x_m: 1, y_m: 2, radius_m: 0.5 }], manholes: [{ x_m: 3, y_m: 4 }], desired_path: [[0, 0]] });
   assert.deepEqual(w.circles[0], [1, 2, 0.5]);
   assert.deepEqual(w.manholes[0], [3, 4]);

@@ -182,7 +182,8 @@ export function sampleToState(sm, run) {
       omega_radps: g(`omega_${name}_radps`, `${name}_omega_radps`),
     };
   });
-  const hasTruth = isNum(g('true_x_m', 'truth_x_m'));
+  // Truth: a true pose (simulator), or only the along-track position (a replayed log).
+  const hasTruth = isNum(g('true_x_m', 'truth_x_m')) || isNum(g('true_along_m', 'truth_along_m'));
   return {
     type: 'state', t_s: g('t_s', 'stamp_s'), mission: g('mission') || 'repeating',
     run: run ? { id: run.id, method: run.method } : null,
@@ -206,6 +207,7 @@ export function sampleToState(sm, run) {
       ground_truth: true,
       pose: { x_m: g('true_x_m', 'truth_x_m'), y_m: g('true_y_m', 'truth_y_m'), theta_rad: g('true_theta_rad', 'truth_theta_rad') },
       lateral_error_m: g('lateral_error_m'),
+      along_m: g('true_along_m', 'truth_along_m'),
     } : undefined,
   };
 }
