@@ -7,9 +7,7 @@
 
 namespace magnav::db {
 
-namespace {
-
-void check_name(std::string_view name) {
+void check_route_name(std::string_view name) {
   if (name.empty() || name.size() > 200) {
     throw DbError(DbErrorCode::kInvalidArgument,
                   "route name must be 1 to 200 bytes, is " + std::to_string(name.size()));
@@ -20,6 +18,21 @@ void check_name(std::string_view name) {
     }
   }
 }
+
+void check_route_map(const nav::RouteMap& map) {
+  if (auto why = map.validate()) {
+    throw DbError(DbErrorCode::kInvalidArgument, "invalid route: " + *why);
+  }
+  if (map.size() > kMaxRouteNodes) {
+    throw DbError(DbErrorCode::kInvalidArgument,
+                  "route has " + std::to_string(map.size()) + " nodes, more than the limit of " +
+                      std::to_string(kMaxRouteNodes));
+  }
+}
+
+namespace {
+
+void check_name(std::string_view name) { check_route_name(name); }
 
 std::string_view source_text(VersionSource s) {
   return s == VersionSource::kImport ? "import" : "teach";
@@ -89,14 +102,7 @@ std::int64_t RouteRepository::create_route(std::string_view name, std::string_vi
 
 VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::RouteMap& map,
                                             VersionSource source) {
-  if (auto why = map.validate()) {
-    throw DbError(DbErrorCode::kInvalidArgument, "invalid route: " + *why);
-  }
-  if (map.size() > kMaxRouteNodes) {
-    throw DbError(DbErrorCode::kInvalidArgument,
-                  "route has " + std::to_string(map.size()) + " nodes, more than the limit of " +
-                      std::to_string(kMaxRouteNodes));
-  }
+  check_route_map(map);
   sql::Statement next(conn_,
                       "SELECT coalesce(max(version), 0) + 1 FROM route_versions WHERE route_id = ?");
   next.bind(1, route_id);

@@ -45,6 +45,11 @@ struct StoredRoute {
 
 enum class VersionSource { kTeach, kImport };
 
+// What every store accepts (DbError kInvalidArgument naming what is wrong otherwise): a name of
+// 1 to 200 bytes without control characters; a map that validates, of at most kMaxRouteNodes.
+void check_route_name(std::string_view name);
+void check_route_map(const nav::RouteMap& map);
+
 class RouteRepository {
  public:
   RouteRepository(const std::string& path, const DbOptions& options);

@@ -1,8 +1,9 @@
 #include "server/api/memory_store.h"
 
 #include <chrono>
-#include <cstdio>
-#include <cstring>
+
+#include "db/checksum.h"
+#include "db/route_repository.h"
 
 namespace magnav::api {
 
@@ -12,24 +13,8 @@ double unix_now() {
 }
 }  // namespace
 
-std::string route_checksum(const nav::RouteMap& map) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](double v) {
-    unsigned char b[sizeof v];
-    std::memcpy(b, &v, sizeof v);
-    for (unsigned char c : b) {
-      h ^= c;
-      h *= 1099511628211ull;
-    }
-  };
-  for (const auto& n : map.nodes()) {
-    for (double v : {n.d_m, n.theta_rad, n.bz_gauss, n.theta_y_rad, n.gl_m, n.gr_m, n.x_m, n.y_m})
-      mix(v);
-  }
-  char out[17];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
-  return out;
-}
+// One checksum in the product: the one the database stores (db/checksum.h).
+std::string route_checksum(const nav::RouteMap& map) { return db::route_checksum(map); }
 
 RouteInfo MemoryStore::summary(const Route& r) const {
   RouteInfo i = r.info;
@@ -114,6 +99,7 @@ std::vector<VersionInfo> MemoryStore::list_versions(std::int64_t route_id) {
 
 int MemoryStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
                              const std::vector<nav::Pose2>& true_trajectory) {
+  db::check_route_map(map);
   std::lock_guard lock(mutex_);
   auto it = routes_.find(route_id);
   if (it == routes_.end()) return 0;
@@ -132,10 +118,16 @@ int MemoryStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
 RouteStore::SavedVersion MemoryStore::save_route(const std::string& name, const std::string& description,
                                                  const nav::RouteMap& map,
                                                  const std::vector<nav::Pose2>& true_trajectory) {
+  db::check_route_name(name);  // the same refusals as the database
+  db::check_route_map(map);
   std::lock_guard lock(mutex_);
   Route* route = nullptr;
-  for (auto& [id, r] : routes_)
-    if (r.info.name == name) route = &r;
+  for (auto& [id, r] : routes_) {
+    if (r.info.name == name) {
+      route = &r;
+      break;
+    }
+  }
   if (route == nullptr) {
     Route r;
     r.info.id = next_route_id_++;

@@ -89,6 +89,9 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     k.number("step_meters", n.compass_check.step_meters, 0.01, 100.0);
     k.degrees_as_radians("min_step_turn_degrees", n.compass_check.min_step_turn_radians, 0.0, 180.0);
     k.degrees_as_radians("max_step_turn_degrees", n.compass_check.max_step_turn_radians, 0.0, 180.0);
+    if (n.compass_check.min_step_turn_radians > n.compass_check.max_step_turn_radians) {
+      k.fail("min_step_turn_degrees", "must not exceed max_step_turn_degrees (no step would count)");
+    }
     k.number("min_azimuth_turn_per_heading_turn",
              n.compass_check.min_azimuth_turn_per_heading_turn, -10.0, 10.0);
     k.finish();

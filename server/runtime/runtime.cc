@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "db/route_repository.h"
 #include "nav/compass_check.h"
 
 namespace magnav::runtime {
@@ -491,6 +492,11 @@ void Runtime::publish(bool force) {
 
 CommandResult Runtime::start_teach(const std::string& name, const std::string& description) {
   if (name.empty()) return {400, "a route name is required"};
+  try {
+    db::check_route_name(name);  // refused now, not after the whole teach run
+  } catch (const db::DbError& e) {
+    return {422, e.what()};
+  }
   auto fn = [this, name, description]() -> CommandResult {
     // On the loop thread, which owns backend_.
     if (backend_.recording) {

@@ -87,5 +87,11 @@ TEST(NavConfig, WindowAngleIsDegreesInTheFile) {
   EXPECT_NEAR(c.nav.lateral.angle_radians, M_PI / 4.0, 1e-12);
 }
 
+TEST(NavConfig, CompassCheckStepBoundsMustLeaveSomethingToCount) {
+  const std::string e = testing::error_of(
+      R"({"nav": {"compass_check": {"min_step_turn_degrees": 130, "max_step_turn_degrees": 120}}})");
+  EXPECT_NE(e.find("nav.compass_check.min_step_turn_degrees"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace magnav::config

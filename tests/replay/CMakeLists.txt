@@ -80,6 +80,14 @@ add_test(NAME serve_replay_store_error_is_an_error
           $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap2_repeat.csv)
 set_tests_properties(serve_replay_store_error_is_an_error PROPERTIES
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 20 LABELS replay)
+# Serving the same teach log twice on one database adds no second (identical) version.
+add_test(NAME serve_replay_same_log_one_version
+  COMMAND sh -c "d=$(mktemp -d) && for i in 1 2; do timeout -s INT 3 \"$0\" serve --db \"$d/db.sqlite\" --listen 127.0.0.1:0 --replay-teach \"$1\" --replay-repeat \"$2\" --azimuth-clockwise; done; rm -rf \"$d\""
+          $<TARGET_FILE:magnav> ${_routelogs}/square_lap1_teach.csv ${_routelogs}/square_lap2_repeat.csv)
+set_tests_properties(serve_replay_same_log_one_version PROPERTIES
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 30 LABELS replay
+  PASS_REGULAR_EXPRESSION "version 1, .*version 1, "
+  FAIL_REGULAR_EXPRESSION "version 2, ")
 set_tests_properties(replay_cli_route_logs replay_cli_bad_input replay_cli_bad_input_message
   replay_cli_unwritable_json replay_cli_unwritable_json_exit_status replay_cli_compass_warning
   replay_cli_azimuth_clockwise serve_replay_refuses_reversed_compass

@@ -162,6 +162,15 @@ TEST_F(ApiTest, BadInputGetsTheRightStatus) {
   EXPECT_EQ(call("POST", "/api/v1/robot/release", R"({"to":"idle"})").status, 409);  // not e-stopped
   EXPECT_EQ(call("POST", "/api/v1/teach/stop").status, 409);
   EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":""})").status, 422);
+  // A name the store would refuse is refused before teaching, not after (200 bytes at most).
+  const Response long_name = call("POST", "/api/v1/teach/start", R"({"name":")" + std::string(201, 'x') + R"("})");
+  EXPECT_EQ(long_name.status, 422) << long_name.body;
+  EXPECT_NE(long_name.body.find("1 to 200 bytes"), std::string::npos) << long_name.body;
+  // The in-memory store refuses what the database refuses.
+  db::RouteDocument corridor;
+  corridor.map = testing::teach_corridor(nav_, 5.0);
+  EXPECT_EQ(call("POST", "/api/v1/routes/import?format=json&name=" + std::string(201, 'y'),
+                 db::export_route(corridor, db::RouteFormat::kJson)).status, 422);
   EXPECT_EQ(call("GET", "/api/v1/runs/1/samples?format=xml").status, 404);
   EXPECT_EQ(call("PUT", "/healthz").status, 405);
   EXPECT_EQ(mission(), "idle");
