@@ -103,16 +103,21 @@ int MemoryStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
   std::lock_guard lock(mutex_);
   auto it = routes_.find(route_id);
   if (it == routes_.end()) return 0;
+  return append_version(it->second, map, true_trajectory);
+}
+
+int MemoryStore::append_version(Route& r, const nav::RouteMap& map,
+                                const std::vector<nav::Pose2>& true_trajectory) {
   Version v;
-  v.info.version = static_cast<int>(it->second.versions.size()) + 1;
+  v.info.version = static_cast<int>(r.versions.size()) + 1;
   v.info.created_unix_s = unix_now();
   v.info.node_count = map.size();
   v.info.length_m = map.length_m();
   v.info.checksum = route_checksum(map);
   v.map = map;
   v.trajectory = true_trajectory;
-  it->second.versions.push_back(std::move(v));
-  return it->second.versions.back().info.version;
+  r.versions.push_back(std::move(v));
+  return r.versions.back().info.version;
 }
 
 RouteStore::SavedVersion MemoryStore::save_route(const std::string& name, const std::string& description,
@@ -136,16 +141,7 @@ RouteStore::SavedVersion MemoryStore::save_route(const std::string& name, const 
     r.info.created_unix_s = unix_now();
     route = &(routes_[r.info.id] = r);
   }
-  Version v;
-  v.info.version = static_cast<int>(route->versions.size()) + 1;
-  v.info.created_unix_s = unix_now();
-  v.info.node_count = map.size();
-  v.info.length_m = map.length_m();
-  v.info.checksum = route_checksum(map);
-  v.map = map;
-  v.trajectory = true_trajectory;
-  route->versions.push_back(std::move(v));
-  return {route->info.id, route->versions.back().info.version};
+  return {route->info.id, append_version(*route, map, true_trajectory)};
 }
 
 std::optional<nav::RouteMap> MemoryStore::load_version(std::int64_t route_id, int version) {

@@ -47,6 +47,9 @@ class MemoryStore final : public RouteStore {
     RouteInfo info;
     std::vector<Version> versions;
   };
+  // Appends the next version to r (mutex_ held); returns its number.
+  static int append_version(Route& r, const nav::RouteMap& map,
+                            const std::vector<nav::Pose2>& true_trajectory);
   struct Run {
     RunInfo info;
     std::vector<SampleRow> samples;
