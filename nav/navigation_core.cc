@@ -55,7 +55,9 @@ double path_curvature(const RouteMap& map, double d_m, double half_window_m) {
 }  // namespace
 
 NavigationCore::NavigationCore(const NavOptions& options)
-    : options_(options), localizer_(options.localizer, options.arbiter.bmax_gauss) {
+    : options_(options),
+      absent_min_lateral_m_(options.lateral.range_meters * std::cos(options.lateral.angle_radians)),
+      localizer_(options.localizer, options.arbiter.bmax_gauss) {
   telemetry_.stop = StopReason::kNoRoute;
 }
 
@@ -254,7 +256,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   in.odometry_age_s = age(odometry_stamp_s_);
   in.magnetometer_age_s = age(magnetometer_stamp_s_);
   in.lidar_age_s = age(lidar_stamp_s_);
-  in.absent_min_lateral_m = options_.lateral.range_meters * std::cos(options_.lateral.angle_radians);
+  in.absent_min_lateral_m = absent_min_lateral_m_;
   const ArbiterAssessment a = assess(in, options_.arbiter);
 
   t.bz_t_gauss = in.bz_t_gauss;

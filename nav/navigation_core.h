@@ -43,6 +43,7 @@ class NavigationCore {
   void set_detail(const char* text);
 
   NavOptions options_;
+  double absent_min_lateral_m_;  // R cos(alpha) of options_.lateral, for the arbiter
   Method method_ = Method::kDcs;
   std::shared_ptr<const RouteMap> route_;
   std::optional<std::string> route_error_;
