@@ -320,9 +320,18 @@ int run_serve(const Args& args) {
   ctx.store = &store;
   ctx.state_cache = &cache;
   {
+    // The config in effect: the file with the command line's overrides (--listen, --db,
+    // --scenario, --speed, --no-auto-teach) applied, so the dashboard shows what runs.
     nlohmann::json redacted = config::parse_json_file(config_path);
-    if (redacted.contains("server") && redacted["server"].is_object())
-      redacted["server"]["operator_token"] = so.operator_token.empty() ? "" : "<redacted>";
+    if (!redacted.contains("server") || !redacted["server"].is_object()) redacted["server"] = nlohmann::json::object();
+    nlohmann::json& server_json = redacted["server"];
+    server_json["operator_token"] = so.operator_token.empty() ? "" : "<redacted>";
+    server_json["listen_host"] = so.listen_host;
+    server_json["listen_port"] = so.listen_port;  // 0: a free one, printed at start
+    server_json["database_path"] = so.database_path.empty() ? "none" : so.database_path;
+    server_json["scenario"] = so.scenario;
+    server_json["sim_speed_factor"] = so.sim_speed_factor;
+    server_json["auto_teach"] = so.auto_teach;
     ctx.config_json = redacted.dump();
   }
   ctx.metrics_text = [&] {

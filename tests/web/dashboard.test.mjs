@@ -209,6 +209,20 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   // The winner changes at least once during the run.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid="winner-changes"]').textContent) >= 1, null, { timeout: GUARD_MS, polling: 200 });
   assert.equal(await page.locator('[data-testid^="nav-card-"][data-winner="true"]').count() <= 1, true);
+  // The header shows the speed the server runs at (--speed 10), not the config file's.
+  if (!fake) await page.getByTestId('status-sim').filter({ hasText: 'x10' }).waitFor({ timeout: 10000 });
+  // A second page joining the run under way: the stored samples fill the along-route profile
+  // and the trail from before it joined.
+  if (!fake && ['repeating', 'obstacle_stop', 'paused'].includes(await mission(page))) {
+    const late = await newPage();
+    await late.waitForFunction(() => window.magnav.model.joinedAt && window.magnav.model.joinedAt.d_m > 0.5, null, { timeout: 10000 });
+    await late.waitForFunction(() => {
+      const m = window.magnav.model;
+      const before = m.profile.x.filter((d, i) => d < m.joinedAt.d_m - 0.2 && m.profile.winner[i] !== null).length;
+      return before > 0 && m.trailEst.length > 1;
+    }, null, { timeout: 15000 });
+    await late.close();
+  }
   fs.mkdirSync(path.dirname(shotPath), { recursive: true });
   await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: shotPath, fullPage: true });

@@ -146,3 +146,28 @@ test('model: route nodes arriving after the first states keep what was measured'
   assert.equal(m.profile.bz_n[3], 0.5, 'the map value comes from the nodes');
   assert.equal(m.profile.x.length, 6);
 });
+
+test('model: joining a run under way, stored samples fill what the live link did not see', () => {
+  const m = new Model();
+  const run = { id: 7, method: 'dcs' };
+  const live = (t, d, winner, p) => ({ ...state(d, winner, p), t_s: t, run });
+  m.applyState(live(10, 1.0, 'mnpc', [1, 2, 3, 4]));
+  m.applyState(live(10.5, 1.2, 'mnpc', [1, 2, 3, 4]));
+  assert.deepEqual(m.joinedAt, { t_s: 10, d_m: 1.0 });
+  const stored = [0, 2, 4, 6, 8, 10, 12].map((t) => sampleToState({ t_s: t, d_m: t * 0.1, x_m: t * 0.1, y_m: 0, theta_rad: 0, winner: t < 6 ? 'magnetic' : 'mnpc', pm: 0.999 }, run));
+  // Another run's samples change nothing.
+  assert.equal(m.backfill('run 8', stored), 0);
+  const filled = m.backfill('run 7', stored);
+  assert.ok(filled >= 9, `bins 0..9 filled from samples before t = 10 s (got ${filled})`);
+  const pr = m.profile;
+  assert.equal(pr.winner[2], 3, 'a stored winner (magnetic) gives its alpha');
+  assert.equal(pr.pm[4], 0.999);
+  assert.equal(pr.p[3][10], 4, 'the live bin at d = 1.0 m is kept');
+  assert.equal(pr.bz_t[10], 0.4, 'live values are not overwritten');
+  assert.equal(pr.winner[12], 4, 'the last live bin stays');
+  assert.equal(m.trailEst[0][0], 0, 'the stored trail comes first');
+  assert.equal(m.trailEst[m.trailEst.length - 1][0], 1.2, 'the live trail stays last');
+  assert.equal(m.winnerChanges, 1, 'magnetic -> mnpc before the page joined');
+  // The samples at or after the join time (t >= 10 s) are the live link's: not applied again.
+  assert.equal(pr.x.length, 13);
+});

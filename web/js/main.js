@@ -58,6 +58,26 @@ function onLiveState(s) {
   if (replay) { $('replay-live').textContent = MISSION_LABELS[s.mission] || s.mission; return; }
   ensureRoute(s.route);
   model.applyState(s);
+  backfillRun(s);
+}
+
+// Joined a run under way (page opened or reloaded mid-run, back from a replay): the stored
+// samples fill the along-route profiles and the trail from before this page saw it.
+let backfilledKey = null;
+async function backfillRun(s) {
+  const key = model.lastRunKey;
+  if (!s.run || !key || key === backfilledKey || !key.startsWith('run ')) return;
+  backfilledKey = key;
+  const at = model.joinedAt;
+  if (!at || !(isNum(at.d_m) && at.d_m > 0.5)) return;
+  try {
+    const rows = await api.get(`/api/v1/runs/${s.run.id}/samples?format=json`);
+    if (replay || model.lastRunKey !== key) return;
+    const run = runs.find((r) => r.id === s.run.id) || s.run;
+    model.backfill(key, (Array.isArray(rows) ? rows : []).map((r) => sampleToState(r, run)));
+  } catch (e) {
+    addLocalAlert('backfill', 'warning', `Earlier part of run ${s.run.id} unavailable: ${e.message}`, 8000);
+  }
 }
 
 async function ensureRoute(route) {
@@ -529,7 +549,8 @@ $('replay-exit').addEventListener('click', () => {
   model.resetRun();
   $('replay-bar').hidden = true;
   $('transitions').innerHTML = '';
-  if (liveState) { ensureRoute(liveState.route); model.applyState(liveState); }
+  backfilledKey = null;
+  if (liveState) { ensureRoute(liveState.route); model.applyState(liveState); backfillRun(liveState); }
   renderRuns();
   updateControls();
 });

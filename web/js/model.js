@@ -25,8 +25,10 @@ export class Model {
     this.trailEst = [];
     this.trailTrue = [];
     this.lastRunKey = null;
+    this.joinedAt = null;   // {t_s, d_m} of the first state of the current run seen here
     this.winnerChanges = 0;
     this.lastWinner = undefined;
+    this.firstLiveWinner = undefined;
     this.resetProfile();
   }
 
@@ -93,6 +95,7 @@ export class Model {
       this.nodes = keepNodes;
       this.resetProfile();
       this.lastRunKey = runKey;
+      this.joinedAt = { t_s: s.t_s, d_m: s.localization && s.localization.d_m };
     }
     this.state = s;
     const loc = s.localization || {};
@@ -103,6 +106,7 @@ export class Model {
     // Switches between two navigators (null winner, i.e. stopped/idle, does not count).
     if (s.winner) {
       if (this.lastWinner && s.winner !== this.lastWinner) this.winnerChanges++;
+      if (!this.lastWinner) this.firstLiveWinner = s.winner;
       this.lastWinner = s.winner;
     }
     if ((s.mission === 'repeating' || s.mission === 'obstacle_stop' || s.mission === 'paused') && isNum(loc.d_m)) {
@@ -137,6 +141,58 @@ export class Model {
       pr.winner[j] = w ? num(w.priority) : null;
     }
     pr.version++;
+  }
+
+  // The current run's earlier states (stored samples, fetched when the page joins a run under
+  // way, reconnects, or comes back from a replay): they fill the profile bins the live link has
+  // not filled and their trail goes before the live one. Nothing live is overwritten. Returns
+  // the number of bins filled; states of another run change nothing.
+  backfill(runKey, states) {
+    if (!runKey || runKey !== this.lastRunKey || !Array.isArray(states)) return 0;
+    const t0 = this.joinedAt && isNum(this.joinedAt.t_s) ? this.joinedAt.t_s : Infinity;
+    states = states.filter((st) => isNum(st.t_s) && st.t_s < t0);
+    if (!states.length) return 0;
+    const live = this.profile;
+    const liveEst = this.trailEst, liveTrue = this.trailTrue;
+    this.profile = { ...live, x: [], bz_n: [], bz_t: [], pm: [], gl_n: [], gl_t: [], gr_n: [], gr_t: [], p: NAVIGATORS.map(() => []), winner: [], lastBin: null };
+    this.trailEst = [];
+    this.trailTrue = [];
+    let changes = 0, last;
+    for (const s of states) {
+      const loc = s.localization || {};
+      const pe = loc.pose_estimate;
+      if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
+      const tp = s.truth && s.truth.pose;
+      if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
+      if (s.winner) { if (last && s.winner !== last) changes++; last = s.winner; }
+      if (isNum(loc.d_m)) this.addProfile(s);
+    }
+    const old = this.profile;
+    this.profile = live;
+    const liveHas = (i) => i < live.x.length && (live.bz_t[i] !== null || live.pm[i] !== null || live.winner[i] !== null || live.p.some((arr) => arr[i] !== null));
+    let filled = 0;
+    for (let i = 0; i < old.x.length; i++) {
+      if (liveHas(i)) continue;
+      if (old.pm[i] === null && old.winner[i] === null && old.p.every((arr) => arr[i] === null)) continue;
+      this.ensureBin(i);
+      for (const key of ['bz_t', 'pm', 'gl_t', 'gr_t', 'winner']) live[key][i] = old[key][i];
+      for (const key of ['bz_n', 'gl_n', 'gr_n']) if (live[key][i] === null) live[key][i] = old[key][i];
+      old.p.forEach((arr, k) => { live.p[k][i] = arr[i]; });
+      filled++;
+    }
+    const join = (before, after) => {
+      const all = before.concat(after);
+      return all.length > TRAIL_MAX ? all.slice(all.length - TRAIL_MAX) : all;
+    };
+    this.trailEst = join(this.trailEst, liveEst);
+    this.trailTrue = join(this.trailTrue, liveTrue);
+    // Switches before the page joined (from 10 Hz samples: a lower bound), plus the one between
+    // the last stored winner and the first live one.
+    this.winnerChanges += changes;
+    if (last && this.firstLiveWinner && last !== this.firstLiveWinner) this.winnerChanges++;
+    live.version++;
+    this.emit('state');
+    return filled;
   }
 
   applyScan(scan) { this.scan = scan; this.emit('scan'); }
