@@ -244,6 +244,24 @@ void Runtime::cycle() {
 
   switch (mission_.state()) {
     case Mission::kTeaching: {
+      if (truth && truth->collided) {
+        // Driven into something (pilot or teleop): the wheels slip on and the recording would
+        // count travel that never happened. Nothing is stored; the robot stops.
+        const Mission was = mission_.state();
+        (void)mission_.finish_teach();
+        teacher_.reset();
+        pilot_.reset();
+        teach_trajectory_.clear();
+        command_ = {};
+        on_mission_change(was);
+        char where[96];
+        std::snprintf(where, sizeof where, "(%.2f, %.2f)", truth->pose.x_m, truth->pose.y_m);
+        emit("teach", "error", "teach_failed",
+             std::string("teach stopped: the robot hit something at ") + where +
+                 "; nothing stored (the path passes through or too close to an obstacle)",
+             true);
+        break;
+      }
       if (teacher_) {
         if (auto err = teacher_->step(frame_))
           emit("teach", "warning", "teach_sample_rejected", *err, true);

@@ -312,6 +312,22 @@ TEST_F(ApiTest, TeachWithACompassThatTurnsAgainstTheRobotIsRefused) {
   EXPECT_TRUE(store_.find_route("upright").has_value());
 }
 
+// Driving into something while teaching (sim ground truth) ends the teach run at once: the
+// robot stops, nothing is stored, and the alert says where.
+TEST_F(ApiTest, ACollisionWhileTeachingStopsItAndStoresNothing) {
+  EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"into-the-wall"})").status, 200);
+  ASSERT_TRUE(eventually([&] { auto s = runtime_->latest(); return s && s->teach_nodes > 20; }));
+  world_->collided = true;
+  ASSERT_TRUE(eventually([&] { return mission() == "idle"; }));
+  world_->collided = false;
+  EXPECT_FALSE(store_.find_route("into-the-wall").has_value());
+  bool alert = false;
+  for (const auto& e : runtime_->active_events())
+    alert = alert || (e.row.code == "teach_failed" && e.row.text.find("hit something at (") != std::string::npos);
+  EXPECT_TRUE(alert);
+  EXPECT_EQ(call("POST", "/api/v1/teach/stop").status, 409) << "nothing left to stop";
+}
+
 TEST_F(ApiTest, TeleopHasADeadmanAndARateLimit) {
   EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 200);
   EXPECT_EQ(call("POST", "/api/v1/robot/teleop", R"({"v_mps":0.4,"omega_radps":0.1})").status, 429);

@@ -18,6 +18,7 @@ struct FakeWorld {
   std::atomic<bool> fail{false};      // the driver reports a failure
   std::atomic<bool> compass_clockwise{false};  // theta_y = -heading (an upside-down compass)
   std::atomic<double> teach_omega_radps{0.0};  // the teach pilot turns at this rate (0: straight)
+  std::atomic<bool> collided{false};  // ground truth says the robot touched something
 };
 
 class FakeRobot final : public drivers::RobotDriver {
@@ -73,6 +74,7 @@ class FakeRobot final : public drivers::RobotDriver {
     g.pose = pose_;
     g.lateral_error_m = pose_.y_m;
     g.along_m = pose_.x_m;
+    g.collided = world_->collided;
     return g;
   }
   std::string error() const override { return world_->fail ? "fake failure" : ""; }

@@ -132,6 +132,31 @@ TEST(Teach, EveryShippedScenarioTeachesACompassThatTurnsWithTheRobot) {
   }
 }
 
+// The teach operator waits for what is in its way, judged by shape: a long van parked 1.9 m
+// beside the path (its centre 2.8 m off: the old circle of half its diagonal, 2.9 m, took it for
+// an obstacle and the teach run never ended) is passed; a car on the path is waited for, and the
+// timeout says so; a wall across the path ends the teach run at once, naming where.
+TEST(Teach, TheOperatorWaitsOnlyForWhatIsInTheWay) {
+  const auto beside = parse(tiny_scenario(
+      R"("vehicles": [{"name": "van", "center": [10, -2.8], "length_m": 5.5, "width_m": 1.8}])"));
+  const TeachResult ok = run_teach(beside, nav::NavOptions{}, 3, 200.0);
+  EXPECT_EQ(ok.error, "");
+  EXPECT_NEAR(ok.map.length_m(), 20.0, 0.6);
+
+  const auto on_path = parse(tiny_scenario(
+      R"("vehicles": [{"name": "car", "center": [10, 0.3], "length_m": 4.5, "width_m": 1.8}])"));
+  const TeachResult waiting = run_teach(on_path, nav::NavOptions{}, 3, 60.0);
+  EXPECT_NE(waiting.error.find("within 60 s"), std::string::npos) << waiting.error;
+  EXPECT_NE(waiting.error.find("waiting for a vehicle at (10.0, 0.3) in the way"), std::string::npos)
+      << waiting.error;
+
+  const auto wall = parse(tiny_scenario(R"("walls": [{"points": [[12, -3], [12, 3]]}])"));
+  const TeachResult hit = run_teach(wall, nav::NavOptions{}, 3, 200.0);
+  EXPECT_NE(hit.error.find("the robot hit something at (11.6"), std::string::npos) << hit.error;
+  EXPECT_LT(hit.duration_s, 40.0) << "ends when it hits, not at the timeout";
+  EXPECT_LT(hit.map.length_m(), 12.5) << "no travel recorded against the wall";
+}
+
 TEST(Teach, SmallWorldTeachRunBuildsAValidMap) {
   auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
   const TeachResult t = run_teach(sc, nav::NavOptions{}, 3);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "nav/teach_recorder.h"
@@ -678,7 +679,35 @@ struct TeachDriver::Impl {
   double v_prev = 0;
   double lookahead_m = 1.2;
   double wobble_m = 0.04;
+  double progress_m = 0.0;
+  std::string waiting_for;       // what blocks the way, empty while driving
+  double waiting_since_s = 0.0;
 };
+
+namespace {
+
+// Whether the robot-frame corridor 0 <= x <= length, |y| <= half_width overlaps a box with
+// centre (cx, cy) and heading h in the robot frame and half extents a (along h) and b
+// (separating axes: the corridor's two and the box's two).
+bool corridor_meets_box(double length, double half_width, double cx, double cy, double h, double a,
+                        double b) {
+  const double c = std::abs(std::cos(h)), sn = std::abs(std::sin(h));
+  const double hx = 0.5 * length, dx = cx - hx, dy = cy;
+  if (std::abs(dx) > hx + c * a + sn * b) return false;
+  if (std::abs(dy) > half_width + sn * a + c * b) return false;
+  const double ch = std::cos(h), sh = std::sin(h);
+  if (std::abs(dx * ch + dy * sh) > a + hx * c + half_width * sn) return false;
+  if (std::abs(-dx * sh + dy * ch) > b + hx * sn + half_width * c) return false;
+  return true;
+}
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+}  // namespace
 
 TeachDriver::TeachDriver(std::shared_ptr<const Scenario> scenario, std::uint64_t seed)
     : impl_(std::make_unique<Impl>()) {
@@ -691,12 +720,15 @@ TeachDriver::TeachDriver(std::shared_ptr<const Scenario> scenario, std::uint64_t
 TeachDriver::~TeachDriver() = default;
 
 bool TeachDriver::done() const { return impl_->done; }
+double TeachDriver::progress_m() const { return impl_->progress_m; }
+std::string TeachDriver::waiting_for() const { return impl_->waiting_for; }
 
 nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
   Impl& m = *impl_;
   const Vec2 p(truth.pose.x_m, truth.pose.y_m);
   const auto pr = track(m.path, p, &m.segment, &m.tracked);
   const double len = m.path.length();
+  m.progress_m = pr.s;
   if (pr.s >= len - 0.02) m.done = true;
   if (m.done) return {};
   // A careful operator: a small slow wobble of the aim point, as a human hand does.
@@ -714,10 +746,30 @@ nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
   // Slow down in sharp turns and at the end, wait for people in front.
   v = std::min(v, std::max(0.15, 0.8 / (std::abs(curvature) + 1e-6)));
   v = std::min(v, std::max(0.1, len - pr.s));
+  // The way ahead: 1.5 m in front of the axle, the robot's width plus 0.2 m on each side.
+  // People are circles; vehicles are their boxes (a car parked beside the path is not in the
+  // way, however long it is).
+  const double corridor_half_width = 0.5 * m.sc->robot.width_m + 0.2;
+  std::string blocked;
   for (const auto& o : truth.objects) {
     const double ox = c * (o.x_m - p.x()) + sn * (o.y_m - p.y());
     const double oy = -sn * (o.x_m - p.x()) + c * (o.y_m - p.y());
-    if (ox > 0 && ox < 1.5 + o.radius_m && std::abs(oy) < 0.5 * m.sc->robot.width_m + o.radius_m + 0.2) v = 0;
+    const bool in_way =
+        o.length_m > 0.0 && o.width_m > 0.0
+            ? corridor_meets_box(1.5, corridor_half_width, ox, oy, o.heading_rad - truth.pose.theta_rad,
+                                 0.5 * o.length_m, 0.5 * o.width_m)
+            : ox > 0 && ox < 1.5 + o.radius_m && std::abs(oy) < corridor_half_width + o.radius_m;
+    if (in_way) {
+      v = 0;
+      if (blocked.empty())
+        blocked = "a " + o.kind + " at (" + fixed(o.x_m, 1) + ", " + fixed(o.y_m, 1) + ")";
+    }
+  }
+  if (blocked.empty()) {
+    m.waiting_for.clear();
+  } else {
+    if (m.waiting_for.empty()) m.waiting_since_s = truth.stamp_s;
+    m.waiting_for = blocked + " in the way since t = " + fixed(m.waiting_since_s, 1) + " s";
   }
   nav::Command cmd;
   cmd.v_mps = v;
@@ -730,9 +782,9 @@ TeachResult run_teach(std::shared_ptr<const Scenario> scenario, const nav::NavOp
                       std::uint64_t seed, double max_duration_s) {
   TeachResult result;
   if (std::abs(nav_options.wheel_base_meters - scenario->robot.wheel_base_m) > 1e-9) {
-    result.error = "nav.wheel_base_meters (" + std::to_string(nav_options.wheel_base_meters) +
+    result.error = "nav.wheel_base_meters (" + fixed(nav_options.wheel_base_meters, 3) +
                    ") differs from the scenario's robot.wheel_base_meters (" +
-                   std::to_string(scenario->robot.wheel_base_m) + ")";
+                   fixed(scenario->robot.wheel_base_m, 3) + ")";
     return result;
   }
   if (std::abs(nav_options.lidar_forward_offset_meters - scenario->lidar.forward_offset_m) > 1e-9) {
@@ -752,7 +804,10 @@ TeachResult run_teach(std::shared_ptr<const Scenario> scenario, const nav::NavOp
   while (!driver.done()) {
     if (sim.time_s() > max_duration_s) {
       result.error = "teach run did not reach the end of the desired path within " +
-                     std::to_string(max_duration_s) + " s";
+                     fixed(max_duration_s, 0) + " s (at " + fixed(driver.progress_m(), 1) + " of " +
+                     fixed(PathLine(scenario->desired_path).length(), 1) + " m" +
+                     (driver.waiting_for().empty() ? std::string(")")
+                                                   : "; waiting for " + driver.waiting_for() + ")");
       break;
     }
     const drivers::GroundTruth truth = *sim.truth();
@@ -763,6 +818,16 @@ TeachResult run_teach(std::shared_ptr<const Scenario> scenario, const nav::NavOp
     }
     const nav::Command cmd = driver.command(truth);
     sim.cycle(cmd, &frame);
+    if (sim.truth()->collided) {
+      // The wheels would slip on and the recorder count travel that never happened.
+      const nav::Pose2 at = sim.truth()->pose;
+      result.error = "teach run: the robot hit something at (" + fixed(at.x_m, 2) + ", " +
+                     fixed(at.y_m, 2) + "), " + fixed(driver.progress_m(), 1) +
+                     " m along the desired path: it passes through or too close to the world's "
+                     "geometry or a vehicle (robot half width " +
+                     fixed(0.5 * scenario->robot.width_m, 2) + " m)";
+      break;
+    }
     if (auto err = teacher.step(frame)) {
       result.error = "teach recorder: " + *err;
       break;

@@ -98,6 +98,11 @@ class TeachDriver {
   ~TeachDriver();
   nav::Command command(const drivers::GroundTruth& truth);
   bool done() const;
+  // Progress along the desired path at the last command [m].
+  double progress_m() const;
+  // What the operator is waiting for (a person or a vehicle in the way ahead), with where and
+  // since when; empty while driving.
+  std::string waiting_for() const;
 
  private:
   struct Impl;
