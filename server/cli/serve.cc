@@ -320,8 +320,8 @@ int run_serve(const Args& args) {
   ctx.store = &store;
   ctx.state_cache = &cache;
   {
-    // The config in effect: the file with the command line's overrides (--listen, --db,
-    // --scenario, --speed, --no-auto-teach) applied, so the dashboard shows what runs.
+    // The config in effect at start: the file with the command line's overrides (--listen,
+    // --db, --scenario, --speed, --no-auto-teach) applied, so the dashboard shows what runs.
     nlohmann::json redacted = config::parse_json_file(config_path);
     if (!redacted.contains("server") || !redacted["server"].is_object()) redacted["server"] = nlohmann::json::object();
     nlohmann::json& server_json = redacted["server"];
@@ -329,10 +329,11 @@ int run_serve(const Args& args) {
     server_json["listen_host"] = so.listen_host;
     server_json["listen_port"] = so.listen_port;  // 0: a free one, printed at start
     server_json["database_path"] = so.database_path.empty() ? "none" : so.database_path;
-    server_json["scenario"] = so.scenario;
+    server_json["scenario"] = scenario_label;  // what loaded at start (a fallback, a recording)
     server_json["sim_speed_factor"] = so.sim_speed_factor;
     server_json["auto_teach"] = so.auto_teach;
-    ctx.config_json = redacted.dump();
+    // Command-line strings are not checked as UTF-8: replace what is not, never throw.
+    ctx.config_json = redacted.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }
   ctx.metrics_text = [&] {
     return api::prometheus_text(rt->metrics(), server_ptr ? server_ptr->metrics() : http::ServerMetrics{},

@@ -211,17 +211,22 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   assert.equal(await page.locator('[data-testid^="nav-card-"][data-winner="true"]').count() <= 1, true);
   // The header shows the speed the server runs at (--speed 10), not the config file's.
   if (!fake) await page.getByTestId('status-sim').filter({ hasText: 'x10' }).waitFor({ timeout: 10000 });
-  // A second page joining the run under way: the stored samples fill the along-route profile
-  // and the trail from before it joined.
-  if (!fake && ['repeating', 'obstacle_stop', 'paused'].includes(await mission(page))) {
+  // A second page joining the run under way (paused meanwhile, so it cannot end first): the
+  // stored samples fill the along-route profile and the trail from before it joined.
+  if (!fake && ['repeating', 'obstacle_stop'].includes(await mission(page))) {
+    await page.getByTestId('pause').click();
+    await waitMission(page, 'paused', 10000);
     const late = await newPage();
     await late.waitForFunction(() => window.magnav.model.joinedAt && window.magnav.model.joinedAt.d_m > 0.5, null, { timeout: 10000 });
     await late.waitForFunction(() => {
       const m = window.magnav.model;
-      const before = m.profile.x.filter((d, i) => d < m.joinedAt.d_m - 0.2 && m.profile.winner[i] !== null).length;
-      return before > 0 && m.trailEst.length > 1;
+      const early = (key) => m.profile.x.filter((d, i) => d < m.joinedAt.d_m - 0.2 && m.profile[key][i] !== null).length;
+      const first = m.trailEst[0], last = m.trailEst[m.trailEst.length - 1];
+      return early('winner') > 0 && early('pm') > 0 && first && last && Math.hypot(last[0] - first[0], last[1] - first[1]) > 0.5 * m.joinedAt.d_m;
     }, null, { timeout: 15000 });
     await late.close();
+    await page.getByTestId('resume').click();
+    await waitMission(page, ['repeating', 'obstacle_stop', 'done'], 10000);
   }
   fs.mkdirSync(path.dirname(shotPath), { recursive: true });
   await page.evaluate(() => window.scrollTo(0, 0));

@@ -150,24 +150,37 @@ test('model: route nodes arriving after the first states keep what was measured'
 test('model: joining a run under way, stored samples fill what the live link did not see', () => {
   const m = new Model();
   const run = { id: 7, method: 'dcs' };
-  const live = (t, d, winner, p) => ({ ...state(d, winner, p), t_s: t, run });
+  const live = (t, d, winner, p, extra = {}) => ({ ...state(d, winner, p), t_s: t, run, ...extra });
+  // The first state after a start can carry the last run's telemetry: not drawn, not the join.
+  m.applyState(live(9.9, 67.4, 'odometry', [1, 0, 0, 0], { telemetry_live: false }));
+  assert.equal(m.joinedAt, null);
+  assert.equal(m.trailEst.length, 0);
   m.applyState(live(10, 1.0, 'mnpc', [1, 2, 3, 4]));
   m.applyState(live(10.5, 1.2, 'mnpc', [1, 2, 3, 4]));
   assert.deepEqual(m.joinedAt, { t_s: 10, d_m: 1.0 });
-  const stored = [0, 2, 4, 6, 8, 10, 12].map((t) => sampleToState({ t_s: t, d_m: t * 0.1, x_m: t * 0.1, y_m: 0, theta_rad: 0, winner: t < 6 ? 'magnetic' : 'mnpc', pm: 0.999 }, run));
-  // Another run's samples change nothing.
-  assert.equal(m.backfill('run 8', stored), 0);
+  // Stored: mnpc, then magnetic from t = 6 s (one switch), then magnetic -> mnpc at the join (a
+  // second); the samples from t = 10 s on are the live link's and count for nothing.
+  const stored = [0, 2, 4, 6, 8, 10, 11, 12].map((t) => sampleToState({ t_s: t, d_m: t * 0.1, x_m: t * 0.1, y_m: 0, theta_rad: 0,
+    winner: t < 6 ? 'mnpc' : t < 10 ? 'magnetic' : 'geometric', pm: 0.999 }, run));
+  assert.equal(m.backfill('run 8', stored), 0, "another run's samples change nothing");
   const filled = m.backfill('run 7', stored);
   assert.ok(filled >= 9, `bins 0..9 filled from samples before t = 10 s (got ${filled})`);
   const pr = m.profile;
-  assert.equal(pr.winner[2], 3, 'a stored winner (magnetic) gives its alpha');
+  assert.equal(pr.winner[2], 4, 'a stored winner (mnpc) gives its alpha');
+  assert.equal(pr.winner[7], 3, 'magnetic');
   assert.equal(pr.pm[4], 0.999);
   assert.equal(pr.p[3][10], 4, 'the live bin at d = 1.0 m is kept');
   assert.equal(pr.bz_t[10], 0.4, 'live values are not overwritten');
-  assert.equal(pr.winner[12], 4, 'the last live bin stays');
-  assert.equal(m.trailEst[0][0], 0, 'the stored trail comes first');
-  assert.equal(m.trailEst[m.trailEst.length - 1][0], 1.2, 'the live trail stays last');
-  assert.equal(m.winnerChanges, 1, 'magnetic -> mnpc before the page joined');
-  // The samples at or after the join time (t >= 10 s) are the live link's: not applied again.
-  assert.equal(pr.x.length, 13);
+  assert.equal(pr.winner[11], 4, 'no stored sample from after the join (geometric at t = 11 s)');
+  assert.deepEqual(m.trailEst.map((q) => Math.round(q[0] * 10) / 10), [0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2], 'stored trail first, then live');
+  assert.equal(m.winnerChanges, 2, 'mnpc -> magnetic before the join, magnetic -> mnpc at it');
+  // Once per run: a second fetch (a replay round trip) adds nothing.
+  assert.equal(m.backfill('run 7', stored), 0);
+  assert.equal(m.trailEst.length, 7);
+  assert.equal(m.winnerChanges, 2);
+  // Route nodes arriving after the samples keep the filled bins.
+  m.setRouteNodes({ id: 1, version: 1 }, { spacing_m: 0.1, nodes: Array.from({ length: 20 }, (_, k) => ({ d_m: k * 0.1, bz_gauss: 0.5, gl_m: 1, gr_m: 2 })) });
+  assert.equal(m.profile.winner[2], 4);
+  assert.equal(m.profile.pm[4], 0.999);
+  assert.equal(m.profile.bz_n[4], 0.5, 'the map value comes from the nodes');
 });

@@ -66,13 +66,13 @@ function onLiveState(s) {
 let backfilledKey = null;
 async function backfillRun(s) {
   const key = model.lastRunKey;
-  if (!s.run || !key || key === backfilledKey || !key.startsWith('run ')) return;
-  backfilledKey = key;
   const at = model.joinedAt;
-  if (!at || !(isNum(at.d_m) && at.d_m > 0.5)) return;
+  if (!s.run || !key || key === backfilledKey || !key.startsWith('run ') || !at) return;
+  backfilledKey = key;
+  if (!(isNum(at.d_m) && at.d_m > 0.5)) return;  // seen from its start: nothing to fill
   try {
     const rows = await api.get(`/api/v1/runs/${s.run.id}/samples?format=json`);
-    if (replay || model.lastRunKey !== key) return;
+    if (replay || model.lastRunKey !== key || model.joinedAt !== at) return;
     const run = runs.find((r) => r.id === s.run.id) || s.run;
     model.backfill(key, (Array.isArray(rows) ? rows : []).map((r) => sampleToState(r, run)));
   } catch (e) {

@@ -26,6 +26,7 @@ export class Model {
     this.trailTrue = [];
     this.lastRunKey = null;
     this.joinedAt = null;   // {t_s, d_m} of the first state of the current run seen here
+    this.backfilled = false; // backfill() applied for the current run
     this.winnerChanges = 0;
     this.lastWinner = undefined;
     this.firstLiveWinner = undefined;
@@ -71,7 +72,7 @@ export class Model {
     const pr = this.profile;
     if (old && Math.abs(old.spacing - pr.spacing) < 1e-9) {
       for (let i = 0; i < old.x.length; i++) {
-        if (old.bz_t[i] === null && old.p[0][i] === null) continue;
+        if (old.bz_t[i] === null && old.pm[i] === null && old.winner[i] === null && old.p.every((arr) => arr[i] === null)) continue;
         this.ensureBin(i);
         for (const key of ['bz_t', 'pm', 'gl_t', 'gr_t', 'winner']) pr[key][i] = old[key][i];
         for (const key of ['bz_n', 'gl_n', 'gr_n']) if (pr[key][i] === null) pr[key][i] = old[key][i];
@@ -95,9 +96,12 @@ export class Model {
       this.nodes = keepNodes;
       this.resetProfile();
       this.lastRunKey = runKey;
-      this.joinedAt = { t_s: s.t_s, d_m: s.localization && s.localization.d_m };
     }
     this.state = s;
+    // A run's state without fresh telemetry (the first one after start carries the last run's)
+    // is shown but neither drawn on the trail nor counted.
+    if (s.run && s.telemetry_live === false) { this.emit('state'); return; }
+    if (s.run && !this.joinedAt) this.joinedAt = { t_s: s.t_s, d_m: s.localization && s.localization.d_m };
     const loc = s.localization || {};
     const pe = loc.pose_estimate;
     if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
@@ -144,11 +148,13 @@ export class Model {
   }
 
   // The current run's earlier states (stored samples, fetched when the page joins a run under
-  // way, reconnects, or comes back from a replay): they fill the profile bins the live link has
-  // not filled and their trail goes before the live one. Nothing live is overwritten. Returns
-  // the number of bins filled; states of another run change nothing.
+  // way or comes back from a replay): the states from before the first live state seen here
+  // fill the profile bins the live link has not filled, and their trail goes before the live
+  // one. Nothing live is overwritten; once per run. Returns the number of bins filled; states
+  // of another run, or a second call, change nothing.
   backfill(runKey, states) {
-    if (!runKey || runKey !== this.lastRunKey || !Array.isArray(states)) return 0;
+    if (!runKey || runKey !== this.lastRunKey || this.backfilled || !Array.isArray(states)) return 0;
+    this.backfilled = true;
     const t0 = this.joinedAt && isNum(this.joinedAt.t_s) ? this.joinedAt.t_s : Infinity;
     states = states.filter((st) => isNum(st.t_s) && st.t_s < t0);
     if (!states.length) return 0;
@@ -190,6 +196,7 @@ export class Model {
     // the last stored winner and the first live one.
     this.winnerChanges += changes;
     if (last && this.firstLiveWinner && last !== this.firstLiveWinner) this.winnerChanges++;
+    if (last && !this.lastWinner) this.lastWinner = last;
     live.version++;
     this.emit('state');
     return filled;
