@@ -212,7 +212,11 @@ int run_serve(const Args& args) {
     }
   }
   try {
-    if (!replaying) scenario = sim::load_scenario_file(scenario_path);
+    if (!replaying) {
+      scenario = sim::load_scenario_file(scenario_path);
+      if (auto err = sim::check_against_nav(sim::scenario_info(*scenario), cfg.nav))
+        throw sim::ScenarioError(scenario_path + ": " + *err);
+    }
   } catch (const std::exception& e) {
     if (!scenario_arg.empty()) {
       std::fprintf(stderr, "magnav serve: scenario: %s\n", e.what());
@@ -341,7 +345,8 @@ int run_serve(const Args& args) {
   };
   const std::string scenarios_dir = so.scenarios_dir;
   const double control_rate = so.control_rate_hz;
-  ctx.make_backend = [scenarios_dir, control_rate, replaying](const std::string& name) {
+  const nav::NavOptions nav_options = cfg.nav;
+  ctx.make_backend = [scenarios_dir, control_rate, replaying, nav_options](const std::string& name) {
     if (replaying) {
       throw api::ApiError(409, "serving a recording (--replay-*): restart magnav serve without it to load a scenario");
     }
@@ -349,7 +354,10 @@ int run_serve(const Args& args) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) throw api::ApiError(404, "no scenario " + name);
     try {
-      return runtime::make_sim_backend(sim::load_scenario_file(path), runtime::scenario_name(path), control_rate);
+      auto loaded = sim::load_scenario_file(path);
+      if (auto err = sim::check_against_nav(sim::scenario_info(*loaded), nav_options))
+        throw sim::ScenarioError(path + ": " + *err);
+      return runtime::make_sim_backend(std::move(loaded), runtime::scenario_name(path), control_rate);
     } catch (const std::exception& e) {
       throw api::ApiError(422, e.what());
     }

@@ -2,6 +2,7 @@
 // taught on day 0, then `runs` tours with one method (dcs), each with its own seed.
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 
 #include "server/cli/commands.h"
@@ -80,6 +81,8 @@ int run_tour(const Args& args) {
     if (threads >= 0) cfg.experiment.threads = static_cast<int>(threads);
     scenario_path = sim::resolve_scenario(options.scenario, cfg.scenarios_dir);
     world = sim::load_scenario_file(scenario_path);
+    if (auto err = sim::check_against_nav(sim::scenario_info(*world), cfg.nav))
+      throw std::runtime_error(scenario_path + ": " + *err);
     demo::prepare_output_file(json_path);
     demo::prepare_output_dir(csv_dir);
     if (!db_path.empty()) store = demo::open_run_store(db_path);

@@ -60,7 +60,7 @@ TEST(ScenarioErrors, BadValuesNameTheField) {
   EXPECT_THAT(error_of(tiny_scenario("", R"("disturbed_areas": [{"name": "x",
       "polygon": [[0,0],[1,0],[1,1]], "density_per_m2": 1, "moment_min_am2": 2,
       "moment_max_am2": 1, "depth_min_m": 0, "depth_max_m": 1, "seed": 1}])")),
-              HasSubstr("magnetics.disturbed_areas[0].moment_max_am2: value 1 is out of range [2"));
+              HasSubstr("magnetics.disturbed_areas[0].moment_max_am2: value 1 is below moment_min_am2 (2)"));
   EXPECT_THAT(error_of(R"({"name": "x", "days": [], "world": {}, "magnetics": {"earth_field_gauss": [0, 0.3, 0]}, "desired_path": [[0,0],[1,0]]})"),
               HasSubstr("days: needs at least one day"));
   EXPECT_THAT(error_of(tiny_scenario("", "", R"("repeat_day": 3)")),
@@ -68,6 +68,12 @@ TEST(ScenarioErrors, BadValuesNameTheField) {
   EXPECT_THAT(error_of(tiny_scenario(R"("bicycle_groups": [{"name": "b", "from": [0,0], "to": [1,0],
       "days": [{"day": 7, "occupancy": 0.5}]}])")),
               HasSubstr("world.bicycle_groups[0].days: day 7 is not listed in days"));
+  EXPECT_THAT(error_of(tiny_scenario(R"("vehicles": [{"name": "v", "center": [5, 3], "length_m": 4,
+      "width_m": 2, "days": [2]}])")),
+              HasSubstr("world.vehicles[0].days: day 2 is not listed in days"));
+  EXPECT_THAT(error_of(tiny_scenario("", "", R"("pedestrians": [{"name": "a", "behaviour": "follow",
+      "start_time_s": 1, "days": [5]}])")),
+              HasSubstr("pedestrians[0].days: day 5 is not listed in days"));
 }
 
 TEST(ScenarioErrors, MissingFieldAndMalformedText) {

@@ -157,6 +157,24 @@ TEST(Teach, TheOperatorWaitsOnlyForWhatIsInTheWay) {
   EXPECT_LT(hit.map.length_m(), 12.5) << "no travel recorded against the wall";
 }
 
+// A scenario whose robot does not fit the navigation options is refused before anything runs,
+// naming both keys.
+TEST(Scenario, RobotThatDoesNotFitTheNavOptionsIsRefusedUpFront) {
+  const nav::NavOptions nav;
+  EXPECT_FALSE(check_against_nav(scenario_info(*parse(tiny_scenario())), nav).has_value());
+  auto refused = [&](const std::string& top) {
+    return check_against_nav(scenario_info(*parse(tiny_scenario("", "", top))), nav).value_or("");
+  };
+  EXPECT_NE(refused(R"("sensors": {"lidar": {"beams": 721}})").find("sensors.lidar.beams (721) differs from nav.expected_beam_count (1081)"), std::string::npos);
+  EXPECT_NE(refused(R"("robot": {"wheel_base_meters": 0.45})").find("robot.wheel_base_meters (0.450)"), std::string::npos);
+  EXPECT_NE(refused(R"("sensors": {"lidar": {"usable_fov_degrees": 90}})").find("usable_fov_degrees (90.0)"), std::string::npos);
+  EXPECT_NE(refused(R"("sensors": {"lidar": {"range_max_meters": 4}})").find("nav.lateral_window.range_meters (6.00)"), std::string::npos);
+  // run_teach refuses the same way, before driving.
+  nav::NavOptions other;
+  other.wheel_base_meters = 0.45;
+  EXPECT_NE(run_teach(parse(tiny_scenario()), other, 3).error.find("nav.wheel_base_meters (0.450)"), std::string::npos);
+}
+
 TEST(Teach, SmallWorldTeachRunBuildsAValidMap) {
   auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/small.json");
   const TeachResult t = run_teach(sc, nav::NavOptions{}, 3);

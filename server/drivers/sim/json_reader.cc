@@ -222,13 +222,13 @@ class Parser {
   int col_ = 1;
 };
 
+}  // namespace
+
 std::string format_number(double x) {
   std::ostringstream s;
   s << x;
   return s.str();
 }
-
-}  // namespace
 
 const char* type_name(Value::Type t) {
   switch (t) {

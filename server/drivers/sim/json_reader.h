@@ -26,6 +26,8 @@ struct Value {
 };
 
 const char* type_name(Value::Type t);
+// A number as error messages show it (shortest, e.g. 0.5, 1e+04).
+std::string format_number(double x);
 
 // Throws ScenarioError "<source>:<line>:<column>: <what>" on malformed text.
 Value parse(const std::string& text, const std::string& source);

@@ -172,9 +172,15 @@ void read_magnetics(Reader m, Scenario& s) {
     a.polygon = read_points(r, "polygon", 3);
     const double density = r.number("density_per_m2", 0.0, 50.0);
     const double mmin = r.number("moment_min_am2", 0.0, 1e4);
-    const double mmax = r.number("moment_max_am2", mmin, 1e4);
+    const double mmax = r.number("moment_max_am2", 0.0, 1e4);
+    if (mmax < mmin)
+      r.fail("moment_max_am2", "value " + json::format_number(mmax) + " is below moment_min_am2 (" +
+                                   json::format_number(mmin) + ")");
     const double dmin = r.number("depth_min_m", 0.0, 20.0);
-    const double dmax = r.number("depth_max_m", dmin, 20.0);
+    const double dmax = r.number("depth_max_m", 0.0, 20.0);
+    if (dmax < dmin)
+      r.fail("depth_max_m", "value " + json::format_number(dmax) + " is below depth_min_m (" +
+                                json::format_number(dmin) + ")");
     const double induced = r.number_or("induced_fraction", 0.5, 0.0, 1.0);
     Rng rng(static_cast<std::uint64_t>(r.integer("seed", 0, std::int64_t{1} << 53)),
             stream_id("disturbed_area"));
@@ -387,6 +393,18 @@ std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
       }
     }
   }
+  // A vehicle or a group of people on a day that is not declared would silently never appear.
+  auto check_days = [&](const std::vector<int>& days, const std::string& path) {
+    for (int day : days) {
+      if (!declared.count(day))
+        throw ScenarioError(source + ": " + path + ".days: day " + std::to_string(day) +
+                            " is not listed in days");
+    }
+  };
+  for (std::size_t i = 0; i < s->vehicles.size(); ++i)
+    check_days(s->vehicles[i].days, "world.vehicles[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < s->pedestrians.size(); ++i)
+    check_days(s->pedestrians[i].days, "pedestrians[" + std::to_string(i) + "]");
   return s;
 }
 

@@ -663,6 +663,8 @@ ScenarioInfo scenario_info(const Scenario& s) {
   info.wheel_base_meters = s.robot.wheel_base_m;
   info.lidar_forward_offset_meters = s.lidar.forward_offset_m;
   info.lidar_beams = s.lidar.beams;
+  info.lidar_usable_fov_rad = s.lidar.usable_fov_rad;
+  info.lidar_range_max_m = s.lidar.range_max_m;
   info.speed_mps = s.robot.speed_mps;
   return info;
 }
@@ -778,18 +780,43 @@ nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
   return cmd;
 }
 
+std::optional<std::string> check_against_nav(const ScenarioInfo& sc, const nav::NavOptions& nav) {
+  if (std::abs(nav.wheel_base_meters - sc.wheel_base_meters) > 1e-9) {
+    return "nav.wheel_base_meters (" + fixed(nav.wheel_base_meters, 3) +
+           ") differs from the scenario's robot.wheel_base_meters (" + fixed(sc.wheel_base_meters, 3) +
+           "): odometry would turn the wrong amount";
+  }
+  if (std::abs(nav.lidar_forward_offset_meters - sc.lidar_forward_offset_meters) > 1e-9) {
+    return "nav.lidar_forward_offset_meters (" + fixed(nav.lidar_forward_offset_meters, 3) +
+           ") differs from the scenario's sensors.lidar.forward_offset_meters (" +
+           fixed(sc.lidar_forward_offset_meters, 3) + ")";
+  }
+  if (nav.expected_beam_count > 0 && sc.lidar_beams != nav.expected_beam_count) {
+    return "the scenario's sensors.lidar.beams (" + std::to_string(sc.lidar_beams) +
+           ") differs from nav.expected_beam_count (" + std::to_string(nav.expected_beam_count) +
+           "): the core would refuse every scan";
+  }
+  // One beam of slack at the +-90 deg edge (as the replay's window check).
+  const double increment = sc.lidar_beams > 1 ? M_PI / static_cast<double>(sc.lidar_beams) : 0.0;
+  if (0.5 * sc.lidar_usable_fov_rad + increment < 0.5 * M_PI) {
+    return "the scenario's sensors.lidar.usable_fov_degrees (" +
+           fixed(sc.lidar_usable_fov_rad * 180.0 / M_PI, 1) +
+           ") does not reach the side windows at +-90 deg (nav.lateral_window): the geometric "
+           "navigator and MNPC would never see g";
+  }
+  if (sc.lidar_range_max_m < nav.lateral.range_meters) {
+    return "the scenario's sensors.lidar.range_max_meters (" + fixed(sc.lidar_range_max_m, 2) +
+           ") is shorter than nav.lateral_window.range_meters (" +
+           fixed(nav.lateral.range_meters, 2) + ")";
+  }
+  return std::nullopt;
+}
+
 TeachResult run_teach(std::shared_ptr<const Scenario> scenario, const nav::NavOptions& nav_options,
                       std::uint64_t seed, double max_duration_s) {
   TeachResult result;
-  if (std::abs(nav_options.wheel_base_meters - scenario->robot.wheel_base_m) > 1e-9) {
-    result.error = "nav.wheel_base_meters (" + fixed(nav_options.wheel_base_meters, 3) +
-                   ") differs from the scenario's robot.wheel_base_meters (" +
-                   fixed(scenario->robot.wheel_base_m, 3) + ")";
-    return result;
-  }
-  if (std::abs(nav_options.lidar_forward_offset_meters - scenario->lidar.forward_offset_m) > 1e-9) {
-    result.error = "nav.lidar_forward_offset_meters differs from the scenario's "
-                   "sensors.lidar.forward_offset_meters";
+  if (auto err = check_against_nav(scenario_info(*scenario), nav_options)) {
+    result.error = *err;
     return result;
   }
   SimOptions so;

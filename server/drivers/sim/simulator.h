@@ -3,6 +3,7 @@
 // the tests; the implementation lives in this folder. Ground truth is available only through
 // truth(), which the runtime and the demo use for evaluation and display, never for nav/.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -42,9 +43,16 @@ struct ScenarioInfo {
   double wheel_base_meters = 0.5;         // nominal; must equal nav.wheel_base_meters
   double lidar_forward_offset_meters = 0; // must equal nav.lidar_forward_offset_meters
   int lidar_beams = 1081;
+  double lidar_usable_fov_rad = M_PI;     // the front part that is not masked by the armour
+  double lidar_range_max_m = 30;
   double speed_mps = 0.6;                 // teach speed
 };
 ScenarioInfo scenario_info(const Scenario& scenario);
+
+// Whether the scenario's robot fits the navigation options: the nominal wheel base, the LIDAR's
+// forward offset and beam count must equal nav's, and the side windows (+-90 deg, R) must lie
+// within the LIDAR's usable field of view and range. The message names both keys and values.
+std::optional<std::string> check_against_nav(const ScenarioInfo& scenario, const nav::NavOptions& nav);
 
 // Static geometry for drawing (dashboard) in world coordinates.
 struct WorldDrawing {
