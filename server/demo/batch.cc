@@ -179,6 +179,8 @@ DemoReport run_demo_batch(std::shared_ptr<const sim::Scenario> scenario, const s
   DemoReport rep;
   rep.scenario = name;
   rep.scenario_path = path;
+  rep.scenario_name = sim::scenario_info(*scenario).name;
+  rep.paper_course = rep.scenario_name == kPaperCourse;
   rep.options = options;
   const std::vector<nav::Method> paper = parse_methods(options.methods);
   const std::vector<nav::Method> ext = parse_methods(options.extension_methods);

@@ -43,6 +43,10 @@ struct BatchControl {
 struct DemoReport {
   std::string scenario;             // as given
   std::string scenario_path;
+  std::string scenario_name;        // the file's "name"
+  // The paper's Table 2 figures are shown beside ours only on the course they were measured on
+  // (kPaperCourse, modelled by config/scenarios/campus.json).
+  bool paper_course = true;
   DemoOptions options;
   int repeat_day = 3;               // the day actually used
   int threads = 1;
@@ -53,6 +57,8 @@ struct DemoReport {
   std::vector<std::string> errors;  // runs that could not be evaluated
   double wall_time_s = 0.0;
 };
+
+inline constexpr const char* kPaperCourse = "campus";
 
 DemoReport run_demo_batch(std::shared_ptr<const sim::Scenario> scenario, const std::string& name,
                           const std::string& path, const nav::NavOptions& nav_options,

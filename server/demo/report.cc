@@ -54,11 +54,11 @@ const PaperFigure* paper_figure(nav::Method m) {
   return nullptr;
 }
 
-std::string summary_row(const MethodSummary& s) {
+std::string summary_row(const MethodSummary& s, bool paper) {
   std::string row = fmt("%-15s %7.3f %7.3f %7.3f %7.3f  %5d/%-5d %s", method_name(s.method).c_str(),
                         s.lateral.mean(), s.lateral.stddev(), s.lateral.max, s.along.mean(),
                         s.completed(), s.runs, other_outcomes(s).c_str());
-  if (const PaperFigure* p = paper_figure(s.method)) {
+  if (const PaperFigure* p = paper ? paper_figure(s.method) : nullptr) {
     row += fmt("   [paper %.3f (%.3f), %s]", p->mean_m, p->std_m, p->completed ? "completed" : "left the path");
   }
   return row;
@@ -157,8 +157,11 @@ void make_dir(const std::string& dir) {
 std::string format_demo_table(const DemoReport& rep) {
   std::string out;
   const auto& o = rep.options;
-  out += fmt("Table 2 on '%s': %zu seed(s) %llu..%llu, teach day 0, repeat day %d, %d thread(s), %.1f s wall\n",
-             rep.scenario.c_str(), rep.seeds.size(),
+  const std::string shown = rep.scenario_name.empty() || rep.scenario_name == rep.scenario
+                               ? rep.scenario
+                               : rep.scenario_name + "' (" + rep.scenario + ")";
+  out += fmt("Table 2 on '%s%s: %zu seed(s) %llu..%llu, teach day 0, repeat day %d, %d thread(s), %.1f s wall\n",
+             shown.c_str(), shown.back() == ')' ? "" : "'", rep.seeds.size(),
              static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.front()),
              static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.back()), rep.repeat_day,
              rep.threads, rep.wall_time_s);
@@ -166,14 +169,14 @@ std::string format_demo_table(const DemoReport& rep) {
              o.evaluation.left_path_limit_meters);
   out += fmt("%-15s %7s %7s %7s %7s  %-11s %s\n", "method", "mean", "std", "max", "along", "completed", "other outcomes");
   for (const auto& s : rep.methods) {
-    if (!s.extension) out += summary_row(s) + "\n";
+    if (!s.extension) out += summary_row(s, rep.paper_course) + "\n";
   }
   bool any_ext = false;
   for (const auto& s : rep.methods) {
     if (!s.extension) continue;
     if (!any_ext) out += "extension, beyond the paper (not part of the comparison):\n";
     any_ext = true;
-    out += summary_row(s) + "\n";
+    out += summary_row(s, rep.paper_course) + "\n";
   }
   out += "(along = mean |estimated - true| along-track distance [m])\n";
   for (const auto& s : rep.methods) {
@@ -199,9 +202,16 @@ std::string format_demo_table(const DemoReport& rep) {
         worse += " " + method_name(s.method);
       }
     }
-    out += fmt("dcs: completed %d/%d; mean %.3f m %s 0.171 m (paper); lower than every single method: %s%s\n",
-               dcs->completed(), dcs->runs, dcs->lateral.mean(),
-               dcs->lateral.mean() <= 0.171 ? "<=" : ">", lower ? "yes" : "no, not below:", worse.c_str());
+    if (rep.paper_course) {
+      out += fmt("dcs: completed %d/%d; mean %.3f m %s 0.171 m (paper); lower than every single method: %s%s\n",
+                 dcs->completed(), dcs->runs, dcs->lateral.mean(),
+                 dcs->lateral.mean() <= 0.171 ? "<=" : ">", lower ? "yes" : "no, not below:", worse.c_str());
+    } else {
+      out += fmt("dcs: completed %d/%d; mean %.3f m; lower than every single method: %s%s\n"
+                 "(the paper's Table 2 was measured on its campus course only: no paper figures here)\n",
+                 dcs->completed(), dcs->runs, dcs->lateral.mean(), lower ? "yes" : "no, not below:",
+                 worse.c_str());
+    }
   }
   for (const auto& e : rep.errors) out += "NOT EVALUATED: " + e + "\n";
   return out;
@@ -299,12 +309,17 @@ json to_json(const DemoReport& rep) {
   json teach = json::array();
   for (const auto& t : rep.teach) teach.push_back(teach_json(*t));
   json methods = json::array();
-  for (const auto& s : rep.methods) methods.push_back(to_json(s));
+  for (const auto& s : rep.methods) {
+    methods.push_back(to_json(s));
+    if (!rep.paper_course) methods.back().erase("paper");
+  }
   json runs = json::array();
   for (const auto& r : rep.runs) runs.push_back(to_json(r));
   const auto& o = rep.options;
   return {{"command", "demo"},
           {"scenario", rep.scenario},
+          {"scenario_name", rep.scenario_name},
+          {"compared_with_paper", rep.paper_course},
           {"scenario_path", rep.scenario_path},
           {"seeds", rep.seeds},
           {"options",

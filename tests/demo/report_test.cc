@@ -75,9 +75,20 @@ TEST(Report, DemoJsonAndTableHaveEveryMethod) {
   EXPECT_EQ(j["runs"][0]["outcome"], "completed");
   EXPECT_TRUE(j["ok"].get<bool>());
   const std::string table = format_demo_table(rep);
+  EXPECT_NE(table.find("[paper 0.171"), std::string::npos);
   EXPECT_NE(table.find("dcs_hysteresis"), std::string::npos);
   EXPECT_NE(table.find("extension"), std::string::npos);
   EXPECT_NE(table.find("switches per run"), std::string::npos);
+  // Another course: no paper figures beside ours, and the scenario's name in the header.
+  rep.paper_course = false;
+  rep.scenario = "/tmp/park.json";
+  rep.scenario_name = "park";
+  const std::string other = format_demo_table(rep);
+  EXPECT_EQ(other.find("[paper"), std::string::npos) << other;
+  EXPECT_EQ(other.find("0.171"), std::string::npos) << other;
+  EXPECT_NE(other.find("Table 2 on 'park' (/tmp/park.json): "), std::string::npos) << other;
+  EXPECT_FALSE(to_json(rep)["methods"][0].contains("paper"));
+  EXPECT_FALSE(to_json(rep)["compared_with_paper"].get<bool>());
 }
 
 TEST(Report, TourSummaryLine) {
