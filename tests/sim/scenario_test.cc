@@ -63,6 +63,9 @@ TEST(ScenarioErrors, BadValuesNameTheField) {
               HasSubstr("magnetics.disturbed_areas[0].moment_max_am2: value 1 is below moment_min_am2 (2)"));
   EXPECT_THAT(error_of(R"({"name": "x", "days": [], "world": {}, "magnetics": {"earth_field_gauss": [0, 0.3, 0]}, "desired_path": [[0,0],[1,0]]})"),
               HasSubstr("days: needs at least one day"));
+  EXPECT_THAT(error_of(R"({"name": "x", "days": [{"day": 0, "earth_field_offset_gauss": [0, 0, 0.2]}],
+      "world": {}, "magnetics": {"earth_field_gauss": [0, 0.3, 0]}, "desired_path": [[0,0],[1,0]]})"),
+              HasSubstr("days[0].earth_field_offset_gauss: component z = 0.2 is beyond +-0.1"));
   EXPECT_THAT(error_of(tiny_scenario("", "", R"("repeat_day": 3)")),
               HasSubstr("repeat_day: not listed in days"));
   EXPECT_THAT(error_of(tiny_scenario(R"("bicycle_groups": [{"name": "b", "from": [0,0], "to": [1,0],

@@ -35,8 +35,11 @@ std::vector<int> read_days(Reader& r) {
 
 Vec3 read_vec3(Reader& r, const char* key, double bound) {
   const auto v = r.numbers(key, 3);
-  for (double x : v) {
-    if (std::abs(x) > bound) r.fail(key, "component beyond " + std::to_string(bound));
+  static const char* const kAxis[3] = {"x", "y", "z"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (std::abs(v[i]) > bound)
+      r.fail(key, std::string("component ") + kAxis[i] + " = " + json::format_number(v[i]) +
+                      " is beyond +-" + json::format_number(bound));
   }
   return Vec3(v[0], v[1], v[2]);
 }
