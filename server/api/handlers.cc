@@ -279,6 +279,17 @@ void register_handlers(Router& router, const ApiContext& c) {
                        {"x_m", n.x_m}, {"y_m", n.y_m}});
     return json_response(200, dump({{"spacing_m", map.spacing_m()}, {"nodes", std::move(nodes)}}));
   });
+  // The simulator's true teach path (world frame, for drawing the route in the world): empty
+  // for imports, replayed logs and real robots, where only the teach odometry (nodes) exists.
+  router.add("GET", "/api/v1/routes/{id}/versions/{version}/trajectory", [&store](const Request&, const PathParams& p) {
+    const auto id = p.id("id");
+    const int version = version_param(p);
+    (void)need_version(store, id, version);
+    json points = json::array();
+    for (const auto& q : store.load_trajectory(id, version)) points.push_back({q.x_m, q.y_m});
+    const bool any = !points.empty();
+    return json_response(200, dump({{"source", any ? "sim_truth" : "none"}, {"points", std::move(points)}}));
+  });
   router.add("GET", "/api/v1/routes/{id}/versions/{version}/export", [&store](const Request& req, const PathParams& p) {
     const auto id = p.id("id");
     const int version = version_param(p);

@@ -277,6 +277,18 @@ TEST_F(ApiTest, TeachStoresAVersionAndEstopWinsWhileTeaching) {
   EXPECT_EQ(stored["version"], 1);
   EXPECT_EQ(mission(), "idle");
   EXPECT_TRUE(store_.find_route("taught"));
+  // The true teach path (ground truth of the fake world, one pose per node) for drawing the
+  // route in the world frame; an imported route has none.
+  const std::int64_t taught_id = store_.find_route("taught")->id;
+  const auto traj = call_json("GET", "/api/v1/routes/" + std::to_string(taught_id) + "/versions/1/trajectory", "", 200);
+  EXPECT_EQ(traj["source"], "sim_truth");
+  ASSERT_GT(traj["points"].size(), 20u);
+  EXPECT_NEAR(traj["points"][0][1].get<double>(), 0.0, 0.05) << "the corridor centre";
+  const std::int64_t imported = import_corridor("imported");
+  const auto none = call_json("GET", "/api/v1/routes/" + std::to_string(imported) + "/versions/1/trajectory", "", 200);
+  EXPECT_EQ(none["source"], "none");
+  EXPECT_TRUE(none["points"].empty());
+  EXPECT_EQ(call("GET", "/api/v1/routes/" + std::to_string(taught_id) + "/versions/9/trajectory").status, 404);
   // Teaching again until the pilot is done stores version 2 by itself.
   EXPECT_EQ(call("POST", "/api/v1/teach/start", R"({"name":"taught"})").status, 200);
   ASSERT_TRUE(eventually([&] { return mission() == "idle" && store_.find_route("taught")->latest_version == 2; }, 60));

@@ -209,6 +209,11 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   // The winner changes at least once during the run.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid="winner-changes"]').textContent) >= 1, null, { timeout: GUARD_MS, polling: 200 });
   assert.equal(await page.locator('[data-testid^="nav-card-"][data-winner="true"]').count() <= 1, true);
+  // In sim the route is drawn where it was taught (the true teach path), with the estimate d on it.
+  if (!fake) {
+    await page.getByTestId('legend-route').filter({ hasText: 'sim truth' }).waitFor({ timeout: 10000 });
+    await page.waitForFunction(() => window.magnav.model.routeWorld && window.magnav.model.trailEstWorld.length > 1, null, { timeout: 10000 });
+  }
   // The header shows the speed the server runs at (--speed 10), not the config file's.
   if (!fake) await page.getByTestId('status-sim').filter({ hasText: 'x10' }).waitFor({ timeout: 10000 });
   // A second page joining the run under way (paused meanwhile, so it cannot end first): the

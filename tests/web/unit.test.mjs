@@ -184,3 +184,22 @@ test('model: joining a run under way, stored samples fill what the live link did
   assert.equal(m.profile.pm[4], 0.999);
   assert.equal(m.profile.bz_n[4], 0.5, 'the map value comes from the nodes');
 });
+
+test('model: the estimate d on the route drawn in the world frame (the true teach path)', () => {
+  const m = new Model();
+  // Teach odometry says 10.2 m; the true path is an L of 5 + 5 m.
+  m.setRouteNodes({ id: 1, version: 1 }, { spacing_m: 0.1, nodes: Array.from({ length: 103 }, (_, k) => ({ d_m: k * 0.1, bz_gauss: 0.4, x_m: k * 0.1, y_m: 0.3 * k * 0.1 })) });
+  assert.equal(m.alongWorld(5), null, 'no world route yet');
+  m.setRouteWorld([[0, 0], [5, 0], [5, 5]]);
+  const mid = m.alongWorld(5.1);  // half of 10.2 m -> half of 10 m: the corner
+  assert.ok(Math.abs(mid.x_m - 5) < 1e-9 && Math.abs(mid.y_m) < 1e-9, JSON.stringify(mid));
+  const late = m.alongWorld(7.65);  // 75 %
+  assert.ok(Math.abs(late.x_m - 5) < 1e-9 && Math.abs(late.y_m - 2.5) < 1e-9, JSON.stringify(late));
+  assert.ok(Math.abs(late.theta_rad - Math.PI / 2) < 1e-9);
+  assert.deepEqual(m.alongWorld(-3), { x_m: 0, y_m: 0, theta_rad: 0 }, 'clamped to the start');
+  // A run's states leave a world-frame trail; a route without a true path has none.
+  m.applyState({ ...state(2.55, 'mnpc', [1, 2, 3, 4]), run: { id: 1, method: 'dcs' }, t_s: 1 });
+  assert.deepEqual(m.trailEstWorld.map((p) => p.map((v) => Math.round(v * 100) / 100)), [[2.5, 0]]);
+  m.setRouteWorld([]);
+  assert.equal(m.routeWorld, null);
+});

@@ -83,12 +83,22 @@ async function backfillRun(s) {
 async function ensureRoute(route) {
   const key = route ? `${route.id}/${route.version}` : null;
   if (key === model.routeKey() || (nodesLoading && nodesLoading.key === key)) return;
-  if (!route) { model.setRouteNodes(null, null); return; }
+  if (!route) { model.setRouteNodes(null, null); model.setRouteWorld(null); return; }
   const job = { key };
   nodesLoading = job;
   try {
-    const nodes = await api.get(`/api/v1/routes/${route.id}/versions/${route.version}/nodes`);
-    if (nodesLoading === job) { model.setRouteNodes(route, nodes); mapView.fitted = false; }
+    const [nodes, traj] = await Promise.all([
+      api.get(`/api/v1/routes/${route.id}/versions/${route.version}/nodes`),
+      api.get(`/api/v1/routes/${route.id}/versions/${route.version}/trajectory`).catch(() => null),
+    ]);
+    if (nodesLoading === job) {
+      model.setRouteNodes(route, nodes);
+      model.setRouteWorld(traj && traj.points);
+      const world = !!model.routeWorld;
+      $('legend-route').textContent = world ? 'route (as taught, sim truth)' : 'route (teach odometry)';
+      $('legend-estimate').textContent = world ? 'estimate d on the route / trail' : 'estimated pose / trail';
+      mapView.fitted = false;
+    }
   } catch (e) {
     if (nodesLoading === job) model.setRouteNodes(route, null);
     addLocalAlert('nodes', 'warning', `Route nodes unavailable: ${e.message}`, 10000);

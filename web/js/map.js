@@ -50,7 +50,8 @@ export class MapView {
     const w = this.model.world;
     if (w) { w.polylines.forEach((l) => pts.push(...l)); pts.push(...w.desired_path); }
     const nodes = this.model.nodes && this.model.nodes.nodes;
-    if (nodes) nodes.forEach((n) => pts.push([n.x_m, n.y_m]));
+    if (this.model.routeWorld) pts.push(...this.model.routeWorld.points);
+    else if (nodes) nodes.forEach((n) => pts.push([n.x_m, n.y_m]));
     const good = pts.filter((p) => isNum(p[0]) && isNum(p[1]));
     if (!good.length) return false;
     const xs = good.map((p) => p[0]); const ys = good.map((p) => p[1]);
@@ -68,9 +69,19 @@ export class MapView {
     if (!s) return null;
     const tp = s.truth && s.truth.pose;
     if (tp && isNum(tp.x_m)) return { ...tp, kind: 'true' };
-    const pe = s.localization && s.localization.pose_estimate;
-    if (pe && isNum(pe.x_m)) return { ...pe, kind: 'estimate' };
+    const pe = this.estimatePose(s);
+    if (pe) return { ...pe, kind: 'estimate' };
     return null;
+  }
+
+  // The estimate as drawn: on the world-frame route at d when the true teach path is known (sim),
+  // else the core's dead-reckoned pose in the teach odometry frame.
+  estimatePose(s) {
+    const loc = s && s.localization;
+    if (!loc) return null;
+    if (this.model.routeWorld) return s.run ? this.model.alongWorld(loc.d_m) : null;
+    const pe = loc.pose_estimate;
+    return pe && isNum(pe.x_m) ? pe : null;
   }
 
   draw() {
@@ -115,11 +126,13 @@ export class MapView {
       }
     }
     const nodes = m.nodes && m.nodes.nodes;
-    if (nodes && nodes.length) {
+    if (m.routeWorld) {
+      ctx.strokeStyle = '#1f4e9a'; ctx.lineWidth = 3; line(m.routeWorld.points); ctx.stroke();
+    } else if (nodes && nodes.length) {
       ctx.strokeStyle = '#1f4e9a'; ctx.lineWidth = 3; line(nodes.map((n) => [n.x_m, n.y_m])); ctx.stroke();
     }
     ctx.lineWidth = 2;
-    ctx.strokeStyle = 'rgba(214,39,40,0.8)'; line(m.trailEst); ctx.stroke();
+    ctx.strokeStyle = 'rgba(214,39,40,0.8)'; line(m.routeWorld ? m.trailEstWorld : m.trailEst); ctx.stroke();
     ctx.strokeStyle = 'rgba(20,20,20,0.7)'; line(m.trailTrue); ctx.stroke();
 
     const s = m.state;
@@ -142,8 +155,8 @@ export class MapView {
           }
         }
       }
-      const pe = s.localization && s.localization.pose_estimate;
-      if (pe && isNum(pe.x_m)) this.drawRobot(ctx, pe, sx(pe.x_m), sy(pe.y_m), NAVIGATOR_COLORS[s.winner] || '#d62728', false);
+      const pe = this.estimatePose(s);
+      if (pe) this.drawRobot(ctx, pe, sx(pe.x_m), sy(pe.y_m), NAVIGATOR_COLORS[s.winner] || '#d62728', false);
       const tp = s.truth && s.truth.pose;
       if (tp && isNum(tp.x_m)) this.drawRobot(ctx, tp, sx(tp.x_m), sy(tp.y_m), '#222', true);
     }

@@ -13,7 +13,39 @@ export class Model {
     this.nodes = null;      // {spacing_m, nodes:[...]}
     this.events = new Map(); // id -> event
     this.source = 'live';   // 'live' | 'replay'
+    // The route in the world frame: the simulator's true teach path (GET .../trajectory), with
+    // cumulative arc lengths; null for imports, recordings and real robots (then the route is
+    // drawn in its teach odometry frame).
+    this.routeWorld = null;
     this.resetRun();
+  }
+
+  setRouteWorld(points) {
+    const pts = Array.isArray(points) ? points.filter((p) => Array.isArray(p) && isNum(p[0]) && isNum(p[1])) : [];
+    if (pts.length < 2) { this.routeWorld = null; this.emit('route'); return; }
+    const cum = [0];
+    for (let i = 1; i < pts.length; i++) cum.push(cum[i - 1] + Math.hypot(pts[i][0] - pts[i - 1][0], pts[i][1] - pts[i - 1][1]));
+    this.routeWorld = { points: pts, cum, length: cum[cum.length - 1] };
+    this.trailEstWorld = [];
+    this.emit('route');
+  }
+
+  // Where the estimate d puts the robot on the route drawn in the world frame: the point of the
+  // true teach path at the same fraction of its length (d is teach odometry, slightly off scale).
+  // Uses no truth of the run itself: only d and the taught path.
+  alongWorld(d) {
+    const rw = this.routeWorld;
+    const nodes = this.nodes && this.nodes.nodes;
+    if (!rw || !isNum(d) || !nodes || nodes.length < 2) return null;
+    const routeLength = nodes[nodes.length - 1].d_m;
+    if (!(routeLength > 0)) return null;
+    const s = Math.max(0, Math.min(rw.length, (d * rw.length) / routeLength));
+    let lo = 0, hi = rw.cum.length - 1;
+    while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (rw.cum[mid] <= s) lo = mid; else hi = mid; }
+    const a = rw.points[lo], b = rw.points[hi];
+    const seg = rw.cum[hi] - rw.cum[lo];
+    const f = seg > 0 ? (s - rw.cum[lo]) / seg : 0;
+    return { x_m: a[0] + f * (b[0] - a[0]), y_m: a[1] + f * (b[1] - a[1]), theta_rad: Math.atan2(b[1] - a[1], b[0] - a[0]) };
   }
 
   on(fn) { this.listeners.add(fn); return () => this.listeners.delete(fn); }
@@ -23,6 +55,7 @@ export class Model {
     this.state = null;
     this.scan = null;
     this.trailEst = [];
+    this.trailEstWorld = [];  // the estimate d on the world-frame route (alongWorld)
     this.trailTrue = [];
     this.lastRunKey = null;
     this.joinedAt = null;   // {t_s, d_m} of the first state of the current run seen here
@@ -105,6 +138,10 @@ export class Model {
     const loc = s.localization || {};
     const pe = loc.pose_estimate;
     if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
+    if (s.run) {
+      const ew = this.alongWorld(loc.d_m);
+      if (ew) pushTrail(this.trailEstWorld, ew.x_m, ew.y_m);
+    }
     const tp = s.truth && s.truth.pose;
     if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
     // Switches between two navigators (null winner, i.e. stopped/idle, does not count).
@@ -159,15 +196,18 @@ export class Model {
     states = states.filter((st) => isNum(st.t_s) && st.t_s < t0);
     if (!states.length) return 0;
     const live = this.profile;
-    const liveEst = this.trailEst, liveTrue = this.trailTrue;
+    const liveEst = this.trailEst, liveTrue = this.trailTrue, liveEstWorld = this.trailEstWorld;
     this.profile = { ...live, x: [], bz_n: [], bz_t: [], pm: [], gl_n: [], gl_t: [], gr_n: [], gr_t: [], p: NAVIGATORS.map(() => []), winner: [], lastBin: null };
     this.trailEst = [];
+    this.trailEstWorld = [];
     this.trailTrue = [];
     let changes = 0, last;
     for (const s of states) {
       const loc = s.localization || {};
       const pe = loc.pose_estimate;
       if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
+      const ew = this.alongWorld(loc.d_m);
+      if (ew) pushTrail(this.trailEstWorld, ew.x_m, ew.y_m);
       const tp = s.truth && s.truth.pose;
       if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
       if (s.winner) { if (last && s.winner !== last) changes++; last = s.winner; }
@@ -191,6 +231,7 @@ export class Model {
       return all.length > TRAIL_MAX ? all.slice(all.length - TRAIL_MAX) : all;
     };
     this.trailEst = join(this.trailEst, liveEst);
+    this.trailEstWorld = join(this.trailEstWorld, liveEstWorld);
     this.trailTrue = join(this.trailTrue, liveTrue);
     // Switches before the page joined (from 10 Hz samples: a lower bound), plus the one between
     // the last stored winner and the first live one.
