@@ -213,9 +213,10 @@ int run_serve(const Args& args) {
   }
   try {
     if (!replaying) {
-      scenario = sim::load_scenario_file(scenario_path);
-      if (auto err = sim::check_against_nav(sim::scenario_info(*scenario), cfg.nav))
+      auto loaded = sim::load_scenario_file(scenario_path);
+      if (auto err = sim::check_against_nav(sim::scenario_info(*loaded), cfg.nav))
         throw sim::ScenarioError(scenario_path + ": " + *err);
+      scenario = std::move(loaded);  // only a scenario that fits is served
     }
   } catch (const std::exception& e) {
     if (!scenario_arg.empty()) {

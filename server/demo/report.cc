@@ -157,11 +157,11 @@ void make_dir(const std::string& dir) {
 std::string format_demo_table(const DemoReport& rep) {
   std::string out;
   const auto& o = rep.options;
-  const std::string shown = rep.scenario_name.empty() || rep.scenario_name == rep.scenario
-                               ? rep.scenario
-                               : rep.scenario_name + "' (" + rep.scenario + ")";
-  out += fmt("Table 2 on '%s%s: %zu seed(s) %llu..%llu, teach day 0, repeat day %d, %d thread(s), %.1f s wall\n",
-             shown.c_str(), shown.back() == ')' ? "" : "'", rep.seeds.size(),
+  const bool named = !rep.scenario_name.empty() && rep.scenario_name != rep.scenario;
+  const std::string shown = "'" + (named ? rep.scenario_name : rep.scenario) + "'" +
+                            (named ? " (" + rep.scenario + ")" : std::string());
+  out += fmt("Table 2 on %s: %zu seed(s) %llu..%llu, teach day 0, repeat day %d, %d thread(s), %.1f s wall\n",
+             shown.c_str(), rep.seeds.size(),
              static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.front()),
              static_cast<unsigned long long>(rep.seeds.empty() ? 0 : rep.seeds.back()), rep.repeat_day,
              rep.threads, rep.wall_time_s);

@@ -247,18 +247,17 @@ void Runtime::cycle() {
       if (truth && truth->collided) {
         // Driven into something (pilot or teleop): the wheels slip on and the recording would
         // count travel that never happened. Nothing is stored; the robot stops.
-        const Mission was = mission_.state();
+        // (The mission change is announced at the end of the cycle, as for any other.)
         (void)mission_.finish_teach();
         teacher_.reset();
         pilot_.reset();
         teach_trajectory_.clear();
         command_ = {};
-        on_mission_change(was);
         char where[96];
         std::snprintf(where, sizeof where, "(%.2f, %.2f)", truth->pose.x_m, truth->pose.y_m);
         emit("teach", "error", "teach_failed",
-             std::string("teach stopped: the robot hit something at ") + where +
-                 "; nothing stored (the path passes through or too close to an obstacle)",
+             std::string("teach stopped: the robot drove into something at ") + where +
+                 "; nothing stored",
              true);
         break;
       }

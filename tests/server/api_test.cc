@@ -335,7 +335,7 @@ TEST_F(ApiTest, ACollisionWhileTeachingStopsItAndStoresNothing) {
   EXPECT_FALSE(store_.find_route("into-the-wall").has_value());
   bool alert = false;
   for (const auto& e : runtime_->active_events())
-    alert = alert || (e.row.code == "teach_failed" && e.row.text.find("hit something at (") != std::string::npos);
+    alert = alert || (e.row.code == "teach_failed" && e.row.text.find("drove into something at (") != std::string::npos);
   EXPECT_TRUE(alert);
   EXPECT_EQ(call("POST", "/api/v1/teach/stop").status, 409) << "nothing left to stop";
 }

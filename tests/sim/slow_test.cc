@@ -167,7 +167,8 @@ TEST(Scenario, RobotThatDoesNotFitTheNavOptionsIsRefusedUpFront) {
   };
   EXPECT_NE(refused(R"("sensors": {"lidar": {"beams": 721}})").find("sensors.lidar.beams (721) differs from nav.expected_beam_count (1081)"), std::string::npos);
   EXPECT_NE(refused(R"("robot": {"wheel_base_meters": 0.45})").find("robot.wheel_base_meters (0.450)"), std::string::npos);
-  EXPECT_NE(refused(R"("sensors": {"lidar": {"usable_fov_degrees": 90}})").find("usable_fov_degrees (90.0)"), std::string::npos);
+  EXPECT_NE(refused(R"("sensors": {"lidar": {"usable_fov_degrees": 90}})").find("sees +-45.0 deg"), std::string::npos);
+  EXPECT_NE(refused(R"("sensors": {"lidar": {"fov_degrees": 100}})").find("sensors.lidar.fov_degrees 100.0"), std::string::npos);
   EXPECT_NE(refused(R"("sensors": {"lidar": {"range_max_meters": 4}})").find("nav.lateral_window.range_meters (6.00)"), std::string::npos);
   // run_teach refuses the same way, before driving.
   nav::NavOptions other;

@@ -72,6 +72,8 @@ async function backfillRun(s) {
   if (!(isNum(at.d_m) && at.d_m > 0.5)) return;  // seen from its start: nothing to fill
   try {
     const rows = await api.get(`/api/v1/runs/${s.run.id}/samples?format=json`);
+    // The route first: the trail on the world-frame route needs its nodes and true path.
+    if (nodesLoading && nodesLoading.done) await nodesLoading.done;
     if (replay || model.lastRunKey !== key || model.joinedAt !== at) return;
     const run = runs.find((r) => r.id === s.run.id) || s.run;
     model.backfill(key, (Array.isArray(rows) ? rows : []).map((r) => sampleToState(r, run)));
@@ -80,12 +82,24 @@ async function backfillRun(s) {
   }
 }
 
+function setRouteLegend() {
+  const world = !!model.routeWorld;
+  $('legend-route').textContent = world ? 'route (as taught, sim truth)' : 'route (teach odometry)';
+  $('legend-estimate').textContent = world ? 'estimate d on the route / trail' : 'estimated pose / trail';
+}
+
 async function ensureRoute(route) {
   const key = route ? `${route.id}/${route.version}` : null;
-  if (key === model.routeKey() || (nodesLoading && nodesLoading.key === key)) return;
-  if (!route) { model.setRouteNodes(null, null); model.setRouteWorld(null); return; }
+  if (key === model.routeKey()) return;
+  if (nodesLoading && nodesLoading.key === key) return nodesLoading.done;
+  if (!route) { model.setRouteNodes(null, null); model.setRouteWorld(null); setRouteLegend(); return; }
   const job = { key };
   nodesLoading = job;
+  job.done = loadRoute(route, job);
+  return job.done;
+}
+
+async function loadRoute(route, job) {
   try {
     const [nodes, traj] = await Promise.all([
       api.get(`/api/v1/routes/${route.id}/versions/${route.version}/nodes`),
@@ -94,13 +108,11 @@ async function ensureRoute(route) {
     if (nodesLoading === job) {
       model.setRouteNodes(route, nodes);
       model.setRouteWorld(traj && traj.points);
-      const world = !!model.routeWorld;
-      $('legend-route').textContent = world ? 'route (as taught, sim truth)' : 'route (teach odometry)';
-      $('legend-estimate').textContent = world ? 'estimate d on the route / trail' : 'estimated pose / trail';
+      setRouteLegend();
       mapView.fitted = false;
     }
   } catch (e) {
-    if (nodesLoading === job) model.setRouteNodes(route, null);
+    if (nodesLoading === job) { model.setRouteNodes(route, null); model.setRouteWorld(null); setRouteLegend(); }
     addLocalAlert('nodes', 'warning', `Route nodes unavailable: ${e.message}`, 10000);
   } finally {
     if (nodesLoading === job) nodesLoading = null;

@@ -21,7 +21,13 @@ export class Model {
   }
 
   setRouteWorld(points) {
-    const pts = Array.isArray(points) ? points.filter((p) => Array.isArray(p) && isNum(p[0]) && isNum(p[1])) : [];
+    // Finite points, consecutive duplicates dropped (a zero-length segment has no heading).
+    const pts = [];
+    for (const p of Array.isArray(points) ? points : []) {
+      if (!Array.isArray(p) || !isNum(p[0]) || !isNum(p[1])) continue;
+      const q = pts[pts.length - 1];
+      if (!q || q[0] !== p[0] || q[1] !== p[1]) pts.push(p);
+    }
     if (pts.length < 2) { this.routeWorld = null; this.emit('route'); return; }
     const cum = [0];
     for (let i = 1; i < pts.length; i++) cum.push(cum[i - 1] + Math.hypot(pts[i][0] - pts[i - 1][0], pts[i][1] - pts[i - 1][1]));

@@ -663,6 +663,7 @@ ScenarioInfo scenario_info(const Scenario& s) {
   info.wheel_base_meters = s.robot.wheel_base_m;
   info.lidar_forward_offset_meters = s.lidar.forward_offset_m;
   info.lidar_beams = s.lidar.beams;
+  info.lidar_fov_rad = s.lidar.fov_rad;
   info.lidar_usable_fov_rad = s.lidar.usable_fov_rad;
   info.lidar_range_max_m = s.lidar.range_max_m;
   info.speed_mps = s.robot.speed_mps;
@@ -796,12 +797,16 @@ std::optional<std::string> check_against_nav(const ScenarioInfo& sc, const nav::
            ") differs from nav.expected_beam_count (" + std::to_string(nav.expected_beam_count) +
            "): the core would refuse every scan";
   }
-  // One beam of slack at the +-90 deg edge (as the replay's window check).
-  const double increment = sc.lidar_beams > 1 ? M_PI / static_cast<double>(sc.lidar_beams) : 0.0;
-  if (0.5 * sc.lidar_usable_fov_rad + increment < 0.5 * M_PI) {
-    return "the scenario's sensors.lidar.usable_fov_degrees (" +
-           fixed(sc.lidar_usable_fov_rad * 180.0 / M_PI, 1) +
-           ") does not reach the side windows at +-90 deg (nav.lateral_window): the geometric "
+  // The beams seen are those of the field of view that the armour does not mask; one beam of
+  // slack at the +-90 deg edge (as the replay's window check).
+  const double seen = std::min(sc.lidar_fov_rad, sc.lidar_usable_fov_rad);
+  const double increment =
+      sc.lidar_beams > 1 ? sc.lidar_fov_rad / static_cast<double>(sc.lidar_beams - 1) : 0.0;
+  if (0.5 * seen + increment < 0.5 * M_PI) {
+    return "the scenario's LIDAR sees +-" + fixed(0.5 * seen * 180.0 / M_PI, 1) +
+           " deg (sensors.lidar.fov_degrees " + fixed(sc.lidar_fov_rad * 180.0 / M_PI, 1) +
+           ", usable_fov_degrees " + fixed(sc.lidar_usable_fov_rad * 180.0 / M_PI, 1) +
+           "): not the side windows at +-90 deg (nav.lateral_window), so the geometric "
            "navigator and MNPC would never see g";
   }
   if (sc.lidar_range_max_m < nav.lateral.range_meters) {

@@ -43,6 +43,7 @@ struct ScenarioInfo {
   double wheel_base_meters = 0.5;         // nominal; must equal nav.wheel_base_meters
   double lidar_forward_offset_meters = 0; // must equal nav.lidar_forward_offset_meters
   int lidar_beams = 1081;
+  double lidar_fov_rad = 1.5 * M_PI;      // where the beams are
   double lidar_usable_fov_rad = M_PI;     // the front part that is not masked by the armour
   double lidar_range_max_m = 30;
   double speed_mps = 0.6;                 // teach speed
