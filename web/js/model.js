@@ -111,11 +111,9 @@ export class Model {
     const pr = this.profile;
     if (old && Math.abs(old.spacing - pr.spacing) < 1e-9) {
       for (let i = 0; i < old.x.length; i++) {
-        if (old.bz_t[i] === null && old.pm[i] === null && old.winner[i] === null && old.p.every((arr) => arr[i] === null)) continue;
+        if (!binMeasured(old, i)) continue;
         this.ensureBin(i);
-        for (const key of ['bz_t', 'pm', 'gl_t', 'gr_t', 'winner']) pr[key][i] = old[key][i];
-        for (const key of ['bz_n', 'gl_n', 'gr_n']) if (pr[key][i] === null) pr[key][i] = old[key][i];
-        old.p.forEach((arr, k) => { pr.p[k][i] = arr[i]; });
+        copyBin(old, pr, i);
       }
       pr.lastBin = old.lastBin;
       pr.version = old.version + 1;
@@ -142,14 +140,7 @@ export class Model {
     if (s.run && s.telemetry_live === false) { this.emit('state'); return; }
     if (s.run && !this.joinedAt) this.joinedAt = { t_s: s.t_s, d_m: s.localization && s.localization.d_m };
     const loc = s.localization || {};
-    const pe = loc.pose_estimate;
-    if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
-    if (s.run) {
-      const ew = this.alongWorld(loc.d_m);
-      if (ew) pushTrail(this.trailEstWorld, ew.x_m, ew.y_m);
-    }
-    const tp = s.truth && s.truth.pose;
-    if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
+    this.pushTrails(s);
     // Switches between two navigators (null winner, i.e. stopped/idle, does not count).
     if (s.winner) {
       if (this.lastWinner && s.winner !== this.lastWinner) this.winnerChanges++;
@@ -160,6 +151,20 @@ export class Model {
       this.addProfile(s);
     }
     this.emit('state');
+  }
+
+  // The state's points on the trails: the estimate (teach odometry frame, and during a run on
+  // the world-frame route) and the truth.
+  pushTrails(s) {
+    const loc = s.localization || {};
+    const pe = loc.pose_estimate;
+    if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
+    if (s.run) {
+      const ew = this.alongWorld(loc.d_m);
+      if (ew) pushTrail(this.trailEstWorld, ew.x_m, ew.y_m);
+    }
+    const tp = s.truth && s.truth.pose;
+    if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
   }
 
   addProfile(s) {
@@ -210,26 +215,17 @@ export class Model {
     let changes = 0, last;
     for (const s of states) {
       const loc = s.localization || {};
-      const pe = loc.pose_estimate;
-      if (pe && isNum(pe.x_m)) pushTrail(this.trailEst, pe.x_m, pe.y_m);
-      const ew = this.alongWorld(loc.d_m);
-      if (ew) pushTrail(this.trailEstWorld, ew.x_m, ew.y_m);
-      const tp = s.truth && s.truth.pose;
-      if (tp && isNum(tp.x_m)) pushTrail(this.trailTrue, tp.x_m, tp.y_m);
+      this.pushTrails(s);
       if (s.winner) { if (last && s.winner !== last) changes++; last = s.winner; }
       if (isNum(loc.d_m)) this.addProfile(s);
     }
     const old = this.profile;
     this.profile = live;
-    const liveHas = (i) => i < live.x.length && (live.bz_t[i] !== null || live.pm[i] !== null || live.winner[i] !== null || live.p.some((arr) => arr[i] !== null));
     let filled = 0;
     for (let i = 0; i < old.x.length; i++) {
-      if (liveHas(i)) continue;
-      if (old.pm[i] === null && old.winner[i] === null && old.p.every((arr) => arr[i] === null)) continue;
+      if (binMeasured(live, i) || !binMeasured(old, i)) continue;
       this.ensureBin(i);
-      for (const key of ['bz_t', 'pm', 'gl_t', 'gr_t', 'winner']) live[key][i] = old[key][i];
-      for (const key of ['bz_n', 'gl_n', 'gr_n']) if (live[key][i] === null) live[key][i] = old[key][i];
-      old.p.forEach((arr, k) => { live.p[k][i] = arr[i]; });
+      copyBin(old, live, i);
       filled++;
     }
     const join = (before, after) => {
@@ -261,6 +257,19 @@ export class Model {
 }
 
 function num(v) { return isNum(v) ? v : null; }
+
+// Whether bin i of a profile holds anything measured (not only the map's values).
+function binMeasured(pr, i) {
+  return i < pr.x.length && (pr.bz_t[i] !== null || pr.pm[i] !== null || pr.winner[i] !== null || pr.p.some((arr) => arr[i] !== null));
+}
+
+// Copies bin i's measurements from one profile to another; the map's values only where the
+// target has none.
+function copyBin(from, to, i) {
+  for (const key of ['bz_t', 'pm', 'gl_t', 'gr_t', 'winner']) to[key][i] = from[key][i];
+  for (const key of ['bz_n', 'gl_n', 'gr_n']) if (to[key][i] === null) to[key][i] = from[key][i];
+  from.p.forEach((arr, k) => { to.p[k][i] = arr[i]; });
+}
 
 function pushTrail(trail, x, y) {
   const last = trail[trail.length - 1];

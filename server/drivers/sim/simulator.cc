@@ -683,7 +683,8 @@ struct TeachDriver::Impl {
   double lookahead_m = 1.2;
   double wobble_m = 0.04;
   double progress_m = 0.0;
-  std::string waiting_for;       // what blocks the way, empty while driving
+  bool waiting = false;          // something is in the way (below: the first of them)
+  drivers::TruthObject blocker;
   double waiting_since_s = 0.0;
 };
 
@@ -724,7 +725,12 @@ TeachDriver::~TeachDriver() = default;
 
 bool TeachDriver::done() const { return impl_->done; }
 double TeachDriver::progress_m() const { return impl_->progress_m; }
-std::string TeachDriver::waiting_for() const { return impl_->waiting_for; }
+std::string TeachDriver::waiting_for() const {
+  const Impl& m = *impl_;
+  if (!m.waiting) return {};
+  return "a " + m.blocker.kind + " at (" + fixed(m.blocker.x_m, 1) + ", " + fixed(m.blocker.y_m, 1) +
+         ") in the way since t = " + fixed(m.waiting_since_s, 1) + " s";
+}
 
 nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
   Impl& m = *impl_;
@@ -753,7 +759,7 @@ nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
   // People are circles; vehicles are their boxes (a car parked beside the path is not in the
   // way, however long it is).
   const double corridor_half_width = 0.5 * m.sc->robot.width_m + 0.2;
-  std::string blocked;
+  const drivers::TruthObject* blocker = nullptr;
   for (const auto& o : truth.objects) {
     const double ox = c * (o.x_m - p.x()) + sn * (o.y_m - p.y());
     const double oy = -sn * (o.x_m - p.x()) + c * (o.y_m - p.y());
@@ -764,16 +770,14 @@ nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
             : ox > 0 && ox < 1.5 + o.radius_m && std::abs(oy) < corridor_half_width + o.radius_m;
     if (in_way) {
       v = 0;
-      if (blocked.empty())
-        blocked = "a " + o.kind + " at (" + fixed(o.x_m, 1) + ", " + fixed(o.y_m, 1) + ")";
+      if (blocker == nullptr) blocker = &o;
     }
   }
-  if (blocked.empty()) {
-    m.waiting_for.clear();
-  } else {
-    if (m.waiting_for.empty()) m.waiting_since_s = truth.stamp_s;
-    m.waiting_for = blocked + " in the way since t = " + fixed(m.waiting_since_s, 1) + " s";
+  if (blocker != nullptr) {
+    if (!m.waiting) m.waiting_since_s = truth.stamp_s;
+    m.blocker = *blocker;
   }
+  m.waiting = blocker != nullptr;
   nav::Command cmd;
   cmd.v_mps = v;
   cmd.omega_radps = std::clamp(v * curvature, -0.8, 0.8);
