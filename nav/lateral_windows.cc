@@ -44,10 +44,11 @@ bool usable(const LidarScan& scan, long i, double* range) {
 
 // Minimum |y| = r |sin(bearing)| over usable returns with r <= R in the beam range. The sine is
 // advanced by rotation (exact start, one multiply-add per beam) instead of one sin() per beam.
-void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, double* g,
-                 int* points) {
+void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, double rotation_rad,
+                 double* g, int* points) {
   if (br.first > br.last) return;
-  const double start = scan.angle_min_rad + static_cast<double>(br.first) * scan.angle_increment_rad;
+  const double start = scan.angle_min_rad + static_cast<double>(br.first) * scan.angle_increment_rad +
+                       rotation_rad;
   double s = std::sin(start), c = std::cos(start);
   const double ds = std::sin(scan.angle_increment_rad), dc = std::cos(scan.angle_increment_rad);
   double best = kNaN;
@@ -70,13 +71,15 @@ void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, doub
 }  // namespace
 
 LateralDistances compute_lateral_distances(const LidarScan& scan,
-                                           const LateralWindowOptions& options) {
+                                           const LateralWindowOptions& options,
+                                           double rotation_rad) {
   LateralDistances out;
   const double half_pi = 0.5 * M_PI;
-  min_lateral(scan, beams_between(scan, half_pi - options.angle_radians, half_pi),
-              options.range_meters, &out.gl_m, &out.left_points);
-  min_lateral(scan, beams_between(scan, -half_pi, -half_pi + options.angle_radians),
-              options.range_meters, &out.gr_m, &out.right_points);
+  const double rot = std::isfinite(rotation_rad) ? rotation_rad : 0.0;
+  min_lateral(scan, beams_between(scan, half_pi - options.angle_radians - rot, half_pi - rot),
+              options.range_meters, rot, &out.gl_m, &out.left_points);
+  min_lateral(scan, beams_between(scan, -half_pi - rot, -half_pi + options.angle_radians - rot),
+              options.range_meters, rot, &out.gr_m, &out.right_points);
   return out;
 }
 

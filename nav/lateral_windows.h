@@ -13,8 +13,11 @@ struct LateralDistances {
 };
 
 // Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
+// rotation_rad turns the scan before the windows are applied: a return at bearing b is taken
+// at b + rotation_rad (the route frame when rotation_rad = robot heading - node heading).
 LateralDistances compute_lateral_distances(const LidarScan& scan,
-                                           const LateralWindowOptions& options);
+                                           const LateralWindowOptions& options,
+                                           double rotation_rad = 0.0);
 
 struct ObstacleCheck {
   bool inside = false;         // at least min_points valid returns inside the box this scan

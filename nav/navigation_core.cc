@@ -81,6 +81,7 @@ void NavigationCore::start(double stamp_s, double d0_m, std::optional<double> th
   odometry_stamp_s_ = magnetometer_stamp_s_ = lidar_stamp_s_ = kNaN;
   magnetometer_ = MagnetometerSample{};
   lateral_ = LateralDistances{};
+  lateral_rotation_rad_ = 0.0;
   obstacle_check_ = ObstacleCheck{};
   obstacle_ = false;
   obstacle_clear_since_s_ = kNaN;
@@ -181,6 +182,11 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
       pose_.theta_rad = localizer_.estimate().theta_rad;
     }
   }
+  // Localization and the map node.
+  const LocalizerEstimate& est = localizer_.estimate();
+  const std::size_t node_index = route_->nearest_index(est.d_m);
+  const RouteNode& node = (*route_)[node_index];
+
   bool new_scan = false;
   if (const LidarScan* s = frame.scan) {
     const std::size_t beams = s->ranges_m.size();
@@ -208,7 +214,12 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
       if (bad_range) {
         reject("LIDAR scan: a valid beam has a NaN/inf range", false);
       } else {
-        lateral_ = compute_lateral_distances(*s, options_.lateral);
+        // method.md §3 in the route frame (nav/README.md): the scan turned by the heading error,
+        // so that g_t is measured in the frame the node's g_n was recorded in.
+        lateral_rotation_rad_ = options_.lateral.frame == LateralFrame::kRoute
+                                    ? wrap_pi(est.theta_rad - node.theta_rad)
+                                    : 0.0;
+        lateral_ = compute_lateral_distances(*s, options_.lateral, lateral_rotation_rad_);
         obstacle_check_ = check_obstacle(*s, options_.obstacle);
         lidar_stamp_s_ = s->stamp_s;
         new_scan = true;
@@ -230,10 +241,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
     }
   }
 
-  // Localization and the map node.
-  const LocalizerEstimate& est = localizer_.estimate();
-  const std::size_t node_index = route_->nearest_index(est.d_m);
-  const RouteNode& node = (*route_)[node_index];
+  // The map node.
   t.node_index = static_cast<std::uint32_t>(node_index);
   t.d_m = est.d_m;
   t.d_sigma_m = est.d_sigma_m;
@@ -268,6 +276,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   t.gl_n_m = in.gl_n_m;
   t.gr_t_m = in.gr_t_m;
   t.gr_n_m = in.gr_n_m;
+  t.g_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_rotation_rad_ : kNaN;
   t.dgl_m = a.dgl_m;
   t.dgr_m = a.dgr_m;
   t.odometry_age_s = in.odometry_age_s;

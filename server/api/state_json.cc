@@ -60,6 +60,7 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                    {"gl_n_m", num(t.gl_n_m)},
                    {"gr_t_m", num(t.gr_t_m)},
                    {"gr_n_m", num(t.gr_n_m)},
+                   {"g_rotation_rad", num(t.g_rotation_rad)},
                    {"dgl_m", num(t.dgl_m)},
                    {"dgr_m", num(t.dgr_m)},
                    {"lidar_threshold_m", o.arbiter.lidar_difference_threshold_meters},
@@ -94,7 +95,9 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                    {"points", t.obstacle_points},
                    {"box_length_m", o.obstacle.box_length_meters},
                    {"box_width_m", o.obstacle.box_width_meters}};
-  j["lateral_window"] = {{"range_m", o.lateral.range_meters}, {"angle_rad", o.lateral.angle_radians}};
+  j["lateral_window"] = {{"range_m", o.lateral.range_meters},
+                         {"angle_rad", o.lateral.angle_radians},
+                         {"frame", o.lateral.frame == nav::LateralFrame::kRoute ? "route" : "robot"}};
   if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0)
     j["teach"] = {{"nodes", s.teach_nodes}, {"travel_m", num(s.teach_travel_m)}};
   if (s.truth) {

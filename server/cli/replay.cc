@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <exception>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,10 @@ const char* kUsage =
     "                    distances per scan and lateral-offset error on revisits\n"
     "  --json FILE       also write the figures (and the per-sample trace) as JSON\n"
     "  --config FILE     nav options from this config (default: built-in = config/magnav.json)\n"
-    "  --window-range-m R, --window-angle-deg A   CARMEN windows (default 6 m, 30 deg)\n"
+    "  --window-range-m R, --window-angle-deg A, --window-frame robot|route\n"
+    "                    CARMEN windows (default: the config's nav.lateral_window, 6 m, 30 deg,\n"
+    "                    route frame: the current scan turned by its heading difference to the\n"
+    "                    map scan, as the core turns it by theta_t - theta_n)\n"
     "  --azimuth-clockwise   route logs: theta_y is clockwise, negate it (the compass check\n"
     "                    warns otherwise)\n"
     "exit status: 0 ok, 1 bad input (the message names file and line), 2 usage\n";
@@ -153,11 +157,12 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
       std::fprintf(stderr, "magnav replay: %s\n", r.error().c_str());
       return 1;
     }
-    std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg; "
+    const bool route = options.windows.frame == nav::LateralFrame::kRoute;
+    std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg, %s frame; "
                 "left window present in %d scans, right in %d\n",
                 path.c_str(), r->scans_used, r->path_length_m, options.windows.range_meters,
-                options.windows.angle_radians / nav::kDegToRad, r->left_present_scans,
-                r->right_present_scans);
+                options.windows.angle_radians / nav::kDegToRad, route ? "route" : "robot",
+                r->left_present_scans, r->right_present_scans);
     std::printf(" %zu revisits (within %.2f m and %.2f rad of a pose >= %.0f m of travel "
                 "earlier): both windows usable %d, one %d, none %d\n",
                 r->revisits.size(), options.revisit_radius_meters, options.revisit_heading_radians,
@@ -169,6 +174,10 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
     std::printf(" sign check (+ = left of the earlier path): with the sign flipped the median "
                 "error where both are usable would be %.3f m\n",
                 r->both_sign_flipped.median);
+    std::printf(" frame check: with the current scan's g in the %s frame instead, n=%zu median "
+                "%.3f m p90 %.3f m\n",
+                route ? "robot" : "route", r->both_other_frame.count, r->both_other_frame.median,
+                r->both_other_frame.p90);
     nlohmann::json revisits = nlohmann::json::array();
     for (const auto& v : r->revisits) {
       revisits.push_back({{"line", r->scans[v.current].line}, {"map_line", r->scans[v.map].line},
@@ -186,6 +195,7 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                        {"path_length_m", r->path_length_m},
                        {"window_range_m", options.windows.range_meters},
                        {"window_angle_deg", options.windows.angle_radians / nav::kDegToRad},
+                       {"window_frame", route ? "route" : "robot"},
                        {"revisit_count", r->revisits.size()},
                        {"both_usable", r->both_usable},
                        {"one_usable", r->one_usable},
@@ -194,6 +204,7 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                        {"error_one_usable", stats_json(r->one)},
                        {"error_any_usable", stats_json(r->any)},
                        {"error_both_usable_sign_flipped", stats_json(r->both_sign_flipped)},
+                       {"error_both_usable_other_frame", stats_json(r->both_other_frame)},
                        {"revisits", std::move(revisits)}});
   }
   (*out)["carmen"] = std::move(results);
@@ -206,6 +217,8 @@ int run_replay(const Args& args) {
   std::string teach, json_path, config_path;
   std::vector<std::string> repeats, carmen;
   replay::CarmenRevisitOptions carmen_options;
+  std::optional<double> window_range_m, window_angle_rad;
+  std::optional<nav::LateralFrame> window_frame;
   bool azimuth_clockwise = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -233,6 +246,16 @@ int run_replay(const Args& args) {
       json_path = v;
     } else if (a == "--config") {
       config_path = v;
+    } else if (a == "--window-frame") {
+      if (v == "robot") {
+        window_frame = nav::LateralFrame::kRobot;
+      } else if (v == "route") {
+        window_frame = nav::LateralFrame::kRoute;
+      } else {
+        std::fprintf(stderr, "magnav replay: --window-frame: must be robot or route, not '%s'\n",
+                     v.c_str());
+        return 2;
+      }
     } else if (a == "--window-range-m" || a == "--window-angle-deg") {
       char* end = nullptr;
       const double x = std::strtod(v.c_str(), &end);
@@ -242,9 +265,9 @@ int run_replay(const Args& args) {
         return 2;
       }
       if (a == "--window-range-m") {
-        carmen_options.windows.range_meters = x;
+        window_range_m = x;
       } else {
-        carmen_options.windows.angle_radians = x * nav::kDegToRad;
+        window_angle_rad = x * nav::kDegToRad;
       }
     } else {
       std::fprintf(stderr, "magnav replay: unknown option '%s'\n%s", a.c_str(), kUsage);
@@ -270,6 +293,10 @@ int run_replay(const Args& args) {
       return 1;
     }
   }
+  carmen_options.windows = nav_options.lateral;
+  if (window_range_m) carmen_options.windows.range_meters = *window_range_m;
+  if (window_angle_rad) carmen_options.windows.angle_radians = *window_angle_rad;
+  if (window_frame) carmen_options.windows.frame = *window_frame;
   nlohmann::json out = nlohmann::json::object();
   if (!teach.empty()) {
     if (const int rc = replay_route_logs(teach, repeats, nav_options, azimuth_clockwise, &out); rc != 0)

@@ -9,6 +9,17 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     auto w = o.child("lateral_window");
     w.number("range_meters", n.lateral.range_meters, 0.1, 30.0);
     w.degrees_as_radians("angle_degrees", n.lateral.angle_radians, 1.0, 90.0);
+    if (w.has("frame")) {
+      std::string frame;
+      w.string("frame", frame);
+      if (frame == "robot") {
+        n.lateral.frame = nav::LateralFrame::kRobot;
+      } else if (frame == "route") {
+        n.lateral.frame = nav::LateralFrame::kRoute;
+      } else {
+        w.fail("frame", "must be \"robot\" or \"route\", not \"" + frame + "\"");
+      }
+    }
     w.finish();
   }
   {

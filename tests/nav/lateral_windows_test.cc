@@ -56,6 +56,31 @@ TEST(LateralWindows, InvalidBeamsAreIgnored) {
   EXPECT_TRUE(std::isnan(g.gl_m));
 }
 
+// The route frame (method.md §3 as nav/README.md measures it): the robot on the path at 2 m from
+// a wall on the left and 3.5 m from one on the right, turned 0.2 rad (11.5 deg) to the left of
+// the taught heading. Turned back by that heading error, g is the distance from the path again.
+TEST(LateralWindows, RouteFrameMeasuresSquareToThePath) {
+  constexpr double kTurn = 0.2;
+  LidarScan s = empty_scan(0.0);
+  add_wall(s, 2.0, 30.0, kTurn);
+  add_wall(s, -3.5, 30.0, kTurn);
+  const LateralDistances route = compute_lateral_distances(s, LateralWindowOptions{}, kTurn);
+  // The beam nearest the path's normal is within half a beam (0.125 deg) of it.
+  EXPECT_NEAR(route.gl_m, 2.0, 1e-4);
+  EXPECT_NEAR(route.gr_m, 3.5, 1e-4);
+  // In the robot frame the windows see the walls slanting: the left wall comes nearer towards the
+  // window's front edge (1.83 m), the right one recedes (3.57 m): together a 0.12 m offset to
+  // the left that is only the turn.
+  const LateralDistances robot = compute_lateral_distances(s, LateralWindowOptions{});
+  EXPECT_NEAR(robot.gl_m, 1.827, 0.005);
+  EXPECT_NEAR(robot.gr_m, 3.571, 0.005);
+  // Rotation 0 is the robot frame, and a turn of the scan moves the windows with it: the left
+  // window still holds [60, 90] deg of the path's frame, 121 beams.
+  const LateralDistances zero = compute_lateral_distances(s, LateralWindowOptions{}, 0.0);
+  EXPECT_EQ(zero.gl_m, robot.gl_m);
+  EXPECT_EQ(route.left_points, 120);  // [60 - 11.46, 90 - 11.46] deg: one beam falls at the edge
+}
+
 TEST(ObstacleBox, PointsInsideTheBoxStop) {
   ObstacleOptions o;  // 1.0 m long, 0.8 m wide, 2 points
   LidarScan s = empty_scan(0.0);

@@ -57,6 +57,7 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(expected_beam_count);
   MAGNAV_EXPECT_FIELD(route_end_tolerance_meters);
 #undef MAGNAV_EXPECT_FIELD
+  EXPECT_EQ(n.lateral.frame, d.lateral.frame);
   // The paper's fixed values (method.md §3, §6).
   EXPECT_EQ(n.arbiter.lidar_difference_threshold_meters, 1.0);
   EXPECT_EQ(n.arbiter.pm_threshold, 0.998);
@@ -85,6 +86,18 @@ TEST(NavConfig, WindowAngleIsDegreesInTheFile) {
       parse_config(nlohmann::json::parse(R"({"nav": {"lateral_window": {"angle_degrees": 45}}})"),
                    "test");
   EXPECT_NEAR(c.nav.lateral.angle_radians, M_PI / 4.0, 1e-12);
+}
+
+TEST(NavConfig, WindowFrameIsRobotOrRoute) {
+  auto frame_of = [](const char* text) {
+    return parse_config(nlohmann::json::parse(text), "test").nav.lateral.frame;
+  };
+  EXPECT_EQ(frame_of(R"({"nav": {"lateral_window": {"frame": "robot"}}})"), nav::LateralFrame::kRobot);
+  EXPECT_EQ(frame_of(R"({"nav": {"lateral_window": {"frame": "route"}}})"), nav::LateralFrame::kRoute);
+  const std::string e = error_of(R"({"nav": {"lateral_window": {"frame": "world"}}})");
+  EXPECT_NE(e.find("nav.lateral_window.frame"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"world\""), std::string::npos) << e;
+  EXPECT_NE(error_of(R"({"nav": {"lateral_window": {"frame": 1}}})").find("frame"), std::string::npos);
 }
 
 TEST(NavConfig, CompassCheckStepBoundsMustLeaveSomethingToCount) {

@@ -26,11 +26,13 @@ inline double bearing(const LidarScan& s, std::size_t i) {
   return s.angle_min_rad + static_cast<double>(i) * s.angle_increment_rad;
 }
 
-// Adds the returns of an infinite straight wall parallel to the robot's x axis at lateral
-// coordinate y_m (positive: left), for every beam that hits it within max_range_m.
-inline void add_wall(LidarScan& s, double y_m, double max_range_m = 30.0) {
+// Adds the returns of an infinite straight wall at lateral coordinate y_m (positive: left),
+// for every beam that hits it within max_range_m. The wall is parallel to the robot's x axis, or
+// to a direction heading_rad clockwise of it (the robot turned heading_rad to the left of the
+// wall: a beam at bearing b meets the wall at b + heading_rad in the wall's frame).
+inline void add_wall(LidarScan& s, double y_m, double max_range_m = 30.0, double heading_rad = 0.0) {
   for (std::size_t i = 0; i < s.ranges_m.size(); ++i) {
-    const double sb = std::sin(bearing(s, i));
+    const double sb = std::sin(bearing(s, i) + heading_rad);
     if (std::abs(sb) < 1e-9 || (sb > 0) != (y_m > 0)) continue;
     const double r = y_m / sb;
     if (r > max_range_m) continue;

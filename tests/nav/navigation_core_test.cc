@@ -259,5 +259,36 @@ TEST_F(CoreFixture, LateralIntegralIsIntegratedHeldBoundedAndReset) {
   EXPECT_EQ(t->navigators[mnpc].integral_correction_rad, 0.0);
 }
 
+// The robot on the taught path but turned 0.2 rad to the left of it (encoders and compass agree).
+// In the route frame the core turns the scan back by theta_t - theta_n before laying the windows:
+// no lateral offset, and the turn is in the telemetry. In the robot frame the slanted walls read
+// as a 0.12 m offset to the left.
+TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
+  constexpr double kTurn = 0.2;
+  const auto geometric = static_cast<std::size_t>(NavigatorId::kGeometric);
+  auto turned_offset = [&](LateralFrame frame) {
+    options_.lateral.frame = frame;
+    theta_y_ = 0.3;
+    SetUp();
+    cycle();
+    // Turn on the spot: the right wheel forward, the left back, by kTurn * wheel base / 2 each.
+    t_ += 0.025;
+    const double arc = 0.5 * kTurn * options_.wheel_base_meters;
+    odo_ = OdometrySample{t_, -arc, arc};
+    theta_y_ = 0.3 + kTurn;
+    mag_ = MagnetometerSample{t_, bz_, theta_y_};
+    scan_ = testing::empty_scan(t_);
+    testing::add_wall(scan_, 2.0, 30.0, kTurn);
+    testing::add_wall(scan_, -3.0, 30.0, kTurn);
+    SensorFrame f{t_, &odo_, &mag_, &scan_};
+    const Telemetry& t = core_->step(f);
+    EXPECT_NEAR(t.theta_rad, kTurn, 1e-9);
+    EXPECT_NEAR(t.g_rotation_rad, frame == LateralFrame::kRoute ? kTurn : 0.0, 1e-9);
+    return t.navigators[geometric].lateral_offset_m;
+  };
+  EXPECT_NEAR(turned_offset(LateralFrame::kRoute), 0.0, 1e-4);
+  EXPECT_GT(turned_offset(LateralFrame::kRobot), 0.1);
+}
+
 }  // namespace
 }  // namespace magnav::nav

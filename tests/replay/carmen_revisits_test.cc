@@ -54,6 +54,31 @@ TEST(CarmenRevisits, LateralOffsetFromBothWindowsMatchesThePoses) {
   EXPECT_LT(r->both.median, 2e-3);
 }
 
+// The second pass 0.2 m left of the first and turned 0.15 rad to the left. The route frame (the
+// default, as in the core) turns the current scan back by the heading difference and recovers
+// 0.2 m; the robot frame reads the slanted walls and is off by several centimetres.
+TEST(CarmenRevisits, RouteFrameRemovesTheHeadingDifference) {
+  std::string text;
+  for (int i = 0; i <= 24; ++i) text += flaser(0.5 * i, 0.0, 0.0, 1.0, -1.5);
+  for (int i = 0; i <= 24; ++i) text += flaser(0.5 * i, 0.2, 0.15, 1.0, -1.5);
+  const auto log = parse_carmen_log_text(text, "turned");
+  ASSERT_TRUE(log) << log.error();
+  CarmenRevisitOptions options;
+  ASSERT_EQ(options.windows.frame, nav::LateralFrame::kRoute);
+  const auto route = evaluate_carmen_revisits(log.value(), options);
+  ASSERT_TRUE(route) << route.error();
+  ASSERT_EQ(route->both_usable, 25);
+  // The 1-deg beams put the nearest one within 0.5 deg of the normal: |y| within 1 cm of it.
+  EXPECT_LT(route->both.max, 5e-3);
+  options.windows.frame = nav::LateralFrame::kRobot;
+  const auto robot = evaluate_carmen_revisits(log.value(), options);
+  ASSERT_TRUE(robot) << robot.error();
+  EXPECT_GT(robot->both.median, 0.03);
+  // Each run reports the other frame's figure beside its own.
+  EXPECT_DOUBLE_EQ(route->both_other_frame.median, robot->both.median);
+  EXPECT_DOUBLE_EQ(robot->both_other_frame.median, route->both.median);
+}
+
 TEST(CarmenRevisits, RightOfThePathIsNegativeAndOneWallGivesOneWindow) {
   const auto log = parse_carmen_log_text(two_passes(-0.3, nav::kNaN), "open right");
   ASSERT_TRUE(log) << log.error();

@@ -10,6 +10,7 @@
 #include "db/route_file.h"
 #include "server/api/handlers.h"
 #include "server/api/memory_store.h"
+#include "server/api/state_json.h"
 #include "tests/server/fake_robot.h"
 
 namespace magnav::api {
@@ -381,6 +382,23 @@ TEST(RuntimeShutdown, AbortsTheRunAndMarksLeftoversOnRestart) {
   store.create_run(left);
   runtime::Runtime again({}, nav, store, clock, testing::fake_backend(world));
   EXPECT_EQ(store.list_runs().at(1).outcome, "interrupted");
+}
+
+// The state names the frame of g and the turn behind gl_t / gr_t (PROTOCOL.md), so the dashboard
+// can lay the windows where the core laid them.
+TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
+  runtime::Snapshot s;
+  s.has_telemetry = true;
+  s.telemetry.g_rotation_rad = 0.125;
+  nav::NavOptions o;
+  json j = state_json(s, o);
+  EXPECT_EQ(j["evidence"]["g_rotation_rad"], 0.125);
+  EXPECT_EQ(j["lateral_window"]["frame"], "route");
+  o.lateral.frame = nav::LateralFrame::kRobot;
+  s.telemetry.g_rotation_rad = nav::kNaN;  // before the first scan
+  j = state_json(s, o);
+  EXPECT_TRUE(j["evidence"]["g_rotation_rad"].is_null());
+  EXPECT_EQ(j["lateral_window"]["frame"], "robot");
 }
 
 }  // namespace

@@ -40,6 +40,31 @@ bool usable(double map_g, double now_g, double limit) {
   return limit <= 0.0 || std::fabs(map_g - now_g) <= limit;
 }
 
+// The geometric navigator's estimate: gl_n - gl_t and gr_t - gr_n, averaged where both sides are
+// usable. Fills the sides, the estimate and its error against r.true_offset_m.
+void estimate_offset(const nav::LateralDistances& map, const nav::LateralDistances& now,
+                     double limit, CarmenRevisit& r) {
+  const bool left_present = !std::isnan(map.gl_m) && !std::isnan(now.gl_m);
+  const bool right_present = !std::isnan(map.gr_m) && !std::isnan(now.gr_m);
+  r.present_windows = (left_present ? 1 : 0) + (right_present ? 1 : 0);
+  const bool left = usable(map.gl_m, now.gl_m, limit);
+  const bool right = usable(map.gr_m, now.gr_m, limit);
+  r.left_offset_m = left ? map.gl_m - now.gl_m : nav::kNaN;
+  r.right_offset_m = right ? now.gr_m - map.gr_m : nav::kNaN;
+  r.usable_windows = (left ? 1 : 0) + (right ? 1 : 0);
+  if (left && right) {
+    r.estimate_m = 0.5 * (r.left_offset_m + r.right_offset_m);
+  } else if (left) {
+    r.estimate_m = r.left_offset_m;
+  } else if (right) {
+    r.estimate_m = r.right_offset_m;
+  } else {
+    r.estimate_m = nav::kNaN;
+  }
+  r.error_m = r.estimate_m - r.true_offset_m;
+  r.now_g = now;
+}
+
 }  // namespace
 
 std::optional<std::string> check_window_geometry(const nav::LidarScan& scan,
@@ -66,6 +91,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   using Result = ParseResult<CarmenRevisitReport>;
   CarmenRevisitReport report;
   report.source = log.source;
+  std::vector<const CarmenScan*> source_scans;  // parallel to report.scans
   for (const CarmenScan& s : log.scans) {
     if (s.laser_id != options.laser_id) continue;
     const std::string where = log.source + ":" + std::to_string(s.line) + ": ";
@@ -86,6 +112,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     if (!std::isnan(g.g.gl_m)) ++report.left_present_scans;
     if (!std::isnan(g.g.gr_m)) ++report.right_present_scans;
     report.scans.push_back(g);
+    source_scans.push_back(&s);
   }
   report.scans_used = report.scans.size();
   report.path_length_m = report.scans.empty() ? 0.0 : report.scans.back().travel_m;
@@ -94,7 +121,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   const double radius = options.revisit_radius_meters;
   SpatialGrid grid(std::max(radius, 1e-3));
   std::size_t next_to_insert = 0;
-  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped;
+  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped, err_other_frame;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
     const CarmenScanG& now = report.scans[i];
     while (next_to_insert < i &&
@@ -132,23 +159,17 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     const double dx = now.pose.x_m - map.pose.x_m, dy = now.pose.y_m - map.pose.y_m;
     r.true_offset_m = -std::sin(map.pose.theta_rad) * dx + std::cos(map.pose.theta_rad) * dy;
     r.along_offset_m = std::cos(map.pose.theta_rad) * dx + std::sin(map.pose.theta_rad) * dy;
-    const bool left_present = !std::isnan(map.g.gl_m) && !std::isnan(now.g.gl_m);
-    const bool right_present = !std::isnan(map.g.gr_m) && !std::isnan(now.g.gr_m);
-    r.present_windows = (left_present ? 1 : 0) + (right_present ? 1 : 0);
-    const double limit = options.usable_difference_meters;
-    const bool left = usable(map.g.gl_m, now.g.gl_m, limit);
-    const bool right = usable(map.g.gr_m, now.g.gr_m, limit);
-    if (left) r.left_offset_m = map.g.gl_m - now.g.gl_m;
-    if (right) r.right_offset_m = now.g.gr_m - map.g.gr_m;
-    r.usable_windows = (left ? 1 : 0) + (right ? 1 : 0);
-    if (left && right) {
-      r.estimate_m = 0.5 * (r.left_offset_m + r.right_offset_m);
-    } else if (left) {
-      r.estimate_m = r.left_offset_m;
-    } else if (right) {
-      r.estimate_m = r.right_offset_m;
-    }
-    r.error_m = r.estimate_m - r.true_offset_m;
+    // The current scan's g: in the robot frame as stored, or turned into the map scan's heading
+    // frame (the heading difference plays the navigator's theta_t - theta_n).
+    const nav::LidarScan now_scan = to_lidar_scan(*source_scans[i]);
+    const nav::LateralDistances now_robot = now.g;
+    const nav::LateralDistances now_route =
+        nav::compute_lateral_distances(now_scan, options.windows, best_heading);
+    const bool route = options.windows.frame == nav::LateralFrame::kRoute;
+    estimate_offset(map.g, route ? now_route : now_robot, options.usable_difference_meters, r);
+    CarmenRevisit other = r;
+    estimate_offset(map.g, route ? now_robot : now_route, options.usable_difference_meters, other);
+    if (other.usable_windows == 2) err_other_frame.push_back(other.error_m);
     switch (r.usable_windows) {
       case 2:
         ++report.both_usable;
@@ -164,8 +185,8 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
         break;
     }
     if (r.usable_windows > 0) err_any.push_back(r.error_m);
-    if (left_present && right_present) {
-      const double e = 0.5 * ((map.g.gl_m - now.g.gl_m) + (now.g.gr_m - map.g.gr_m));
+    if (r.present_windows == 2) {
+      const double e = 0.5 * ((map.g.gl_m - r.now_g.gl_m) + (r.now_g.gr_m - map.g.gr_m));
       err_both_present.push_back(e - r.true_offset_m);
     }
     report.revisits.push_back(r);
@@ -175,6 +196,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   report.any = summarize_abs(err_any);
   report.both_present = summarize_abs(err_both_present);
   report.both_sign_flipped = summarize_abs(err_flipped);
+  report.both_other_frame = summarize_abs(err_other_frame);
   return Result::ok(std::move(report));
 }
 

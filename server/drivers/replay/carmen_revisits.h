@@ -3,7 +3,10 @@
 // CARMEN log with the core's compute_lateral_distances, then for each scan that revisits a
 // place the earlier scan's g is the "map" and the lateral offset is estimated as the geometric
 // navigator does (gl_n - gl_t and gr_t - gr_n, averaged where both are usable), and compared
-// with the true lateral offset from the two (SLAM-corrected) poses.
+// with the true lateral offset from the two (SLAM-corrected) poses. With windows.frame = kRoute
+// (the default, as in the core) the current scan is turned by the heading difference to the map
+// scan before its g is taken, as the core turns it by theta_t - theta_n; the other frame's
+// figure is reported beside it.
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,7 +44,7 @@ struct CarmenScanG {
   int line = 0;
   nav::Pose2 pose;
   double travel_m = 0.0;  // cumulative path length along the scan poses
-  nav::LateralDistances g;
+  nav::LateralDistances g;  // in the robot frame
 };
 
 struct CarmenRevisit {
@@ -56,6 +59,7 @@ struct CarmenRevisit {
   int usable_windows = 0;             // 0, 1 or 2
   int present_windows = 0;            // sides present in both scans (no difference limit)
   double error_m = nav::kNaN;         // estimate - true offset
+  nav::LateralDistances now_g;        // the current scan's g in the frame used
 };
 
 struct CarmenRevisitReport {
@@ -71,6 +75,9 @@ struct CarmenRevisitReport {
   // Sign check of the convention (+ = left of the earlier path): |(-estimate) - true offset|
   // where both are usable. Much larger than `both` when the convention matches the data.
   ErrorStats both_sign_flipped;
+  // |error| where both are usable with the current scan's g in the other frame (robot frame
+  // when windows.frame is kRoute, and the reverse): what the frame choice is worth.
+  ErrorStats both_other_frame;
   int left_present_scans = 0, right_present_scans = 0;
   double path_length_m = 0.0;
 };

@@ -1,0 +1,48 @@
+// Diagnostic: the lateral-offset error on CARMEN revisits in the robot frame and in the route
+// frame, the latter with the heading difference perturbed by N(0, sigma) (50 draws per sigma):
+// what the route frame is worth when the navigator's heading error is itself noisy.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include "server/drivers/replay/carmen_revisits.h"
+using namespace magnav;
+namespace {
+double median_abs(std::vector<double> e) {
+  for (double& x : e) x = std::fabs(x);
+  std::sort(e.begin(), e.end());
+  return e.empty() ? NAN : e[e.size() / 2];
+}
+}  // namespace
+int main(int argc, char** argv) {
+  if (argc < 2) return 2;
+  const auto log = replay::load_carmen_log(argv[1]);
+  if (!log) return std::fprintf(stderr, "%s\n", log.error().c_str()), 1;
+  replay::CarmenRevisitOptions o;
+  o.windows.frame = nav::LateralFrame::kRobot;
+  const auto r = replay::evaluate_carmen_revisits(log.value(), o);
+  if (!r) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
+  std::vector<const replay::CarmenScan*> front;
+  for (const auto& s : log->scans) if (s.laser_id == o.laser_id) front.push_back(&s);
+  std::printf("robot frame: both usable %d, median %.3f m\n", r->both_usable, r->both.median);
+  for (double sigma_deg : {0.0, 1.0, 2.0, 3.0, 5.0}) {
+    double sum = 0.0;
+    const int draws = sigma_deg == 0.0 ? 1 : 50;
+    for (int seed = 1; seed <= draws; ++seed) {
+      std::mt19937 rng(seed);
+      std::normal_distribution<double> noise(0.0, sigma_deg * M_PI / 180.0);
+      std::vector<double> e;
+      for (const auto& v : r->revisits) {
+        const auto& map = r->scans[v.map].g;
+        const nav::LateralDistances now = nav::compute_lateral_distances(
+            replay::to_lidar_scan(*front[v.current]), o.windows, v.heading_difference_rad + noise(rng));
+        const bool ok = !std::isnan(map.gl_m) && !std::isnan(now.gl_m) && !std::isnan(map.gr_m) &&
+                        !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= 1.0 &&
+                        std::fabs(map.gr_m - now.gr_m) <= 1.0;
+        if (ok) e.push_back(0.5 * ((map.gl_m - now.gl_m) + (now.gr_m - map.gr_m)) - v.true_offset_m);
+      }
+      sum += median_abs(e);
+    }
+    std::printf("route frame, heading noise %.0f deg: mean median %.3f m\n", sigma_deg, sum / draws);
+  }
+}
