@@ -213,7 +213,8 @@ void register_handlers(Router& router, const ApiContext& c) {
     if (c.list_scenarios)
       for (const auto& s : c.list_scenarios())
         out.push_back({{"name", s.name}, {"path", s.path}, {"description", s.description},
-                       {"selected", s.name == rt.scenario()}});
+                       {"selected", s.name == rt.scenario()}, {"usable", s.usable},
+                       {"problem", s.usable ? json(nullptr) : json(s.problem)}});
     return json_response(200, dump(out));
   });
   router.add("POST", "/api/v1/scenarios/select", [c, &rt](const Request& req, const PathParams&) {

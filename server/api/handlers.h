@@ -14,6 +14,9 @@ namespace magnav::api {
 
 struct ScenarioInfo {
   std::string name, path, description;
+  // Whether the scenario loads and its robot fits the navigation options; problem says why not.
+  bool usable = true;
+  std::string problem;
 };
 
 struct ApiContext {

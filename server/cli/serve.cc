@@ -204,11 +204,12 @@ int run_serve(const Args& args) {
   if (replaying) {
     // no simulator
   } else if (!std::filesystem::exists(scenario_path, exists_ec) && scenario_arg.empty()) {
-    // The configured default is not shipped (yet): take the first scenario there is.
-    const auto available = runtime::list_scenarios(so.scenarios_dir);
-    if (!available.empty()) {
-      std::printf("magnav serve: scenario %s not found: using %s\n", scenario_path.c_str(), available.front().path.c_str());
-      scenario_path = available.front().path;
+    // The configured default is not shipped (yet): take the first usable scenario there is.
+    for (const auto& s : runtime::list_scenarios(so.scenarios_dir, cfg.nav)) {
+      if (!s.usable) continue;
+      std::printf("magnav serve: scenario %s not found: using %s\n", scenario_path.c_str(), s.path.c_str());
+      scenario_path = s.path;
+      break;
     }
   }
   try {
@@ -363,7 +364,7 @@ int run_serve(const Args& args) {
       throw api::ApiError(422, e.what());
     }
   };
-  ctx.list_scenarios = [scenarios_dir] { return runtime::list_scenarios(scenarios_dir); };
+  ctx.list_scenarios = [scenarios_dir, nav_options] { return runtime::list_scenarios(scenarios_dir, nav_options); };
   api::register_handlers(router, ctx);
 
   http::Server server(ho, router, *rt, cache);

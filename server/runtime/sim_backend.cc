@@ -69,7 +69,7 @@ std::string scenario_name(const std::string& name_or_path) {
   return std::filesystem::path(name_or_path).stem().string();
 }
 
-std::vector<api::ScenarioInfo> list_scenarios(const std::string& dir) {
+std::vector<api::ScenarioInfo> list_scenarios(const std::string& dir, const nav::NavOptions& nav) {
   std::vector<api::ScenarioInfo> out;
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
@@ -79,9 +79,15 @@ std::vector<api::ScenarioInfo> list_scenarios(const std::string& dir) {
     s.path = e.path().string();
     try {
       auto sc = sim::load_scenario_file(s.path);
-      s.description = sim::scenario_info(*sc).description;
+      const sim::ScenarioInfo info = sim::scenario_info(*sc);
+      s.description = info.description;
+      if (auto misfit = sim::check_against_nav(info, nav)) {
+        s.usable = false;
+        s.problem = *misfit;
+      }
     } catch (const std::exception& ex) {
-      s.description = std::string("(does not load: ") + ex.what() + ")";
+      s.usable = false;
+      s.problem = std::string("does not load: ") + ex.what();
     }
     out.push_back(std::move(s));
   }

@@ -14,8 +14,10 @@ namespace magnav::runtime {
 RobotBackend make_sim_backend(std::shared_ptr<const sim::Scenario> scenario, const std::string& name,
                               double control_rate_hz);
 std::string world_drawing_json(const sim::WorldDrawing& w);
-// *.json files of the scenarios directory, with the description of those that load.
-std::vector<api::ScenarioInfo> list_scenarios(const std::string& dir);
+// *.json files of the scenarios directory, by name, with the description of those that load.
+// A scenario that does not load, or whose robot does not fit `nav` (sim::check_against_nav), is
+// listed with usable = false and the reason.
+std::vector<api::ScenarioInfo> list_scenarios(const std::string& dir, const nav::NavOptions& nav);
 // "campus" or "config/scenarios/small.json" -> "small".
 std::string scenario_name(const std::string& name_or_path);
 

@@ -1,6 +1,8 @@
 // REST handlers and the runtime as functions: no sockets. The control loop runs on a FakeClock
 // (as fast as the CPU allows, in a fixed order) with the fake corridor robot.
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <thread>
 
@@ -11,6 +13,7 @@
 #include "server/api/handlers.h"
 #include "server/api/memory_store.h"
 #include "server/api/state_json.h"
+#include "server/runtime/sim_backend.h"
 #include "tests/server/fake_robot.h"
 
 namespace magnav::api {
@@ -41,7 +44,10 @@ class ApiTest : public ::testing::Test {
     c.store = &store_;
     c.state_cache = cache_.get();
     c.metrics_text = [] { return std::string("magnav_test 1\n"); };
-    c.list_scenarios = [] { return std::vector<ScenarioInfo>{{"corridor", "x/corridor.json", "test"}}; };
+    c.list_scenarios = [] {
+      return std::vector<ScenarioInfo>{{"corridor", "x/corridor.json", "test", true, ""},
+                                       {"wide", "x/wide.json", "", false, "wheel base 0.7 m"}};
+    };
     register_handlers(router_, c);
     runtime_->start();
   }
@@ -112,7 +118,12 @@ TEST_F(ApiTest, HealthStateMetricsConfigWorld) {
   EXPECT_TRUE(s["truth"]["ground_truth"].get<bool>());
   EXPECT_EQ(call("GET", "/metrics").content_type.substr(0, 10), "text/plain");
   EXPECT_EQ(call_json("GET", "/api/v1/world", "", 200)["desired_path"].size(), 2u);
-  EXPECT_EQ(call_json("GET", "/api/v1/scenarios", "", 200)[0]["selected"], true);
+  const json scenarios = call_json("GET", "/api/v1/scenarios", "", 200);
+  EXPECT_EQ(scenarios[0]["selected"], true);
+  EXPECT_EQ(scenarios[0]["usable"], true);
+  EXPECT_TRUE(scenarios[0]["problem"].is_null());
+  EXPECT_EQ(scenarios[1]["usable"], false);
+  EXPECT_EQ(scenarios[1]["problem"], "wheel base 0.7 m");
 }
 
 TEST_F(ApiTest, ImportExportRoundTripAndRouteManagement) {
@@ -399,6 +410,30 @@ TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   j = state_json(s, o);
   EXPECT_TRUE(j["evidence"]["g_rotation_rad"].is_null());
   EXPECT_EQ(j["lateral_window"]["frame"], "robot");
+}
+
+// The scenario list says which scenarios can be served and why the others cannot: one that does
+// not load, one whose robot does not fit the nav options. Nothing is hidden.
+TEST(ScenarioList, UnusableScenariosAreListedWithTheReason) {
+  const std::filesystem::path dir = ::testing::TempDir() + "scenario_list_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(MAGNAV_SOURCE_DIR "/config/scenarios/small.json", dir / "small.json");
+  { std::ofstream(dir / "broken.json") << "{ \"name\": "; }
+  { std::ofstream(dir / "notes.txt") << "not a scenario"; }
+  nav::NavOptions nav;
+  auto list = runtime::list_scenarios(dir.string(), nav);
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].name, "broken");
+  EXPECT_FALSE(list[0].usable);
+  EXPECT_NE(list[0].problem.find("does not load"), std::string::npos) << list[0].problem;
+  EXPECT_EQ(list[1].name, "small");
+  EXPECT_TRUE(list[1].usable) << list[1].problem;
+  nav.wheel_base_meters = 0.7;
+  list = runtime::list_scenarios(dir.string(), nav);
+  EXPECT_FALSE(list[1].usable);
+  EXPECT_NE(list[1].problem.find("wheel_base"), std::string::npos) << list[1].problem;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

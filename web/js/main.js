@@ -263,10 +263,13 @@ $('alerts').addEventListener('click', (e) => {
 });
 
 // ---------------------------------------------------------------- controls
+// items: [value, label] or [value, label, why-disabled]; a disabled option says why in its title.
 function fillSelect(sel, items, keep = true) {
   const prev = sel.value;
-  sel.innerHTML = items.map(([v, label]) => `<option value="${escapeHtml(v)}">${escapeHtml(label)}</option>`).join('');
-  if (keep && items.some(([v]) => String(v) === prev)) sel.value = prev;
+  sel.innerHTML = items.map(([v, label, off]) => (off
+    ? `<option value="${escapeHtml(v)}" disabled title="${escapeHtml(off)}">${escapeHtml(label)} (unusable)</option>`
+    : `<option value="${escapeHtml(v)}">${escapeHtml(label)}</option>`)).join('');
+  if (keep && items.some(([v, , off]) => String(v) === prev && !off)) sel.value = prev;
 }
 fillSelect($('method'), METHODS);
 
@@ -275,7 +278,9 @@ async function refreshLists() {
     api.get('/api/v1/scenarios').then((list) => {
       const sel = (list || []).find((s) => s.selected);
       const current = (sel && sel.name) || (liveState && liveState.scenario);
-      fillSelect($('scenario'), (list || []).map((s) => [s.name, s.description ? `${s.name} — ${s.description.slice(0, 60)}${s.description.length > 60 ? '…' : ''}` : s.name]));
+      fillSelect($('scenario'), (list || []).map((s) => [s.name,
+        s.description ? `${s.name} — ${s.description.slice(0, 60)}${s.description.length > 60 ? '…' : ''}` : s.name,
+        s.usable === false ? (s.problem || 'not usable') : null]));
       if (current && !scenarioTouched) $('scenario').value = current;
     }),
     api.get('/api/v1/routes').then((list) => {
