@@ -60,8 +60,22 @@ async function startServer() {
     cmd = process.execPath;
     args = [path.join(here, 'fake_server.mjs'), '--port', String(port), '--token', TOKEN, '--speed', '10'];
   } else {
+    // The shipped config and scenarios, plus "misfit": the small scenario with a robot whose wheel
+    // base is not the nav config's (listed, disabled, with the reason).
+    const scenariosDir = path.join(tmp, 'scenarios');
+    fs.mkdirSync(scenariosDir);
+    for (const f of fs.readdirSync(path.join(source, 'config/scenarios')).filter((n) => n.endsWith('.json'))) {
+      fs.copyFileSync(path.join(source, 'config/scenarios', f), path.join(scenariosDir, f));
+    }
+    const misfit = JSON.parse(fs.readFileSync(path.join(source, 'config/scenarios/small.json'), 'utf8'));
+    misfit.name = 'misfit';
+    misfit.robot.wheel_base_meters = 0.45;
+    fs.writeFileSync(path.join(scenariosDir, 'misfit.json'), JSON.stringify(misfit));
+    const config = JSON.parse(fs.readFileSync(path.join(source, 'config/magnav.json'), 'utf8'));
+    config.server.scenarios_dir = scenariosDir;
+    fs.writeFileSync(path.join(tmp, 'magnav.json'), JSON.stringify(config));
     cmd = magnav;
-    args = ['serve', '--config', path.join(source, 'config/magnav.json'), '--listen', `127.0.0.1:${port}`,
+    args = ['serve', '--config', path.join(tmp, 'magnav.json'), '--listen', `127.0.0.1:${port}`,
       '--db', path.join(tmp, 'magnav.db'), '--scenario', scenario, '--speed', '10'];
   }
   const child = spawn(cmd, args, { cwd: source, env, stdio: ['ignore', 'pipe', 'pipe'] });
@@ -145,6 +159,13 @@ test('a viewer without the token cannot press controls', async () => {
   assert.notEqual(await mission(page), 'estopped');
   const status = await page.evaluate(async () => (await fetch('/api/v1/robot/estop', { method: 'POST' })).status);
   assert.ok(status === 401 || status === 403, `POST /robot/estop without token must be refused (got ${status})`);
+  if (!fake) {
+    // A scenario whose robot does not fit the nav config is listed, disabled, with the reason.
+    const misfit = page.locator('[data-testid="scenario"] option[value="misfit"]');
+    await misfit.waitFor({ state: 'attached', timeout: 10000 });
+    assert.equal(await misfit.isDisabled(), true, 'the misfit scenario must be disabled');
+    assert.match(await misfit.getAttribute('title'), /wheel_base/);
+  }
   await page.close();
 });
 
