@@ -41,15 +41,17 @@ TEST(Lidar, RangeNoiseSigmaMatchesDatasheet) {
   EXPECT_NEAR(sigma, 0.010, 0.0005);  // +-30 mm is about 3 sigma
 }
 
-TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
-  const std::filesystem::path dir = std::filesystem::path(MAGNAV_SOURCE_DIR) / "config/scenarios";
-  int count = 0;
+// Every scenario file in dir loads, fits the default nav options, runs on each of its days, and
+// its desired path is drivable. *count: how many there were.
+void check_every_scenario_in(const std::filesystem::path& dir, int* count) {
+  *count = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().extension() != ".json") continue;
     SCOPED_TRACE(entry.path().string());
     std::shared_ptr<const Scenario> sc;
     ASSERT_NO_THROW(sc = load_scenario_file(entry.path().string()));
     const ScenarioInfo info = scenario_info(*sc);
+    EXPECT_EQ(check_against_nav(info, nav::NavOptions{}), std::nullopt);
     EXPECT_EQ(info.name, entry.path().stem().string());
     EXPECT_GT(info.desired_path_length_m, 10.0);
     EXPECT_EQ(info.wheel_base_meters, nav::NavOptions{}.wheel_base_meters);
@@ -73,9 +75,21 @@ TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
         ASSERT_FALSE(sim.truth()->collided) << "day " << day << ", along " << s << " m";
       }
     }
-    ++count;
+    ++*count;
   }
+}
+
+TEST(Scenario, EveryShippedScenarioLoadsAndRunsOnEveryDay) {
+  int count = 0;
+  check_every_scenario_in(std::filesystem::path(MAGNAV_SOURCE_DIR) / "config/scenarios", &count);
   EXPECT_GE(count, 3);  // campus, tour, small
+}
+
+// The evaluation courses (tests/sim/courses/README.md) stay usable as the simulator evolves.
+TEST(Scenario, EveryEvaluationCourseLoadsAndRunsOnEveryDay) {
+  int count = 0;
+  check_every_scenario_in(std::filesystem::path(MAGNAV_SOURCE_DIR) / "tests/sim/courses", &count);
+  EXPECT_EQ(count, 5);
 }
 
 std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
