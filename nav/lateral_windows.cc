@@ -76,10 +76,21 @@ LateralDistances compute_lateral_distances(const LidarScan& scan,
   LateralDistances out;
   const double half_pi = 0.5 * M_PI;
   const double rot = std::isfinite(rotation_rad) ? rotation_rad : 0.0;
-  min_lateral(scan, beams_between(scan, half_pi - options.angle_radians - rot, half_pi - rot),
-              options.range_meters, rot, &out.gl_m, &out.left_points);
-  min_lateral(scan, beams_between(scan, -half_pi - rot, -half_pi + options.angle_radians - rot),
-              options.range_meters, rot, &out.gr_m, &out.right_points);
+  const double a = options.angle_radians;
+  // One side: the window turned by rot; where it holds no return but the robot's own window does
+  // (the turned window reached past what the scanner sees, e.g. beyond +-90 deg on a 180-deg
+  // scanner, or beyond an occluded arc), that side is measured in the robot frame instead, so
+  // a turn alone never reads as "absent".
+  auto side = [&](double lo, double hi, double* g, int* points, double* applied) {
+    *applied = rot;
+    min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot, g, points);
+    if (*points == 0 && rot != 0.0) {
+      min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0, g, points);
+      if (*points > 0) *applied = 0.0;
+    }
+  };
+  side(half_pi - a, half_pi, &out.gl_m, &out.left_points, &out.left_rotation_rad);
+  side(-half_pi, -half_pi + a, &out.gr_m, &out.right_points, &out.right_rotation_rad);
   return out;
 }
 

@@ -10,11 +10,17 @@ struct LateralDistances {
   double gr_m = kNaN;  // same on the right
   int left_points = 0;
   int right_points = 0;
+  // The turn each side was measured with: the rotation asked for, or 0 where that side fell
+  // back to the robot frame (compute_lateral_distances).
+  double left_rotation_rad = 0.0;
+  double right_rotation_rad = 0.0;
 };
 
 // Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
 // rotation_rad turns the scan before the windows are applied: a return at bearing b is taken
-// at b + rotation_rad (the route frame when rotation_rad = robot heading - node heading).
+// at b + rotation_rad (the route frame when rotation_rad = robot heading - node heading). A side
+// whose turned window holds no return while its robot-frame window does is measured in the
+// robot frame (the turned window reached past the scanner's view); *_rotation_rad says which.
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
                                            double rotation_rad = 0.0);

@@ -81,7 +81,6 @@ void NavigationCore::start(double stamp_s, double d0_m, std::optional<double> th
   odometry_stamp_s_ = magnetometer_stamp_s_ = lidar_stamp_s_ = kNaN;
   magnetometer_ = MagnetometerSample{};
   lateral_ = LateralDistances{};
-  lateral_rotation_rad_ = 0.0;
   obstacle_check_ = ObstacleCheck{};
   obstacle_ = false;
   obstacle_clear_since_s_ = kNaN;
@@ -216,10 +215,10 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
       } else {
         // method.md §3 in the route frame (nav/README.md): the scan turned by the heading error,
         // so that g_t is measured in the frame the node's g_n was recorded in.
-        lateral_rotation_rad_ = options_.lateral.frame == LateralFrame::kRoute
-                                    ? wrap_pi(est.theta_rad - node.theta_rad)
-                                    : 0.0;
-        lateral_ = compute_lateral_distances(*s, options_.lateral, lateral_rotation_rad_);
+        const double turn = options_.lateral.frame == LateralFrame::kRoute
+                                ? wrap_pi(est.theta_rad - node.theta_rad)
+                                : 0.0;
+        lateral_ = compute_lateral_distances(*s, options_.lateral, turn);
         obstacle_check_ = check_obstacle(*s, options_.obstacle);
         lidar_stamp_s_ = s->stamp_s;
         new_scan = true;
@@ -276,7 +275,8 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   t.gl_n_m = in.gl_n_m;
   t.gr_t_m = in.gr_t_m;
   t.gr_n_m = in.gr_n_m;
-  t.g_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_rotation_rad_ : kNaN;
+  t.gl_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.left_rotation_rad : kNaN;
+  t.gr_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.right_rotation_rad : kNaN;
   t.dgl_m = a.dgl_m;
   t.dgr_m = a.dgr_m;
   t.odometry_age_s = in.odometry_age_s;

@@ -57,7 +57,6 @@ class NavigationCore {
   double odometry_stamp_s_ = kNaN, magnetometer_stamp_s_ = kNaN, lidar_stamp_s_ = kNaN;
   MagnetometerSample magnetometer_{};
   LateralDistances lateral_{};
-  double lateral_rotation_rad_ = 0.0;  // the turn applied to the scan behind lateral_
   ObstacleCheck obstacle_check_{};
   bool obstacle_ = false;
   double obstacle_clear_since_s_ = kNaN;

@@ -84,9 +84,10 @@ struct Telemetry {
   double bz_t_gauss = kNaN, bz_n_gauss = kNaN, pm = kNaN;
   double theta_y_t_rad = kNaN, theta_y_n_rad = kNaN;
   double gl_t_m = kNaN, gl_n_m = kNaN, gr_t_m = kNaN, gr_n_m = kNaN;
-  // The turn applied to the scan that gave gl_t / gr_t (route frame: theta_t - theta_n at that
-  // scan; 0 in the robot frame); NaN before the first scan.
-  double g_rotation_rad = kNaN;
+  // The turn each side's window was measured with in the scan that gave gl_t / gr_t (route
+  // frame: theta_t - theta_n at that scan, or 0 where the side fell back to the robot frame;
+  // 0 in the robot frame); NaN before the first scan.
+  double gl_rotation_rad = kNaN, gr_rotation_rad = kNaN;
   double dgl_m = kNaN;                       // |gl_n - gl_t|
   double dgr_m = kNaN;                       // |gr_t - gr_n|
   double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;

@@ -205,11 +205,21 @@ int run_serve(const Args& args) {
     // no simulator
   } else if (!std::filesystem::exists(scenario_path, exists_ec) && scenario_arg.empty()) {
     // The configured default is not shipped (yet): take the first usable scenario there is.
+    bool found = false;
+    std::string rejected;
     for (const auto& s : runtime::list_scenarios(so.scenarios_dir, cfg.nav)) {
-      if (!s.usable) continue;
+      if (!s.usable) {
+        rejected += "; " + s.name + ": " + s.problem;
+        continue;
+      }
       std::printf("magnav serve: scenario %s not found: using %s\n", scenario_path.c_str(), s.path.c_str());
       scenario_path = s.path;
+      found = true;
       break;
+    }
+    if (!found && !rejected.empty()) {
+      std::printf("magnav serve: scenario %s not found, and none in %s is usable%s\n",
+                  scenario_path.c_str(), so.scenarios_dir.c_str(), rejected.c_str());
     }
   }
   try {

@@ -1,6 +1,8 @@
 // method.md §3: the lateral windows and the obstacle box, on hand-built scans.
 #include "nav/lateral_windows.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "nav_test_util.h"
@@ -74,11 +76,44 @@ TEST(LateralWindows, RouteFrameMeasuresSquareToThePath) {
   const LateralDistances robot = compute_lateral_distances(s, LateralWindowOptions{});
   EXPECT_NEAR(robot.gl_m, 1.827, 0.005);
   EXPECT_NEAR(robot.gr_m, 3.571, 0.005);
-  // Rotation 0 is the robot frame, and a turn of the scan moves the windows with it: the left
-  // window still holds [60, 90] deg of the path's frame, 121 beams.
-  const LateralDistances zero = compute_lateral_distances(s, LateralWindowOptions{}, 0.0);
-  EXPECT_EQ(zero.gl_m, robot.gl_m);
-  EXPECT_EQ(route.left_points, 120);  // [60 - 11.46, 90 - 11.46] deg: one beam falls at the edge
+  EXPECT_EQ(robot.left_rotation_rad, 0.0);
+  // A turn of the scan moves the windows with it: the left window still spans [60, 90] deg of the
+  // path's frame, i.e. [48.54, 78.54] deg of the robot's: 120 beams at 0.25 deg (121 unturned).
+  EXPECT_EQ(robot.left_points, 121);
+  EXPECT_EQ(route.left_points, 120);
+  EXPECT_EQ(route.left_rotation_rad, kTurn);
+  EXPECT_EQ(route.right_rotation_rad, kTurn);
+}
+
+// A 180-deg scanner (-90 .. +89 deg at 1 deg, as the SICK in the CARMEN logs) turned 0.6 rad
+// (34 deg, more than alpha) to the right of the path: the turned left window lies wholly beyond
+// +90 deg, where the scanner sees nothing. That side is then measured in the robot frame (a turn
+// alone never reads as "absent"); the right one, in view, in the route frame.
+TEST(LateralWindows, ATurnedWindowBeyondTheScannersViewFallsBackToTheRobotFrame) {
+  constexpr double kTurn = -0.6;
+  LidarScan s = empty_scan(0.0, 180);
+  s.angle_min_rad = -M_PI / 2;
+  s.angle_increment_rad = M_PI / 180.0;
+  add_wall(s, 2.0, 30.0, kTurn);
+  add_wall(s, -3.0, 30.0, kTurn);
+  const LateralDistances route = compute_lateral_distances(s, LateralWindowOptions{}, kTurn);
+  const LateralDistances robot = compute_lateral_distances(s, LateralWindowOptions{});
+  ASSERT_GT(robot.left_points, 0);
+  EXPECT_EQ(route.left_rotation_rad, 0.0);
+  EXPECT_EQ(route.gl_m, robot.gl_m);
+  EXPECT_EQ(route.left_points, robot.left_points);
+  EXPECT_EQ(route.right_rotation_rad, kTurn);
+  EXPECT_NEAR(route.gr_m, 3.0, 5e-4);  // the nearest 1-deg beam to the path's normal
+  // The same with the beams in the other order (negative increment).
+  LidarScan r = s;
+  r.angle_min_rad = 89.0 * M_PI / 180.0;
+  r.angle_increment_rad = -M_PI / 180.0;
+  std::reverse(r.ranges_m.begin(), r.ranges_m.end());
+  std::reverse(r.valid.begin(), r.valid.end());
+  const LateralDistances reversed = compute_lateral_distances(r, LateralWindowOptions{}, kTurn);
+  EXPECT_NEAR(reversed.gl_m, route.gl_m, 1e-6);
+  EXPECT_EQ(reversed.left_rotation_rad, 0.0);
+  EXPECT_NEAR(reversed.gr_m, route.gr_m, 1e-6);
 }
 
 TEST(ObstacleBox, PointsInsideTheBoxStop) {

@@ -283,7 +283,8 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
     SensorFrame f{t_, &odo_, &mag_, &scan_};
     const Telemetry& t = core_->step(f);
     EXPECT_NEAR(t.theta_rad, kTurn, 1e-9);
-    EXPECT_NEAR(t.g_rotation_rad, frame == LateralFrame::kRoute ? kTurn : 0.0, 1e-9);
+    EXPECT_NEAR(t.gl_rotation_rad, frame == LateralFrame::kRoute ? kTurn : 0.0, 1e-9);
+    EXPECT_NEAR(t.gr_rotation_rad, frame == LateralFrame::kRoute ? kTurn : 0.0, 1e-9);
     return t.navigators[geometric].lateral_offset_m;
   };
   EXPECT_NEAR(turned_offset(LateralFrame::kRoute), 0.0, 1e-4);

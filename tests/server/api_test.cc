@@ -400,15 +400,18 @@ TEST(RuntimeShutdown, AbortsTheRunAndMarksLeftoversOnRestart) {
 TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   runtime::Snapshot s;
   s.has_telemetry = true;
-  s.telemetry.g_rotation_rad = 0.125;
+  s.telemetry.gl_rotation_rad = 0.125;
+  s.telemetry.gr_rotation_rad = 0.0;  // that side fell back to the robot frame
   nav::NavOptions o;
   json j = state_json(s, o);
-  EXPECT_EQ(j["evidence"]["g_rotation_rad"], 0.125);
+  EXPECT_EQ(j["evidence"]["gl_rotation_rad"], 0.125);
+  EXPECT_EQ(j["evidence"]["gr_rotation_rad"], 0.0);
   EXPECT_EQ(j["lateral_window"]["frame"], "route");
   o.lateral.frame = nav::LateralFrame::kRobot;
-  s.telemetry.g_rotation_rad = nav::kNaN;  // before the first scan
+  s.telemetry.gl_rotation_rad = s.telemetry.gr_rotation_rad = nav::kNaN;  // before the first scan
   j = state_json(s, o);
-  EXPECT_TRUE(j["evidence"]["g_rotation_rad"].is_null());
+  EXPECT_TRUE(j["evidence"]["gl_rotation_rad"].is_null());
+  EXPECT_TRUE(j["evidence"]["gr_rotation_rad"].is_null());
   EXPECT_EQ(j["lateral_window"]["frame"], "robot");
 }
 

@@ -99,7 +99,7 @@ function stateMsg() {
     command: { v_mps: driving || mission === 'teaching' ? 0.6 : 0, omega_radps: 0 },
     stop: mission === 'estopped' ? 'estop' : 'none', detail: '',
     localization: { node_index: Math.round(d / 0.1), d_m: d, d_sigma_m: 0.05, theta_rad: p.theta_rad, confidence: 0.9, odometry_d_m: d * 1.01, pose_estimate: { x_m: p.x_m - err * 0.5, y_m: p.y_m + err * 0.3, theta_rad: p.theta_rad } },
-    evidence: { bz_t_gauss: bz_t, bz_n_gauss: bz_n, pm, pm_threshold: 0.998, theta_y_t_rad: p.theta_rad, theta_y_n_rad: p.theta_rad, gl_t_m: gl_t, gl_n_m: 3, gr_t_m: 3, gr_n_m: 3, g_rotation_rad: 0.05, dgl_m: dgl, dgr_m: 0.02, lidar_threshold_m: 1.0, ages_s: { odometry: 0, magnetometer: 0.01, lidar: 0.02 }, lidar_reliable: lidarOk, magnetometer_reliable: magOk },
+    evidence: { bz_t_gauss: bz_t, bz_n_gauss: bz_n, pm, pm_threshold: 0.998, theta_y_t_rad: p.theta_rad, theta_y_n_rad: p.theta_rad, gl_t_m: gl_t, gl_n_m: 3, gr_t_m: 3, gr_n_m: 3, gl_rotation_rad: 0.05, gr_rotation_rad: 0.05, dgl_m: dgl, dgr_m: 0.02, lidar_threshold_m: 1.0, ages_s: { odometry: 0, magnetometer: 0.01, lidar: 0.02 }, lidar_reliable: lidarOk, magnetometer_reliable: magOk },
     navigators: navs, winner,
     obstacle: { inside: false, distance_m: null, points: 0, box_length_m: 1.0, box_width_m: 0.8 },
     lateral_window: { range_m: 6, angle_rad: 0.5236, frame: "route" },

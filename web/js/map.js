@@ -183,16 +183,17 @@ export class MapView {
       ctx.lineWidth = 1; ctx.fill(); ctx.stroke();
     };
     const th = isNum(ev.lidar_threshold_m) ? ev.lidar_threshold_m : 1.0;
-    // In the route frame the core turned the scan by g_rotation_rad (heading error) before
-    // laying the windows: they, and g, are square to the taught path, not to the robot.
-    const rot = isNum(ev.g_rotation_rad) ? ev.g_rotation_rad : 0;
-    wedge(Math.PI / 2 - A - rot, Math.PI / 2 - rot, isNum(ev.dgl_m) && ev.dgl_m > th);
-    wedge(-Math.PI / 2 - rot, -Math.PI / 2 + A - rot, isNum(ev.dgr_m) && ev.dgr_m > th);
+    // In the route frame the core turned each window by g*_rotation_rad (heading error) before
+    // measuring: the windows, and g, are square to the taught path, not to the robot.
+    const rl = isNum(ev.gl_rotation_rad) ? ev.gl_rotation_rad : 0;
+    const rr = isNum(ev.gr_rotation_rad) ? ev.gr_rotation_rad : 0;
+    wedge(Math.PI / 2 - A - rl, Math.PI / 2 - rl, isNum(ev.dgl_m) && ev.dgl_m > th);
+    wedge(-Math.PI / 2 - rr, -Math.PI / 2 + A - rr, isNum(ev.dgr_m) && ev.dgr_m > th);
     // Measured lateral distances as ticks.
     ctx.lineWidth = 2; ctx.strokeStyle = '#1f77b4';
-    const tick = (g, side) => toW(side * g * Math.sin(rot), side * g * Math.cos(rot));
-    if (isNum(ev.gl_t_m)) { line([toW(0, 0), tick(ev.gl_t_m, 1)]); ctx.stroke(); }
-    if (isNum(ev.gr_t_m)) { line([toW(0, 0), tick(ev.gr_t_m, -1)]); ctx.stroke(); }
+    const tick = (g, side, rot) => toW(side * g * Math.sin(rot), side * g * Math.cos(rot));
+    if (isNum(ev.gl_t_m)) { line([toW(0, 0), tick(ev.gl_t_m, 1, rl)]); ctx.stroke(); }
+    if (isNum(ev.gr_t_m)) { line([toW(0, 0), tick(ev.gr_t_m, -1, rr)]); ctx.stroke(); }
     const ob = s.obstacle || {};
     const L = isNum(ob.box_length_m) ? ob.box_length_m : 1.0;
     const B = isNum(ob.box_width_m) ? ob.box_width_m : 0.8;

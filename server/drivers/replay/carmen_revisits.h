@@ -21,6 +21,8 @@ namespace magnav::replay {
 
 struct CarmenRevisitOptions {
   // The paper's windows fit a 180-deg scan (-90..+90 deg): left [60, 90] deg, right [-90, -60].
+  // Turned into the route frame, the side the robot turned away from reaches past the scan and is
+  // narrower (nav::compute_lateral_distances falls back to the robot frame where it sees nothing).
   nav::LateralWindowOptions windows;
   int laser_id = 1;                          // front laser
   double revisit_radius_meters = 0.5;        // pose within this of the earlier pose ...

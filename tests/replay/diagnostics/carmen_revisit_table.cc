@@ -52,7 +52,6 @@ int main(int argc, char** argv) {
   if (!log) return std::fprintf(stderr, "%s\n", log.error().c_str()), 1;
   replay::CarmenRevisitOptions o;
   if (argc > 2 && std::string(argv[2]) == "robot") o.windows.frame = nav::LateralFrame::kRobot;
-  const bool route = o.windows.frame == nav::LateralFrame::kRoute;
   const auto r = replay::evaluate_carmen_revisits(log.value(), o);
   if (!r) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
   std::vector<const replay::CarmenScan*> front;
@@ -64,16 +63,15 @@ int main(int argc, char** argv) {
   for (const auto& v : r->revisits) {
     const auto& m = r->scans[v.map];
     const auto& c = r->scans[v.current];
-    const double turn = route ? v.heading_difference_rad : 0.0;
     std::printf("%5d %5d %4.2f %+5.2f %+5.2f %+5.2f | %4.2f %4.2f %4.2f %4.2f | %+5.2f %+5.2f "
                 "%+5.2f %+5.2f %d | %s, %s | %s, %s\n",
                 c.line, m.line, v.distance_m, v.heading_difference_rad, v.along_offset_m,
                 v.true_offset_m, m.g.gl_m, v.now_g.gl_m, m.g.gr_m, v.now_g.gr_m, v.left_offset_m,
                 v.right_offset_m, v.estimate_m, v.error_m, v.usable_windows,
                 min_point(*front[v.map], true, o.windows, 0.0).c_str(),
-                min_point(*front[v.current], true, o.windows, turn).c_str(),
+                min_point(*front[v.current], true, o.windows, v.now_g.left_rotation_rad).c_str(),
                 min_point(*front[v.map], false, o.windows, 0.0).c_str(),
-                min_point(*front[v.current], false, o.windows, turn).c_str());
+                min_point(*front[v.current], false, o.windows, v.now_g.right_rotation_rad).c_str());
   }
   std::printf("# both usable: n %zu median %.3f p90 %.3f\n", r->both.count, r->both.median,
               r->both.p90);

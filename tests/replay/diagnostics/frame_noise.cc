@@ -7,13 +7,6 @@
 #include <random>
 #include "server/drivers/replay/carmen_revisits.h"
 using namespace magnav;
-namespace {
-double median_abs(std::vector<double> e) {
-  for (double& x : e) x = std::fabs(x);
-  std::sort(e.begin(), e.end());
-  return e.empty() ? NAN : e[e.size() / 2];
-}
-}  // namespace
 int main(int argc, char** argv) {
   if (argc < 2) return 2;
   const auto log = replay::load_carmen_log(argv[1]);
@@ -36,12 +29,13 @@ int main(int argc, char** argv) {
         const auto& map = r->scans[v.map].g;
         const nav::LateralDistances now = nav::compute_lateral_distances(
             replay::to_lidar_scan(*front[v.current]), o.windows, v.heading_difference_rad + noise(rng));
+        const double limit = o.usable_difference_meters;
         const bool ok = !std::isnan(map.gl_m) && !std::isnan(now.gl_m) && !std::isnan(map.gr_m) &&
-                        !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= 1.0 &&
-                        std::fabs(map.gr_m - now.gr_m) <= 1.0;
+                        !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= limit &&
+                        std::fabs(map.gr_m - now.gr_m) <= limit;
         if (ok) e.push_back(0.5 * ((map.gl_m - now.gl_m) + (now.gr_m - map.gr_m)) - v.true_offset_m);
       }
-      sum += median_abs(e);
+      sum += replay::summarize_abs(e).median;
     }
     std::printf("route frame, heading noise %.0f deg: mean median %.3f m\n", sigma_deg, sum / draws);
   }
