@@ -266,8 +266,9 @@ TEST_F(CoreFixture, LateralIntegralIsIntegratedHeldBoundedAndReset) {
 TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
   constexpr double kTurn = 0.2;
   const auto geometric = static_cast<std::size_t>(NavigatorId::kGeometric);
-  auto turned_offset = [&](LateralFrame frame) {
+  auto turned_offset = [&](LateralFrame frame, double lidar_ahead_m = 0.0) {
     options_.lateral.frame = frame;
+    options_.lidar_forward_offset_meters = lidar_ahead_m;
     theta_y_ = 0.3;
     SetUp();
     cycle();
@@ -278,8 +279,10 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
     theta_y_ = 0.3 + kTurn;
     mag_ = MagnetometerSample{t_, bz_, theta_y_};
     scan_ = testing::empty_scan(t_);
-    testing::add_wall(scan_, 2.0, 30.0, kTurn);
-    testing::add_wall(scan_, -3.0, 30.0, kTurn);
+    // The walls as the LIDAR sees them: it sits lidar_ahead_m sin(kTurn) left of the path.
+    const double sensor_y = lidar_ahead_m * std::sin(kTurn);
+    testing::add_wall(scan_, 2.0 - sensor_y, 30.0, kTurn);
+    testing::add_wall(scan_, -3.0 - sensor_y, 30.0, kTurn);
     SensorFrame f{t_, &odo_, &mag_, &scan_};
     const Telemetry& t = core_->step(f);
     EXPECT_NEAR(t.theta_rad, kTurn, 1e-9);
@@ -289,6 +292,9 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
   };
   EXPECT_NEAR(turned_offset(LateralFrame::kRoute), 0.0, 1e-4);
   EXPECT_GT(turned_offset(LateralFrame::kRobot), 0.1);
+  // A LIDAR 0.3 m ahead of the axle is 0.06 m left of the path when turned: the core measures the
+  // centre's offset, not the sensor's.
+  EXPECT_NEAR(turned_offset(LateralFrame::kRoute, 0.3), 0.0, 1e-4);
 }
 
 }  // namespace
