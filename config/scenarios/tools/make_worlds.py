@@ -251,13 +251,17 @@ def tour():
     return doc
 
 
+def scenario_text(doc):
+    """The scenario as JSON text, numeric arrays (points, vectors) kept on one line."""
+    text = json.dumps(doc, indent=1)
+    text = re.sub(r"\[\s*(-?[\d.e+-]+(?:,\s*-?[\d.e+-]+)*)\s*\]",
+                  lambda m: "[" + re.sub(r"\s+", " ", m.group(1)) + "]", text)
+    return text + "\n"
+
+
 def write(name, doc):
     with open(os.path.join(HERE, "..", name + ".json"), "w") as f:
-        text = json.dumps(doc, indent=1)
-        # Keep numeric arrays (points, vectors) on one line.
-        text = re.sub(r"\[\s*(-?[\d.e+-]+(?:,\s*-?[\d.e+-]+)*)\s*\]",
-                      lambda m: "[" + re.sub(r"\s+", " ", m.group(1)) + "]", text)
-        f.write(text + "\n")
+        f.write(scenario_text(doc))
 
 
 if __name__ == "__main__":

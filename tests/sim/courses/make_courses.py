@@ -1,30 +1,14 @@
 #!/usr/bin/env python3
 """Writes 5 evaluation scenarios (park, corridors, square, winding, sloppy) into this directory.
 Deterministic (seeded). Layout ideas after config/scenarios/tools/make_worlds.py."""
-import json
 import math
 import os
 import random
-import re
+import sys
 
-EARTH = [-0.038, 0.2963, -0.3498]
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def path_length(pts):
-    return sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
-
-
-def point_at(pts, s):
-    for a, b in zip(pts, pts[1:]):
-        seg = math.dist(a, b)
-        if s <= seg:
-            t = s / seg
-            h = math.atan2(b[1] - a[1], b[0] - a[0])
-            return (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), h)
-        s -= seg
-    a, b = pts[-2], pts[-1]
-    return (b[0], b[1], math.atan2(b[1] - a[1], b[0] - a[0]))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "..", "config", "scenarios", "tools"))
+from make_worlds import EARTH, path_length, point_at, rect, scenario_text  # noqa: E402
 
 
 def at_lat(pts, s, lat):
@@ -40,10 +24,6 @@ def box(c, h, length, width):
                    (length / 2, -width / 2)):
         out.append([round(c[0] + dx * ch - dy * sh, 3), round(c[1] + dx * sh + dy * ch, 3)])
     return out
-
-
-def rect(x0, y0, x1, y1):
-    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
 
 
 def manholes(pts, rng, gap=(10, 40), skip=(), lat_max=1.2, prefix="MH"):
@@ -584,10 +564,7 @@ def sloppy():
 
 def write(name, doc):
     with open(os.path.join(HERE, name + ".json"), "w") as f:
-        text = json.dumps(doc, indent=1)
-        text = re.sub(r"\[\s*(-?[\d.e+-]+(?:,\s*-?[\d.e+-]+)*)\s*\]",
-                      lambda m: "[" + re.sub(r"\s+", " ", m.group(1)) + "]", text)
-        f.write(text + "\n")
+        f.write(scenario_text(doc))
     print(name, "%.0f m" % path_length(doc["desired_path"]))
 
 
