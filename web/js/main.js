@@ -51,6 +51,9 @@ const live = new Live(auth, {
 let prevMission = null;
 function onLiveState(s) {
   liveState = s;
+  const frame = s.lateral_window && s.lateral_window.frame;
+  const windowsText = frame ? `lateral windows (${frame} frame)` : 'lateral windows';
+  if ($('legend-windows').textContent !== windowsText) $('legend-windows').textContent = windowsText;
   if (s.mission !== prevMission) {
     if (prevMission) refreshLists();
     prevMission = s.mission;
