@@ -77,14 +77,16 @@ LateralDistances compute_lateral_distances(const LidarScan& scan,
   const double half_pi = 0.5 * M_PI;
   const double rot = std::isfinite(rotation_rad) ? rotation_rad : 0.0;
   const double a = options.angle_radians;
-  // One side: the window turned by rot; where it holds no return but the robot's own window does
-  // (the turned window reached past what the scanner sees, e.g. beyond +-90 deg on a 180-deg
-  // scanner, or beyond an occluded arc), that side is measured in the robot frame instead, so
-  // a turn alone never reads as "absent".
+  // One side: the window turned by rot. Where the turn carries it past +-90 deg (the part of the
+  // field of view the nav config does not require the scanner to see: a 180-deg scanner, an
+  // occluded rear) and it then holds no return while the robot's own window does, that side is
+  // measured in the robot frame instead, so a turn alone never reads as "absent". A turned
+  // window inside +-90 deg that holds nothing is absent, as it is.
   auto side = [&](double lo, double hi, double* g, int* points, double* applied) {
     *applied = rot;
     min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot, g, points);
-    if (*points == 0 && rot != 0.0) {
+    const bool past_view = lo - rot < -half_pi - 1e-12 || hi - rot > half_pi + 1e-12;
+    if (*points == 0 && past_view) {
       min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0, g, points);
       if (*points > 0) *applied = 0.0;
     }

@@ -19,8 +19,9 @@ struct LateralDistances {
 // Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
 // rotation_rad turns the scan before the windows are applied: a return at bearing b is taken
 // at b + rotation_rad (the route frame when rotation_rad = robot heading - node heading). A side
-// whose turned window holds no return while its robot-frame window does is measured in the
-// robot frame (the turned window reached past the scanner's view); *_rotation_rad says which.
+// whose turned window reaches past +-90 deg and holds no return while its robot-frame window does
+// is measured in the robot frame (the scanner need not see beyond +-90 deg); *_rotation_rad
+// says which.
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
                                            double rotation_rad = 0.0);

@@ -223,8 +223,10 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
         // heading error the origin sits f sin(turn) to the left of the centre, square to the path.
         // g is the centre's (as g_n, taught with no turn), which the controller steers.
         const double f = options_.lidar_forward_offset_meters;
-        lateral_.gl_m += f * std::sin(lateral_.left_rotation_rad);
-        lateral_.gr_m -= f * std::sin(lateral_.right_rotation_rad);
+        if (std::isfinite(f) && f != 0.0) {
+          lateral_.gl_m += f * std::sin(lateral_.left_rotation_rad);
+          lateral_.gr_m -= f * std::sin(lateral_.right_rotation_rad);
+        }
         obstacle_check_ = check_obstacle(*s, options_.obstacle);
         lidar_stamp_s_ = s->stamp_s;
         new_scan = true;

@@ -217,8 +217,8 @@ int run_serve(const Args& args) {
       found = true;
       break;
     }
-    if (!found && !rejected.empty()) {
-      std::printf("magnav serve: scenario %s not found, and none in %s is usable%s\n",
+    if (!found) {
+      std::printf("magnav serve: scenario %s not found, and %s holds no usable scenario%s\n",
                   scenario_path.c_str(), so.scenarios_dir.c_str(), rejected.c_str());
     }
   }

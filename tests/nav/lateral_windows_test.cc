@@ -85,6 +85,28 @@ TEST(LateralWindows, RouteFrameMeasuresSquareToThePath) {
   EXPECT_EQ(route.right_rotation_rad, kTurn);
 }
 
+// Turned towards a side, the window there stays inside +-90 deg: what it does not hold is absent,
+// even if the robot's own window holds something (here a wall on the left that ends 0.1 m behind
+// the LIDAR, so the route-frame window, which points a little forward, misses it).
+TEST(LateralWindows, ATurnedWindowInsideTheViewThatHoldsNothingIsAbsent) {
+  constexpr double kTurn = 0.2;
+  LidarScan s = empty_scan(0.0);
+  for (std::size_t i = 0; i < s.ranges_m.size(); ++i) {
+    const double b = testing::bearing(s, i) + kTurn;  // bearing in the path's frame
+    if (std::sin(b) <= 1e-9) continue;
+    const double r = 1.5 / std::sin(b);
+    if (r * std::cos(b) > -0.1) continue;  // the wall runs from far behind to 0.1 m behind
+    s.ranges_m[i] = static_cast<float>(r);
+    s.valid[i] = 1;
+  }
+  const LateralDistances robot = compute_lateral_distances(s, LateralWindowOptions{});
+  ASSERT_GT(robot.left_points, 0);  // the robot's own window reaches 11.5 deg behind the path's
+  const LateralDistances route = compute_lateral_distances(s, LateralWindowOptions{}, kTurn);
+  EXPECT_TRUE(std::isnan(route.gl_m));
+  EXPECT_EQ(route.left_points, 0);
+  EXPECT_EQ(route.left_rotation_rad, kTurn);
+}
+
 // A 180-deg scanner (-90 .. +89 deg at 1 deg, as the SICK in the CARMEN logs) turned 0.6 rad
 // (34 deg, more than alpha) to the right of the path: the turned left window lies wholly beyond
 // +90 deg, where the scanner sees nothing. That side is then measured in the robot frame (a turn

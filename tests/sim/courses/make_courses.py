@@ -7,6 +7,7 @@ import random
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.dont_write_bytecode = True  # no __pycache__ left in config/scenarios/tools
 sys.path.insert(0, os.path.join(HERE, "..", "..", "..", "config", "scenarios", "tools"))
 from make_worlds import EARTH, path_length, point_at, rect, scenario_text  # noqa: E402
 
