@@ -66,4 +66,18 @@ bool parse_method(std::string_view text, Method* out) {
   return false;
 }
 
+std::string_view to_string(LateralFrame f) {
+  return f == LateralFrame::kRoute ? "route" : "robot";
+}
+
+bool parse_lateral_frame(std::string_view text, LateralFrame* out) {
+  for (LateralFrame f : {LateralFrame::kRobot, LateralFrame::kRoute}) {
+    if (text == to_string(f)) {
+      *out = f;
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace magnav::nav

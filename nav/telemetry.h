@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "nav/options.h"
 #include "nav/types.h"
 
 namespace magnav::nav {
@@ -114,5 +115,7 @@ std::string_view to_string(IneligibleReason r);
 std::string_view to_string(StopReason r);
 // Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis".
 bool parse_method(std::string_view text, Method* out);
+std::string_view to_string(LateralFrame f);  // "robot", "route" (config nav.lateral_window.frame)
+bool parse_lateral_frame(std::string_view text, LateralFrame* out);
 
 }  // namespace magnav::nav

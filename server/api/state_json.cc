@@ -98,7 +98,7 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                    {"box_width_m", o.obstacle.box_width_meters}};
   j["lateral_window"] = {{"range_m", o.lateral.range_meters},
                          {"angle_rad", o.lateral.angle_radians},
-                         {"frame", o.lateral.frame == nav::LateralFrame::kRoute ? "route" : "robot"}};
+                         {"frame", std::string(nav::to_string(o.lateral.frame))}};
   if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0)
     j["teach"] = {{"nodes", s.teach_nodes}, {"travel_m", num(s.teach_travel_m)}};
   if (s.truth) {

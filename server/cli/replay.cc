@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "nav/compass_check.h"
+#include "nav/telemetry.h"
 #include "server/cli/commands.h"
 #include "server/config/config.h"
 #include "server/demo/report.h"
@@ -157,11 +158,13 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
       std::fprintf(stderr, "magnav replay: %s\n", r.error().c_str());
       return 1;
     }
-    const bool route = options.windows.frame == nav::LateralFrame::kRoute;
+    const nav::LateralFrame frame = options.windows.frame;
+    const nav::LateralFrame other =
+        frame == nav::LateralFrame::kRoute ? nav::LateralFrame::kRobot : nav::LateralFrame::kRoute;
     std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg, %s frame; "
                 "left window present in %d scans, right in %d\n",
                 path.c_str(), r->scans_used, r->path_length_m, options.windows.range_meters,
-                options.windows.angle_radians / nav::kDegToRad, route ? "route" : "robot",
+                options.windows.angle_radians / nav::kDegToRad, nav::to_string(frame).data(),
                 r->left_present_scans, r->right_present_scans);
     std::printf(" %zu revisits (within %.2f m and %.2f rad of a pose >= %.0f m of travel "
                 "earlier): both windows usable %d, one %d, none %d\n",
@@ -176,7 +179,7 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                 r->both_sign_flipped.median);
     std::printf(" frame check: with the current scan's g in the %s frame instead, n=%zu median "
                 "%.3f m p90 %.3f m\n",
-                route ? "robot" : "route", r->both_other_frame.count, r->both_other_frame.median,
+                nav::to_string(other).data(), r->both_other_frame.count, r->both_other_frame.median,
                 r->both_other_frame.p90);
     nlohmann::json revisits = nlohmann::json::array();
     for (const auto& v : r->revisits) {
@@ -195,7 +198,7 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                        {"path_length_m", r->path_length_m},
                        {"window_range_m", options.windows.range_meters},
                        {"window_angle_deg", options.windows.angle_radians / nav::kDegToRad},
-                       {"window_frame", route ? "route" : "robot"},
+                       {"window_frame", std::string(nav::to_string(frame))},
                        {"revisit_count", r->revisits.size()},
                        {"both_usable", r->both_usable},
                        {"one_usable", r->one_usable},
@@ -247,10 +250,9 @@ int run_replay(const Args& args) {
     } else if (a == "--config") {
       config_path = v;
     } else if (a == "--window-frame") {
-      if (v == "robot") {
-        window_frame = nav::LateralFrame::kRobot;
-      } else if (v == "route") {
-        window_frame = nav::LateralFrame::kRoute;
+      nav::LateralFrame frame{};
+      if (nav::parse_lateral_frame(v, &frame)) {
+        window_frame = frame;
       } else {
         std::fprintf(stderr, "magnav replay: --window-frame: must be robot or route, not '%s'\n",
                      v.c_str());

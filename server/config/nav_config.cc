@@ -2,6 +2,8 @@
 // edge, and radians inside the core.
 #include "server/config/config.h"
 
+#include "nav/telemetry.h"
+
 namespace magnav::config {
 
 void read_nav_options(StrictObject o, nav::NavOptions& n) {
@@ -12,11 +14,7 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     if (w.has("frame")) {
       std::string frame;
       w.string("frame", frame);
-      if (frame == "robot") {
-        n.lateral.frame = nav::LateralFrame::kRobot;
-      } else if (frame == "route") {
-        n.lateral.frame = nav::LateralFrame::kRoute;
-      } else {
+      if (!nav::parse_lateral_frame(frame, &n.lateral.frame)) {
         w.fail("frame", "must be \"robot\" or \"route\", not \"" + frame + "\"");
       }
     }
