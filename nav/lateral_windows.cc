@@ -68,31 +68,125 @@ void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, doub
   *points = count;
 }
 
+// The same over returns taken into a frame moved forward by shift_m (x' = x + shift_m after the
+// turn): the windows laid at a point shift_m behind the LIDAR (ahead of it when negative), with
+// the range limit from that point. Membership is tested on x' and y (no atan2): inside both edges
+// of the window (cross products) and within R. Which beams can land in it: seen from the LIDAR, a
+// window laid behind it (shift > 0) spans [lo, pi] (right: [-pi, hi]), one laid ahead of it
+// [0, hi] (right: [lo, 0]). A return at range r differs in bearing from the laid-back point's by
+// at most asin(|shift| / r), so the beams within that of [lo, hi] for r >= kNearRange are tested
+// in full, and the rest (up to asin(|shift| / range_min) beyond the window, at most the
+// half-plane) only where a return is nearer than kNearRange.
+void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double hi_rad,
+                         double range_limit_m, double rotation_rad, double shift_m, double* g,
+                         int* points) {
+  constexpr double kNearRange = 0.5;  // [m]
+  double b0 = 0.0, b1 = 0.0;
+  if (left) {
+    b0 = shift_m > 0.0 ? lo_rad : 0.0;
+    b1 = shift_m > 0.0 ? M_PI : hi_rad;
+  } else {
+    b0 = shift_m > 0.0 ? -M_PI : lo_rad;
+    b1 = shift_m > 0.0 ? hi_rad : 0.0;
+  }
+  const double spread = std::asin(std::min(1.0, std::abs(shift_m) / kNearRange));
+  // Returns nearer than the scanner's minimum range are never usable: beyond asin(|shift| /
+  // range_min) of the window nothing can land in it.
+  if (scan.range_min_m > std::abs(shift_m)) {
+    const double reach = std::asin(std::abs(shift_m) / scan.range_min_m);
+    b0 = std::max(b0, lo_rad - reach);
+    b1 = std::min(b1, hi_rad + reach);
+  }
+  const BeamRange all = beams_between(scan, b0 - rotation_rad, b1 - rotation_rad);
+  BeamRange core = beams_between(scan, std::max(b0, lo_rad - spread) - rotation_rad,
+                                 std::min(b1, hi_rad + spread) - rotation_rad);
+  *g = kNaN;
+  *points = 0;
+  if (all.first > all.last) return;
+  if (core.first > core.last) core = {all.first, all.first - 1};
+  // The window's edges as unit vectors in the shifted frame; slack as beams_between has.
+  const double cl = std::cos(lo_rad), sl = std::sin(lo_rad);
+  const double ch = std::cos(hi_rad), sh = std::sin(hi_rad);
+  constexpr double kSlack = 1e-9;  // [m]
+  const double limit2 = range_limit_m * range_limit_m;
+  double best = kNaN;
+  int count = 0;
+  auto consider = [&](double r, double s, double c) {
+    const double x = r * c + shift_m;
+    const double y = r * s;
+    if (x * x + y * y <= limit2 && cl * y - sl * x >= -kSlack && sh * x - ch * y >= -kSlack) {
+      const double ay = std::abs(y);
+      if (count == 0 || ay < best) best = ay;
+      ++count;
+    }
+  };
+  // Near returns outside the core range (rare): their own sine and cosine.
+  auto near_only = [&](long from, long to) {
+    for (long i = from; i <= to; ++i) {
+      double r = 0.0;
+      if (!(scan.ranges_m[static_cast<std::size_t>(i)] < kNearRange)) continue;  // most beams
+      if (usable(scan, i, &r)) {
+        const double b = scan.angle_min_rad + static_cast<double>(i) * scan.angle_increment_rad +
+                         rotation_rad;
+        consider(r, std::sin(b), std::cos(b));
+      }
+    }
+  };
+  near_only(all.first, std::min(all.last, core.first - 1));
+  if (core.first <= core.last) {
+    const double start = scan.angle_min_rad +
+                         static_cast<double>(core.first) * scan.angle_increment_rad + rotation_rad;
+    double s = std::sin(start), c = std::cos(start);
+    const double ds = std::sin(scan.angle_increment_rad), dc = std::cos(scan.angle_increment_rad);
+    for (long i = core.first; i <= core.last; ++i) {
+      double r = 0.0;
+      if (usable(scan, i, &r)) consider(r, s, c);
+      const double s2 = s * dc + c * ds;
+      c = c * dc - s * ds;
+      s = s2;
+    }
+  }
+  near_only(std::max(all.first, core.last + 1), all.last);
+  *g = best;
+  *points = count;
+}
+
 }  // namespace
 
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
-                                           double rotation_rad) {
+                                           double rotation_rad, double shift_m) {
   LateralDistances out;
   const double half_pi = 0.5 * M_PI;
   const double rot = std::isfinite(rotation_rad) ? rotation_rad : 0.0;
+  const double shift = std::isfinite(shift_m) ? shift_m : 0.0;
   const double a = options.angle_radians;
-  // One side: the window turned by rot. Where the turn carries it past +-90 deg (the part of the
-  // field of view the nav config does not require the scanner to see: a 180-deg scanner, an
-  // occluded rear) and it then holds no return while the robot's own window does, that side is
-  // measured in the robot frame instead, so a turn alone never reads as "absent". A turned
-  // window inside +-90 deg that holds nothing is absent, as it is.
-  auto side = [&](double lo, double hi, double* g, int* points, double* applied) {
-    *applied = rot;
-    min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot, g, points);
-    const bool past_view = lo - rot < -half_pi - 1e-12 || hi - rot > half_pi + 1e-12;
+  // One side: the window turned by rot (and laid shift behind the LIDAR). Where that carries it
+  // past +-90 deg (the part of the field of view the nav config does not require the scanner to
+  // see: a 180-deg scanner, an occluded rear) and it then holds no return while the robot's own
+  // window does, that side is measured in the robot frame instead, so a turn or a shift alone
+  // never reads as "absent". A placed window inside +-90 deg that holds nothing is absent, as it is.
+  auto side = [&](bool left, double lo, double hi, double* g, int* points, double* applied_rot,
+                  double* applied_shift) {
+    *applied_rot = rot;
+    *applied_shift = shift;
+    if (shift == 0.0) {
+      min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot, g,
+                  points);
+    } else {
+      min_lateral_shifted(scan, left, lo, hi, options.range_meters, rot, shift, g, points);
+    }
+    const bool past_view =
+        lo - rot < -half_pi - 1e-12 || hi - rot > half_pi + 1e-12 || shift > 0.0;
     if (*points == 0 && past_view) {
       min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0, g, points);
-      if (*points > 0) *applied = 0.0;
+      if (*points > 0) *applied_rot = *applied_shift = 0.0;
     }
   };
-  side(half_pi - a, half_pi, &out.gl_m, &out.left_points, &out.left_rotation_rad);
-  side(-half_pi, -half_pi + a, &out.gr_m, &out.right_points, &out.right_rotation_rad);
+  side(true, half_pi - a, half_pi, &out.gl_m, &out.left_points, &out.left_rotation_rad,
+       &out.left_shift_m);
+  side(false, -half_pi, -half_pi + a, &out.gr_m, &out.right_points, &out.right_rotation_rad,
+       &out.right_shift_m);
   return out;
 }
 

@@ -10,21 +10,25 @@ struct LateralDistances {
   double gr_m = kNaN;  // same on the right
   int left_points = 0;
   int right_points = 0;
-  // The turn each side was measured with: the rotation asked for, or 0 where that side fell
-  // back to the robot frame (compute_lateral_distances).
+  // The turn and the shift each side was measured with: those asked for, or 0 where that side
+  // fell back to the robot frame (compute_lateral_distances).
   double left_rotation_rad = 0.0;
   double right_rotation_rad = 0.0;
+  double left_shift_m = 0.0;
+  double right_shift_m = 0.0;
 };
 
 // Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
 // rotation_rad turns the scan before the windows are applied: a return at bearing b is taken
-// at b + rotation_rad (the route frame when rotation_rad = robot heading - node heading). A side
-// whose turned window reaches past +-90 deg and holds no return while its robot-frame window does
-// is measured in the robot frame (the scanner need not see beyond +-90 deg); *_rotation_rad
-// says which.
+// at b + rotation_rad (the route frame when rotation_rad = robot heading - node heading).
+// shift_m then moves the returns forward (x' = x + shift_m): the windows are laid, and R counted,
+// from a point shift_m behind the LIDAR (the node frame when shift_m = d_t - d_n: g_t measured
+// where g_n was taught). A side whose placed window reaches past +-90 deg (turned past it, or
+// laid behind the LIDAR) and holds no return while its robot-frame window does is measured in
+// the robot frame (the scanner need not see beyond +-90 deg); *_rotation_rad / *_shift_m say which.
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
-                                           double rotation_rad = 0.0);
+                                           double rotation_rad = 0.0, double shift_m = 0.0);
 
 struct ObstacleCheck {
   bool inside = false;         // at least min_points valid returns inside the box this scan

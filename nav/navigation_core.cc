@@ -215,10 +215,13 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
       } else {
         // method.md §3 in the route frame (nav/README.md): the scan turned by the heading error,
         // so that g_t is measured in the frame the node's g_n was recorded in.
-        const double turn = options_.lateral.frame == LateralFrame::kRoute
+        // In the node frame also laid d_t - d_n back along the path, where g_n was taught.
+        const LateralFrame frame_used = options_.lateral.frame;
+        const double turn = frame_used != LateralFrame::kRobot
                                 ? wrap_pi(est.theta_rad - node.theta_rad)
                                 : 0.0;
-        lateral_ = compute_lateral_distances(*s, options_.lateral, turn);
+        const double shift = frame_used == LateralFrame::kNode ? est.d_m - node.d_m : 0.0;
+        lateral_ = compute_lateral_distances(*s, options_.lateral, turn, shift);
         // The windows were laid at the LIDAR origin, f ahead of the axle centre; turned by the
         // heading error the origin sits f sin(turn) to the left of the centre, square to the path.
         // g is the centre's (as g_n, taught with no turn), which the controller steers.
@@ -285,6 +288,8 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   t.gr_n_m = in.gr_n_m;
   t.gl_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.left_rotation_rad : kNaN;
   t.gr_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.right_rotation_rad : kNaN;
+  t.gl_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.left_shift_m : kNaN;
+  t.gr_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.right_shift_m : kNaN;
   t.dgl_m = a.dgl_m;
   t.dgr_m = a.dgr_m;
   t.odometry_age_s = in.odometry_age_s;

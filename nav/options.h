@@ -9,14 +9,17 @@ inline constexpr double kDegToRad = M_PI / 180.0;
 
 // method.md §3: the frame in which the windows are laid and |y| is measured. kRobot: the robot's
 // own (the paper's words); kRoute: the scan turned by the heading error (robot heading - the map
-// node's heading) so that g_t is measured in the frame g_n was recorded in.
-enum class LateralFrame { kRobot, kRoute };
+// node's heading) so that g_t is measured in the frame g_n was recorded in; kNode: turned as in
+// kRoute and laid d_t - d_n back along the path, at the node's along-track position, where g_n
+// was recorded (nav/README.md).
+enum class LateralFrame { kRobot, kRoute, kNode };
+inline constexpr int kLateralFrameCount = 3;
 
 // method.md §3: two scan windows, front-left and front-right.
 struct LateralWindowOptions {
   double range_meters = 6.0;                // R
   double angle_radians = 30.0 * kDegToRad;  // alpha; left window [90-alpha, 90] deg, right mirrored
-  LateralFrame frame = LateralFrame::kRoute;
+  LateralFrame frame = LateralFrame::kNode;
 };
 
 // A box ahead of the robot; any valid return inside it is an obstacle (stop, never swerve).

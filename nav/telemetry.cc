@@ -67,11 +67,16 @@ bool parse_method(std::string_view text, Method* out) {
 }
 
 std::string_view to_string(LateralFrame f) {
-  return f == LateralFrame::kRoute ? "route" : "robot";
+  switch (f) {
+    case LateralFrame::kRobot: return "robot";
+    case LateralFrame::kRoute: return "route";
+    case LateralFrame::kNode: return "node";
+  }
+  return "robot";
 }
 
 bool parse_lateral_frame(std::string_view text, LateralFrame* out) {
-  for (LateralFrame f : {LateralFrame::kRobot, LateralFrame::kRoute}) {
+  for (LateralFrame f : {LateralFrame::kRobot, LateralFrame::kRoute, LateralFrame::kNode}) {
     if (text == to_string(f)) {
       *out = f;
       return true;

@@ -89,6 +89,10 @@ struct Telemetry {
   // frame: theta_t - theta_n at that scan, or 0 where the side fell back to the robot frame;
   // 0 in the robot frame); NaN before the first scan.
   double gl_rotation_rad = kNaN, gr_rotation_rad = kNaN;
+  // How far back along the path each side's window was laid in that scan (node frame: d_t - d_n,
+  // or 0 where the side fell back to the robot frame; 0 in the robot and route frames); NaN before
+  // the first scan.
+  double gl_shift_m = kNaN, gr_shift_m = kNaN;
   double dgl_m = kNaN;                       // |gl_n - gl_t|
   double dgr_m = kNaN;                       // |gr_t - gr_n|
   double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;
@@ -115,7 +119,7 @@ std::string_view to_string(IneligibleReason r);
 std::string_view to_string(StopReason r);
 // Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis".
 bool parse_method(std::string_view text, Method* out);
-std::string_view to_string(LateralFrame f);  // "robot", "route" (config nav.lateral_window.frame)
+std::string_view to_string(LateralFrame f);  // "robot", "route", "node" (nav.lateral_window.frame)
 bool parse_lateral_frame(std::string_view text, LateralFrame* out);
 
 }  // namespace magnav::nav

@@ -15,7 +15,7 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
       std::string frame;
       w.string("frame", frame);
       if (!nav::parse_lateral_frame(frame, &n.lateral.frame)) {
-        w.fail("frame", "must be \"robot\" or \"route\", not \"" + frame + "\"");
+        w.fail("frame", "must be \"robot\", \"route\" or \"node\", not \"" + frame + "\"");
       }
     }
     w.finish();

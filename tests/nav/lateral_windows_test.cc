@@ -11,6 +11,7 @@ namespace magnav::nav {
 namespace {
 
 using testing::add_point;
+using testing::add_segment;
 using testing::add_wall;
 using testing::empty_scan;
 
@@ -83,6 +84,67 @@ TEST(LateralWindows, RouteFrameMeasuresSquareToThePath) {
   EXPECT_EQ(route.left_points, 120);
   EXPECT_EQ(route.left_rotation_rad, kTurn);
   EXPECT_EQ(route.right_rotation_rad, kTurn);
+}
+
+// The node frame (nav/README.md): the map's g_n was taught at the node; the robot is 0.2 m past
+// it. On the left a wall runs square to the path 1.0 m ahead of the node (a door frame, a
+// building's corner): the window's front edge (60 deg) meets it at |y| = 1.0 tan 60 = 1.73 m
+// from the node but at 0.8 tan 60 = 1.39 m from the robot, a 0.35 m "offset" that is only the
+// along-track displacement. Laid back by d_t - d_n = 0.2 m, the windows see what the node saw.
+TEST(LateralWindows, NodeFrameMeasuresWhereTheNodeWasTaught) {
+  constexpr double kAhead = 0.2;  // robot past the node
+  auto scene = [](double at_x) {  // the scan of a LIDAR at x = at_x (node at 0)
+    LidarScan s = empty_scan(0.0);
+    add_segment(s, 1.0 - at_x, 1.0, 1.0 - at_x, 3.0);    // square to the path, left
+    add_segment(s, -5.0 - at_x, 3.0, 1.0 - at_x, 3.0);   // the left wall behind it
+    add_wall(s, -2.0);                                   // right wall, parallel
+    return s;
+  };
+  const LateralDistances at_node = compute_lateral_distances(scene(0.0), LateralWindowOptions{});
+  EXPECT_NEAR(at_node.gl_m, std::tan(M_PI / 3), 0.01);
+  const LidarScan now = scene(kAhead);
+  const LateralDistances robot = compute_lateral_distances(now, LateralWindowOptions{});
+  EXPECT_NEAR(robot.gl_m, 0.8 * std::tan(M_PI / 3), 0.01);
+  const LateralDistances node = compute_lateral_distances(now, LateralWindowOptions{}, 0.0, kAhead);
+  EXPECT_NEAR(node.gl_m, at_node.gl_m, 0.01);
+  EXPECT_NEAR(node.gr_m, 2.0, 1e-4);  // a parallel wall reads the same from anywhere along it
+  EXPECT_EQ(node.left_shift_m, kAhead);
+  EXPECT_EQ(node.right_shift_m, kAhead);
+  EXPECT_EQ(node.left_rotation_rad, 0.0);
+  // Behind the node (robot 0.2 m short of it) the windows are laid ahead of the LIDAR.
+  const LateralDistances short_of = compute_lateral_distances(scene(-kAhead), LateralWindowOptions{},
+                                                              0.0, -kAhead);
+  // (The beams from 1.2 m short of the door frame meet it 0.016 m apart near the window's edge.)
+  EXPECT_NEAR(short_of.gl_m, at_node.gl_m, 0.02);
+  EXPECT_NEAR(short_of.gr_m, 2.0, 1e-4);
+  // R counts from the node. A: 6.1 m from the node 0.5 m behind the LIDAR (bearing 75 deg there),
+  // 5.99 m from the LIDAR. B: 5.95 m from the node (bearing 85 deg). In the robot frame A is the
+  // minimum; laid at the node, A is beyond R and B is.
+  LidarScan far = empty_scan(0.0);
+  add_point(far, 6.1 * std::cos(75 * kDegToRad) - 0.5, 6.1 * std::sin(75 * kDegToRad));
+  add_point(far, 5.95 * std::cos(85 * kDegToRad) - 0.5, 5.95 * std::sin(85 * kDegToRad));
+  EXPECT_NEAR(compute_lateral_distances(far, LateralWindowOptions{}).gl_m, 5.892, 0.01);
+  const LateralDistances far_node = compute_lateral_distances(far, LateralWindowOptions{}, 0.0, 0.5);
+  EXPECT_NEAR(far_node.gl_m, 5.927, 0.01);
+  EXPECT_EQ(far_node.left_points, 1);
+  EXPECT_EQ(far_node.left_shift_m, 0.5);
+}
+
+// Laid back behind a 180-deg scanner (-90 .. +89 deg) the window near a close wall can lie where
+// the scanner does not see: then that side is measured in the robot frame, not "absent".
+TEST(LateralWindows, AWindowLaidBehindTheScannersViewFallsBackToTheRobotFrame) {
+  LidarScan s = empty_scan(0.0, 180);
+  s.angle_min_rad = -M_PI / 2;
+  s.angle_increment_rad = M_PI / 180.0;
+  add_wall(s, 0.5);
+  add_wall(s, -3.0);
+  // 0.4 m back, the left window [60, 90] deg at the node spans x in [-0.4, -0.11] m at |y| 0.5 m:
+  // behind the scanner. The right one, at 3 m, still reaches in front of it.
+  const LateralDistances node = compute_lateral_distances(s, LateralWindowOptions{}, 0.0, 0.4);
+  EXPECT_NEAR(node.gl_m, 0.5, 1e-4);
+  EXPECT_EQ(node.left_shift_m, 0.0);
+  EXPECT_NEAR(node.gr_m, 3.0, 1e-4);
+  EXPECT_EQ(node.right_shift_m, 0.4);
 }
 
 // Turned towards a side, the window there stays inside +-90 deg: what it does not hold is absent,

@@ -130,6 +130,26 @@ void BM_LateralWindowsAndObstacle(benchmark::State& state) {
 }
 BENCHMARK(BM_LateralWindowsAndObstacle)->Unit(benchmark::kMicrosecond);
 
+// The windows as the core lays them in each frame (nav.lateral_window.frame): robot (as above),
+// route (turned by a heading error of 0.05 rad), node (also laid back by d_t - d_n = 0.03 m,
+// which tests every beam of the half-plane on x and y instead of a beam range).
+void BM_LateralWindowsByFrame(benchmark::State& state) {
+  const LidarScan scan = corridor_scan();
+  NavOptions o;
+  const auto frame = static_cast<LateralFrame>(state.range(0));
+  const double turn = frame == LateralFrame::kRobot ? 0.0 : 0.05;
+  const double shift = frame == LateralFrame::kNode ? 0.03 : 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(compute_lateral_distances(scan, o.lateral, turn, shift));
+  }
+  state.SetLabel(std::string(to_string(frame)));
+}
+BENCHMARK(BM_LateralWindowsByFrame)
+    ->Arg(static_cast<int>(LateralFrame::kRobot))
+    ->Arg(static_cast<int>(LateralFrame::kRoute))
+    ->Arg(static_cast<int>(LateralFrame::kNode))
+    ->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace magnav::nav
 

@@ -88,15 +88,18 @@ TEST(NavConfig, WindowAngleIsDegreesInTheFile) {
   EXPECT_NEAR(c.nav.lateral.angle_radians, M_PI / 4.0, 1e-12);
 }
 
-TEST(NavConfig, WindowFrameIsRobotOrRoute) {
+TEST(NavConfig, WindowFrameIsRobotRouteOrNode) {
   auto frame_of = [](const char* text) {
     return parse_config(nlohmann::json::parse(text), "test").nav.lateral.frame;
   };
   EXPECT_EQ(frame_of(R"({"nav": {"lateral_window": {"frame": "robot"}}})"), nav::LateralFrame::kRobot);
   EXPECT_EQ(frame_of(R"({"nav": {"lateral_window": {"frame": "route"}}})"), nav::LateralFrame::kRoute);
+  EXPECT_EQ(frame_of(R"({"nav": {"lateral_window": {"frame": "node"}}})"), nav::LateralFrame::kNode);
+  EXPECT_EQ(frame_of(R"({"nav": {}})"), nav::LateralFrame::kNode);  // the default
   const std::string e = error_of(R"({"nav": {"lateral_window": {"frame": "world"}}})");
   EXPECT_NE(e.find("nav.lateral_window.frame"), std::string::npos) << e;
   EXPECT_NE(e.find("\"world\""), std::string::npos) << e;
+  EXPECT_NE(e.find("\"node\""), std::string::npos) << e;  // names what it may be
   EXPECT_NE(error_of(R"({"nav": {"lateral_window": {"frame": 1}}})").find("frame"), std::string::npos);
 }
 

@@ -43,6 +43,24 @@ inline void add_wall(LidarScan& s, double y_m, double max_range_m = 30.0, double
   }
 }
 
+// Adds the returns of a wall segment from (x0, y0) to (x1, y1) in the robot frame: each beam is
+// cast from the origin and keeps its nearest hit.
+inline void add_segment(LidarScan& s, double x0, double y0, double x1, double y1) {
+  const double ex = x1 - x0, ey = y1 - y0;
+  for (std::size_t i = 0; i < s.ranges_m.size(); ++i) {
+    const double dx = std::cos(bearing(s, i)), dy = std::sin(bearing(s, i));
+    const double den = dx * ey - dy * ex;  // beam direction x segment direction
+    if (std::abs(den) < 1e-12) continue;
+    const double r = (x0 * ey - y0 * ex) / den;           // along the beam
+    const double u = (x0 * dy - y0 * dx) / den;           // along the segment, 0..1
+    if (r <= 0.0 || u < 0.0 || u > 1.0) continue;
+    if (!s.valid[i] || r < s.ranges_m[i]) {
+      s.ranges_m[i] = static_cast<float>(r);
+      s.valid[i] = 1;
+    }
+  }
+}
+
 // Adds a single return at robot-frame point (x, y) on the beam nearest to its bearing.
 inline void add_point(LidarScan& s, double x_m, double y_m) {
   const double b = std::atan2(y_m, x_m);

@@ -286,15 +286,40 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
     SensorFrame f{t_, &odo_, &mag_, &scan_};
     const Telemetry& t = core_->step(f);
     EXPECT_NEAR(t.theta_rad, kTurn, 1e-9);
-    EXPECT_NEAR(t.gl_rotation_rad, frame == LateralFrame::kRoute ? kTurn : 0.0, 1e-9);
-    EXPECT_NEAR(t.gr_rotation_rad, frame == LateralFrame::kRoute ? kTurn : 0.0, 1e-9);
+    EXPECT_NEAR(t.gl_rotation_rad, frame != LateralFrame::kRobot ? kTurn : 0.0, 1e-9);
+    EXPECT_NEAR(t.gr_rotation_rad, frame != LateralFrame::kRobot ? kTurn : 0.0, 1e-9);
     return t.navigators[geometric].lateral_offset_m;
   };
   EXPECT_NEAR(turned_offset(LateralFrame::kRoute), 0.0, 1e-4);
+  EXPECT_NEAR(turned_offset(LateralFrame::kNode), 0.0, 1e-4);
   EXPECT_GT(turned_offset(LateralFrame::kRobot), 0.1);
   // A LIDAR 0.3 m ahead of the axle is 0.06 m left of the path when turned: the core measures the
   // centre's offset, not the sensor's.
   EXPECT_NEAR(turned_offset(LateralFrame::kRoute, 0.3), 0.0, 1e-4);
+}
+
+// The node frame (the default) lays the windows d_t - d_n back along the path, at the node whose
+// g_n they are compared with; telemetry says by how much, per side. Between nodes (0.1 m apart)
+// the shift runs from +0.05 to -0.05 m; parallel walls read the same from anywhere along them.
+TEST_F(CoreFixture, NodeFrameLaysTheWindowsAtTheNode) {
+  ASSERT_EQ(options_.lateral.frame, LateralFrame::kNode);
+  bool ahead = false, behind = false;
+  for (int i = 0; i < 20; ++i) {
+    const Telemetry& t = cycle();
+    const double node_d = 0.1 * std::round(t.d_m / 0.1);
+    EXPECT_NEAR(t.gl_shift_m, t.d_m - node_d, 1e-9) << "cycle " << i;
+    EXPECT_NEAR(t.gr_shift_m, t.d_m - node_d, 1e-9);
+    EXPECT_NEAR(t.gl_t_m, 2.0, 1e-5);
+    EXPECT_NEAR(t.gr_t_m, 3.0, 1e-5);
+    ahead = ahead || t.gl_shift_m > 0.01;
+    behind = behind || t.gl_shift_m < -0.01;
+  }
+  EXPECT_TRUE(ahead && behind);
+  options_.lateral.frame = LateralFrame::kRoute;
+  SetUp();
+  const Telemetry& t = cycle();
+  EXPECT_EQ(t.gl_shift_m, 0.0);
+  EXPECT_EQ(t.gr_shift_m, 0.0);
 }
 
 }  // namespace
