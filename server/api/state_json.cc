@@ -62,6 +62,8 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                    {"gr_n_m", num(t.gr_n_m)},
                    {"gl_rotation_rad", num(t.gl_rotation_rad)},
                    {"gr_rotation_rad", num(t.gr_rotation_rad)},
+                   {"gl_shift_m", num(t.gl_shift_m)},
+                   {"gr_shift_m", num(t.gr_shift_m)},
                    {"dgl_m", num(t.dgl_m)},
                    {"dgr_m", num(t.dgr_m)},
                    {"lidar_threshold_m", o.arbiter.lidar_difference_threshold_meters},

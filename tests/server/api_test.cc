@@ -395,23 +395,29 @@ TEST(RuntimeShutdown, AbortsTheRunAndMarksLeftoversOnRestart) {
   EXPECT_EQ(store.list_runs().at(1).outcome, "interrupted");
 }
 
-// The state names the frame of g and the turn behind gl_t / gr_t (PROTOCOL.md), so the dashboard
+// The state names the frame of g and the turn and shift behind gl_t / gr_t (PROTOCOL.md), so the dashboard
 // can lay the windows where the core laid them.
 TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   runtime::Snapshot s;
   s.has_telemetry = true;
   s.telemetry.gl_rotation_rad = 0.125;
   s.telemetry.gr_rotation_rad = 0.0;  // that side fell back to the robot frame
+  s.telemetry.gl_shift_m = 0.0375;
+  s.telemetry.gr_shift_m = 0.0;
   nav::NavOptions o;
   json j = state_json(s, o);
   EXPECT_EQ(j["evidence"]["gl_rotation_rad"], 0.125);
   EXPECT_EQ(j["evidence"]["gr_rotation_rad"], 0.0);
-  EXPECT_EQ(j["lateral_window"]["frame"], "route");
+  EXPECT_EQ(j["evidence"]["gl_shift_m"], 0.0375);
+  EXPECT_EQ(j["evidence"]["gr_shift_m"], 0.0);
+  EXPECT_EQ(j["lateral_window"]["frame"], "node");
   o.lateral.frame = nav::LateralFrame::kRobot;
   s.telemetry.gl_rotation_rad = s.telemetry.gr_rotation_rad = nav::kNaN;  // before the first scan
+  s.telemetry.gl_shift_m = s.telemetry.gr_shift_m = nav::kNaN;
   j = state_json(s, o);
   EXPECT_TRUE(j["evidence"]["gl_rotation_rad"].is_null());
   EXPECT_TRUE(j["evidence"]["gr_rotation_rad"].is_null());
+  EXPECT_TRUE(j["evidence"]["gl_shift_m"].is_null());
   EXPECT_EQ(j["lateral_window"]["frame"], "robot");
 }
 

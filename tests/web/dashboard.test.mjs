@@ -234,7 +234,7 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   if (!fake) {
     await page.getByTestId('legend-route').filter({ hasText: 'sim truth' }).waitFor({ timeout: 10000 });
     // The legend names the frame the core measures g in (config nav.lateral_window.frame).
-    await page.getByTestId('legend-windows').filter({ hasText: 'route frame' }).waitFor({ timeout: 10000 });
+    await page.getByTestId('legend-windows').filter({ hasText: 'node frame' }).waitFor({ timeout: 10000 });
     await page.waitForFunction(() => window.magnav.model.routeWorld && window.magnav.model.trailEstWorld.length > 1, null, { timeout: 10000 });
   }
   // The header shows the speed the server runs at (--speed 10), not the config file's.

@@ -174,26 +174,32 @@ export class MapView {
     const R = isNum(lw.range_m) ? lw.range_m : 6;
     const A = isNum(lw.angle_rad) ? lw.angle_rad : Math.PI / 6;
     const ev = s.evidence || {};
-    const wedge = (a0, a1, bad) => {
-      const pts = [[0, 0]];
-      for (let k = 0; k <= 12; k++) { const a = a0 + ((a1 - a0) * k) / 12; pts.push([R * Math.cos(a), R * Math.sin(a)]); }
+    // A window from its apex (ox, oy) in the robot frame, bearings a0..a1 in the robot frame.
+    const wedge = (a0, a1, bad, ox = 0, oy = 0) => {
+      const pts = [[ox, oy]];
+      for (let k = 0; k <= 12; k++) { const a = a0 + ((a1 - a0) * k) / 12; pts.push([ox + R * Math.cos(a), oy + R * Math.sin(a)]); }
       line(pts.map(([x, y]) => toW(x, y)), true);
       ctx.fillStyle = bad ? 'rgba(214,39,40,0.12)' : 'rgba(31,119,180,0.10)';
       ctx.strokeStyle = bad ? 'rgba(214,39,40,0.7)' : 'rgba(31,119,180,0.6)';
       ctx.lineWidth = 1; ctx.fill(); ctx.stroke();
     };
     const th = isNum(ev.lidar_threshold_m) ? ev.lidar_threshold_m : 1.0;
-    // In the route frame the core turned each window by g*_rotation_rad (heading error) before
-    // measuring: the windows, and g, are square to the taught path, not to the robot.
+    // In the route and node frames the core turned each window by g*_rotation_rad (heading
+    // error) before measuring: the windows, and g, are square to the taught path, not to the
+    // robot. In the node frame it also laid them g*_shift_m back along the path (d_t - d_n), at
+    // the node where g_n was taught: the apex is that far behind the LIDAR on the path's heading.
     const rl = isNum(ev.gl_rotation_rad) ? ev.gl_rotation_rad : 0;
     const rr = isNum(ev.gr_rotation_rad) ? ev.gr_rotation_rad : 0;
-    wedge(Math.PI / 2 - A - rl, Math.PI / 2 - rl, isNum(ev.dgl_m) && ev.dgl_m > th);
-    wedge(-Math.PI / 2 - rr, -Math.PI / 2 + A - rr, isNum(ev.dgr_m) && ev.dgr_m > th);
-    // Measured lateral distances as ticks.
+    const apex = (rot, shift) => (isNum(shift) ? [-shift * Math.cos(rot), shift * Math.sin(rot)] : [0, 0]);
+    const al = apex(rl, ev.gl_shift_m);
+    const ar = apex(rr, ev.gr_shift_m);
+    wedge(Math.PI / 2 - A - rl, Math.PI / 2 - rl, isNum(ev.dgl_m) && ev.dgl_m > th, al[0], al[1]);
+    wedge(-Math.PI / 2 - rr, -Math.PI / 2 + A - rr, isNum(ev.dgr_m) && ev.dgr_m > th, ar[0], ar[1]);
+    // Measured lateral distances as ticks, square to the path from each window's apex.
     ctx.lineWidth = 2; ctx.strokeStyle = '#1f77b4';
-    const tick = (g, side, rot) => toW(side * g * Math.sin(rot), side * g * Math.cos(rot));
-    if (isNum(ev.gl_t_m)) { line([toW(0, 0), tick(ev.gl_t_m, 1, rl)]); ctx.stroke(); }
-    if (isNum(ev.gr_t_m)) { line([toW(0, 0), tick(ev.gr_t_m, -1, rr)]); ctx.stroke(); }
+    const tick = (g, side, rot, o) => toW(o[0] + side * g * Math.sin(rot), o[1] + side * g * Math.cos(rot));
+    if (isNum(ev.gl_t_m)) { line([toW(al[0], al[1]), tick(ev.gl_t_m, 1, rl, al)]); ctx.stroke(); }
+    if (isNum(ev.gr_t_m)) { line([toW(ar[0], ar[1]), tick(ev.gr_t_m, -1, rr, ar)]); ctx.stroke(); }
     const ob = s.obstacle || {};
     const L = isNum(ob.box_length_m) ? ob.box_length_m : 1.0;
     const B = isNum(ob.box_width_m) ? ob.box_width_m : 0.8;
