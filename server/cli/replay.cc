@@ -38,10 +38,11 @@ const char* kUsage =
     "                    distances per scan and lateral-offset error on revisits\n"
     "  --json FILE       also write the figures (and the per-sample trace) as JSON\n"
     "  --config FILE     nav options from this config (default: built-in = config/magnav.json)\n"
-    "  --window-range-m R, --window-angle-deg A, --window-frame robot|route\n"
+    "  --window-range-m R, --window-angle-deg A, --window-frame robot|route|node\n"
     "                    CARMEN windows (default: the config's nav.lateral_window, 6 m, 30 deg,\n"
-    "                    route frame: the current scan turned by its heading difference to the\n"
-    "                    map scan, as the core turns it by theta_t - theta_n)\n"
+    "                    node frame: the current scan turned by its heading difference to the\n"
+    "                    map scan and laid back by its along-track displacement to it, as the\n"
+    "                    core takes it by theta_t - theta_n and d_t - d_n)\n"
     "  --azimuth-clockwise   route logs: theta_y is clockwise, negate it (the compass check\n"
     "                    warns otherwise)\n"
     "exit status: 0 ok, 1 bad input (the message names file and line), 2 usage\n";
@@ -159,8 +160,6 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
       return 1;
     }
     const nav::LateralFrame frame = options.windows.frame;
-    const nav::LateralFrame other =
-        frame == nav::LateralFrame::kRoute ? nav::LateralFrame::kRobot : nav::LateralFrame::kRoute;
     std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg, %s frame; "
                 "left window present in %d scans, right in %d\n",
                 path.c_str(), r->scans_used, r->path_length_m, options.windows.range_meters,
@@ -177,10 +176,16 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
     std::printf(" sign check (+ = left of the earlier path): with the sign flipped the median "
                 "error where both are usable would be %.3f m\n",
                 r->both_sign_flipped.median);
-    std::printf(" frame check: with the current scan's g in the %s frame instead, n=%zu median "
-                "%.3f m p90 %.3f m\n",
-                nav::to_string(other).data(), r->both_other_frame.count, r->both_other_frame.median,
-                r->both_other_frame.p90);
+    std::printf(" frame check (the current scan's g in each frame, both windows usable):");
+    nlohmann::json by_frame = nlohmann::json::object();
+    for (int f = 0; f < nav::kLateralFrameCount; ++f) {
+      const auto name = nav::to_string(static_cast<nav::LateralFrame>(f));
+      const replay::ErrorStats& e = r->both_by_frame[f];
+      std::printf("%s %s n=%zu median %.3f m p90 %.3f m", f == 0 ? "" : ";", name.data(), e.count,
+                  e.median, e.p90);
+      by_frame[std::string(name)] = stats_json(e);
+    }
+    std::printf("\n");
     nlohmann::json revisits = nlohmann::json::array();
     for (const auto& v : r->revisits) {
       revisits.push_back({{"line", r->scans[v.current].line}, {"map_line", r->scans[v.map].line},
@@ -207,7 +212,7 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                        {"error_one_usable", stats_json(r->one)},
                        {"error_any_usable", stats_json(r->any)},
                        {"error_both_usable_sign_flipped", stats_json(r->both_sign_flipped)},
-                       {"error_both_usable_other_frame", stats_json(r->both_other_frame)},
+                       {"error_both_usable_by_frame", std::move(by_frame)},
                        {"revisits", std::move(revisits)}});
   }
   (*out)["carmen"] = std::move(results);
@@ -254,7 +259,7 @@ int run_replay(const Args& args) {
       if (nav::parse_lateral_frame(v, &frame)) {
         window_frame = frame;
       } else {
-        std::fprintf(stderr, "magnav replay: --window-frame: must be robot or route, not '%s'\n",
+        std::fprintf(stderr, "magnav replay: --window-frame: must be robot, route or node, not '%s'\n",
                      v.c_str());
         return 2;
       }

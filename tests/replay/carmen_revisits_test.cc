@@ -1,8 +1,10 @@
 #include "server/drivers/replay/carmen_revisits.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -54,8 +56,8 @@ TEST(CarmenRevisits, LateralOffsetFromBothWindowsMatchesThePoses) {
   EXPECT_LT(r->both.median, 2e-3);
 }
 
-// The second pass 0.2 m left of the first and turned 0.15 rad to the left. The route frame (the
-// default, as in the core) turns the current scan back by the heading difference and recovers
+// The second pass 0.2 m left of the first and turned 0.15 rad to the left. The route frame (and
+// the node frame, the default, built on it) turns the current scan back by the heading difference and recovers
 // 0.2 m; the robot frame reads the slanted walls and is off by several centimetres.
 TEST(CarmenRevisits, RouteFrameRemovesTheHeadingDifference) {
   std::string text;
@@ -64,7 +66,7 @@ TEST(CarmenRevisits, RouteFrameRemovesTheHeadingDifference) {
   const auto log = parse_carmen_log_text(text, "turned");
   ASSERT_TRUE(log) << log.error();
   CarmenRevisitOptions options;
-  ASSERT_EQ(options.windows.frame, nav::LateralFrame::kRoute);
+  options.windows.frame = nav::LateralFrame::kRoute;
   const auto route = evaluate_carmen_revisits(log.value(), options);
   ASSERT_TRUE(route) << route.error();
   ASSERT_EQ(route->both_usable, 25);
@@ -74,9 +76,66 @@ TEST(CarmenRevisits, RouteFrameRemovesTheHeadingDifference) {
   const auto robot = evaluate_carmen_revisits(log.value(), options);
   ASSERT_TRUE(robot) << robot.error();
   EXPECT_GT(robot->both.median, 0.03);
-  // Each run reports the other frame's figure beside its own.
-  EXPECT_DOUBLE_EQ(route->both_other_frame.median, robot->both.median);
-  EXPECT_DOUBLE_EQ(robot->both_other_frame.median, route->both.median);
+  // Each run reports every frame's figure beside its own.
+  const int kRobot = static_cast<int>(nav::LateralFrame::kRobot);
+  const int kRoute = static_cast<int>(nav::LateralFrame::kRoute);
+  EXPECT_DOUBLE_EQ(route->both_by_frame[kRobot].median, robot->both.median);
+  EXPECT_DOUBLE_EQ(robot->both_by_frame[kRoute].median, route->both.median);
+  EXPECT_DOUBLE_EQ(route->both_by_frame[kRoute].median, route->both.median);
+}
+
+// A FLASER line of a robot at (x, y, theta) among wall segments {x0, y0, x1, y1} (world frame).
+std::string flaser_segments(double x, double y, double theta,
+                            const std::vector<std::array<double, 4>>& walls) {
+  std::string line = "FLASER 180";
+  char buf[64];
+  for (int i = 0; i < 180; ++i) {
+    const double a = theta - M_PI / 2 + i * M_PI / 180;
+    const double dx = std::cos(a), dy = std::sin(a);
+    double r = 81.83;
+    for (const auto& w : walls) {
+      const double ex = w[2] - w[0], ey = w[3] - w[1], px = w[0] - x, py = w[1] - y;
+      const double den = dx * ey - dy * ex;
+      if (std::fabs(den) < 1e-12) continue;
+      const double t = (px * ey - py * ex) / den, u = (px * dy - py * dx) / den;
+      if (t > 0.0 && u >= 0.0 && u <= 1.0) r = std::min(r, t);
+    }
+    std::snprintf(buf, sizeof buf, " %.4f", r);
+    line += buf;
+  }
+  std::snprintf(buf, sizeof buf, " %.4f %.4f %.4f %.4f %.4f %.4f 1.0 pippo 1.0\n", x, y, theta, x,
+                y, theta);
+  return line + buf;
+}
+
+// A corridor (walls at y = 1 and y = -1.5) whose left wall has door frames standing 0.5 m into
+// it every 1.5 m; the second pass on the first, its scans 0.2 m short of the first pass's. The
+// left window's front edge (60 deg) meets the next door frame at a lateral distance that depends
+// on how far ahead the frame is: in the route frame the along-track displacement reads as an
+// offset; in the node frame (the default, as in the core) the windows, laid 0.2 m ahead of the
+// scanner, see what the map scan saw. (Laid behind a 180-deg scanner they would miss what lies
+// behind it: the fallback, lateral_windows_test.)
+TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
+  std::vector<std::array<double, 4>> walls = {{-5.0, 1.0, 20.0, 1.0}, {-5.0, -1.5, 20.0, -1.5}};
+  for (double fx = 0.7; fx < 20.0; fx += 1.5) walls.push_back({fx, 0.5, fx, 1.0});
+  std::string text;
+  for (int i = 0; i <= 24; ++i) text += flaser_segments(0.5 * i, 0.0, 0.0, walls);
+  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i - 0.2, 0.0, 0.0, walls);
+  const auto log = parse_carmen_log_text(text, "door frames");
+  ASSERT_TRUE(log) << log.error();
+  CarmenRevisitOptions options;
+  ASSERT_EQ(options.windows.frame, nav::LateralFrame::kNode);
+  const auto r = evaluate_carmen_revisits(log.value(), options);
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->revisits.size(), 24u);
+  for (const auto& v : r->revisits) EXPECT_NEAR(v.along_offset_m, -0.2, 1e-6);
+  const auto& node = r->both_by_frame[static_cast<int>(nav::LateralFrame::kNode)];
+  const auto& route = r->both_by_frame[static_cast<int>(nav::LateralFrame::kRoute)];
+  EXPECT_EQ(node.median, r->both.median);
+  ASSERT_GT(node.count, 20u);
+  // 1-deg beams: the beam nearest the map scan's minimum is within 0.5 deg of it.
+  EXPECT_LT(node.max, 0.02);
+  EXPECT_GT(route.max, 0.05);
 }
 
 TEST(CarmenRevisits, RightOfThePathIsNegativeAndOneWallGivesOneWindow) {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "nav/compass_check.h"
+#include "nav/telemetry.h"
 #include "server/drivers/replay/carmen_revisits.h"
 #include "server/drivers/replay/route_replay.h"
 
@@ -111,13 +112,21 @@ TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
   print_stats("one usable", r->one);
   print_stats("both present (any diff)", r->both_present);
   print_stats("both, sign flipped", r->both_sign_flipped);
-  print_stats("both, robot frame", r->both_other_frame);
+  for (int f = 0; f < nav::kLateralFrameCount; ++f) {
+    const std::string what =
+        "both, " + std::string(nav::to_string(static_cast<nav::LateralFrame>(f))) + " frame";
+    print_stats(what.c_str(), r->both_by_frame[f]);
+  }
   ASSERT_GT(r->both.count, 5u);
-  // The route frame (the default) is what the core uses; on both buildings it is the better
-  // estimate (intel median 0.054 -> 0.032 m, aces 0.184 -> 0.164 m; nav/README.md).
-  ASSERT_EQ(options.windows.frame, nav::LateralFrame::kRoute);
-  EXPECT_LT(r->both.median, r->both_other_frame.median);
-  EXPECT_LT(r->both.p90, r->both_other_frame.p90);
+  // The node frame (the default) is what the core uses; on both buildings it is the better
+  // estimate than the route frame, and that than the robot frame (intel median 0.054 -> 0.032 ->
+  // 0.018 m, aces 0.184 -> 0.164 -> 0.107 m; nav/README.md).
+  ASSERT_EQ(options.windows.frame, nav::LateralFrame::kNode);
+  const auto& robot = r->both_by_frame[static_cast<int>(nav::LateralFrame::kRobot)];
+  const auto& route = r->both_by_frame[static_cast<int>(nav::LateralFrame::kRoute)];
+  EXPECT_LT(r->both.median, route.median);
+  EXPECT_LT(route.median, robot.median);
+  EXPECT_LT(route.p90, robot.p90);
   // Issue 6 target: median <= 0.10 m where both windows are usable. Intel meets it. Known gap on
   // ACES, reported and not hidden: the paper's g (minimum lateral distance in each window) picks up
   // walls ahead of the robot and clutter at its 16 revisits, while scan matching confirms the

@@ -121,7 +121,8 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   const double radius = options.revisit_radius_meters;
   SpatialGrid grid(std::max(radius, 1e-3));
   std::size_t next_to_insert = 0;
-  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped, err_other_frame;
+  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped;
+  std::array<std::vector<double>, nav::kLateralFrameCount> err_by_frame;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
     const CarmenScanG& now = report.scans[i];
     while (next_to_insert < i &&
@@ -159,17 +160,23 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     const double dx = now.pose.x_m - map.pose.x_m, dy = now.pose.y_m - map.pose.y_m;
     r.true_offset_m = -std::sin(map.pose.theta_rad) * dx + std::cos(map.pose.theta_rad) * dy;
     r.along_offset_m = std::cos(map.pose.theta_rad) * dx + std::sin(map.pose.theta_rad) * dy;
-    // The current scan's g: in the robot frame as stored, or turned into the map scan's heading
-    // frame (the heading difference plays the navigator's theta_t - theta_n).
+    // The current scan's g in each frame: as stored (robot), turned into the map scan's heading
+    // (route: the heading difference plays the navigator's theta_t - theta_n), and also laid back
+    // by the along-track displacement (node: it plays d_t - d_n).
     const nav::LidarScan now_scan = to_lidar_scan(*source_scans[i]);
-    const nav::LateralDistances now_robot = now.g;
-    const nav::LateralDistances now_route =
+    std::array<nav::LateralDistances, nav::kLateralFrameCount> now_g{};
+    now_g[static_cast<int>(nav::LateralFrame::kRobot)] = now.g;
+    now_g[static_cast<int>(nav::LateralFrame::kRoute)] =
         nav::compute_lateral_distances(now_scan, options.windows, best_heading);
-    const bool route = options.windows.frame == nav::LateralFrame::kRoute;
-    estimate_offset(map.g, route ? now_route : now_robot, options.usable_difference_meters, r);
-    CarmenRevisit other = r;
-    estimate_offset(map.g, route ? now_robot : now_route, options.usable_difference_meters, other);
-    if (other.usable_windows == 2) err_other_frame.push_back(other.error_m);
+    now_g[static_cast<int>(nav::LateralFrame::kNode)] =
+        nav::compute_lateral_distances(now_scan, options.windows, best_heading, r.along_offset_m);
+    for (int f = 0; f < nav::kLateralFrameCount; ++f) {
+      CarmenRevisit in_frame = r;
+      estimate_offset(map.g, now_g[f], options.usable_difference_meters, in_frame);
+      if (in_frame.usable_windows == 2) err_by_frame[f].push_back(in_frame.error_m);
+    }
+    estimate_offset(map.g, now_g[static_cast<int>(options.windows.frame)],
+                    options.usable_difference_meters, r);
     switch (r.usable_windows) {
       case 2:
         ++report.both_usable;
@@ -196,7 +203,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   report.any = summarize_abs(err_any);
   report.both_present = summarize_abs(err_both_present);
   report.both_sign_flipped = summarize_abs(err_flipped);
-  report.both_other_frame = summarize_abs(err_other_frame);
+  for (int f = 0; f < nav::kLateralFrameCount; ++f) report.both_by_frame[f] = summarize_abs(err_by_frame[f]);
   return Result::ok(std::move(report));
 }
 

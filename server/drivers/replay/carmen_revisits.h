@@ -3,10 +3,13 @@
 // CARMEN log with the core's compute_lateral_distances, then for each scan that revisits a
 // place the earlier scan's g is the "map" and the lateral offset is estimated as the geometric
 // navigator does (gl_n - gl_t and gr_t - gr_n, averaged where both are usable), and compared
-// with the true lateral offset from the two (SLAM-corrected) poses. With windows.frame = kRoute
-// (the default, as in the core) the current scan is turned by the heading difference to the map
-// scan before its g is taken, as the core turns it by theta_t - theta_n; the other frame's
-// figure is reported beside it.
+// with the true lateral offset from the two (SLAM-corrected) poses. The current scan's g is taken
+// in windows.frame as the core takes it (nav/README.md): kRoute turns it by the heading difference
+// to the map scan (the core's theta_t - theta_n), kNode (the default) also lays the windows back
+// by the along-track displacement to the map scan (the core's d_t - d_n). The poses stand in for
+// the localizer here; the lateral offset they give is only compared with, never used. Every
+// frame's figure is reported beside the chosen one.
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,7 +25,8 @@ namespace magnav::replay {
 struct CarmenRevisitOptions {
   // The paper's windows fit a 180-deg scan (-90..+90 deg): left [60, 90] deg, right [-90, -60].
   // Turned into the route frame, the side the robot turned away from reaches past the scan and is
-  // narrower (nav::compute_lateral_distances falls back to the robot frame where it sees nothing).
+  // narrower, and a window laid behind the scanner (node frame, the current scan ahead of the map
+  // scan) too (nav::compute_lateral_distances falls back to the robot frame where it sees nothing).
   nav::LateralWindowOptions windows;
   int laser_id = 1;                          // front laser
   double revisit_radius_meters = 0.5;        // pose within this of the earlier pose ...
@@ -77,9 +81,9 @@ struct CarmenRevisitReport {
   // Sign check of the convention (+ = left of the earlier path): |(-estimate) - true offset|
   // where both are usable. Much larger than `both` when the convention matches the data.
   ErrorStats both_sign_flipped;
-  // |error| where both are usable with the current scan's g in the other frame (robot frame
-  // when windows.frame is kRoute, and the reverse): what the frame choice is worth.
-  ErrorStats both_other_frame;
+  // |error| where both are usable with the current scan's g in each frame, indexed by
+  // nav::LateralFrame (the entry of windows.frame equals `both`): what the frame choice is worth.
+  std::array<ErrorStats, nav::kLateralFrameCount> both_by_frame{};
   int left_present_scans = 0, right_present_scans = 0;
   double path_length_m = 0.0;
 };

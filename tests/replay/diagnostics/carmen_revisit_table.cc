@@ -2,8 +2,9 @@
 // difference, along-track and true lateral offset, both scans' g = (gl, gr), the per-side
 // offsets, the estimate and its error, and where in each window the minimum |y| return lies
 // (bearing and forward distance x: 60 deg is the window's front edge, 90 deg abeam), in the
-// frame the windows use (the default route frame: the current scan turned by the heading
-// difference). Usage: carmen_revisit_table LOG [robot]
+// frame the windows use (the route frame: the current scan turned by the heading difference; the
+// point search does not lay the window back along the path, so the node frame is not offered).
+// Usage: carmen_revisit_table LOG [robot]
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -51,7 +52,8 @@ int main(int argc, char** argv) {
   const auto log = replay::load_carmen_log(argv[1]);
   if (!log) return std::fprintf(stderr, "%s\n", log.error().c_str()), 1;
   replay::CarmenRevisitOptions o;
-  if (argc > 2 && std::string(argv[2]) == "robot") o.windows.frame = nav::LateralFrame::kRobot;
+  o.windows.frame = argc > 2 && std::string(argv[2]) == "robot" ? nav::LateralFrame::kRobot
+                                                                 : nav::LateralFrame::kRoute;
   const auto r = replay::evaluate_carmen_revisits(log.value(), o);
   if (!r) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
   std::vector<const replay::CarmenScan*> front;

@@ -1,6 +1,7 @@
 // Diagnostic: the lateral-offset error on CARMEN revisits in the robot frame and in the route
 // frame, the latter with the heading difference perturbed by N(0, sigma) (50 draws per sigma):
-// what the route frame is worth when the navigator's heading error is itself noisy.
+// what the route frame is worth when the navigator's heading error is itself noisy; and the node
+// frame with the along-track offset perturbed by N(0, sigma).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,5 +39,29 @@ int main(int argc, char** argv) {
       sum += replay::summarize_abs(e).median;
     }
     std::printf("route frame, heading noise %.0f deg: mean median %.3f m\n", sigma_deg, sum / draws);
+  }
+  // The node frame lays the window back by the along-track offset, which a navigator knows only
+  // as well as its localizer: the offset perturbed by N(0, sigma), the heading exact.
+  for (double sigma_m : {0.0, 0.05, 0.1, 0.2, 0.3}) {
+    double sum = 0.0;
+    const int draws = sigma_m == 0.0 ? 1 : 50;
+    for (int seed = 1; seed <= draws; ++seed) {
+      std::mt19937 rng(seed);
+      std::normal_distribution<double> noise(0.0, sigma_m);
+      std::vector<double> e;
+      for (const auto& v : r->revisits) {
+        const auto& map = r->scans[v.map].g;
+        const nav::LateralDistances now = nav::compute_lateral_distances(
+            replay::to_lidar_scan(*front[v.current]), o.windows, v.heading_difference_rad,
+            v.along_offset_m + noise(rng));
+        const double limit = o.usable_difference_meters;
+        const bool ok = !std::isnan(map.gl_m) && !std::isnan(now.gl_m) && !std::isnan(map.gr_m) &&
+                        !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= limit &&
+                        std::fabs(map.gr_m - now.gr_m) <= limit;
+        if (ok) e.push_back(0.5 * ((map.gl_m - now.gl_m) + (now.gr_m - map.gr_m)) - v.true_offset_m);
+      }
+      sum += replay::summarize_abs(e).median;
+    }
+    std::printf("node frame, along noise %.2f m: mean median %.3f m\n", sigma_m, sum / draws);
   }
 }
