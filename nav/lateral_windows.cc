@@ -104,7 +104,7 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
   *points = 0;
   if (all.first > all.last) return;
   if (core.first > core.last) core = {all.first, all.first - 1};
-  // The window's edges as unit vectors in the shifted frame; slack as beams_between has.
+  // The window's edges as unit vectors in the shifted frame; a return on an edge is inside.
   const double cl = std::cos(lo_rad), sl = std::sin(lo_rad);
   const double ch = std::cos(hi_rad), sh = std::sin(hi_rad);
   constexpr double kSlack = 1e-9;  // [m]

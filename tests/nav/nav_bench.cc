@@ -132,7 +132,8 @@ BENCHMARK(BM_LateralWindowsAndObstacle)->Unit(benchmark::kMicrosecond);
 
 // The windows as the core lays them in each frame (nav.lateral_window.frame): robot (as above),
 // route (turned by a heading error of 0.05 rad), node (also laid back by d_t - d_n = 0.03 m,
-// which tests every beam of the half-plane on x and y instead of a beam range).
+// which tests the beams within asin(0.03 / 0.5) of the window on x and y and, out to
+// asin(0.03 / range_min), only the returns nearer than 0.5 m).
 void BM_LateralWindowsByFrame(benchmark::State& state) {
   const LidarScan scan = corridor_scan();
   NavOptions o;

@@ -138,6 +138,31 @@ TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
   EXPECT_GT(route.max, 0.05);
 }
 
+// The same corridor with the second pass 0.2 m ahead of the first: the node-frame windows are
+// laid 0.2 m behind the 180-deg scanner, whose view ends at +89 deg, so the part of each window
+// abeam of the node is unseen; the door frames' inner ends, seen in the rest, still give the map
+// scan's g, and where a window holds nothing it is measured in the robot frame.
+TEST(CarmenRevisits, NodeFrameLaidBehindTheScannerStillSeesTheMapsMinimum) {
+  std::vector<std::array<double, 4>> walls = {{-5.0, 1.0, 20.0, 1.0}, {-5.0, -1.5, 20.0, -1.5}};
+  for (double fx = 0.7; fx < 20.0; fx += 1.5) walls.push_back({fx, 0.5, fx, 1.0});
+  std::string text;
+  for (int i = 0; i <= 24; ++i) text += flaser_segments(0.5 * i, 0.0, 0.0, walls);
+  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i + 0.2, 0.0, 0.0, walls);
+  const auto log = parse_carmen_log_text(text, "door frames ahead");
+  ASSERT_TRUE(log) << log.error();
+  const auto r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->revisits.size(), 24u);
+  for (const auto& v : r->revisits) EXPECT_NEAR(v.along_offset_m, 0.2, 1e-6);
+  const auto& node = r->both_by_frame[static_cast<int>(nav::LateralFrame::kNode)];
+  const auto& route = r->both_by_frame[static_cast<int>(nav::LateralFrame::kRoute)];
+  ASSERT_GT(node.count, 20u);
+  // Measured: node median 0.000 m (max 0.239 where a door frame's minimum was abeam of the node,
+  // out of view), route 0.067 m.
+  EXPECT_LT(node.median, 0.02);
+  EXPECT_LT(node.median, route.median);
+}
+
 TEST(CarmenRevisits, RightOfThePathIsNegativeAndOneWallGivesOneWindow) {
   const auto log = parse_carmen_log_text(two_passes(-0.3, nav::kNaN), "open right");
   ASSERT_TRUE(log) << log.error();

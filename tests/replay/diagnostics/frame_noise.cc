@@ -19,17 +19,23 @@ int main(int argc, char** argv) {
   std::vector<const replay::CarmenScan*> front;
   for (const auto& s : log->scans) if (s.laser_id == o.laser_id) front.push_back(&s);
   std::printf("robot frame: both usable %d, median %.3f m\n", r->both_usable, r->both.median);
-  for (double sigma_deg : {0.0, 1.0, 2.0, 3.0, 5.0}) {
+  // Mean over the draws of the median |error| on revisits with both windows usable, the current
+  // scan's windows turned by the heading difference + heading noise and laid back by the
+  // along-track offset + along noise (times `shift`: 0 for the route frame, 1 for the node frame).
+  auto mean_median = [&](double heading_sigma_rad, double along_sigma_m, double shift) {
     double sum = 0.0;
-    const int draws = sigma_deg == 0.0 ? 1 : 50;
+    const int draws = heading_sigma_rad == 0.0 && along_sigma_m == 0.0 ? 1 : 50;
     for (int seed = 1; seed <= draws; ++seed) {
       std::mt19937 rng(seed);
-      std::normal_distribution<double> noise(0.0, sigma_deg * M_PI / 180.0);
+      std::normal_distribution<double> heading_noise(0.0, heading_sigma_rad);
+      std::normal_distribution<double> along_noise(0.0, along_sigma_m);
       std::vector<double> e;
       for (const auto& v : r->revisits) {
         const auto& map = r->scans[v.map].g;
+        const double turn = v.heading_difference_rad + heading_noise(rng);
+        const double along = shift * (v.along_offset_m + along_noise(rng));
         const nav::LateralDistances now = nav::compute_lateral_distances(
-            replay::to_lidar_scan(*front[v.current]), o.windows, v.heading_difference_rad + noise(rng));
+            replay::to_lidar_scan(*front[v.current]), o.windows, turn, along);
         const double limit = o.usable_difference_meters;
         const bool ok = !std::isnan(map.gl_m) && !std::isnan(now.gl_m) && !std::isnan(map.gr_m) &&
                         !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= limit &&
@@ -38,30 +44,16 @@ int main(int argc, char** argv) {
       }
       sum += replay::summarize_abs(e).median;
     }
-    std::printf("route frame, heading noise %.0f deg: mean median %.3f m\n", sigma_deg, sum / draws);
+    return sum / draws;
+  };
+  for (double sigma_deg : {0.0, 1.0, 2.0, 3.0, 5.0}) {
+    std::printf("route frame, heading noise %.0f deg: mean median %.3f m\n", sigma_deg,
+                mean_median(sigma_deg * M_PI / 180.0, 0.0, 0.0));
   }
   // The node frame lays the window back by the along-track offset, which a navigator knows only
   // as well as its localizer: the offset perturbed by N(0, sigma), the heading exact.
   for (double sigma_m : {0.0, 0.05, 0.1, 0.2, 0.3}) {
-    double sum = 0.0;
-    const int draws = sigma_m == 0.0 ? 1 : 50;
-    for (int seed = 1; seed <= draws; ++seed) {
-      std::mt19937 rng(seed);
-      std::normal_distribution<double> noise(0.0, sigma_m);
-      std::vector<double> e;
-      for (const auto& v : r->revisits) {
-        const auto& map = r->scans[v.map].g;
-        const nav::LateralDistances now = nav::compute_lateral_distances(
-            replay::to_lidar_scan(*front[v.current]), o.windows, v.heading_difference_rad,
-            v.along_offset_m + noise(rng));
-        const double limit = o.usable_difference_meters;
-        const bool ok = !std::isnan(map.gl_m) && !std::isnan(now.gl_m) && !std::isnan(map.gr_m) &&
-                        !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= limit &&
-                        std::fabs(map.gr_m - now.gr_m) <= limit;
-        if (ok) e.push_back(0.5 * ((map.gl_m - now.gl_m) + (now.gr_m - map.gr_m)) - v.true_offset_m);
-      }
-      sum += replay::summarize_abs(e).median;
-    }
-    std::printf("node frame, along noise %.2f m: mean median %.3f m\n", sigma_m, sum / draws);
+    std::printf("node frame, along noise %.2f m: mean median %.3f m\n", sigma_m,
+                mean_median(0.0, sigma_m, 1.0));
   }
 }
