@@ -170,13 +170,14 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
         nav::compute_lateral_distances(now_scan, options.windows, best_heading);
     now_g[static_cast<int>(nav::LateralFrame::kNode)] =
         nav::compute_lateral_distances(now_scan, options.windows, best_heading, r.along_offset_m);
+    // Estimated in every frame; the revisit keeps the one in windows.frame.
+    const CarmenRevisit poses = r;
     for (int f = 0; f < nav::kLateralFrameCount; ++f) {
-      CarmenRevisit in_frame = r;
+      CarmenRevisit in_frame = poses;
       estimate_offset(map.g, now_g[f], options.usable_difference_meters, in_frame);
       if (in_frame.usable_windows == 2) err_by_frame[f].push_back(in_frame.error_m);
+      if (f == static_cast<int>(options.windows.frame)) r = in_frame;
     }
-    estimate_offset(map.g, now_g[static_cast<int>(options.windows.frame)],
-                    options.usable_difference_meters, r);
     switch (r.usable_windows) {
       case 2:
         ++report.both_usable;
