@@ -45,19 +45,23 @@ bool usable(const LidarScan& scan, long i, double* range) {
 // Minimum |y| = r |sin(bearing)| over usable returns with r <= R in the beam range. The sine is
 // advanced by rotation (exact start, one multiply-add per beam) instead of one sin() per beam.
 void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, double rotation_rad,
-                 double* g, int* points) {
+                 double* g, int* points, long* index) {
   if (br.first > br.last) return;
   const double start = scan.angle_min_rad + static_cast<double>(br.first) * scan.angle_increment_rad +
                        rotation_rad;
   double s = std::sin(start), c = std::cos(start);
   const double ds = std::sin(scan.angle_increment_rad), dc = std::cos(scan.angle_increment_rad);
   double best = kNaN;
+  long best_index = -1;
   int count = 0;
   for (long i = br.first; i <= br.last; ++i) {
     double r = 0.0;
     if (usable(scan, i, &r) && r <= range_limit_m) {
       const double y = r * std::abs(s);
-      if (count == 0 || y < best) best = y;
+      if (count == 0 || y < best) {
+        best = y;
+        best_index = i;
+      }
       ++count;
     }
     const double s2 = s * dc + c * ds;
@@ -66,6 +70,7 @@ void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, doub
   }
   *g = best;
   *points = count;
+  *index = best_index;
 }
 
 // The same over returns taken into a frame moved forward by shift_m (x' = x + shift_m after the
@@ -79,7 +84,7 @@ void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, doub
 // half-plane) only where a return is nearer than kNearRange.
 void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double hi_rad,
                          double range_limit_m, double rotation_rad, double shift_m, double* g,
-                         int* points) {
+                         int* points, long* index) {
   constexpr double kNearRange = 0.5;  // [m]
   double b0 = 0.0, b1 = 0.0;
   if (left) {
@@ -102,6 +107,7 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
                                  std::min(b1, hi_rad + spread) - rotation_rad);
   *g = kNaN;
   *points = 0;
+  *index = -1;
   if (all.first > all.last) return;
   if (core.first > core.last) core = {all.first, all.first - 1};
   // The window's edges as unit vectors in the shifted frame; a return on an edge is inside.
@@ -110,13 +116,17 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
   constexpr double kSlack = 1e-9;  // [m]
   const double limit2 = range_limit_m * range_limit_m;
   double best = kNaN;
+  long best_index = -1;
   int count = 0;
-  auto consider = [&](double r, double s, double c) {
+  auto consider = [&](long i, double r, double s, double c) {
     const double x = r * c + shift_m;
     const double y = r * s;
     if (x * x + y * y <= limit2 && cl * y - sl * x >= -kSlack && sh * x - ch * y >= -kSlack) {
       const double ay = std::abs(y);
-      if (count == 0 || ay < best) best = ay;
+      if (count == 0 || ay < best) {
+        best = ay;
+        best_index = i;
+      }
       ++count;
     }
   };
@@ -128,7 +138,7 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
       if (usable(scan, i, &r)) {
         const double b = scan.angle_min_rad + static_cast<double>(i) * scan.angle_increment_rad +
                          rotation_rad;
-        consider(r, std::sin(b), std::cos(b));
+        consider(i, r, std::sin(b), std::cos(b));
       }
     }
   };
@@ -140,7 +150,7 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
     const double ds = std::sin(scan.angle_increment_rad), dc = std::cos(scan.angle_increment_rad);
     for (long i = core.first; i <= core.last; ++i) {
       double r = 0.0;
-      if (usable(scan, i, &r)) consider(r, s, c);
+      if (usable(scan, i, &r)) consider(i, r, s, c);
       const double s2 = s * dc + c * ds;
       c = c * dc - s * ds;
       s = s2;
@@ -149,6 +159,88 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
   near_only(std::max(all.first, core.last + 1), all.last);
   *g = best;
   *points = count;
+  *index = best_index;
+}
+
+// The front-edge correction (LateralWindowOptions::front_edge_correction, nav/README.md): the
+// returns on the surface around the minimum at beam `index` (consecutive usable beams within
+// front_edge_fit_meters of it, in the frame the window was laid in). The minimum is clipped by the
+// front edge (the ray at front_rad) when one of them lies across that ray, nearer the path
+// (|y| < g): the surface keeps getting nearer beyond the window. Then its direction u (the
+// principal axis of those returns) gives how far g moves per metre of lateral offset of the
+// window's apex: k = e_y u_x / (u_x e_y - u_y e_x), e the edge's direction (sin(b) cos(phi) /
+// sin(b - phi), both sides alike). The sines and cosines are advanced by the beam increment; a
+// minimum farther from the edge's line than the fit distance is not looked at.
+struct EdgeGain {
+  double gain = 1.0;
+  bool clipped = false;
+};
+
+EdgeGain front_edge_gain(const LidarScan& scan, bool left, double front_rad, long index, double g,
+                         double rotation_rad, double shift_m, const LateralWindowOptions& o) {
+  EdgeGain out;
+  if (!o.front_edge_correction || index < 0 || !std::isfinite(g)) return out;
+  const long n = static_cast<long>(std::min(scan.ranges_m.size(), scan.valid.size()));
+  const double inc = scan.angle_increment_rad;
+  const double b0 = scan.angle_min_rad + static_cast<double>(index) * inc + rotation_rad;
+  const double ex = std::cos(front_rad), ey = std::sin(front_rad);
+  const double fit2 = o.front_edge_fit_meters * o.front_edge_fit_meters;
+  {
+    // A return across the edge within the fit distance of the minimum needs the minimum itself
+    // within that distance of the edge's line: most minima (abeam on a wall) are not, and cost
+    // nothing more.
+    double r = 0.0;
+    if (!usable(scan, index, &r)) return out;
+    const double x = r * std::cos(b0) + shift_m, y = r * std::sin(b0);
+    if (std::abs(ex * y - ey * x) > o.front_edge_fit_meters) return out;
+  }
+  const double ds = std::sin(inc), dc = std::cos(inc);
+  double x0 = 0.0, y0 = 0.0;
+  double sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+  int count = 0;
+  for (int dir = -1; dir <= 1; dir += 2) {
+    double s = std::sin(b0), c = std::cos(b0);
+    for (long i = index; i >= 0 && i < n; i += dir) {
+      if (i != index) {  // advance by one beam in this direction
+        const double s2 = s * dc + dir * c * ds;
+        c = c * dc - dir * s * ds;
+        s = s2;
+      } else if (dir > 0) {
+        continue;  // the minimum itself was taken on the way down
+      }
+      double r = 0.0;
+      if (!usable(scan, i, &r)) break;
+      const double x = r * c + shift_m, y = r * s;
+      if (i == index) {
+        x0 = x;
+        y0 = y;
+      } else if ((x - x0) * (x - x0) + (y - y0) * (y - y0) > fit2) {
+        break;
+      }
+      const double cross = ex * y - ey * x;  // < 0: clockwise of the edge ray
+      if ((left ? cross < 0.0 : cross > 0.0) && std::abs(y) < g) out.clipped = true;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      syy += y * y;
+      sxy += x * y;
+      ++count;
+    }
+  }
+  if (!out.clipped || count < 3) return out;
+  const double mx = sx / count, my = sy / count;
+  const double cxx = sxx / count - mx * mx, cyy = syy / count - my * my;
+  const double cxy = sxy / count - mx * my;
+  const double phi = 0.5 * std::atan2(2.0 * cxy, cxx - cyy);
+  const double ux = std::cos(phi), uy = std::sin(phi);
+  const double k = (ey * ux) / (ux * ey - uy * ex);
+  const double k_min = o.front_edge_min_gain;
+  if (!std::isfinite(k) || std::abs(k) > 1.0 / k_min) {
+    out.gain = k > 0.0 ? 1.0 / k_min : 0.0;
+  } else {
+    out.gain = k < k_min ? 0.0 : k;
+  }
+  return out;
 }
 
 }  // namespace
@@ -167,26 +259,31 @@ LateralDistances compute_lateral_distances(const LidarScan& scan,
   // window does, that side is measured in the robot frame instead, so a turn or a shift alone
   // never reads as "absent". A placed window inside +-90 deg that holds nothing is absent, as it is.
   auto side = [&](bool left, double lo, double hi, double* g, int* points, double* applied_rot,
-                  double* applied_shift) {
+                  double* applied_shift, double* gain, bool* clipped) {
     *applied_rot = rot;
     *applied_shift = shift;
+    long index = -1;
     if (shift == 0.0) {
       min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot, g,
-                  points);
+                  points, &index);
     } else {
-      min_lateral_shifted(scan, left, lo, hi, options.range_meters, rot, shift, g, points);
+      min_lateral_shifted(scan, left, lo, hi, options.range_meters, rot, shift, g, points, &index);
     }
     const bool past_view =
         lo - rot < -half_pi - 1e-12 || hi - rot > half_pi + 1e-12 || shift > 0.0;
     if (*points == 0 && past_view) {
-      min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0, g, points);
+      min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0, g, points, &index);
       if (*points > 0) *applied_rot = *applied_shift = 0.0;
     }
+    const EdgeGain e = front_edge_gain(scan, left, left ? lo : hi, index, *g, *applied_rot,
+                                       *applied_shift, options);
+    *gain = e.gain;
+    *clipped = e.clipped;
   };
   side(true, half_pi - a, half_pi, &out.gl_m, &out.left_points, &out.left_rotation_rad,
-       &out.left_shift_m);
+       &out.left_shift_m, &out.left_gain, &out.left_clipped);
   side(false, -half_pi, -half_pi + a, &out.gr_m, &out.right_points, &out.right_rotation_rad,
-       &out.right_shift_m);
+       &out.right_shift_m, &out.right_gain, &out.right_clipped);
   return out;
 }
 

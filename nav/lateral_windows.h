@@ -16,6 +16,14 @@ struct LateralDistances {
   double right_rotation_rad = 0.0;
   double left_shift_m = 0.0;
   double right_shift_m = 0.0;
+  // What a change of g means laterally (LateralWindowOptions::front_edge_correction): a lateral
+  // offset of the robot moves g by gain times it, so the side's offset is (g_n - g_t) / gain.
+  // 1 for a minimum inside the window (the paper's g_n - g_t); the fitted k where the front edge
+  // clips the minimum; 0 where that side carries no lateral offset this scan. 1 when absent.
+  double left_gain = 1.0;
+  double right_gain = 1.0;
+  bool left_clipped = false;   // the minimum is clipped by the window's front edge
+  bool right_clipped = false;
 };
 
 // Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
@@ -26,6 +34,7 @@ struct LateralDistances {
 // where g_n was taught). A side whose placed window reaches past +-90 deg (turned past it, or
 // laid behind the LIDAR) and holds no return while its robot-frame window does is measured in
 // the robot frame (the scanner need not see beyond +-90 deg); *_rotation_rad / *_shift_m say which.
+// *_gain: the front-edge correction in the frame the side was measured in (options).
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
                                            double rotation_rad = 0.0, double shift_m = 0.0);

@@ -290,6 +290,8 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   t.gr_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.right_rotation_rad : kNaN;
   t.gl_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.left_shift_m : kNaN;
   t.gr_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.right_shift_m : kNaN;
+  t.gl_gain = std::isfinite(lidar_stamp_s_) ? lateral_.left_gain : kNaN;
+  t.gr_gain = std::isfinite(lidar_stamp_s_) ? lateral_.right_gain : kNaN;
   t.dgl_m = a.dgl_m;
   t.dgr_m = a.dgr_m;
   t.odometry_age_s = in.odometry_age_s;
@@ -311,6 +313,8 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   ni.gl_t_m = in.gl_t_m;
   ni.gr_n_m = in.gr_n_m;
   ni.gr_t_m = in.gr_t_m;
+  ni.gl_gain = std::isfinite(lidar_stamp_s_) ? lateral_.left_gain : 1.0;
+  ni.gr_gain = std::isfinite(lidar_stamp_s_) ? lateral_.right_gain : 1.0;
   const ControlOptions& c = options_.control;
   ni.path_turn_rate_radps =
       c.curvature_feedforward_gain * c.speed_mps *

@@ -7,15 +7,16 @@
 
 namespace magnav::nav {
 
-double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m) {
+double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m,
+                      double gl_gain, double gr_gain) {
   double sum = 0.0;
   int count = 0;
-  if (std::isfinite(gl_n_m) && std::isfinite(gl_t_m)) {
-    sum += gl_n_m - gl_t_m;
+  if (std::isfinite(gl_n_m) && std::isfinite(gl_t_m) && gl_gain > 0.0) {
+    sum += (gl_n_m - gl_t_m) / gl_gain;
     ++count;
   }
-  if (std::isfinite(gr_n_m) && std::isfinite(gr_t_m)) {
-    sum += gr_t_m - gr_n_m;
+  if (std::isfinite(gr_n_m) && std::isfinite(gr_t_m) && gr_gain > 0.0) {
+    sum += (gr_t_m - gr_n_m) / gr_gain;
     ++count;
   }
   return count > 0 ? sum / count : kNaN;
@@ -57,7 +58,8 @@ NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOpti
   out.heading_error_rad = wrap_pi(in.theta_n_rad - in.theta_t_rad);
   out.deflection = {difference(in.gl_n_m, in.gl_t_m), difference(in.gr_t_m, in.gr_n_m),
                     out.heading_error_rad};
-  out.lateral_offset_m = lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m);
+  out.lateral_offset_m =
+      lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
   out.integral_correction_rad = integral_correction(in.lateral_integral_m2, c);
   out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c,
                                 in.path_turn_rate_radps, out.integral_correction_rad);
@@ -79,7 +81,8 @@ NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& 
   out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
   out.deflection = {out.heading_error_rad, difference(in.gl_n_m, in.gl_t_m),
                     difference(in.gr_t_m, in.gr_n_m)};
-  out.lateral_offset_m = lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m);
+  out.lateral_offset_m =
+      lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
   out.integral_correction_rad = integral_correction(in.lateral_integral_m2, c);
   out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c,
                                 in.path_turn_rate_radps, out.integral_correction_rad);

@@ -15,6 +15,9 @@ struct NavigatorInputs {
   double theta_n_rad = 0.0, theta_t_rad = 0.0;      // odometric heading: map, localized
   double theta_y_n_rad = kNaN, theta_y_t_rad = kNaN; // magnetic azimuth: map, measured
   double gl_n_m = kNaN, gl_t_m = kNaN, gr_n_m = kNaN, gr_t_m = kNaN;
+  // The scan's front-edge gains (LateralDistances::left_gain / right_gain): each side's offset is
+  // its g difference divided by its gain; a side with gain 0 carries no offset. 1 = the paper.
+  double gl_gain = 1.0, gr_gain = 1.0;
   // Feed-forward: the taught path's own turn rate at the commanded speed [rad/s], from the map's
   // theta_n (not a sensor reading); 0 = pure feedback. The same for every navigator.
   double path_turn_rate_radps = 0.0;
@@ -31,9 +34,10 @@ struct NavigatorOutput {
   double omega_radps = 0.0;
 };
 
-// Lateral offset from the two windows: the mean of gl_n - gl_t and gr_t - gr_n over the sides
-// present in both map and scan; NaN when neither is.
-double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m);
+// Lateral offset from the two windows: the mean of (gl_n - gl_t) / gl_gain and (gr_t - gr_n) /
+// gr_gain over the sides present in both map and scan with a gain > 0; NaN when neither is.
+double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m,
+                      double gl_gain = 1.0, double gr_gain = 1.0);
 
 // The shared control law:
 //   omega = clamp(k_theta * (heading_error + clamp(-k_lat * lateral + i, +-max_lat)) + ff, +-max_omega)

@@ -20,6 +20,20 @@ struct LateralWindowOptions {
   double range_meters = 6.0;                // R
   double angle_radians = 30.0 * kDegToRad;  // alpha; left window [90-alpha, 90] deg, right mirrored
   LateralFrame frame = LateralFrame::kNode;
+  // Front-edge correction (an addition to the paper, nav/README.md "The front edge"): when a
+  // window's minimum |y| is clipped by its front edge (the surface keeps getting nearer across the
+  // 90-alpha ray), g follows where that ray meets the surface, not a lateral distance, and g_n - g_t
+  // moves by k times the lateral offset, k = sin(b) cos(phi) / sin(b - phi) for an edge at bearing
+  // b and a surface at angle phi to the path (0 for a wall square across the path, 1 along it).
+  // With the correction on, the side's offset is (g_n - g_t) / k, k fitted to the returns within
+  // front_edge_fit_meters of the minimum (k = 1 when fewer than 3 returns are there); k <
+  // front_edge_min_gain makes the side carry no offset that scan (the surface is nearly square
+  // across the path, or leans away beyond the edge: k < 0). A clipped minimum has k < 1 (it
+  // under-reads the offset); a fit above 1 / front_edge_min_gain is capped there. Off: the
+  // paper's g_n - g_t (k = 1) always.
+  bool front_edge_correction = true;
+  double front_edge_fit_meters = 0.3;
+  double front_edge_min_gain = 0.5;
 };
 
 // A box ahead of the robot; any valid return inside it is an obstacle (stop, never swerve).

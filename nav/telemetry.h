@@ -93,6 +93,11 @@ struct Telemetry {
   // or 0 where the side fell back to the robot frame; 0 in the robot and route frames); NaN before
   // the first scan.
   double gl_shift_m = kNaN, gr_shift_m = kNaN;
+  // The front-edge gain of each side in that scan (LateralDistances::left_gain): the side's
+  // offset is its g difference / gain; 1 = the paper's, 0 = the side carried no offset (its
+  // minimum clipped by the front edge on a surface nearly square across the path); NaN before
+  // the first scan.
+  double gl_gain = kNaN, gr_gain = kNaN;
   double dgl_m = kNaN;                       // |gl_n - gl_t|
   double dgr_m = kNaN;                       // |gr_t - gr_n|
   double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;

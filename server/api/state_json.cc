@@ -64,6 +64,8 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                    {"gr_rotation_rad", num(t.gr_rotation_rad)},
                    {"gl_shift_m", num(t.gl_shift_m)},
                    {"gr_shift_m", num(t.gr_shift_m)},
+                   {"gl_gain", num(t.gl_gain)},
+                   {"gr_gain", num(t.gr_gain)},
                    {"dgl_m", num(t.dgl_m)},
                    {"dgr_m", num(t.dgr_m)},
                    {"lidar_threshold_m", o.arbiter.lidar_difference_threshold_meters},
@@ -100,7 +102,8 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                    {"box_width_m", o.obstacle.box_width_meters}};
   j["lateral_window"] = {{"range_m", o.lateral.range_meters},
                          {"angle_rad", o.lateral.angle_radians},
-                         {"frame", std::string(nav::to_string(o.lateral.frame))}};
+                         {"frame", std::string(nav::to_string(o.lateral.frame))},
+                         {"front_edge_correction", o.lateral.front_edge_correction}};
   if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0)
     j["teach"] = {{"nodes", s.teach_nodes}, {"travel_m", num(s.teach_travel_m)}};
   if (s.truth) {

@@ -173,6 +173,10 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
     print_stats("both windows usable", r->both);
     print_stats("one window usable", r->one);
     print_stats("any window usable", r->any);
+    print_stats("both, paper's rule", r->both_paper_usable);
+    std::printf("   (both present and within %.1f m whatever their front-edge gains; a revisit "
+                "without an estimate counts as the whole offset)\n",
+                options.usable_difference_meters);
     std::printf(" sign check (+ = left of the earlier path): with the sign flipped the median "
                 "error where both are usable would be %.3f m\n",
                 r->both_sign_flipped.median);
@@ -186,6 +190,15 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
       by_frame[std::string(name)] = stats_json(e);
     }
     std::printf("\n");
+    std::printf(" front-edge check (%s frame, both windows usable):", nav::to_string(frame).data());
+    nlohmann::json by_front_edge = nlohmann::json::object();
+    for (int c = 0; c < 2; ++c) {
+      const replay::ErrorStats& e = r->both_by_front_edge[c];
+      std::printf("%s correction %s n=%zu median %.3f m p90 %.3f m", c == 0 ? "" : ";",
+                  c ? "on" : "off", e.count, e.median, e.p90);
+      by_front_edge[c ? "on" : "off"] = stats_json(e);
+    }
+    std::printf("\n");
     nlohmann::json revisits = nlohmann::json::array();
     for (const auto& v : r->revisits) {
       revisits.push_back({{"line", r->scans[v.current].line}, {"map_line", r->scans[v.map].line},
@@ -195,6 +208,8 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                           {"left_offset_m", num_or_null(v.left_offset_m)},
                           {"right_offset_m", num_or_null(v.right_offset_m)},
                           {"estimate_m", num_or_null(v.estimate_m)},
+                          {"left_gain", num_or_null(v.now_g.left_gain)},
+                          {"right_gain", num_or_null(v.now_g.right_gain)},
                           {"usable_windows", v.usable_windows},
                           {"error_m", num_or_null(v.error_m)}});
     }
@@ -211,8 +226,10 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
                        {"error_both_usable", stats_json(r->both)},
                        {"error_one_usable", stats_json(r->one)},
                        {"error_any_usable", stats_json(r->any)},
+                       {"error_both_usable_paper_rule", stats_json(r->both_paper_usable)},
                        {"error_both_usable_sign_flipped", stats_json(r->both_sign_flipped)},
                        {"error_both_usable_by_frame", std::move(by_frame)},
+                       {"error_both_usable_by_front_edge", std::move(by_front_edge)},
                        {"revisits", std::move(revisits)}});
   }
   (*out)["carmen"] = std::move(results);

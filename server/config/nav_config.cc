@@ -18,6 +18,9 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
         w.fail("frame", "must be \"robot\", \"route\" or \"node\", not \"" + frame + "\"");
       }
     }
+    w.boolean("front_edge_correction", n.lateral.front_edge_correction);
+    w.number("front_edge_fit_meters", n.lateral.front_edge_fit_meters, 0.01, 5.0);
+    w.number("front_edge_min_gain", n.lateral.front_edge_min_gain, 0.01, 1.0);
     w.finish();
   }
   {

@@ -1,5 +1,6 @@
 // method.md §3: the lateral windows and the obstacle box, on hand-built scans.
 #include "nav/lateral_windows.h"
+#include "nav/navigators.h"
 
 #include <algorithm>
 
@@ -198,6 +199,109 @@ TEST(LateralWindows, ATurnedWindowBeyondTheScannersViewFallsBackToTheRobotFrame)
   EXPECT_NEAR(reversed.gl_m, route.gl_m, 1e-6);
   EXPECT_EQ(reversed.left_rotation_rad, 0.0);
   EXPECT_NEAR(reversed.gr_m, route.gr_m, 1e-6);
+}
+
+// The front-edge correction (LateralWindowOptions::front_edge_correction, nav/README.md).
+// k = sin(b) cos(phi) / sin(b - phi) for the edge at b = 60 deg and a surface at phi to the path.
+double edge_gain(double phi_rad) {
+  const double b = 60.0 * kDegToRad;
+  return std::sin(b) * std::cos(phi_rad) / std::sin(b - phi_rad);
+}
+
+// A wall converging on the path from the left at 20 deg: y = y0 - x tan(20 deg).
+void add_converging_wall(LidarScan& s, double y0, double sign = 1.0) {
+  const double t = std::tan(20.0 * kDegToRad);
+  add_segment(s, 0.0, sign * y0, 8.0, sign * (y0 - 8.0 * t));
+}
+
+TEST(FrontEdge, AConvergingWallGivesTheGainOfItsAngle) {
+  const LateralWindowOptions o;
+  LidarScan s = empty_scan(0.0);
+  add_converging_wall(s, 3.0);
+  const LateralDistances g = compute_lateral_distances(s, o);
+  // The nearest return in [60, 90] deg is where the 60-deg ray meets the wall.
+  ASSERT_TRUE(g.left_clipped);
+  EXPECT_NEAR(g.left_gain, edge_gain(-20.0 * kDegToRad), 1e-3);  // 0.826
+  // What the gain claims, checked by moving the robot 0.05 m to the left.
+  LidarScan moved = empty_scan(0.0);
+  add_converging_wall(moved, 2.95);
+  const LateralDistances gm = compute_lateral_distances(moved, o);
+  EXPECT_NEAR((g.gl_m - gm.gl_m) / 0.05, g.left_gain, 0.01);
+  // The navigator's offset is then the 0.05 m it moved, where the paper's g_n - g_t says 0.041.
+  EXPECT_NEAR(lateral_offset(g.gl_m, gm.gl_m, kNaN, kNaN, gm.left_gain, 1.0), 0.05, 1e-3);
+  // The same on the right, mirrored; and in the node frame (laid 0.3 m back) the wall's angle is
+  // the same.
+  LidarScan right = empty_scan(0.0);
+  add_converging_wall(right, 3.0, -1.0);
+  const LateralDistances gr = compute_lateral_distances(right, o);
+  ASSERT_TRUE(gr.right_clipped);
+  EXPECT_NEAR(gr.right_gain, g.left_gain, 1e-3);
+  const LateralDistances laid = compute_lateral_distances(s, o, 0.0, 0.3);
+  ASSERT_TRUE(laid.left_clipped);
+  EXPECT_NEAR(laid.left_gain, g.left_gain, 1e-3);
+}
+
+TEST(FrontEdge, AWallSquareAcrossThePathCarriesNoLateralOffset) {
+  LateralWindowOptions o;
+  LidarScan s = empty_scan(0.0);
+  add_segment(s, 1.5, 0.3, 1.5, 5.0);  // ahead, square across the path, left of it
+  const LateralDistances g = compute_lateral_distances(s, o);
+  // g is where the 60-deg ray meets it (1.5 tan 60 = 2.60 m) wherever the robot is laterally.
+  EXPECT_NEAR(g.gl_m, 1.5 * std::tan(60.0 * kDegToRad), 1e-4);
+  EXPECT_TRUE(g.left_clipped);
+  EXPECT_EQ(g.left_gain, 0.0);
+  EXPECT_TRUE(std::isnan(lateral_offset(g.gl_m, g.gl_m + 0.2, kNaN, kNaN, g.left_gain, 1.0)));
+  // Off: the paper's g_n - g_t.
+  o.front_edge_correction = false;
+  const LateralDistances paper = compute_lateral_distances(s, o);
+  EXPECT_EQ(paper.gl_m, g.gl_m);
+  EXPECT_FALSE(paper.left_clipped);
+  EXPECT_EQ(paper.left_gain, 1.0);
+}
+
+TEST(FrontEdge, AMinimumInsideTheWindowKeepsThePapersDifference) {
+  const LateralWindowOptions o;
+  LidarScan s = empty_scan(0.0);
+  add_wall(s, 2.0);                        // parallel: the minimum is abeam
+  add_segment(s, 0.0, -2.0, 8.0, -4.0);    // diverging on the right: nearest at -90 deg
+  const LateralDistances g = compute_lateral_distances(s, o);
+  EXPECT_FALSE(g.left_clipped);
+  EXPECT_FALSE(g.right_clipped);
+  EXPECT_EQ(g.left_gain, 1.0);
+  EXPECT_EQ(g.right_gain, 1.0);
+  // Returns on beams apart are no surface: not clipped. Two on neighbouring beams across the edge
+  // are clipped, but two returns give no fit: the paper's difference.
+  LidarScan apart = empty_scan(0.0);
+  add_point(apart, 1.0, 1.8);  // 60.9 deg
+  add_point(apart, 1.2, 1.7);  // 54.8 deg: across the edge, nearer the path, 24 beams away
+  const LateralDistances a = compute_lateral_distances(apart, o);
+  EXPECT_FALSE(a.left_clipped);
+  EXPECT_EQ(a.left_gain, 1.0);
+  LidarScan two = empty_scan(0.0);
+  const double b1 = 60.0 * kDegToRad, b2 = 59.75 * kDegToRad;  // neighbouring beams
+  add_point(two, 2.0 * std::cos(b1), 2.0 * std::sin(b1));  // on the edge, |y| 1.732
+  add_point(two, 1.9 * std::cos(b2), 1.9 * std::sin(b2));  // across it, |y| 1.641
+  const LateralDistances t = compute_lateral_distances(two, o);
+  EXPECT_NEAR(t.gl_m, 1.732, 1e-3);
+  EXPECT_TRUE(t.left_clipped);
+  EXPECT_EQ(t.left_gain, 1.0);
+}
+
+TEST(FrontEdge, AGainBelowTheMinimumCarriesNoOffset) {
+  // A clipped minimum always under-reads the offset (k < 1: the wall converges on the path, or
+  // leans away past the edge's own angle, k < 0); the steeper the wall, the smaller k.
+  LateralWindowOptions o;
+  LidarScan steep = empty_scan(0.0);
+  add_segment(steep, 0.0, 4.0, 4.0, 4.0 - 4.0 * std::tan(40.0 * kDegToRad));
+  const double k40 = edge_gain(-40.0 * kDegToRad);  // sin 60 cos 40 / sin 100 = 0.674
+  EXPECT_NEAR(compute_lateral_distances(steep, o).left_gain, k40, 1e-3);
+  o.front_edge_min_gain = 0.7;
+  EXPECT_EQ(compute_lateral_distances(steep, o).left_gain, 0.0);
+  LidarScan s = empty_scan(0.0);
+  add_converging_wall(s, 3.0);  // 0.826
+  EXPECT_NEAR(compute_lateral_distances(s, o).left_gain, edge_gain(-20.0 * kDegToRad), 1e-3);
+  o.front_edge_min_gain = 0.9;
+  EXPECT_EQ(compute_lateral_distances(s, o).left_gain, 0.0);
 }
 
 TEST(ObstacleBox, PointsInsideTheBoxStop) {

@@ -151,6 +151,19 @@ BENCHMARK(BM_LateralWindowsByFrame)
     ->Arg(static_cast<int>(LateralFrame::kNode))
     ->Unit(benchmark::kMicrosecond);
 
+// The front-edge correction's cost (nav/README.md "The front edge"): the node-frame windows on
+// the same scan with it off (0) and on (1).
+void BM_LateralWindowsFrontEdge(benchmark::State& state) {
+  const LidarScan scan = corridor_scan();
+  NavOptions o;
+  o.lateral.front_edge_correction = state.range(0) != 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(compute_lateral_distances(scan, o.lateral, 0.05, 0.03));
+  }
+  state.SetLabel(o.lateral.front_edge_correction ? "front edge on" : "front edge off");
+}
+BENCHMARK(BM_LateralWindowsFrontEdge)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace magnav::nav
 

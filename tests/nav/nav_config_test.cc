@@ -19,6 +19,8 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
 #define MAGNAV_EXPECT_FIELD(f) EXPECT_NEAR(n.f, d.f, 1e-12) << #f
   MAGNAV_EXPECT_FIELD(lateral.range_meters);
   MAGNAV_EXPECT_FIELD(lateral.angle_radians);
+  MAGNAV_EXPECT_FIELD(lateral.front_edge_fit_meters);
+  MAGNAV_EXPECT_FIELD(lateral.front_edge_min_gain);
   MAGNAV_EXPECT_FIELD(obstacle.box_length_meters);
   MAGNAV_EXPECT_FIELD(obstacle.box_width_meters);
   MAGNAV_EXPECT_FIELD(obstacle.min_range_meters);
@@ -58,6 +60,7 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(route_end_tolerance_meters);
 #undef MAGNAV_EXPECT_FIELD
   EXPECT_EQ(n.lateral.frame, d.lateral.frame);
+  EXPECT_EQ(n.lateral.front_edge_correction, d.lateral.front_edge_correction);
   // The paper's fixed values (method.md §3, §6).
   EXPECT_EQ(n.arbiter.lidar_difference_threshold_meters, 1.0);
   EXPECT_EQ(n.arbiter.pm_threshold, 0.998);
@@ -101,6 +104,26 @@ TEST(NavConfig, WindowFrameIsRobotRouteOrNode) {
   EXPECT_NE(e.find("\"world\""), std::string::npos) << e;
   EXPECT_NE(e.find("\"node\""), std::string::npos) << e;  // names what it may be
   EXPECT_NE(error_of(R"({"nav": {"lateral_window": {"frame": 1}}})").find("frame"), std::string::npos);
+}
+
+TEST(NavConfig, FrontEdgeCorrection) {
+  const auto lateral = [](const char* text) {
+    return parse_config(nlohmann::json::parse(text), "test").nav.lateral;
+  };
+  const auto d = lateral(R"({"nav": {}})");
+  EXPECT_TRUE(d.front_edge_correction);
+  const auto o = lateral(R"({"nav": {"lateral_window": {"front_edge_correction": false,
+      "front_edge_fit_meters": 0.5, "front_edge_min_gain": 0.4}}})");
+  EXPECT_FALSE(o.front_edge_correction);
+  EXPECT_EQ(o.front_edge_fit_meters, 0.5);
+  EXPECT_EQ(o.front_edge_min_gain, 0.4);
+  std::string e = error_of(R"({"nav": {"lateral_window": {"front_edge_correction": 1}}})");
+  EXPECT_NE(e.find("nav.lateral_window.front_edge_correction"), std::string::npos) << e;
+  EXPECT_NE(e.find("true or false"), std::string::npos) << e;
+  e = error_of(R"({"nav": {"lateral_window": {"front_edge_min_gain": 0}}})");
+  EXPECT_NE(e.find("nav.lateral_window.front_edge_min_gain"), std::string::npos) << e;
+  e = error_of(R"({"nav": {"lateral_window": {"front_edge_fit_m": 0.3}}})");
+  EXPECT_NE(e.find("nav.lateral_window.front_edge_fit_m"), std::string::npos) << e;
 }
 
 TEST(NavConfig, CompassCheckStepBoundsMustLeaveSomethingToCount) {

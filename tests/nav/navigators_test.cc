@@ -80,6 +80,24 @@ TEST(Equation2Geometric, DisagreeingWindowsAverage) {
   EXPECT_NEAR(geometric_navigator(in, kC).lateral_offset_m, 0.3, 1e-12);
 }
 
+TEST(Equation2Geometric, FrontEdgeGainsScaleEachSide) {
+  // nav/README.md "The front edge": a side's offset is its difference over its gain; gain 0 drops
+  // the side. The deflection stays the paper's differences.
+  NavigatorInputs in = straight();
+  in.gl_t_m = 1.8;   // 0.2 m, read through a front edge with gain 0.5: 0.4 m left
+  in.gr_t_m = 3.4;   // 0.4 m left
+  in.gl_gain = 0.5;
+  NavigatorOutput o = geometric_navigator(in, kC);
+  EXPECT_NEAR(o.deflection[0], 0.2, 1e-12);
+  EXPECT_NEAR(o.lateral_offset_m, 0.4, 1e-12);
+  in.gl_gain = 0.0;
+  in.gr_gain = 0.8;
+  o = mnpc_navigator(in, kC);
+  EXPECT_NEAR(o.lateral_offset_m, 0.5, 1e-12);
+  in.gr_gain = 0.0;
+  EXPECT_TRUE(std::isnan(geometric_navigator(in, kC).lateral_offset_m));
+}
+
 TEST(Equation2Geometric, NoWindowNoOffset) {
   NavigatorInputs in = straight();
   in.gl_n_m = in.gl_t_m = in.gr_n_m = in.gr_t_m = kNaN;

@@ -125,6 +125,8 @@ TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
   ASSERT_TRUE(log) << log.error();
   CarmenRevisitOptions options;
   ASSERT_EQ(options.windows.frame, nav::LateralFrame::kNode);
+  // The paper's g_n - g_t: the front-edge correction (next test) would drop the door frames.
+  options.windows.front_edge_correction = false;
   const auto r = evaluate_carmen_revisits(log.value(), options);
   ASSERT_TRUE(r) << r.error();
   ASSERT_EQ(r->revisits.size(), 24u);
@@ -136,6 +138,42 @@ TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
   // 1-deg beams: the beam nearest the map scan's minimum is within 0.5 deg of it.
   EXPECT_LT(node.max, 0.02);
   EXPECT_GT(route.max, 0.05);
+}
+
+// The same corridor in the route frame with the front-edge correction (the default): where the
+// left window's minimum is on a door frame's face, square across the path at the 60-deg edge, its
+// g says where the frame is along the path, not where the robot is across it; that side carries
+// no offset (gain 0) and the right wall gives the estimate.
+TEST(CarmenRevisits, FrontEdgeCorrectionDropsADoorFrameSquareAcrossThePath) {
+  std::vector<std::array<double, 4>> walls = {{-5.0, 1.0, 20.0, 1.0}, {-5.0, -1.5, 20.0, -1.5}};
+  for (double fx = 0.7; fx < 20.0; fx += 1.5) walls.push_back({fx, 0.5, fx, 1.0});
+  std::string text;
+  for (int i = 0; i <= 24; ++i) text += flaser_segments(0.5 * i, 0.0, 0.0, walls);
+  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i - 0.2, 0.0, 0.0, walls);
+  const auto log = parse_carmen_log_text(text, "door frames");
+  ASSERT_TRUE(log) << log.error();
+  CarmenRevisitOptions options;
+  ASSERT_TRUE(options.windows.front_edge_correction);
+  options.windows.frame = nav::LateralFrame::kRoute;
+  const auto r = evaluate_carmen_revisits(log.value(), options);
+  ASSERT_TRUE(r) << r.error();
+  ASSERT_EQ(r->revisits.size(), 24u);
+  int dropped = 0;
+  for (const auto& v : r->revisits) {
+    if (v.now_g.left_gain == 0.0) {
+      ++dropped;
+      EXPECT_TRUE(v.now_g.left_clipped);
+      EXPECT_TRUE(std::isnan(v.left_offset_m));
+      EXPECT_EQ(v.usable_windows, 1);
+    }
+    if (v.usable_windows > 0) {
+      EXPECT_LT(std::fabs(v.error_m), 0.02) << "revisit of scan " << v.current;
+    }
+  }
+  EXPECT_GT(dropped, 5);
+  // Without it the route frame reads the door frames' along-track displacement as an offset.
+  const auto& paper = r->both_by_front_edge[0];
+  EXPECT_GT(paper.max, 0.05);
 }
 
 // The same corridor with the second pass 0.2 m ahead of the first: the node-frame windows are

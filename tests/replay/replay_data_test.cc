@@ -117,28 +117,34 @@ TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
         "both, " + std::string(nav::to_string(static_cast<nav::LateralFrame>(f))) + " frame";
     print_stats(what.c_str(), r->both_by_frame[f]);
   }
+  print_stats("both, front edge off", r->both_by_front_edge[0]);
+  print_stats("both, paper's rule", r->both_paper_usable);
   ASSERT_GT(r->both.count, 5u);
-  // The node frame (the default) is what the core uses; on both buildings it is the better
-  // estimate than the route frame, and that than the robot frame (intel median 0.054 -> 0.032 ->
-  // 0.018 m, aces 0.184 -> 0.164 -> 0.107 m; nav/README.md).
+  // The front-edge correction (the default, nav/README.md "The front edge") gives the better
+  // estimate on both buildings (intel median 0.018 -> 0.016 m, p90 0.122 -> 0.076; aces median
+  // 0.107 -> 0.070 m).
+  ASSERT_TRUE(options.windows.front_edge_correction);
+  EXPECT_EQ(r->both_by_front_edge[1].median, r->both.median);
+  EXPECT_LT(r->both.median, r->both_by_front_edge[0].median);
+  // The node frame (the default) is what the core uses; on the paper's g it is the better
+  // estimate than the route frame, and that than the robot frame on both buildings (intel median
+  // 0.054 -> 0.032 -> 0.018 m, aces 0.184 -> 0.164 -> 0.107 m; nav/README.md).
   ASSERT_EQ(options.windows.frame, nav::LateralFrame::kNode);
-  const auto& robot = r->both_by_frame[static_cast<int>(nav::LateralFrame::kRobot)];
-  const auto& route = r->both_by_frame[static_cast<int>(nav::LateralFrame::kRoute)];
-  EXPECT_LT(r->both.median, route.median);
+  CarmenRevisitOptions paper = options;
+  paper.windows.front_edge_correction = false;
+  const auto p = evaluate_carmen_revisits(log.value(), paper);
+  ASSERT_TRUE(p) << p.error();
+  const auto& robot = p->both_by_frame[static_cast<int>(nav::LateralFrame::kRobot)];
+  const auto& route = p->both_by_frame[static_cast<int>(nav::LateralFrame::kRoute)];
+  EXPECT_LT(p->both.median, route.median);
   EXPECT_LT(route.median, robot.median);
   EXPECT_LT(route.p90, robot.p90);
-  // Issue 6 target: median <= 0.10 m where both windows are usable. Intel meets it. Known gap on
-  // ACES, reported and not hidden: the paper's g (minimum lateral distance in each window) picks up
-  // walls ahead of the robot and clutter at its 16 revisits, while scan matching confirms the
-  // logged poses (server/drivers/replay/README.md). ACES is held to a regression bound only.
-  if (std::string(GetParam()).rfind("aces", 0) == 0) {
-    if (r->both.median > 0.10) {
-      std::printf("  KNOWN GAP vs issue 6: ACES median %.3f m > 0.10 m\n", r->both.median);
-    }
-    EXPECT_LE(r->both.median, 0.25);
-  } else {
-    EXPECT_LE(r->both.median, 0.10);
-  }
+  // Issue 6 target: median <= 0.10 m where both windows are usable, on both buildings; also on
+  // every revisit both windows pass the paper's rule on, counting one left without an estimate
+  // as the whole offset (aces 0.092 m on 16, intel 0.015 on 126).
+  EXPECT_LE(r->both.median, 0.10);
+  EXPECT_EQ(r->both_paper_usable.count, r->both_by_front_edge[0].count);
+  EXPECT_LE(r->both_paper_usable.median, 0.10);
 }
 
 INSTANTIATE_TEST_SUITE_P(RadishCorrected, CarmenLogs,

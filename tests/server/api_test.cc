@@ -404,8 +404,13 @@ TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   s.telemetry.gr_rotation_rad = 0.0;  // that side fell back to the robot frame
   s.telemetry.gl_shift_m = 0.0375;
   s.telemetry.gr_shift_m = 0.0;
+  s.telemetry.gl_gain = 0.75;  // the left minimum clipped by the front edge
+  s.telemetry.gr_gain = 1.0;
   nav::NavOptions o;
   json j = state_json(s, o);
+  EXPECT_EQ(j["evidence"]["gl_gain"], 0.75);
+  EXPECT_EQ(j["evidence"]["gr_gain"], 1.0);
+  EXPECT_EQ(j["lateral_window"]["front_edge_correction"], true);
   EXPECT_EQ(j["evidence"]["gl_rotation_rad"], 0.125);
   EXPECT_EQ(j["evidence"]["gr_rotation_rad"], 0.0);
   EXPECT_EQ(j["evidence"]["gl_shift_m"], 0.0375);
@@ -414,7 +419,9 @@ TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   o.lateral.frame = nav::LateralFrame::kRobot;
   s.telemetry.gl_rotation_rad = s.telemetry.gr_rotation_rad = nav::kNaN;  // before the first scan
   s.telemetry.gl_shift_m = s.telemetry.gr_shift_m = nav::kNaN;
+  s.telemetry.gl_gain = s.telemetry.gr_gain = nav::kNaN;
   j = state_json(s, o);
+  EXPECT_TRUE(j["evidence"]["gl_gain"].is_null());
   EXPECT_TRUE(j["evidence"]["gl_rotation_rad"].is_null());
   EXPECT_TRUE(j["evidence"]["gr_rotation_rad"].is_null());
   EXPECT_TRUE(j["evidence"]["gl_shift_m"].is_null());

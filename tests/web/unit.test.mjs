@@ -2,7 +2,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { encodeScan, parseScan, scanToWorld } from '../../web/js/scan.js';
-import { backoffDelayS, fmt, meanStd, reasonText, summarize, pt } from '../../web/js/format.js';
+import { backoffDelayS, edgeNote, fmt, meanStd, reasonText, summarize, pt } from '../../web/js/format.js';
 import { Model, normalizeWorld, sampleToState } from '../../web/js/model.js';
 
 test('scan frame: encode and parse round trip, NaN beams kept', () => {
@@ -202,4 +202,11 @@ test('model: the estimate d on the route drawn in the world frame (the true teac
   assert.deepEqual(m.trailEstWorld.map((p) => p.map((v) => Math.round(v * 100) / 100)), [[2.5, 0]]);
   m.setRouteWorld([]);
   assert.equal(m.routeWorld, null);
+});
+
+test('front-edge note: silent for the paper\'s difference, says how a clipped side was read', () => {
+  assert.equal(edgeNote(1), '');
+  assert.equal(edgeNote(null), '');
+  assert.equal(edgeNote(0), ' (front edge: no offset)');
+  assert.equal(edgeNote(0.756), ' (front edge: offset = diff / 0.76)');
 });

@@ -77,6 +77,13 @@ export const USES = {
 };
 
 // Exponential backoff for reconnects: 0.5 s, 1, 2, 4, 8, capped at maxS.
+// The front-edge gain of one window (state evidence.gl_gain / gr_gain, PROTOCOL.md): '' for the
+// paper's difference (gain 1 or unknown), else how the side's offset was read.
+export function edgeNote(gain) {
+  if (!isNum(gain) || gain === 1) return '';
+  return gain === 0 ? ' (front edge: no offset)' : ` (front edge: offset = diff / ${gain.toFixed(2)})`;
+}
+
 export function backoffDelayS(attempt, baseS = 0.5, maxS = 8) {
   return Math.min(maxS, baseS * 2 ** Math.max(0, attempt));
 }

@@ -4,7 +4,8 @@ import { Charts, loadCharts } from './charts.js';
 import { MapView } from './map.js';
 import { Model, normalizeWorld, sampleToState } from './model.js';
 import {
-  METHODS, MISSION_LABELS, NAVIGATORS, NAVIGATOR_LABELS, USES, escapeHtml, fmt, isNum, meanStd, reasonText, summarize,
+  METHODS, MISSION_LABELS, NAVIGATORS, NAVIGATOR_LABELS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
+  summarize,
 } from './format.js';
 
 const $ = (id) => document.getElementById(id);
@@ -181,7 +182,7 @@ function renderNavigators(s) {
     lines.push(`<li>ω ${fmt(n.omega_radps, 3)} rad/s${isNum(n.lateral_offset_m) ? `, offset ${n.lateral_offset_m.toFixed(2)} m` : ''}${iTerm}</li>`);
     card.querySelector('.ev').innerHTML = lines.join('');
   }
-  $('evidence').textContent = s ? `bz_t ${fmt(ev.bz_t_gauss, 4)} G, bz_n ${fmt(ev.bz_n_gauss, 4)} G · gl_t ${fmt(ev.gl_t_m)} / gl_n ${fmt(ev.gl_n_m)} m · gr_t ${fmt(ev.gr_t_m)} / gr_n ${fmt(ev.gr_n_m)} m · LIDAR ${ev.lidar_reliable ? 'reliable' : 'unreliable'}, magnetometer ${ev.magnetometer_reliable ? 'reliable' : 'unreliable'}` : '';
+  $('evidence').textContent = s ? `bz_t ${fmt(ev.bz_t_gauss, 4)} G, bz_n ${fmt(ev.bz_n_gauss, 4)} G · gl_t ${fmt(ev.gl_t_m)} / gl_n ${fmt(ev.gl_n_m)} m${edgeNote(ev.gl_gain)} · gr_t ${fmt(ev.gr_t_m)} / gr_n ${fmt(ev.gr_n_m)} m${edgeNote(ev.gr_gain)} · LIDAR ${ev.lidar_reliable ? 'reliable' : 'unreliable'}, magnetometer ${ev.magnetometer_reliable ? 'reliable' : 'unreliable'}` : '';
 }
 
 function renderStatus(s) {

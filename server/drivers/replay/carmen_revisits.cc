@@ -40,17 +40,22 @@ bool usable(double map_g, double now_g, double limit) {
   return limit <= 0.0 || std::fabs(map_g - now_g) <= limit;
 }
 
-// The geometric navigator's estimate: gl_n - gl_t and gr_t - gr_n, averaged where both sides are
-// usable. Fills the sides, the estimate and its error against r.true_offset_m.
+// The geometric navigator's estimate (nav::lateral_offset): (gl_n - gl_t) / gain and (gr_t - gr_n)
+// / gain with the current scan's front-edge gains, averaged where both sides are usable. A side
+// is usable when present in both scans, within the limit, and carrying an offset (gain > 0).
+// Fills the sides, the estimate and its error against r.true_offset_m.
 void estimate_offset(const nav::LateralDistances& map, const nav::LateralDistances& now,
                      double limit, CarmenRevisit& r) {
   const bool left_present = !std::isnan(map.gl_m) && !std::isnan(now.gl_m);
   const bool right_present = !std::isnan(map.gr_m) && !std::isnan(now.gr_m);
   r.present_windows = (left_present ? 1 : 0) + (right_present ? 1 : 0);
-  const bool left = usable(map.gl_m, now.gl_m, limit);
-  const bool right = usable(map.gr_m, now.gr_m, limit);
-  r.left_offset_m = left ? map.gl_m - now.gl_m : nav::kNaN;
-  r.right_offset_m = right ? now.gr_m - map.gr_m : nav::kNaN;
+  const bool left_within = usable(map.gl_m, now.gl_m, limit);
+  const bool right_within = usable(map.gr_m, now.gr_m, limit);
+  r.paper_usable_windows = (left_within ? 1 : 0) + (right_within ? 1 : 0);
+  const bool left = left_within && now.left_gain > 0.0;
+  const bool right = right_within && now.right_gain > 0.0;
+  r.left_offset_m = left ? (map.gl_m - now.gl_m) / now.left_gain : nav::kNaN;
+  r.right_offset_m = right ? (now.gr_m - map.gr_m) / now.right_gain : nav::kNaN;
   r.usable_windows = (left ? 1 : 0) + (right ? 1 : 0);
   if (left && right) {
     r.estimate_m = 0.5 * (r.left_offset_m + r.right_offset_m);
@@ -121,8 +126,9 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   const double radius = options.revisit_radius_meters;
   SpatialGrid grid(std::max(radius, 1e-3));
   std::size_t next_to_insert = 0;
-  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped;
+  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped, err_paper_usable;
   std::array<std::vector<double>, nav::kLateralFrameCount> err_by_frame;
+  std::array<std::vector<double>, 2> err_by_front_edge;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
     const CarmenScanG& now = report.scans[i];
     while (next_to_insert < i &&
@@ -178,6 +184,23 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
       if (in_frame.usable_windows == 2) err_by_frame[f].push_back(in_frame.error_m);
       if (f == static_cast<int>(options.windows.frame)) r = in_frame;
     }
+    // The chosen frame with the front-edge correction toggled (front_edge_check).
+    {
+      nav::LateralWindowOptions toggled = options.windows;
+      toggled.front_edge_correction = !toggled.front_edge_correction;
+      const auto frame = options.windows.frame;
+      const double turn = frame == nav::LateralFrame::kRobot ? 0.0 : best_heading;
+      const double shift = frame == nav::LateralFrame::kNode ? r.along_offset_m : 0.0;
+      CarmenRevisit other = poses;
+      estimate_offset(map.g, nav::compute_lateral_distances(now_scan, toggled, turn, shift),
+                      options.usable_difference_meters, other);
+      if (other.usable_windows == 2) {
+        err_by_front_edge[toggled.front_edge_correction ? 1 : 0].push_back(other.error_m);
+      }
+      if (r.usable_windows == 2) {
+        err_by_front_edge[options.windows.front_edge_correction ? 1 : 0].push_back(r.error_m);
+      }
+    }
     switch (r.usable_windows) {
       case 2:
         ++report.both_usable;
@@ -193,6 +216,10 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
         break;
     }
     if (r.usable_windows > 0) err_any.push_back(r.error_m);
+    if (r.paper_usable_windows == 2) {
+      // A revisit left without an estimate (both sides gain 0) counts as the whole offset missed.
+      err_paper_usable.push_back(std::isnan(r.estimate_m) ? -r.true_offset_m : r.error_m);
+    }
     if (r.present_windows == 2) {
       const double e = 0.5 * ((map.g.gl_m - r.now_g.gl_m) + (r.now_g.gr_m - map.g.gr_m));
       err_both_present.push_back(e - r.true_offset_m);
@@ -203,8 +230,10 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   report.one = summarize_abs(err_one);
   report.any = summarize_abs(err_any);
   report.both_present = summarize_abs(err_both_present);
+  report.both_paper_usable = summarize_abs(err_paper_usable);
   report.both_sign_flipped = summarize_abs(err_flipped);
   for (int f = 0; f < nav::kLateralFrameCount; ++f) report.both_by_frame[f] = summarize_abs(err_by_frame[f]);
+  for (int c = 0; c < 2; ++c) report.both_by_front_edge[c] = summarize_abs(err_by_front_edge[c]);
   return Result::ok(std::move(report));
 }
 

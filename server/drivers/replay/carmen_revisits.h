@@ -59,11 +59,12 @@ struct CarmenRevisit {
   double distance_m = 0.0, heading_difference_rad = 0.0;
   double along_offset_m = 0.0;     // current pose in the map pose's frame, x (+ = ahead)
   double true_offset_m = 0.0;      // current pose in the map pose's frame, y (+ = left)
-  double left_offset_m = nav::kNaN;   // gl_n - gl_t when the left side is usable
-  double right_offset_m = nav::kNaN;  // gr_t - gr_n when the right side is usable
+  double left_offset_m = nav::kNaN;   // (gl_n - gl_t) / now_g.left_gain when the left side is usable
+  double right_offset_m = nav::kNaN;  // (gr_t - gr_n) / now_g.right_gain when the right side is
   double estimate_m = nav::kNaN;      // mean of the usable sides
-  int usable_windows = 0;             // 0, 1 or 2
+  int usable_windows = 0;             // 0, 1 or 2 (present, within the limit, gain > 0)
   int present_windows = 0;            // sides present in both scans (no difference limit)
+  int paper_usable_windows = 0;       // present and within the limit (the paper's rule, any gain)
   double error_m = nav::kNaN;         // estimate - true offset
   nav::LateralDistances now_g;        // the current scan's g in the frame used
 };
@@ -78,12 +79,20 @@ struct CarmenRevisitReport {
   ErrorStats one;          // where exactly one is
   ErrorStats any;          // where at least one is
   ErrorStats both_present; // where both are present (no difference limit)
+  // Where both are usable by the paper's rule (present, within the limit), whatever their
+  // front-edge gains: the estimate in use, and the whole true offset where it has none. The
+  // revisits `both` leaves out when the correction drops a side are in here.
+  ErrorStats both_paper_usable;
   // Sign check of the convention (+ = left of the earlier path): |(-estimate) - true offset|
   // where both are usable. Much larger than `both` when the convention matches the data.
   ErrorStats both_sign_flipped;
   // |error| where both are usable with the current scan's g in each frame, indexed by
   // nav::LateralFrame (the entry of windows.frame equals `both`): what the frame choice is worth.
   std::array<ErrorStats, nav::kLateralFrameCount> both_by_frame{};
+  // The same in windows.frame with the front-edge correction off [0] and on [1]
+  // (nav::LateralWindowOptions::front_edge_correction; the entry of the option in use equals
+  // `both`): what the correction is worth.
+  std::array<ErrorStats, 2> both_by_front_edge{};
   int left_present_scans = 0, right_present_scans = 0;
   double path_length_m = 0.0;
 };
