@@ -109,19 +109,25 @@ std::string flaser_segments(double x, double y, double theta,
 }
 
 // A corridor (walls at y = 1 and y = -1.5) whose left wall has door frames standing 0.5 m into
-// it every 1.5 m; the second pass on the first, its scans 0.2 m short of the first pass's. The
-// left window's front edge (60 deg) meets the next door frame at a lateral distance that depends
-// on how far ahead the frame is: in the route frame the along-track displacement reads as an
-// offset; in the node frame (the default, as in the core) the windows, laid 0.2 m ahead of the
-// scanner, see what the map scan saw. (Laid behind a 180-deg scanner they would miss what lies
-// behind it: the fallback, lateral_windows_test.)
-TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
+// it every 1.5 m, driven twice along y = 0: 25 scans 0.5 m apart, then 24 displaced by
+// second_pass_m along it.
+auto door_frame_corridor(double second_pass_m) {
   std::vector<std::array<double, 4>> walls = {{-5.0, 1.0, 20.0, 1.0}, {-5.0, -1.5, 20.0, -1.5}};
   for (double fx = 0.7; fx < 20.0; fx += 1.5) walls.push_back({fx, 0.5, fx, 1.0});
   std::string text;
   for (int i = 0; i <= 24; ++i) text += flaser_segments(0.5 * i, 0.0, 0.0, walls);
-  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i - 0.2, 0.0, 0.0, walls);
-  const auto log = parse_carmen_log_text(text, "door frames");
+  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i + second_pass_m, 0.0, 0.0, walls);
+  return parse_carmen_log_text(text, "door frames");
+}
+
+// The door-frame corridor with the second pass's scans 0.2 m short of the first pass's. The left
+// window's front edge (60 deg) meets the next door frame at a lateral distance that depends on
+// how far ahead the frame is: in the route frame the along-track displacement reads as an
+// offset; in the node frame (the default, as in the core) the windows, laid 0.2 m ahead of the
+// scanner, see what the map scan saw. (Laid behind a 180-deg scanner they would miss what lies
+// behind it: the fallback, lateral_windows_test.)
+TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
+  const auto log = door_frame_corridor(-0.2);
   ASSERT_TRUE(log) << log.error();
   CarmenRevisitOptions options;
   ASSERT_EQ(options.windows.frame, nav::LateralFrame::kNode);
@@ -145,12 +151,7 @@ TEST(CarmenRevisits, NodeFrameRemovesTheAlongTrackDisplacement) {
 // g says where the frame is along the path, not where the robot is across it; that side carries
 // no offset (gain 0) and the right wall gives the estimate.
 TEST(CarmenRevisits, FrontEdgeCorrectionDropsADoorFrameSquareAcrossThePath) {
-  std::vector<std::array<double, 4>> walls = {{-5.0, 1.0, 20.0, 1.0}, {-5.0, -1.5, 20.0, -1.5}};
-  for (double fx = 0.7; fx < 20.0; fx += 1.5) walls.push_back({fx, 0.5, fx, 1.0});
-  std::string text;
-  for (int i = 0; i <= 24; ++i) text += flaser_segments(0.5 * i, 0.0, 0.0, walls);
-  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i - 0.2, 0.0, 0.0, walls);
-  const auto log = parse_carmen_log_text(text, "door frames");
+  const auto log = door_frame_corridor(-0.2);
   ASSERT_TRUE(log) << log.error();
   CarmenRevisitOptions options;
   ASSERT_TRUE(options.windows.front_edge_correction);
@@ -181,12 +182,7 @@ TEST(CarmenRevisits, FrontEdgeCorrectionDropsADoorFrameSquareAcrossThePath) {
 // abeam of the node is unseen; the door frames' inner ends, seen in the rest, still give the map
 // scan's g, and where a window holds nothing it is measured in the robot frame.
 TEST(CarmenRevisits, NodeFrameLaidBehindTheScannerStillSeesTheMapsMinimum) {
-  std::vector<std::array<double, 4>> walls = {{-5.0, 1.0, 20.0, 1.0}, {-5.0, -1.5, 20.0, -1.5}};
-  for (double fx = 0.7; fx < 20.0; fx += 1.5) walls.push_back({fx, 0.5, fx, 1.0});
-  std::string text;
-  for (int i = 0; i <= 24; ++i) text += flaser_segments(0.5 * i, 0.0, 0.0, walls);
-  for (int i = 1; i <= 24; ++i) text += flaser_segments(0.5 * i + 0.2, 0.0, 0.0, walls);
-  const auto log = parse_carmen_log_text(text, "door frames ahead");
+  const auto log = door_frame_corridor(0.2);
   ASSERT_TRUE(log) << log.error();
   const auto r = evaluate_carmen_revisits(log.value(), CarmenRevisitOptions{});
   ASSERT_TRUE(r) << r.error();
