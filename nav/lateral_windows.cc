@@ -170,7 +170,8 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
 // principal axis of those returns) gives how far g moves per metre of lateral offset of the
 // window's apex: k = e_y u_x / (u_x e_y - u_y e_x), e the edge's direction (sin(b) cos(phi) /
 // sin(b - phi), both sides alike). The sines and cosines are advanced by the beam increment; a
-// minimum farther from the edge's line than the fit distance is not looked at.
+// minimum farther from the edge's line than the fit distance is not looked at. The walk stops at
+// an invalid beam: a dropout between the minimum and the edge leaves the paper's difference.
 struct EdgeGain {
   double gain = 1.0;
   bool clipped = false;
@@ -234,12 +235,10 @@ EdgeGain front_edge_gain(const LidarScan& scan, bool left, double front_rad, lon
   const double phi = 0.5 * std::atan2(2.0 * cxy, cxx - cyy);
   const double ux = std::cos(phi), uy = std::sin(phi);
   const double k = (ey * ux) / (ux * ey - uy * ex);
-  const double k_min = o.front_edge_min_gain;
-  if (!std::isfinite(k) || std::abs(k) > 1.0 / k_min) {
-    out.gain = k > 0.0 ? 1.0 / k_min : 0.0;
-  } else {
-    out.gain = k < k_min ? 0.0 : k;
-  }
+  // A clipped minimum has k < 1 (a fit just above it is noise on a wall along the path); a
+  // surface along the edge ray (k infinite) or below the minimum gain carries no offset.
+  const double k_min = std::max(o.front_edge_min_gain, 1e-3);
+  out.gain = std::isfinite(k) && k >= k_min ? std::min(k, 1.0) : 0.0;
   return out;
 }
 

@@ -224,11 +224,12 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
         lateral_ = compute_lateral_distances(*s, options_.lateral, turn, shift);
         // The windows were laid at the LIDAR origin, f ahead of the axle centre; turned by the
         // heading error the origin sits f sin(turn) to the left of the centre, square to the path.
-        // g is the centre's (as g_n, taught with no turn), which the controller steers.
+        // g is the centre's (as g_n, taught with no turn), which the controller steers. A side
+        // whose minimum the front edge clips moves by its gain times that (0: not at all).
         const double f = options_.lidar_forward_offset_meters;
         if (std::isfinite(f) && f != 0.0) {
-          lateral_.gl_m += f * std::sin(lateral_.left_rotation_rad);
-          lateral_.gr_m -= f * std::sin(lateral_.right_rotation_rad);
+          lateral_.gl_m += lateral_.left_gain * f * std::sin(lateral_.left_rotation_rad);
+          lateral_.gr_m -= lateral_.right_gain * f * std::sin(lateral_.right_rotation_rad);
         }
         obstacle_check_ = check_obstacle(*s, options_.obstacle);
         lidar_stamp_s_ = s->stamp_s;

@@ -29,8 +29,8 @@ struct LateralWindowOptions {
   // front_edge_fit_meters of the minimum (k = 1 when fewer than 3 returns are there); k <
   // front_edge_min_gain makes the side carry no offset that scan (the surface is nearly square
   // across the path, or leans away beyond the edge: k < 0). A clipped minimum has k < 1 (it
-  // under-reads the offset); a fit above 1 / front_edge_min_gain is capped there. Off: the
-  // paper's g_n - g_t (k = 1) always.
+  // under-reads the offset); a fit above 1 (noise on a wall along the path) is taken as 1. Off:
+  // the paper's g_n - g_t (k = 1) always.
   bool front_edge_correction = true;
   double front_edge_fit_meters = 0.3;
   double front_edge_min_gain = 0.5;

@@ -4,6 +4,7 @@
 // Route logs (format v1): the teach log becomes a RouteMap (nav::TeachRecorder), each repeat
 // log is localized by nav::Localizer with and without the magnetic correction. CARMEN logs:
 // g = (gl, gr) per scan (nav::compute_lateral_distances) and the lateral offset on revisits.
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -190,15 +192,25 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
       by_frame[std::string(name)] = stats_json(e);
     }
     std::printf("\n");
-    std::printf(" front-edge check (%s frame, both windows usable):", nav::to_string(frame).data());
+    // The correction off and on, on the same revisits (carmen_revisits.h).
     nlohmann::json by_front_edge = nlohmann::json::object();
-    for (int c = 0; c < 2; ++c) {
-      const replay::ErrorStats& e = r->both_by_front_edge[c];
-      std::printf("%s correction %s n=%zu median %.3f m p90 %.3f m", c == 0 ? "" : ";",
-                  c ? "on" : "off", e.count, e.median, e.p90);
-      by_front_edge[c ? "on" : "off"] = stats_json(e);
+    const std::array<std::pair<const char*, const std::array<replay::ErrorStats, 2>*>, 2> sets{
+        {{"paper_rule", &r->both_by_front_edge}, {"kept", &r->kept_by_front_edge}}};
+    for (const auto& [key, stats] : sets) {
+      std::printf(" front-edge check (%s frame), %s:", nav::to_string(frame).data(),
+                  std::string(key) == "kept"
+                      ? "revisits both usable with it on"
+                      : "revisits both of whose sides pass the paper's rule");
+      nlohmann::json pair = nlohmann::json::object();
+      for (int c = 0; c < 2; ++c) {
+        const replay::ErrorStats& e = (*stats)[c];
+        std::printf("%s correction %s n=%zu median %.3f m p90 %.3f m", c == 0 ? "" : ";",
+                    c ? "on" : "off", e.count, e.median, e.p90);
+        pair[c ? "on" : "off"] = stats_json(e);
+      }
+      std::printf("\n");
+      by_front_edge[key] = std::move(pair);
     }
-    std::printf("\n");
     nlohmann::json revisits = nlohmann::json::array();
     for (const auto& v : r->revisits) {
       revisits.push_back({{"line", r->scans[v.current].line}, {"map_line", r->scans[v.map].line},

@@ -20,7 +20,8 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     }
     w.boolean("front_edge_correction", n.lateral.front_edge_correction);
     w.number("front_edge_fit_meters", n.lateral.front_edge_fit_meters, 0.01, 5.0);
-    w.number("front_edge_min_gain", n.lateral.front_edge_min_gain, 0.01, 1.0);
+    // At most 5x a difference: below 0.2 a wrong match would be amplified more.
+    w.number("front_edge_min_gain", n.lateral.front_edge_min_gain, 0.2, 1.0);
     w.finish();
   }
   {

@@ -117,15 +117,17 @@ TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
         "both, " + std::string(nav::to_string(static_cast<nav::LateralFrame>(f))) + " frame";
     print_stats(what.c_str(), r->both_by_frame[f]);
   }
-  print_stats("both, front edge off", r->both_by_front_edge[0]);
+  print_stats("paper's rule, edge off", r->both_by_front_edge[0]);
+  print_stats("kept, edge off", r->kept_by_front_edge[0]);
   print_stats("both, paper's rule", r->both_paper_usable);
   ASSERT_GT(r->both.count, 5u);
   // The front-edge correction (the default, nav/README.md "The front edge") gives the better
-  // estimate on both buildings (intel median 0.018 -> 0.016 m, p90 0.122 -> 0.076; aces median
-  // 0.107 -> 0.070 m).
+  // estimate on both buildings, off -> on on the revisits both of whose sides pass the paper's
+  // rule (intel median 0.018 -> 0.015 m on 126, aces 0.107 -> 0.092 m on 16).
   ASSERT_TRUE(options.windows.front_edge_correction);
-  EXPECT_EQ(r->both_by_front_edge[1].median, r->both.median);
-  EXPECT_LT(r->both.median, r->both_by_front_edge[0].median);
+  EXPECT_EQ(r->both_by_front_edge[1].median, r->both_paper_usable.median);
+  EXPECT_EQ(r->kept_by_front_edge[1].median, r->both.median);
+  EXPECT_LT(r->both_by_front_edge[1].median, r->both_by_front_edge[0].median);
   // The node frame (the default) is what the core uses; on the paper's g it is the better
   // estimate than the route frame, and that than the robot frame on both buildings (intel median
   // 0.054 -> 0.032 -> 0.018 m, aces 0.184 -> 0.164 -> 0.107 m; nav/README.md).
@@ -134,6 +136,7 @@ TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
   paper.windows.front_edge_correction = false;
   const auto p = evaluate_carmen_revisits(log.value(), paper);
   ASSERT_TRUE(p) << p.error();
+  EXPECT_EQ(r->both_paper_usable.count, p->both.count);  // the paper's rule: the gains aside
   const auto& robot = p->both_by_frame[static_cast<int>(nav::LateralFrame::kRobot)];
   const auto& route = p->both_by_frame[static_cast<int>(nav::LateralFrame::kRoute)];
   EXPECT_LT(p->both.median, route.median);
@@ -143,7 +146,6 @@ TEST_P(CarmenLogs, LateralOffsetFromBothWindowsOnRevisits) {
   // every revisit both windows pass the paper's rule on, counting one left without an estimate
   // as the whole offset (aces 0.092 m on 16, intel 0.015 on 126).
   EXPECT_LE(r->both.median, 0.10);
-  EXPECT_EQ(r->both_paper_usable.count, r->both_by_front_edge[0].count);
   EXPECT_LE(r->both_paper_usable.median, 0.10);
 }
 

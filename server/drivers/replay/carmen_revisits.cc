@@ -128,7 +128,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   std::size_t next_to_insert = 0;
   std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped, err_paper_usable;
   std::array<std::vector<double>, nav::kLateralFrameCount> err_by_frame;
-  std::array<std::vector<double>, 2> err_by_front_edge;
+  std::array<std::vector<double>, 2> err_by_front_edge, err_kept_by_front_edge;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
     const CarmenScanG& now = report.scans[i];
     while (next_to_insert < i &&
@@ -184,7 +184,10 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
       if (in_frame.usable_windows == 2) err_by_frame[f].push_back(in_frame.error_m);
       if (f == static_cast<int>(options.windows.frame)) r = in_frame;
     }
-    // The chosen frame with the front-edge correction toggled (front_edge_check).
+    // The chosen frame with the front-edge correction off [0] and on [1], compared on the same
+    // revisits: those both of whose sides pass the paper's rule (which does not depend on the
+    // gains; a revisit left without an estimate counts as its whole offset), and those both
+    // usable with the correction on (a subset: the sides it keeps).
     {
       nav::LateralWindowOptions toggled = options.windows;
       toggled.front_edge_correction = !toggled.front_edge_correction;
@@ -194,11 +197,19 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
       CarmenRevisit other = poses;
       estimate_offset(map.g, nav::compute_lateral_distances(now_scan, toggled, turn, shift),
                       options.usable_difference_meters, other);
-      if (other.usable_windows == 2) {
-        err_by_front_edge[toggled.front_edge_correction ? 1 : 0].push_back(other.error_m);
+      const bool on = options.windows.front_edge_correction;
+      const CarmenRevisit& off_r = on ? other : r;
+      const CarmenRevisit& on_r = on ? r : other;
+      auto missed = [](const CarmenRevisit& v) {
+        return std::isnan(v.estimate_m) ? -v.true_offset_m : v.error_m;
+      };
+      if (off_r.paper_usable_windows == 2) {
+        err_by_front_edge[0].push_back(missed(off_r));
+        err_by_front_edge[1].push_back(missed(on_r));
       }
-      if (r.usable_windows == 2) {
-        err_by_front_edge[options.windows.front_edge_correction ? 1 : 0].push_back(r.error_m);
+      if (on_r.usable_windows == 2) {
+        err_kept_by_front_edge[0].push_back(off_r.error_m);
+        err_kept_by_front_edge[1].push_back(on_r.error_m);
       }
     }
     switch (r.usable_windows) {
@@ -233,7 +244,10 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   report.both_paper_usable = summarize_abs(err_paper_usable);
   report.both_sign_flipped = summarize_abs(err_flipped);
   for (int f = 0; f < nav::kLateralFrameCount; ++f) report.both_by_frame[f] = summarize_abs(err_by_frame[f]);
-  for (int c = 0; c < 2; ++c) report.both_by_front_edge[c] = summarize_abs(err_by_front_edge[c]);
+  for (int c = 0; c < 2; ++c) {
+    report.both_by_front_edge[c] = summarize_abs(err_by_front_edge[c]);
+    report.kept_by_front_edge[c] = summarize_abs(err_kept_by_front_edge[c]);
+  }
   return Result::ok(std::move(report));
 }
 

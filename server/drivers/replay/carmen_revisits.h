@@ -89,10 +89,12 @@ struct CarmenRevisitReport {
   // |error| where both are usable with the current scan's g in each frame, indexed by
   // nav::LateralFrame (the entry of windows.frame equals `both`): what the frame choice is worth.
   std::array<ErrorStats, nav::kLateralFrameCount> both_by_frame{};
-  // The same in windows.frame with the front-edge correction off [0] and on [1]
-  // (nav::LateralWindowOptions::front_edge_correction; the entry of the option in use equals
-  // `both`): what the correction is worth.
+  // What the front-edge correction (nav::LateralWindowOptions::front_edge_correction) is worth,
+  // in windows.frame, off [0] and on [1] on the same revisits: those both of whose sides pass the
+  // paper's rule (the entry of the option in use equals both_paper_usable) ...
   std::array<ErrorStats, 2> both_by_front_edge{};
+  // ... and those both usable with it on (the sides it keeps; with it on, equals `both`).
+  std::array<ErrorStats, 2> kept_by_front_edge{};
   int left_present_scans = 0, right_present_scans = 0;
   double path_length_m = 0.0;
 };
