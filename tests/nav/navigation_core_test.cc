@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <utility>
 
 #include "nav_test_util.h"
 
@@ -266,7 +267,11 @@ TEST_F(CoreFixture, LateralIntegralIsIntegratedHeldBoundedAndReset) {
 TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
   constexpr double kTurn = 0.2;
   const auto geometric = static_cast<std::size_t>(NavigatorId::kGeometric);
-  auto turned_offset = [&](LateralFrame frame, double lidar_ahead_m = 0.0) {
+  // converging: instead of the walls, one on the left converging on the path at 20 deg, placed
+  // so that the taught LIDAR position (lidar_ahead_m ahead of the centre, no turn) reads the
+  // route's gl_n = 2 at the window's front edge (a clipped minimum: gain 0.826).
+  auto turned_offset = [&](LateralFrame frame, double lidar_ahead_m = 0.0,
+                           bool converging = false) {
     options_.lateral.frame = frame;
     options_.lidar_forward_offset_meters = lidar_ahead_m;
     theta_y_ = 0.3;
@@ -281,8 +286,22 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
     scan_ = testing::empty_scan(t_);
     // The walls as the LIDAR sees them: it sits lidar_ahead_m sin(kTurn) left of the path.
     const double sensor_y = lidar_ahead_m * std::sin(kTurn);
-    testing::add_wall(scan_, 2.0 - sensor_y, 30.0, kTurn);
-    testing::add_wall(scan_, -3.0 - sensor_y, 30.0, kTurn);
+    if (converging) {
+      const double t20 = std::tan(20.0 * kDegToRad), t60 = std::tan(60.0 * kDegToRad);
+      const double y0 = 2.0 * (t60 + t20) / t60;
+      // Path-frame points into the turned sensor's frame.
+      const double sx = lidar_ahead_m * std::cos(kTurn), c = std::cos(kTurn), sn = std::sin(kTurn);
+      auto q = [&](double x, double y) {
+        return std::pair<double, double>{c * (x - sx) + sn * (y - sensor_y),
+                                         -sn * (x - sx) + c * (y - sensor_y)};
+      };
+      const auto [ax, ay] = q(lidar_ahead_m, y0);
+      const auto [bx, by] = q(lidar_ahead_m + 8.0, y0 - 8.0 * t20);
+      testing::add_segment(scan_, ax, ay, bx, by);
+    } else {
+      testing::add_wall(scan_, 2.0 - sensor_y, 30.0, kTurn);
+      testing::add_wall(scan_, -3.0 - sensor_y, 30.0, kTurn);
+    }
     SensorFrame f{t_, &odo_, &mag_, &scan_};
     const Telemetry& t = core_->step(f);
     EXPECT_NEAR(t.theta_rad, kTurn, 1e-9);
@@ -296,6 +315,13 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
   // A LIDAR 0.3 m ahead of the axle is 0.06 m left of the path when turned: the core measures the
   // centre's offset, not the sensor's.
   EXPECT_NEAR(turned_offset(LateralFrame::kRoute, 0.3), 0.0, 1e-4);
+  // With the minimum clipped by the front edge, the sensor's 0.06 m moves g by the gain times it
+  // (correcting by the full 0.06 m would read 0.013 m more); what is left is the sensor's 6 mm
+  // along the path (about 2 mm here). Both read the turned beams' 0.25-deg steps at the edge
+  // (3.5 mm).
+  const double centred = turned_offset(LateralFrame::kRoute, 0.0, true);
+  EXPECT_NEAR(centred, 0.0, 5e-3);
+  EXPECT_NEAR(turned_offset(LateralFrame::kRoute, 0.3, true), centred, 3e-3);
 }
 
 // The node frame (the default) lays the windows d_t - d_n back along the path, at the node whose
