@@ -186,38 +186,27 @@ EdgeGain front_edge_gain(const LidarScan& scan, bool left, double front_rad, lon
   const double b0 = scan.angle_min_rad + static_cast<double>(index) * inc + rotation_rad;
   const double ex = std::cos(front_rad), ey = std::sin(front_rad);
   const double fit2 = o.front_edge_fit_meters * o.front_edge_fit_meters;
-  {
-    // A return across the edge within the fit distance of the minimum needs the minimum itself
-    // within that distance of the edge's line: most minima (abeam on a wall) are not, and cost
-    // nothing more.
-    double r = 0.0;
-    if (!usable(scan, index, &r)) return out;
-    const double x = r * std::cos(b0) + shift_m, y = r * std::sin(b0);
-    if (std::abs(ex * y - ey * x) > o.front_edge_fit_meters) return out;
-  }
+  const double s0 = std::sin(b0), c0 = std::cos(b0);
+  double r0 = 0.0;
+  if (!usable(scan, index, &r0)) return out;
+  const double x0 = r0 * c0 + shift_m, y0 = r0 * s0;
+  // A return across the edge within the fit distance of the minimum needs the minimum itself
+  // within that distance of the edge's line: most minima (abeam on a wall) are not, and cost
+  // nothing more.
+  if (std::abs(ex * y0 - ey * x0) > o.front_edge_fit_meters) return out;
   const double ds = std::sin(inc), dc = std::cos(inc);
-  double x0 = 0.0, y0 = 0.0;
-  double sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
-  int count = 0;
+  double sx = x0, sy = y0, sxx = x0 * x0, syy = y0 * y0, sxy = x0 * y0;
+  int count = 1;
   for (int dir = -1; dir <= 1; dir += 2) {
-    double s = std::sin(b0), c = std::cos(b0);
-    for (long i = index; i >= 0 && i < n; i += dir) {
-      if (i != index) {  // advance by one beam in this direction
-        const double s2 = s * dc + dir * c * ds;
-        c = c * dc - dir * s * ds;
-        s = s2;
-      } else if (dir > 0) {
-        continue;  // the minimum itself was taken on the way down
-      }
+    double s = s0, c = c0;
+    for (long i = index + dir; i >= 0 && i < n; i += dir) {
+      const double s2 = s * dc + dir * c * ds;  // one beam on in this direction
+      c = c * dc - dir * s * ds;
+      s = s2;
       double r = 0.0;
       if (!usable(scan, i, &r)) break;
       const double x = r * c + shift_m, y = r * s;
-      if (i == index) {
-        x0 = x;
-        y0 = y;
-      } else if ((x - x0) * (x - x0) + (y - y0) * (y - y0) > fit2) {
-        break;
-      }
+      if ((x - x0) * (x - x0) + (y - y0) * (y - y0) > fit2) break;
       const double cross = ex * y - ey * x;  // < 0: clockwise of the edge ray
       if ((left ? cross < 0.0 : cross > 0.0) && std::abs(y) < g) out.clipped = true;
       sx += x;

@@ -314,8 +314,8 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   ni.gl_t_m = in.gl_t_m;
   ni.gr_n_m = in.gr_n_m;
   ni.gr_t_m = in.gr_t_m;
-  ni.gl_gain = std::isfinite(lidar_stamp_s_) ? lateral_.left_gain : 1.0;
-  ni.gr_gain = std::isfinite(lidar_stamp_s_) ? lateral_.right_gain : 1.0;
+  ni.gl_gain = lateral_.left_gain;  // 1 before the first scan (g_t is NaN then anyway)
+  ni.gr_gain = lateral_.right_gain;
   const ControlOptions& c = options_.control;
   ni.path_turn_rate_radps =
       c.curvature_feedforward_gain * c.speed_mps *

@@ -12,7 +12,6 @@
 #include <fstream>
 #include <optional>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -194,13 +193,16 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
     std::printf("\n");
     // The correction off and on, on the same revisits (carmen_revisits.h).
     nlohmann::json by_front_edge = nlohmann::json::object();
-    const std::array<std::pair<const char*, const std::array<replay::ErrorStats, 2>*>, 2> sets{
-        {{"paper_rule", &r->both_by_front_edge}, {"kept", &r->kept_by_front_edge}}};
-    for (const auto& [key, stats] : sets) {
-      std::printf(" front-edge check (%s frame), %s:", nav::to_string(frame).data(),
-                  std::string(key) == "kept"
-                      ? "revisits both usable with it on"
-                      : "revisits both of whose sides pass the paper's rule");
+    struct CheckSet {
+      const char* key;
+      const char* what;
+      const std::array<replay::ErrorStats, 2>* stats;
+    };
+    const std::array<CheckSet, 2> sets{
+        {{"paper_rule", "revisits both of whose sides pass the paper's rule", &r->both_by_front_edge},
+         {"kept", "revisits both usable with it on", &r->kept_by_front_edge}}};
+    for (const auto& [key, what, stats] : sets) {
+      std::printf(" front-edge check (%s frame), %s:", nav::to_string(frame).data(), what);
       nlohmann::json pair = nlohmann::json::object();
       for (int c = 0; c < 2; ++c) {
         const replay::ErrorStats& e = (*stats)[c];

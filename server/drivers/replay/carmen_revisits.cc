@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <unordered_map>
 
+#include "nav/navigators.h"
+
 namespace magnav::replay {
 namespace {
 
@@ -57,15 +59,9 @@ void estimate_offset(const nav::LateralDistances& map, const nav::LateralDistanc
   r.left_offset_m = left ? (map.gl_m - now.gl_m) / now.left_gain : nav::kNaN;
   r.right_offset_m = right ? (now.gr_m - map.gr_m) / now.right_gain : nav::kNaN;
   r.usable_windows = (left ? 1 : 0) + (right ? 1 : 0);
-  if (left && right) {
-    r.estimate_m = 0.5 * (r.left_offset_m + r.right_offset_m);
-  } else if (left) {
-    r.estimate_m = r.left_offset_m;
-  } else if (right) {
-    r.estimate_m = r.right_offset_m;
-  } else {
-    r.estimate_m = nav::kNaN;
-  }
+  r.estimate_m = nav::lateral_offset(left ? map.gl_m : nav::kNaN, now.gl_m,
+                                     right ? map.gr_m : nav::kNaN, now.gr_m, now.left_gain,
+                                     now.right_gain);
   r.error_m = r.estimate_m - r.true_offset_m;
   r.now_g = now;
 }
@@ -126,7 +122,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   const double radius = options.revisit_radius_meters;
   SpatialGrid grid(std::max(radius, 1e-3));
   std::size_t next_to_insert = 0;
-  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped, err_paper_usable;
+  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped;
   std::array<std::vector<double>, nav::kLateralFrameCount> err_by_frame;
   std::array<std::vector<double>, 2> err_by_front_edge, err_kept_by_front_edge;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
@@ -170,12 +166,17 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     // (route: the heading difference plays the navigator's theta_t - theta_n), and also laid back
     // by the along-track displacement (node: it plays d_t - d_n).
     const nav::LidarScan now_scan = to_lidar_scan(*source_scans[i]);
+    auto g_in = [&](nav::LateralFrame frame, const nav::LateralWindowOptions& windows) {
+      return nav::compute_lateral_distances(
+          now_scan, windows, frame == nav::LateralFrame::kRobot ? 0.0 : best_heading,
+          frame == nav::LateralFrame::kNode ? r.along_offset_m : 0.0);
+    };
     std::array<nav::LateralDistances, nav::kLateralFrameCount> now_g{};
     now_g[static_cast<int>(nav::LateralFrame::kRobot)] = now.g;
     now_g[static_cast<int>(nav::LateralFrame::kRoute)] =
-        nav::compute_lateral_distances(now_scan, options.windows, best_heading);
+        g_in(nav::LateralFrame::kRoute, options.windows);
     now_g[static_cast<int>(nav::LateralFrame::kNode)] =
-        nav::compute_lateral_distances(now_scan, options.windows, best_heading, r.along_offset_m);
+        g_in(nav::LateralFrame::kNode, options.windows);
     // Estimated in every frame; the revisit keeps the one in windows.frame.
     const CarmenRevisit poses = r;
     for (int f = 0; f < nav::kLateralFrameCount; ++f) {
@@ -191,12 +192,9 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     {
       nav::LateralWindowOptions toggled = options.windows;
       toggled.front_edge_correction = !toggled.front_edge_correction;
-      const auto frame = options.windows.frame;
-      const double turn = frame == nav::LateralFrame::kRobot ? 0.0 : best_heading;
-      const double shift = frame == nav::LateralFrame::kNode ? r.along_offset_m : 0.0;
       CarmenRevisit other = poses;
-      estimate_offset(map.g, nav::compute_lateral_distances(now_scan, toggled, turn, shift),
-                      options.usable_difference_meters, other);
+      estimate_offset(map.g, g_in(options.windows.frame, toggled), options.usable_difference_meters,
+                      other);
       const bool on = options.windows.front_edge_correction;
       const CarmenRevisit& off_r = on ? other : r;
       const CarmenRevisit& on_r = on ? r : other;
@@ -227,10 +225,6 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
         break;
     }
     if (r.usable_windows > 0) err_any.push_back(r.error_m);
-    if (r.paper_usable_windows == 2) {
-      // A revisit left without an estimate (both sides gain 0) counts as the whole offset missed.
-      err_paper_usable.push_back(std::isnan(r.estimate_m) ? -r.true_offset_m : r.error_m);
-    }
     if (r.present_windows == 2) {
       const double e = 0.5 * ((map.g.gl_m - r.now_g.gl_m) + (r.now_g.gr_m - map.g.gr_m));
       err_both_present.push_back(e - r.true_offset_m);
@@ -241,13 +235,13 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   report.one = summarize_abs(err_one);
   report.any = summarize_abs(err_any);
   report.both_present = summarize_abs(err_both_present);
-  report.both_paper_usable = summarize_abs(err_paper_usable);
   report.both_sign_flipped = summarize_abs(err_flipped);
   for (int f = 0; f < nav::kLateralFrameCount; ++f) report.both_by_frame[f] = summarize_abs(err_by_frame[f]);
   for (int c = 0; c < 2; ++c) {
     report.both_by_front_edge[c] = summarize_abs(err_by_front_edge[c]);
     report.kept_by_front_edge[c] = summarize_abs(err_kept_by_front_edge[c]);
   }
+  report.both_paper_usable = report.both_by_front_edge[options.windows.front_edge_correction ? 1 : 0];
   return Result::ok(std::move(report));
 }
 
