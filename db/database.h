@@ -10,6 +10,7 @@
 #include "db/route_repository.h"
 #include "db/run_repository.h"
 #include "db/run_writer.h"
+#include "db/safety_latch.h"
 
 namespace magnav::db {
 
@@ -24,6 +25,7 @@ class Database {
 
   RouteRepository routes() const { return RouteRepository(path_, options_); }
   RunRepository runs() const { return RunRepository(path_, options_); }
+  SafetyLatchRepository safety_latch() const { return SafetyLatchRepository(path_, options_); }
   std::unique_ptr<RunWriter> make_writer() const {
     return std::make_unique<RunWriter>(path_, options_);
   }

@@ -90,6 +90,13 @@ CREATE INDEX events_by_run ON events(run_id);
   list.push_back({4, R"(
 ALTER TABLE run_samples ADD COLUMN true_along_m REAL;
 )"});
+  // The e-stop latch: at most one row; present while the robot is e-stopped (db/safety_latch.h).
+  list.push_back({5, R"(
+CREATE TABLE safety_latch(
+  id INTEGER PRIMARY KEY CHECK(id = 1),
+  reason TEXT NOT NULL,
+  since TEXT NOT NULL DEFAULT )" + now + R"();
+)"});
   return list;
 }
 

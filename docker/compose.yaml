@@ -11,6 +11,8 @@ services:
       - "8080:8080"
     environment:
       MAGNAV_OPERATOR_TOKEN: "${MAGNAV_OPERATOR_TOKEN:?set MAGNAV_OPERATOR_TOKEN}"
+      # Host names the dashboard is opened by (IP addresses and localhost always work).
+      MAGNAV_ALLOWED_HOSTS: "${MAGNAV_ALLOWED_HOSTS:-}"
     volumes:
       - magnav-data:/var/lib/magnav
     stop_signal: SIGTERM

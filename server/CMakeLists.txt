@@ -21,6 +21,7 @@ add_library(magnav_server STATIC
   api/memory_store.cc
   api/db_store.cc
   api/router.cc
+  api/request_policy.cc
   api/state_json.cc
   api/handlers.cc
   api/openapi.cc

@@ -74,7 +74,7 @@ RunInfo from_db(const db::RunInfo& r) {
 
 DbStore::DbStore(const std::string& path, const db::DbOptions& options)
     : database_(path, options), routes_(database_.routes()), runs_(database_.runs()),
-      writer_(database_.make_writer()) {}
+      writer_(database_.make_writer()), latch_(database_.safety_latch()) {}
 
 DbStore::~DbStore() {
   if (writer_) writer_->flush();
@@ -339,6 +339,23 @@ std::uint64_t DbStore::stored_sample_count() { return writer_ ? writer_->stats()
 
 void DbStore::flush() {
   if (writer_) writer_->flush();
+}
+
+void DbStore::latch_estop(const std::string& reason) {
+  std::lock_guard lock(latch_mutex_);
+  latch_.latch(reason);
+}
+
+void DbStore::clear_estop_latch() {
+  std::lock_guard lock(latch_mutex_);
+  latch_.clear();
+}
+
+std::optional<std::string> DbStore::estop_latch() {
+  std::lock_guard lock(latch_mutex_);
+  auto l = latch_.load();
+  if (!l) return std::nullopt;
+  return l->reason + " (since " + l->since + ")";
 }
 
 }  // namespace magnav::api

@@ -45,6 +45,9 @@ class DbStore final : public RouteStore {
   std::vector<TransitionRow> transitions(std::int64_t run_id) override;
   std::uint64_t stored_sample_count() override;
   void flush() override;
+  void latch_estop(const std::string& reason) override;
+  void clear_estop_latch() override;
+  std::optional<std::string> estop_latch() override;
 
  private:
   db::Database database_;
@@ -58,6 +61,8 @@ class DbStore final : public RouteStore {
   std::map<std::int64_t, std::int64_t> next_seq_;             // writer thread only
   std::map<std::int64_t, std::int64_t> next_transition_seq_;  // writer thread only
   std::uint64_t samples_at_start_ = 0;
+  std::mutex latch_mutex_;
+  db::SafetyLatchRepository latch_;
 };
 
 }  // namespace magnav::api

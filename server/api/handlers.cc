@@ -1,5 +1,6 @@
 #include "server/api/handlers.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -221,8 +222,14 @@ void register_handlers(Router& router, const ApiContext& c) {
     const json b = body_object(req, {"name"});
     const auto name = opt_string(b, "name");
     if (!name || name->empty()) throw ApiError(422, "name is required");
+    // A name from the scenarios directory, never a path: the request cannot make the server open
+    // (and quote in its error) any other file.
+    if (name->size() > 64 || !std::all_of(name->begin(), name->end(), [](unsigned char ch) {
+          return std::isalnum(ch) || ch == '_' || ch == '-';
+        }))
+      throw ApiError(422, "a scenario is selected by its name in the scenarios directory (letters, digits, '_' "
+                          "and '-', at most 64), not by a path");
     if (!c.make_backend) throw ApiError(409, "this driver has no scenarios");
-    if (name->find("..") != std::string::npos) throw ApiError(422, "a scenario name may not contain '..'");
     auto backend = c.make_backend(*name);
     return result_response(rt.select_backend(std::move(backend)), {{"scenario", *name}});
   });
@@ -321,7 +328,7 @@ void register_handlers(Router& router, const ApiContext& c) {
     const RouteStore::SavedVersion saved = store.save_route(name, doc.description, doc.map, {});
     return json_response(201, dump({{"route_id", saved.route_id}, {"version", saved.version}, {"node_count", doc.map.size()},
                                     {"length_m", doc.map.length_m()}, {"checksum", route_checksum(doc.map)}}));
-  });
+  }).accepting({"application/json", "text/csv", "application/geo+json"});
 
   // Teach.
   router.add("POST", "/api/v1/teach/start", [&rt](const Request& req, const PathParams&) {
@@ -426,7 +433,7 @@ void register_handlers(Router& router, const ApiContext& c) {
   });
 
   // Robot.
-  router.add("POST", "/api/v1/robot/estop", [&rt](const Request& req, const PathParams&) {
+  router.add_stop("POST", "/api/v1/robot/estop", [&rt](const Request& req, const PathParams&) {
     // An e-stop must work whatever the body says: it is read but never refused for its content.
     (void)req;
     const auto r = rt.estop("rest");
@@ -443,7 +450,7 @@ void register_handlers(Router& router, const ApiContext& c) {
     const auto v = opt_number(b, "v_mps", -5.0, 5.0);
     const auto w = opt_number(b, "omega_radps", -10.0, 10.0);
     if (!v || !w) throw ApiError(422, "v_mps and omega_radps are required");
-    const auto r = rt.teleop(*v, *w);
+    const auto r = rt.teleop(*v, *w, "rest:" + req.peer);
     return result_response(r, {{"v_mps", *v}, {"omega_radps", *w}});
   });
 }

@@ -17,6 +17,8 @@ struct Request {
   std::string body;
   std::string content_type;
   std::string authorization;  // the Authorization header, verbatim
+  std::string host;           // the Host header, verbatim (empty: none sent)
+  std::string origin;         // the Origin header, verbatim (empty: none sent, not a browser)
   std::string peer;           // remote address, for logs
 };
 

@@ -247,4 +247,19 @@ std::uint64_t MemoryStore::stored_sample_count() {
   return sample_count_;
 }
 
+void MemoryStore::latch_estop(const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  estop_latch_ = reason;
+}
+
+void MemoryStore::clear_estop_latch() {
+  std::lock_guard lock(mutex_);
+  estop_latch_.reset();
+}
+
+std::optional<std::string> MemoryStore::estop_latch() {
+  std::lock_guard lock(mutex_);
+  return estop_latch_;
+}
+
 }  // namespace magnav::api

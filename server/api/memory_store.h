@@ -36,6 +36,9 @@ class MemoryStore final : public RouteStore {
   std::vector<SampleRow> samples(std::int64_t run_id) override;
   std::vector<TransitionRow> transitions(std::int64_t run_id) override;
   std::uint64_t stored_sample_count() override;
+  void latch_estop(const std::string& reason) override;
+  void clear_estop_latch() override;
+  std::optional<std::string> estop_latch() override;
 
  private:
   struct Version {
@@ -58,6 +61,7 @@ class MemoryStore final : public RouteStore {
   };
   RouteInfo summary(const Route& r) const;
   std::mutex mutex_;
+  std::optional<std::string> estop_latch_;  // lives as long as the store (a process without --db)
   std::map<std::int64_t, Route> routes_;
   std::map<std::int64_t, Run> runs_;
   std::int64_t next_route_id_ = 1;

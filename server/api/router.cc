@@ -1,5 +1,7 @@
 #include "server/api/router.h"
 
+#include <cctype>
+
 #include <nlohmann/json.hpp>
 
 #include "db/error.h"
@@ -19,6 +21,7 @@ std::string status_title(int status) {
     case 409: return "Conflict";
     case 413: return "Payload Too Large";
     case 415: return "Unsupported Media Type";
+    case 421: return "Misdirected Request";
     case 422: return "Unprocessable Content";
     case 429: return "Too Many Requests";
     case 431: return "Request Header Fields Too Large";
@@ -146,23 +149,40 @@ bool constant_time_equal(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
-void Router::add(std::string method, std::string pattern, Handler handler) {
+RouteEntry& Router::add(std::string method, std::string pattern, Handler handler) {
   RouteEntry e;
-  e.mutating = !(method == "GET" || method == "HEAD");
+  const bool read = method == "GET" || method == "HEAD";
+  e.access = read ? Access::kRead : Access::kOperator;
+  if (!read) e.accepts = {"application/json"};
   e.method = std::move(method);
   e.pattern = std::move(pattern);
   e.handler = std::move(handler);
   routes_.push_back(std::move(e));
+  return routes_.back();
+}
+
+RouteEntry& Router::add_stop(std::string method, std::string pattern, Handler handler) {
+  RouteEntry& e = add(std::move(method), std::move(pattern), std::move(handler));
+  e.access = Access::kStop;
+  e.accepts.clear();
+  return e;
 }
 
 bool Router::authorized(const std::string& authorization) const {
   if (token_.empty()) return true;
-  const std::string prefix = "Bearer ";
-  if (authorization.compare(0, prefix.size(), prefix) != 0) return false;
-  return constant_time_equal(authorization.substr(prefix.size()), token_);
+  // RFC 7235: the scheme is case-insensitive; one or more spaces before the credentials.
+  constexpr std::string_view scheme = "bearer";
+  if (authorization.size() <= scheme.size()) return false;
+  for (std::size_t i = 0; i < scheme.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(authorization[i])) != scheme[i]) return false;
+  std::size_t start = scheme.size();
+  if (authorization[start] != ' ') return false;
+  while (start < authorization.size() && authorization[start] == ' ') ++start;
+  return constant_time_equal(authorization.substr(start), token_);
 }
 
 Response Router::dispatch(const Request& request) const {
+  if (auto why = host_refusal(policy_, request.host)) return problem(421, *why);
   bool path_known = false;
   for (const auto& r : routes_) {
     PathParams params;
@@ -170,7 +190,14 @@ Response Router::dispatch(const Request& request) const {
     path_known = true;
     const bool head_as_get = request.method == "HEAD" && r.method == "GET";
     if (r.method != request.method && !head_as_get) continue;
-    if (r.mutating && !token_.empty()) {
+    if (r.mutating()) {
+      if (auto why = origin_refusal(policy_, request.origin, request.host)) return problem(403, *why);
+    }
+    const bool has_body_method = request.method == "POST" || request.method == "PUT" || request.method == "PATCH";
+    if (r.access == Access::kOperator && has_body_method) {
+      if (auto why = content_type_refusal(request.content_type, r.accepts)) return problem(415, *why);
+    }
+    if (r.access == Access::kOperator && !token_.empty()) {
       if (request.authorization.empty()) {
         Response p = problem(401, "this request changes state: send Authorization: Bearer <operator token>");
         p.headers.emplace_back("WWW-Authenticate", "Bearer");

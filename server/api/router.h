@@ -1,6 +1,8 @@
 #pragma once
-// The REST router: (method, pattern) -> handler, patterns like /api/v1/routes/{id}. Checks the
-// operator token for mutating routes and maps every failure to a problem+json response.
+// The REST router: (method, pattern) -> handler, patterns like /api/v1/routes/{id}. Checks, in
+// this order: the Host (DNS rebinding), and for every request that changes state the Origin
+// (cross-site), the Content-Type (no CORS-simple bodies) and the operator token; then maps every
+// failure to a problem+json response (request_policy.h says what passes).
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -8,6 +10,7 @@
 #include <vector>
 
 #include "server/api/http_types.h"
+#include "server/api/request_policy.h"
 
 namespace magnav::api {
 
@@ -19,22 +22,42 @@ struct PathParams {
 
 using Handler = std::function<Response(const Request&, const PathParams&)>;
 
+// Who may call a route. kRead: anyone (GET/HEAD). kStop: anyone who reaches the server from an
+// allowed origin, token or not, any body (stopping the robot is everyone's: ISO 13850).
+// kOperator: the operator token, an allowed origin and an accepted Content-Type.
+enum class Access { kRead, kStop, kOperator };
+
 struct RouteEntry {
   std::string method;
   std::string pattern;
-  bool mutating = false;  // needs the operator token
+  Access access = Access::kRead;
+  std::vector<std::string> accepts;  // media types of the body (kOperator POST/PUT/PATCH)
   Handler handler;
+  bool mutating() const { return access != Access::kRead; }
+  // Chained after Router::add: the media types this route's body may have.
+  RouteEntry& accepting(std::vector<std::string> types) {
+    accepts = std::move(types);
+    return *this;
+  }
 };
 
 class Router {
  public:
   // An empty token: every client is an operator (loopback without a configured token).
   void set_operator_token(std::string token) { token_ = std::move(token); }
-  void add(std::string method, std::string pattern, Handler handler);
-  // Never throws: 404 unknown path, 405 wrong method, 401/403 token, 400/422/500 from handlers.
+  void set_policy(RequestPolicy policy) { policy_ = std::move(policy); }
+  const RequestPolicy& policy() const { return policy_; }
+  // GET/HEAD: kRead; any other method: kOperator accepting application/json. The reference is
+  // valid until the next add.
+  RouteEntry& add(std::string method, std::string pattern, Handler handler);
+  // A route that only stops the robot (kStop).
+  RouteEntry& add_stop(std::string method, std::string pattern, Handler handler);
+  // Never throws: 403 host, 404 unknown path, 405 wrong method, 403 origin, 415 content type,
+  // 401/403 token, 400/422/500 from handlers.
   Response dispatch(const Request& request) const;
   const std::vector<RouteEntry>& routes() const { return routes_; }
-  // True when authorization carries the operator token (constant-time comparison).
+  // True when authorization carries the operator token: scheme "Bearer" in any case, then the
+  // token (constant-time comparison).
   bool authorized(const std::string& authorization) const;
   bool token_required() const { return !token_.empty(); }
   const std::string& token() const { return token_; }
@@ -42,6 +65,7 @@ class Router {
  private:
   std::vector<RouteEntry> routes_;
   std::string token_;
+  RequestPolicy policy_;
 };
 
 bool match_pattern(const std::string& pattern, const std::string& path, PathParams* params);

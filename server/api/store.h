@@ -133,6 +133,12 @@ class RouteStore {
   virtual std::vector<TransitionRow> transitions(std::int64_t run_id) = 0;
   virtual std::uint64_t stored_sample_count() = 0;
   virtual void flush() {}
+
+  // The e-stop latch (db/safety_latch.h): durable when these return, throw when they cannot be.
+  // A restart finds the robot e-stopped, with this reason, until an operator releases it.
+  virtual void latch_estop(const std::string& reason) = 0;
+  virtual void clear_estop_latch() = 0;
+  virtual std::optional<std::string> estop_latch() = 0;  // the reason, when latched
 };
 
 std::string route_checksum(const nav::RouteMap& map);

@@ -16,6 +16,7 @@
 #include "server/api/db_store.h"
 #include "server/api/handlers.h"
 #include "server/api/memory_store.h"
+#include "server/api/request_policy.h"
 #include "server/api/metrics.h"
 #include "server/cli/commands.h"
 #include "server/config/config.h"
@@ -153,6 +154,18 @@ int run_serve(const Args& args) {
   if (speed > 0) so.sim_speed_factor = speed;
   if (no_auto_teach) so.auto_teach = false;
   if (const char* env = std::getenv("MAGNAV_OPERATOR_TOKEN"); env && *env) so.operator_token = env;
+  // Host names the dashboard is reached by (DNS rebinding guard; IP literals and localhost
+  // always pass): config server.allowed_hosts, plus MAGNAV_ALLOWED_HOSTS=a.example,b.example.
+  if (const char* env = std::getenv("MAGNAV_ALLOWED_HOSTS"); env && *env) {
+    std::string list = env;
+    for (std::size_t start = 0; start <= list.size();) {
+      auto comma = list.find(',', start);
+      if (comma == std::string::npos) comma = list.size();
+      if (comma > start) so.allowed_hosts.push_back(list.substr(start, comma - start));
+      start = comma + 1;
+    }
+  }
+  if (!api::is_ip_literal(so.listen_host)) so.allowed_hosts.push_back(so.listen_host);
   if (so.operator_token.empty() && !is_loopback(so.listen_host)) {
     so.operator_token = random_token();
     std::printf("magnav serve: bound to %s without an operator token: generated one (shown once):\n"
@@ -325,11 +338,12 @@ int run_serve(const Args& args) {
   ho.ws_slow_client_close_seconds = so.ws_slow_client_close_seconds;
   ho.ws_queue_limit_messages = so.ws_queue_limit_messages;
   ho.ws_send_buffer_bytes = so.ws_send_buffer_bytes;
-  ho.allowed_origins = so.allowed_origins;
+  ho.max_connections = so.max_connections;
   ho.threads = so.http_threads;
 
   api::Router router;
   router.set_operator_token(so.operator_token);
+  router.set_policy({so.allowed_hosts, so.allowed_origins});
   http::Server* server_ptr = nullptr;
   api::ApiContext ctx;
   ctx.runtime = rt.get();

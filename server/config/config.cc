@@ -12,6 +12,7 @@ void read_server_options(StrictObject o, ServerOptions& s) {
   o.number("sim_speed_factor", s.sim_speed_factor, 0.01, 10000.0);
   o.string("operator_token", s.operator_token);
   o.strings("allowed_origins", s.allowed_origins);
+  o.strings("allowed_hosts", s.allowed_hosts);
   o.size("body_limit_bytes", s.body_limit_bytes, 1024, 1u << 30);
   o.size("import_body_limit_bytes", s.import_body_limit_bytes, 1024, 1u << 31);
   o.size("ws_message_limit_bytes", s.ws_message_limit_bytes, 256, 1u << 24);
@@ -28,6 +29,7 @@ void read_server_options(StrictObject o, ServerOptions& s) {
   o.integer("ws_send_buffer_bytes", s.ws_send_buffer_bytes, 0, 64 << 20);
   o.integer("http_threads", s.http_threads, 1, 64);
   o.boolean("auto_teach", s.auto_teach);
+  o.size("max_connections", s.max_connections, 4, 1u << 20);
   o.finish();
 }
 

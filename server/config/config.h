@@ -19,7 +19,8 @@ struct ServerOptions {
   std::string scenarios_dir = "config/scenarios";
   double sim_speed_factor = 1.0;                // simulated seconds per wall second
   std::string operator_token;                   // empty: generated when not on loopback
-  std::vector<std::string> allowed_origins;     // empty: same host:port only
+  std::vector<std::string> allowed_origins;     // besides the same host:port ("*": any)
+  std::vector<std::string> allowed_hosts;       // Host names besides IP literals and localhost
   std::size_t body_limit_bytes = 1 << 20;
   std::size_t import_body_limit_bytes = 64u << 20;
   std::size_t ws_message_limit_bytes = 64u << 10;
@@ -37,6 +38,7 @@ struct ServerOptions {
   int ws_send_buffer_bytes = 64 << 10;          // SO_SNDBUF of WebSocket sockets (bounds a dead client)
   int http_threads = 2;                         // io_context threads
   bool auto_teach = true;                       // teach a default route for the scenario on first start
+  std::size_t max_connections = 512;            // open HTTP + WebSocket connections; more: 503
 };
 
 struct StorageOptions {

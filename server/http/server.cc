@@ -7,6 +7,7 @@
 #include "server/http/server.h"
 
 #include <algorithm>
+#include <cctype>
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
 #include <boost/beast/websocket.hpp>
@@ -76,13 +77,33 @@ std::string mime_type(const std::string& path) {
   return it == types.end() ? "application/octet-stream" : it->second;
 }
 
-bool origin_allowed(const std::vector<std::string>& allowed, const std::string& origin,
-                    const std::string& host) {
-  if (origin.empty()) return true;  // not a browser: the token protects commands
-  for (const auto& a : allowed)
-    if (a == "*" || a == origin) return true;
-  if (!allowed.empty()) return false;
-  return origin == "http://" + host || origin == "https://" + host;
+bool static_asset_allowed(const std::string& path) {
+  if (path == "/") return true;
+  auto ends_with = [&](std::string_view suffix) {
+    return path.size() >= suffix.size() && path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  const auto slashes = std::count(path.begin(), path.end(), '/');
+  if (slashes == 1 && ends_with(".html")) return true;
+  if (starts_with(path, "/js/") && slashes == 2 && (ends_with(".js") || ends_with(".mjs"))) return true;
+  if (starts_with(path, "/css/") && slashes == 2 && ends_with(".css")) return true;
+  if (starts_with(path, "/vendor/") && (ends_with(".js") || ends_with(".css"))) return true;
+  return false;
+}
+
+std::optional<std::string> upgrade_refusal(const api::RequestPolicy& policy, const std::string& host,
+                                           const std::string& origin, const std::string& key) {
+  if (auto why = api::host_refusal(policy, host)) return why;
+  if (auto why = api::origin_refusal(policy, origin, host)) return why;
+  // 16 bytes in base64: 22 characters of the alphabet and "==".
+  bool ok = key.size() == 24 && key[22] == '=' && key[23] == '=';
+  for (std::size_t i = 0; ok && i < 22; ++i) {
+    const unsigned char c = static_cast<unsigned char>(key[i]);
+    ok = std::isalnum(c) || c == '+' || c == '/';
+  }
+  // The 22nd character carries only 2 bits: A, Q, g or w.
+  if (ok && std::string_view("AQgw").find(key[21]) == std::string_view::npos) ok = false;
+  if (!ok) return "Sec-WebSocket-Key must be 16 bytes in base64 (RFC 6455)";
+  return std::nullopt;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -95,6 +116,28 @@ struct Broadcast {
 };
 
 class WsSession;
+
+// One open connection, counted against HttpOptions::max_connections while it lives; it moves
+// from the HTTP session to the WebSocket session on an upgrade.
+struct ConnectionSlot {
+  explicit ConnectionSlot(std::shared_ptr<Server::Impl> s);
+  ~ConnectionSlot();
+  ConnectionSlot(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(const ConnectionSlot&) = delete;
+  std::shared_ptr<Server::Impl> srv;
+};
+
+// Routes whose work is bulk (files of megabytes): the router runs them on the bulk pool.
+bool bulk_route(const std::string& method, const std::string& path) {
+  if (method == "POST") return path == "/api/v1/routes/import";
+  if (method != "GET") return false;
+  auto ends_with = [&](std::string_view suffix) {
+    return path.size() >= suffix.size() && path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  return starts_with(path, "/api/v1/") &&
+         (ends_with("/export") || ends_with("/samples") || ends_with("/transitions") || ends_with("/nodes") ||
+          ends_with("/trajectory"));
+}
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   Impl(HttpOptions o, api::Router& r, runtime::Runtime& rt, api::StateCache& c)
@@ -117,8 +160,12 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
 
   std::atomic<std::uint64_t> http_requests{0}, http_4xx{0}, http_5xx{0}, ws_connections_total{0},
       ws_messages_sent{0}, ws_states_replaced{0}, ws_scans_replaced{0}, ws_slow_closed{0},
-      ws_rejected{0}, ws_commands{0}, ws_queue_max{0};
+      ws_rejected{0}, ws_commands{0}, ws_queue_max{0}, connections_refused{0};
+  std::atomic<std::size_t> connections_open{0};
   std::atomic<bool> stopped{false};
+  // Route imports and exports, run samples: parsed and encoded here, never on the io threads, so
+  // that an e-stop request never waits behind them (issue: e-stop 416 ms median under load).
+  std::optional<net::thread_pool> bulk;
 
   void do_accept();
   void on_accept(beast::error_code ec, tcp::socket socket);
@@ -138,8 +185,8 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> srv)
-      : ws_(std::move(socket)), srv_(std::move(srv)), kill_timer_(ws_.get_executor()) {
+  WsSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> srv, std::unique_ptr<ConnectionSlot> slot)
+      : ws_(std::move(socket)), srv_(std::move(srv)), kill_timer_(ws_.get_executor()), slot_(std::move(slot)) {
     state_period_s_ = 1.0 / srv_->options.ws_state_rate_hz;
     scan_period_s_ = 1.0 / srv_->options.ws_scan_rate_hz;
     authenticated_ = !srv_->router.token_required();
@@ -331,7 +378,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (c == msg.end() || !c->is_string()) return reply_error("bad_message", "command must be a string");
     const std::string command = *c;
     json id = msg.contains("id") ? msg["id"] : json(nullptr);
-    if (!(authenticated_ || token_ok(msg))) return reply_error("forbidden", "commands need the operator token");
+    // Stopping is everyone's: a read-only viewer may e-stop. Moving and releasing need the token.
+    if (command != "estop" && !(authenticated_ || token_ok(msg)))
+      return reply_error("forbidden", "commands need the operator token (estop does not)");
     json args = msg.contains("args") ? msg["args"] : json::object();
     if (!args.is_object()) return reply_error("bad_message", "args must be an object");
     runtime::Runtime& rt = srv_->runtime;
@@ -357,7 +406,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       if (!args.contains("v_mps") || !args["v_mps"].is_number() || !args.contains("omega_radps") ||
           !args["omega_radps"].is_number())
         return reply_error("bad_message", "teleop needs numbers v_mps and omega_radps");
-      r = rt.teleop(args["v_mps"].get<double>(), args["omega_radps"].get<double>());
+      r = rt.teleop(args["v_mps"].get<double>(), args["omega_radps"].get<double>(), client_id_);
     } else {
       return reply_error("bad_message", "unknown command '" + command + "'");
     }
@@ -432,6 +481,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   double last_state_s_ = -1e300, last_scan_s_ = -1e300;
   runtime::Mission last_mission_ = runtime::Mission::kIdle;
   bool authenticated_ = false;
+  std::unique_ptr<ConnectionSlot> slot_;
+  // The teleop rate limit is per client: one client's flood never refuses another's.
+  std::string client_id_ = "ws:" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -439,8 +491,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> srv)
-      : stream_(std::move(socket)), srv_(std::move(srv)) {}
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> srv, std::unique_ptr<ConnectionSlot> slot)
+      : stream_(std::move(socket)), srv_(std::move(srv)), slot_(std::move(slot)) {}
 
   void run() {
     net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
@@ -496,16 +548,37 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     r.body = std::move(req.body());
     r.content_type = std::string(req[bhttp::field::content_type]);
     r.authorization = std::string(req[bhttp::field::authorization]);
+    r.host = std::string(req[bhttp::field::host]);
+    r.origin = std::string(req[bhttp::field::origin]);
+    {
+      beast::error_code pec;
+      const auto ep = stream_.socket().remote_endpoint(pec);
+      if (!pec) r.peer = ep.address().to_string();
+    }
     const bool head = req.method() == bhttp::verb::head;
+    const unsigned version = req.version();
+    const bool keep_alive = req.keep_alive();
     api::Response res;
     if (r.target.empty() || r.target[0] != '/' || !api::parse_target(r.target, &r.path, &r.query)) {
       res = api::problem(400, "the target must be an absolute path with valid escapes");
     } else if (starts_with(r.path, "/api/") || r.path == "/healthz" || r.path == "/metrics") {
+      if (bulk_route(r.method, r.path) && srv_->bulk) {
+        // Off the io threads; the answer comes back to this session's strand.
+        net::post(*srv_->bulk, [self = shared_from_this(), r = std::move(r), version, keep_alive, head]() mutable {
+          auto out = std::make_shared<api::Response>(self->srv_->router.dispatch(r));
+          net::post(self->stream_.get_executor(), [self, out, version, keep_alive, head] {
+            self->write(*out, version, keep_alive, head);
+          });
+        });
+        return;
+      }
       res = srv_->router.dispatch(r);
+    } else if (auto why = api::host_refusal(srv_->router.policy(), r.host)) {
+      res = api::problem(421, *why);
     } else {
       res = srv_->serve_static(r);
     }
-    write(res, req.version(), req.keep_alive(), head);
+    write(res, version, keep_alive, head);
   }
 
   void upgrade(bhttp::request<bhttp::string_body> req) {
@@ -518,12 +591,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     const std::string origin(req[bhttp::field::origin]);
     const std::string host(req[bhttp::field::host]);
-    if (!origin_allowed(srv_->options.allowed_origins, origin, host)) {
+    const std::string key(req[bhttp::field::sec_websocket_key]);
+    if (auto why = upgrade_refusal(srv_->router.policy(), host, origin, key)) {
       ++srv_->ws_rejected;
-      return write(api::problem(403, "origin '" + origin + "' is not allowed"), req.version(), false, false);
+      return write(api::problem(403, *why), req.version(), false, false);
     }
     stream_.expires_never();
-    std::make_shared<WsSession>(stream_.release_socket(), srv_)->run(std::move(req));
+    std::make_shared<WsSession>(stream_.release_socket(), srv_, std::move(slot_))->run(std::move(req));
   }
 
   void write(const api::Response& r, unsigned version, bool keep_alive, bool head) {
@@ -555,7 +629,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_;
   std::optional<bhttp::request_parser<bhttp::string_body>> parser_;
   std::shared_ptr<Server::Impl> srv_;
+  std::unique_ptr<ConnectionSlot> slot_;
 };
+
+ConnectionSlot::ConnectionSlot(std::shared_ptr<Server::Impl> s) : srv(std::move(s)) { ++srv->connections_open; }
+ConnectionSlot::~ConnectionSlot() { --srv->connections_open; }
 
 // ---------------------------------------------------------------------------------------------
 // Server.
@@ -564,6 +642,7 @@ api::Response Server::Impl::serve_static(const api::Request& req) {
   if (req.method != "GET" && req.method != "HEAD") return api::problem(405, "static files are GET only");
   auto path = static_file_path(options.web_root, req.path);
   if (!path) return api::problem(400, "the path may not contain '..', NUL or backslashes");
+  if (!static_asset_allowed(req.path)) return api::problem(404, "no file at " + req.path);
   std::error_code ec;
   auto canonical = std::filesystem::weakly_canonical(*path, ec);
   if (ec || !starts_with(canonical.string(), web_root_canonical))
@@ -597,7 +676,25 @@ void Server::Impl::on_accept(beast::error_code ec, tcp::socket socket) {
   if (!ec) {
     beast::error_code ignored;
     socket.set_option(tcp::no_delay(true), ignored);
-    std::make_shared<HttpSession>(std::move(socket), shared_from_this())->run();
+    if (connections_open.load() >= options.max_connections) {
+      // A clear refusal, then close: the server stays reachable for the connections it has.
+      ++connections_refused;
+      static const std::string refusal = [] {
+        const std::string body = api::problem(503, "too many connections: try again later").body;
+        return "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/problem+json\r\n"
+               "Connection: close\r\nRetry-After: 5\r\nContent-Length: " +
+               std::to_string(body.size()) + "\r\n\r\n" + body;
+      }();
+      auto sock = std::make_shared<tcp::socket>(std::move(socket));
+      net::async_write(*sock, net::buffer(refusal), [sock](beast::error_code, std::size_t) {
+        beast::error_code e;
+        sock->shutdown(tcp::socket::shutdown_both, e);
+        sock->close(e);
+      });
+    } else {
+      auto slot = std::make_unique<ConnectionSlot>(shared_from_this());
+      std::make_shared<HttpSession>(std::move(socket), shared_from_this(), std::move(slot))->run();
+    }
   }
   if (acceptor.is_open()) do_accept();
 }
@@ -645,6 +742,7 @@ unsigned short Server::start() {
   im.acceptor.listen(net::socket_base::max_listen_connections);
   const unsigned short port = im.acceptor.local_endpoint().port();
   im.work.emplace(net::make_work_guard(im.ioc));
+  im.bulk.emplace(2);
   im.do_accept();
   for (int i = 0; i < std::max(1, im.options.threads); ++i)
     im.threads.emplace_back([impl = impl_] { impl->ioc.run(); });
@@ -673,6 +771,7 @@ void Server::stop() {
   timer.expires_after(std::chrono::milliseconds(200));
   timer.async_wait([&done](beast::error_code) { done.set_value(); });
   if (!im.threads.empty()) done.get_future().wait_for(std::chrono::seconds(2));
+  if (im.bulk) im.bulk->join();
   im.ioc.stop();
   for (auto& t : im.threads)
     if (t.joinable()) t.join();
@@ -702,6 +801,8 @@ ServerMetrics Server::metrics() const {
   m.ws_rejected = im.ws_rejected;
   m.ws_commands = im.ws_commands;
   m.ws_queue_max = im.ws_queue_max;
+  m.connections_open = im.connections_open;
+  m.connections_refused = im.connections_refused;
   return m;
 }
 

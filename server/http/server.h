@@ -30,8 +30,9 @@ struct HttpOptions {
   double ws_slow_client_close_seconds = 5.0;
   std::size_t ws_queue_limit_messages = 64;  // queued events per client before it counts as dead
   int ws_send_buffer_bytes = 64 << 10;       // SO_SNDBUF of WebSocket sockets; 0: system default
-  std::vector<std::string> allowed_origins;  // empty: same host only; "*": any
   int threads = 2;
+  // Open connections (HTTP and WebSocket) at most; one more is answered 503 and closed.
+  std::size_t max_connections = 512;
 };
 
 struct ServerMetrics {
@@ -47,6 +48,8 @@ struct ServerMetrics {
   std::uint64_t ws_rejected = 0;          // upgrade refused (origin, path)
   std::uint64_t ws_commands = 0;
   std::uint64_t ws_queue_max = 0;         // deepest per-client event queue seen
+  std::uint64_t connections_open = 0;
+  std::uint64_t connections_refused = 0;  // over max_connections
 };
 
 class Server {
@@ -74,8 +77,13 @@ class Server {
 // refused (does not start with '/', contains "..", a NUL or a backslash).
 std::optional<std::string> static_file_path(const std::string& web_root, const std::string& path);
 std::string mime_type(const std::string& path);
-// Origin check of the WebSocket upgrade.
-bool origin_allowed(const std::vector<std::string>& allowed, const std::string& origin,
-                    const std::string& host);
+// Only the dashboard's own assets are served: "/", top-level *.html, js/*.js, css/*.css and
+// vendor/**/*.{js,css}. Everything else under web_root (node_modules, package.json, READMEs,
+// tools) answers 404.
+bool static_asset_allowed(const std::string& path);
+// The WebSocket upgrade's checks besides the path: Host and Origin (api::RequestPolicy) and a
+// Sec-WebSocket-Key of 16 bytes in base64 (RFC 6455 4.2.1). The reason, or nullopt.
+std::optional<std::string> upgrade_refusal(const api::RequestPolicy& policy, const std::string& host,
+                                           const std::string& origin, const std::string& key);
 
 }  // namespace magnav::http

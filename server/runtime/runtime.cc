@@ -55,6 +55,23 @@ Runtime::Runtime(const RuntimeOptions& options, const nav::NavOptions& nav_optio
   const int aborted = store_.abort_open_runs(unix_now());
   if (aborted > 0)
     std::fprintf(stderr, "magnav: %d run(s) left open by an earlier crash marked aborted\n", aborted);
+  // An e-stop survives a restart, a crash and a SIGKILL: the process comes back e-stopped with
+  // the original reason until an operator releases it (ISO 13850). An unreadable latch counts
+  // as latched: a restart never lifts an e-stop by failing to read it.
+  std::optional<std::string> latched;
+  try {
+    latched = store_.estop_latch();
+  } catch (const std::exception& e) {
+    latched = std::string("the e-stop latch could not be read (") + e.what() + ")";
+  }
+  if (latched) {
+    (void)mission_.estop();
+    mission_estopped_ = true;
+    estop_reason_ = *latched;
+    emit("estop", "critical", "estop", "emergency stop latched before the restart: " + *latched + ": release to continue",
+         true);
+    std::fprintf(stderr, "magnav: starting e-stopped (latched: %s)\n", latched->c_str());
+  }
 }
 
 Runtime::~Runtime() { shutdown(); }
@@ -114,18 +131,33 @@ void Runtime::shutdown() {
 
 std::uint64_t Runtime::next_seed() { return seed_counter_++; }
 
-CommandResult Runtime::call(std::function<CommandResult()> fn) {
+CommandResult Runtime::call(std::function<CommandResult()> fn, bool urgent) {
+  // A command the caller gave up on is cancelled, never run later: the loop claims it (pending ->
+  // running) before running it, the caller's timeout claims it (pending -> cancelled) first.
+  enum : int { kPending, kRunning, kCancelled };
+  auto claim = std::make_shared<std::atomic<int>>(kPending);
   auto promise = std::make_shared<std::promise<CommandResult>>();
   auto future = promise->get_future();
   {
     std::lock_guard lock(mutex_);
     if (!running_ || stopping_ || shut_down_) return {503, "the runtime is not running"};
-    commands_.push_back([promise, fn = std::move(fn)] { promise->set_value(fn()); });
+    auto job = [promise, claim, fn = std::move(fn)] {
+      int expected = kPending;
+      if (!claim->compare_exchange_strong(expected, kRunning)) return;  // cancelled by its caller
+      promise->set_value(fn());
+    };
+    // An e-stop goes before every queued command: it never waits behind them.
+    if (urgent) commands_.push_front(std::move(job));
+    else commands_.push_back(std::move(job));
   }
   wake_.notify_all();
   if (future.wait_for(std::chrono::duration<double>(options_.command_timeout_seconds)) !=
-      std::future_status::ready)
-    return {503, "the control loop did not answer in time"};
+      std::future_status::ready) {
+    int expected = kPending;
+    if (claim->compare_exchange_strong(expected, kCancelled))
+      return {503, "the control loop did not answer in time: the command was cancelled, not run"};
+    return future.get();  // the loop is running it now: its result is the answer
+  }
   return future.get();
 }
 
@@ -389,6 +421,7 @@ void Runtime::record_telemetry(const nav::Telemetry& tel) {
 
 void Runtime::on_mission_change(Mission before) {
   const Mission now = mission_.state();
+  mission_estopped_ = now == Mission::kEstopped;
   emit("mission", "info", "mission", std::string(to_string(before)) + " -> " + std::string(to_string(now)), true);
   if (now == Mission::kObstacleStop) {
     ++stats_.obstacle_stops;
@@ -698,7 +731,7 @@ CommandResult Runtime::stop(std::int64_t run_id) {
 }
 
 CommandResult Runtime::estop(const std::string& source) {
-  return call([this, source]() -> CommandResult {
+  CommandResult r = call_urgent([this, source]() -> CommandResult {
     const Mission before = mission_.state();
     mission_.estop();
     command_ = {};
@@ -706,17 +739,47 @@ CommandResult Runtime::estop(const std::string& source) {
       std::lock_guard lock(mutex_);
       teleop_wall_s_ = -1e300;
     }
+    CommandResult out{200, ""};
     if (before != Mission::kEstopped) {
       on_mission_change(before);
       emit("estop", "critical", "estop", "emergency stop (" + source + "): release to continue", true);
+      out.id = 1;  // this request e-stopped the robot: its reason is the latch's
     }
     publish(true);
-    return {200, ""};
+    return out;
   });
+  if (r.ok()) {
+    // Acknowledged only once it is latched on disk (off the loop thread: the robot has stopped).
+    const bool first = r.id == 1;
+    r.id = 0;
+    if (auto err = sync_estop_latch(first ? std::optional<std::string>("emergency stop (" + source + ")") : std::nullopt))
+      return {500, "e-stopped, but the latch was not stored: " + *err};
+  }
+  return r;
+}
+
+std::optional<std::string> Runtime::sync_estop_latch(const std::optional<std::string>& new_reason) {
+  // Whatever the order of concurrent e-stops and releases, the last sync writes the state the
+  // mission is in now. Never called on the loop thread (a FULL-sync commit).
+  std::lock_guard lock(latch_mutex_);
+  if (new_reason) estop_reason_ = *new_reason;
+  try {
+    if (mission_estopped_) store_.latch_estop(estop_reason_);
+    else store_.clear_estop_latch();
+  } catch (const std::exception& e) {
+    const std::string text = std::string("e-stop latch not stored: ") + e.what();
+    {
+      std::lock_guard l(mutex_);
+      commands_.push_back([this, text] { emit("estop_latch", "error", "estop_latch_failed", text, true); });
+    }
+    wake_.notify_all();
+    return e.what();
+  }
+  return std::nullopt;
 }
 
 CommandResult Runtime::release(Mission to) {
-  return call([this, to]() -> CommandResult {
+  CommandResult r = call([this, to]() -> CommandResult {
     const Mission before = mission_.state();
     const bool had_run = mission_.run_active();
     const bool had_teach = mission_.teach_active();
@@ -733,16 +796,27 @@ CommandResult Runtime::release(Mission to) {
     publish(true);
     return {200, ""};
   });
+  if (r.ok()) {
+    // Released in memory; a latch that stays on disk only makes a restart come back e-stopped.
+    if (auto err = sync_estop_latch(std::nullopt)) r.detail = "released, but the latch could not be cleared: " + *err;
+  }
+  return r;
 }
 
-CommandResult Runtime::teleop(double v_mps, double omega_radps) {
+CommandResult Runtime::teleop(double v_mps, double omega_radps, const std::string& client) {
   if (!std::isfinite(v_mps) || !std::isfinite(omega_radps)) return {400, "v_mps and omega_radps must be finite"};
   const double now = clock_.now_s();
   {
     std::lock_guard lock(mutex_);
-    if (now - last_teleop_request_wall_s_ < 0.9 / options_.teleop_max_rate_hz)
-      return {429, "teleop faster than " + std::to_string(options_.teleop_max_rate_hz) + " Hz"};
-    last_teleop_request_wall_s_ = now;
+    // Per client: one client's flood never earns another's request a 429.
+    if (last_teleop_request_wall_s_.size() > 256) {
+      for (auto it = last_teleop_request_wall_s_.begin(); it != last_teleop_request_wall_s_.end();)
+        it = now - it->second > 10.0 ? last_teleop_request_wall_s_.erase(it) : std::next(it);
+    }
+    auto [it, fresh] = last_teleop_request_wall_s_.try_emplace(client, -1e300);
+    if (!fresh && now - it->second < 0.9 / options_.teleop_max_rate_hz)
+      return {429, "teleop faster than " + std::to_string(options_.teleop_max_rate_hz) + " Hz from this client"};
+    it->second = now;
   }
   const double v = std::clamp(v_mps, -1.0, 1.0);
   const double w = std::clamp(omega_radps, -nav_options_.control.max_omega_radps, nav_options_.control.max_omega_radps);

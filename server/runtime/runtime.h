@@ -12,6 +12,7 @@
 #include <deque>
 #include <functional>
 #include <future>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -152,7 +153,9 @@ class Runtime {
   CommandResult stop(std::int64_t run_id);
   CommandResult estop(const std::string& source);
   CommandResult release(Mission to);
-  CommandResult teleop(double v_mps, double omega_radps);
+  // The rate limit (teleop_max_rate_hz) is per client: `client` names the caller (a WebSocket
+  // session, a REST peer address).
+  CommandResult teleop(double v_mps, double omega_radps, const std::string& client = "");
   CommandResult select_backend(RobotBackend backend);
 
   std::shared_ptr<const Snapshot> latest() const;
@@ -164,7 +167,10 @@ class Runtime {
 
  private:
   struct WriterItem;
-  CommandResult call(std::function<CommandResult()> fn);
+  // Runs fn on the loop thread and waits up to command_timeout_seconds; a command not started by
+  // then is cancelled (503), never run later. Urgent commands (e-stop) go first in the queue.
+  CommandResult call(std::function<CommandResult()> fn, bool urgent = false);
+  CommandResult call_urgent(std::function<CommandResult()> fn) { return call(std::move(fn), true); }
   void loop();
   void writer_loop();
   void process_commands();
@@ -179,6 +185,10 @@ class Runtime {
   // with the robot (nav/compass_check.h).
   std::optional<std::string> taught_route_unusable(const nav::RouteMap& map) const;
   void enqueue_writer(WriterItem item, bool droppable);
+  // Writes the e-stop latch to the store as the mission is now (any thread but the loop's);
+  // the error text when the store refused.
+  // new_reason: the reason of an e-stop that this caller's request started.
+  std::optional<std::string> sync_estop_latch(const std::optional<std::string>& new_reason);
   void record_telemetry(const nav::Telemetry& tel);
   std::uint64_t next_seed();
 
@@ -231,12 +241,17 @@ class Runtime {
   std::string scenario_name_, world_json_;
   nav::Command teleop_;
   double teleop_wall_s_ = -1e300;
-  double last_teleop_request_wall_s_ = -1e300;
+  std::map<std::string, double> last_teleop_request_wall_s_;  // per client
   std::vector<double> periods_;     // ring
   std::vector<double> busy_;
   std::size_t period_next_ = 0;
   RuntimeMetrics metrics_;
   std::thread loop_thread_;
+
+  // The e-stop latch (store): mirrored mission state and the reason of the current e-stop.
+  std::mutex latch_mutex_;
+  std::atomic<bool> mission_estopped_{false};
+  std::string estop_reason_;  // latch_mutex_
 
   // Writer.
   std::mutex writer_mutex_;

@@ -10,7 +10,7 @@ magnav_gtest(magnav_db_limits_test
   LIBS magnav_db
   LABELS db)
 magnav_gtest(magnav_db_crash_test
-  SOURCES crash_test.cc
+  SOURCES crash_test.cc safety_latch_test.cc
   LIBS magnav_db
   LABELS db)
 magnav_benchmark(magnav_db_bench

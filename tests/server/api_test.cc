@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "db/route_file.h"
+#include "server/api/db_store.h"
 #include "server/api/handlers.h"
 #include "server/api/memory_store.h"
 #include "server/api/state_json.h"
@@ -61,6 +62,12 @@ class ApiTest : public ::testing::Test {
     EXPECT_TRUE(parse_target(target, &r.path, &r.query));
     r.body = body;
     r.authorization = auth;
+    // As the dashboard and curl send them: JSON, or the import's format.
+    if (method != "GET" && method != "HEAD") {
+      r.content_type = target.find("format=csv") != std::string::npos       ? "text/csv"
+                       : target.find("format=geojson") != std::string::npos ? "application/geo+json"
+                                                                            : "application/json";
+    }
     return router_.dispatch(r);
   }
   json call_json(const std::string& method, const std::string& target, const std::string& body, int status) {
@@ -393,6 +400,84 @@ TEST(RuntimeShutdown, AbortsTheRunAndMarksLeftoversOnRestart) {
   store.create_run(left);
   runtime::Runtime again({}, nav, store, clock, testing::fake_backend(world));
   EXPECT_EQ(store.list_runs().at(1).outcome, "interrupted");
+}
+
+// ISO 13850: a restart never lifts an e-stop. The latch is written before the e-stop is
+// acknowledged and cleared by the release; the next runtime on the same store starts e-stopped
+// with the original reason, and nothing but a release moves it.
+void expect_latch_survives_restart(RouteStore& store) {
+  nav::NavOptions nav;
+  runtime::FakeClock clock;
+  auto world = std::make_shared<testing::FakeWorld>();
+  EXPECT_FALSE(store.estop_latch());
+  {
+    runtime::Runtime rt({}, nav, store, clock, testing::fake_backend(world));
+    rt.start();
+    ASSERT_EQ(rt.estop("rest").status, 200);
+    ASSERT_TRUE(store.estop_latch());
+    EXPECT_NE(store.estop_latch()->find("emergency stop (rest)"), std::string::npos) << *store.estop_latch();
+    ASSERT_EQ(rt.estop("websocket").status, 200);  // a second e-stop keeps the first reason
+    EXPECT_NE(store.estop_latch()->find("(rest)"), std::string::npos) << *store.estop_latch();
+    rt.shutdown();  // a clean stop keeps it too
+  }
+  {
+    runtime::Runtime rt({}, nav, store, clock, testing::fake_backend(world));
+    EXPECT_EQ(rt.latest() ? rt.latest()->mission : runtime::Mission::kEstopped, runtime::Mission::kEstopped);
+    rt.start();
+    EXPECT_EQ(rt.teleop(0.5, 0.0).status, 409);
+    const auto events = rt.active_events();
+    ASSERT_FALSE(events.empty());
+    bool latched_event = false;
+    for (const auto& e : events)
+      latched_event |= e.row.code == "estop" && e.row.text.find("latched before the restart") != std::string::npos &&
+                       e.row.text.find("(rest)") != std::string::npos;
+    EXPECT_TRUE(latched_event);
+    EXPECT_EQ(rt.release(runtime::Mission::kIdle).status, 200);
+    EXPECT_FALSE(store.estop_latch());
+    rt.shutdown();
+  }
+  runtime::Runtime after({}, nav, store, clock, testing::fake_backend(world));
+  after.start();
+  EXPECT_EQ(after.teleop(0.2, 0.0).status, 200);  // released for good: idle, teleop allowed
+  after.shutdown();
+}
+
+TEST(EstopLatch, SurvivesARestartInMemory) {
+  MemoryStore store;
+  expect_latch_survives_restart(store);
+}
+
+TEST(EstopLatch, SurvivesARestartInSqlite) {
+  const std::string path = ::testing::TempDir() + "estop_latch_test.db";
+  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
+  {
+    DbStore store(path, {});
+    expect_latch_survives_restart(store);
+    runtime::FakeClock clock;
+    nav::NavOptions nav;
+    runtime::Runtime rt({}, nav, store, clock, testing::fake_backend(std::make_shared<testing::FakeWorld>()));
+    rt.start();
+    ASSERT_EQ(rt.estop("rest").status, 200);
+    // No shutdown, no flush: the process "dies" here; a fresh connection must see the latch.
+  }
+  DbStore reopened(path, {});
+  ASSERT_TRUE(reopened.estop_latch());
+  EXPECT_NE(reopened.estop_latch()->find("emergency stop (rest)"), std::string::npos);
+  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
+}
+
+TEST_F(ApiTest, TeleopRateLimitIsPerClient) {
+  EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:a").status, 200);
+  EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:a").status, 429);
+  EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:b").status, 200);  // another client is not refused for a's flood
+}
+
+TEST_F(ApiTest, ScenarioIsSelectedByNameNeverByPath) {
+  for (const char* name : {"/etc/passwd", "../config/magnav", "a/b", "x.json", "campus\\x"}) {
+    const Response r = call("POST", "/api/v1/scenarios/select", json({{"name", name}}).dump());
+    EXPECT_EQ(r.status, 422) << name << " -> " << r.body;
+    EXPECT_EQ(r.body.find("root:"), std::string::npos);
+  }
 }
 
 // The state names the frame of g and the turn and shift behind gl_t / gr_t (PROTOCOL.md), so the dashboard

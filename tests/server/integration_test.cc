@@ -95,6 +95,7 @@ class Fixture : public ::testing::Test {
     bhttp::request<bhttp::string_body> req(method, target, 11);
     req.set(bhttp::field::host, "127.0.0.1:" + std::to_string(port_));
     if (!token.empty()) req.set(bhttp::field::authorization, "Bearer " + token);
+    if (method != bhttp::verb::get && method != bhttp::verb::head) req.set(bhttp::field::content_type, "application/json");
     for (const auto& [k, v] : headers) req.set(k, v);
     req.body() = body;
     req.prepare_payload();
@@ -251,8 +252,8 @@ TEST_F(Fixture, ImportRunStreamPauseEstopStopReadBack) {
 }
 
 TEST_F(Fixture, BadInputIsRefusedAndTheServerStaysUp) {
-  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/estop", "", "").status, 401);
-  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/estop", "", "nope").status, 403);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/release", "{}", "").status, 401);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/release", "{}", "nope").status, 403);
   EXPECT_EQ(request(bhttp::verb::get, "/api/v1/state", "", "").status, 200);  // viewers read
   EXPECT_EQ(request(bhttp::verb::post, "/api/v1/runs", "{bad json").status, 400);
   EXPECT_EQ(request(bhttp::verb::post, "/api/v1/runs", R"({"route_id":"x"})").status, 422);
@@ -288,6 +289,82 @@ TEST_F(Fixture, BadInputIsRefusedAndTheServerStaysUp) {
   EXPECT_GE(server_->metrics().ws_rejected, 1u);
   EXPECT_EQ(request(bhttp::verb::get, "/healthz").body, R"({"status":"ok"})");
   EXPECT_EQ(runtime_->latest()->mission, runtime::Mission::kIdle);
+}
+
+// The safety issue's cases over a real socket: a page of another origin, a rebinding host, the
+// files outside the dashboard, a bad WebSocket key. Nothing moves the robot; anyone may stop it.
+TEST_F(Fixture, CrossSiteRebindingAndViewersCannotMoveTheRobotButMayStopIt) {
+  const auto route = import_corridor(30);
+  const std::string evil = "http://evil.example";
+  const std::string self = "http://127.0.0.1:" + std::to_string(port_);
+  const std::string run_body = R"({"route_id":)" + std::to_string(route) + R"(,"speed_mps":2.0})";
+  auto mission = [&] { return runtime_->latest()->mission; };
+  // The issue's curl (with the token here, since the fixture sets one): text/plain, Origin evil.
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/runs", run_body, kToken,
+                    {{"Origin", evil}, {"Content-Type", "text/plain"}}).status, 403);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/runs", run_body, kToken, {{"Content-Type", "text/plain"}}).status, 415);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/runs", run_body, kToken, {{"Host", "evil.example:" + std::to_string(port_)},
+                                                                          {"Origin", "http://evil.example:" + std::to_string(port_)}}).status, 421);
+  EXPECT_EQ(mission(), runtime::Mission::kIdle);
+  // A viewer (no token) stops the robot; a viewer cannot release it, an operator can.
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/estop", "", "", {{"Content-Type", "text/plain"}}).status, 200);
+  EXPECT_EQ(mission(), runtime::Mission::kEstopped);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/release", "", "", {{"Origin", evil}, {"Content-Type", "text/plain"}}).status, 403);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/release", "{}", "").status, 401);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/release", "{}", kToken, {{"Origin", evil}}).status, 403);
+  EXPECT_EQ(mission(), runtime::Mission::kEstopped);
+  EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/release", "{}", kToken, {{"Origin", self}}).status, 200);
+  EXPECT_EQ(mission(), runtime::Mission::kIdle);
+  // Reading from a rebinding host is refused too (the dashboard and the API).
+  EXPECT_EQ(request(bhttp::verb::get, "/api/v1/state", "", "", {{"Host", "evil.example"}}).status, 421);
+  EXPECT_EQ(request(bhttp::verb::get, "/", "", "", {{"Host", "evil.example"}}).status, 421);
+  EXPECT_EQ(request(bhttp::verb::get, "/api/v1/state", "", "", {{"Host", "localhost:" + std::to_string(port_)}}).status, 200);
+  // Only the dashboard's assets are served.
+  EXPECT_EQ(request(bhttp::verb::get, "/").status, 200);
+  EXPECT_EQ(request(bhttp::verb::get, "/js/main.js").status, 200);
+  for (const char* hidden : {"/package.json", "/README.md", "/node_modules/ws/package.json", "/package-lock.json"})
+    EXPECT_EQ(request(bhttp::verb::get, hidden).status, 404) << hidden;
+  // WebSocket: rebinding (Host and Origin the attacker's) refused; a viewer's e-stop obeyed.
+  {
+    net::io_context ioc;
+    websocket::stream<tcp::socket> ws(ioc);
+    ws.next_layer().connect({net::ip::make_address("127.0.0.1"), port_});
+    set_receive_timeout(ws.next_layer(), 10);
+    ws.set_option(websocket::stream_base::decorator([this](websocket::request_type& r) {
+      r.set(bhttp::field::origin, "http://evil.example:" + std::to_string(port_));
+    }));
+    EXPECT_THROW(ws.handshake("evil.example:" + std::to_string(port_), "/ws"), boost::system::system_error);
+  }
+  {
+    // A Sec-WebSocket-Key that is not 16 bytes of base64.
+    net::io_context ioc;
+    tcp::socket sock(ioc);
+    sock.connect({net::ip::make_address("127.0.0.1"), port_});
+    set_receive_timeout(sock, 10);
+    bhttp::request<bhttp::empty_body> req(bhttp::verb::get, "/ws", 11);
+    req.set(bhttp::field::host, "127.0.0.1:" + std::to_string(port_));
+    req.set(bhttp::field::upgrade, "websocket");
+    req.set(bhttp::field::connection, "Upgrade");
+    req.set(bhttp::field::sec_websocket_version, "13");
+    req.set(bhttp::field::sec_websocket_key, "not-a-key");
+    bhttp::write(sock, req);
+    beast::flat_buffer buf;
+    bhttp::response<bhttp::string_body> res;
+    bhttp::read(sock, buf, res);
+    EXPECT_EQ(res.result_int(), 403u);
+    EXPECT_NE(res.body().find("Sec-WebSocket-Key"), std::string::npos) << res.body();
+  }
+  {
+    net::io_context ioc;
+    auto viewer = open_ws(ioc, self);
+    EXPECT_EQ(read_ws(*viewer)["operator"], false);
+    viewer->write(net::buffer(std::string(R"({"type":"command","command":"estop","id":1})")));
+    EXPECT_EQ(read_until(*viewer, [](const json& m) { return m["type"] == "ack" || m["type"] == "error"; })["type"], "ack");
+    EXPECT_EQ(mission(), runtime::Mission::kEstopped);
+    viewer->write(net::buffer(std::string(R"({"type":"command","command":"release","args":{"to":"idle"}})")));
+    EXPECT_EQ(read_until(*viewer, [](const json& m) { return m["type"] == "error"; })["code"], "forbidden");
+    EXPECT_EQ(mission(), runtime::Mission::kEstopped);
+  }
 }
 
 TEST_F(Fixture, AClientThatNeverReadsIsClosedAndOthersKeepReceiving) {

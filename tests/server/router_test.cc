@@ -15,6 +15,7 @@ Request req(std::string method, std::string target, std::string body = "", std::
   EXPECT_TRUE(parse_target(target, &r.path, &r.query));
   r.body = std::move(body);
   r.authorization = std::move(auth);
+  if (r.method != "GET" && r.method != "HEAD") r.content_type = "application/json";
   return r;
 }
 
@@ -121,14 +122,126 @@ TEST(StaticFiles, CannotLeaveTheWebRoot) {
   EXPECT_EQ(http::mime_type("x/noext"), "application/octet-stream");
 }
 
-TEST(Origin, SameHostOrConfigured) {
-  using http::origin_allowed;
-  EXPECT_TRUE(origin_allowed({}, "", "127.0.0.1:8080"));
-  EXPECT_TRUE(origin_allowed({}, "http://127.0.0.1:8080", "127.0.0.1:8080"));
-  EXPECT_FALSE(origin_allowed({}, "http://evil.example", "127.0.0.1:8080"));
-  EXPECT_TRUE(origin_allowed({"http://ops.example"}, "http://ops.example", "127.0.0.1:8080"));
-  EXPECT_FALSE(origin_allowed({"http://ops.example"}, "http://127.0.0.1:8080", "127.0.0.1:8080"));
-  EXPECT_TRUE(origin_allowed({"*"}, "http://any", "h"));
+TEST(StaticFiles, OnlyTheDashboardsAssets) {
+  using http::static_asset_allowed;
+  for (const char* ok : {"/", "/index.html", "/fleet.html", "/js/main.js", "/css/dashboard.css",
+                         "/vendor/uplot/uPlot.esm.js", "/vendor/uplot/uPlot.min.css"})
+    EXPECT_TRUE(static_asset_allowed(ok)) << ok;
+  for (const char* no : {"/package.json", "/package-lock.json", "/README.md", "/node_modules/ws/package.json",
+                         "/node_modules/x/index.js", "/tools/vendor.sh", "/js/../package.json", "/js/a/b.js",
+                         "/vendor/uplot/LICENSE", "/css/x.js", "/index.htm"})
+    EXPECT_FALSE(static_asset_allowed(no)) << no;
+}
+
+TEST(WebSocketUpgrade, HostOriginAndKeyChecked) {
+  using http::upgrade_refusal;
+  const RequestPolicy policy{{"robot.lab"}, {"http://ops.example"}};
+  const std::string key = "dGhlIHNhbXBsZSBub25jZQ==";  // RFC 6455's example
+  EXPECT_FALSE(upgrade_refusal(policy, "127.0.0.1:8080", "", key));
+  EXPECT_FALSE(upgrade_refusal(policy, "127.0.0.1:8080", "http://127.0.0.1:8080", key));
+  EXPECT_FALSE(upgrade_refusal(policy, "robot.lab:8080", "http://robot.lab:8080", key));
+  EXPECT_FALSE(upgrade_refusal(policy, "127.0.0.1:8080", "http://ops.example", key));
+  // DNS rebinding: Host and Origin both the attacker's name.
+  EXPECT_TRUE(upgrade_refusal(policy, "evil.example:8080", "http://evil.example:8080", key));
+  EXPECT_TRUE(upgrade_refusal(policy, "127.0.0.1:8080", "http://evil.example", key));
+  EXPECT_TRUE(upgrade_refusal(policy, "127.0.0.1:8080", "", "short"));
+  EXPECT_TRUE(upgrade_refusal(policy, "127.0.0.1:8080", "", "dGhlIHNhbXBsZSBub25jZQ"));    // no padding
+  EXPECT_TRUE(upgrade_refusal(policy, "127.0.0.1:8080", "", "dGhlIHNhbXBsZSBub25j*Q=="));  // not base64
+  EXPECT_TRUE(upgrade_refusal(policy, "127.0.0.1:8080", "", "dGhlIHNhbXBsZSBub25jZR=="));  // 17th byte bits
+}
+
+TEST(RequestPolicy, HostsThatPass) {
+  const RequestPolicy policy{{"Robot.Lab"}, {}};
+  for (const char* ok : {"", "127.0.0.1", "127.0.0.1:8080", "10.0.0.7:80", "[::1]:8080", "[::1]", "localhost:8080",
+                         "LOCALHOST", "robot.lab:8080", "ROBOT.LAB"})
+    EXPECT_FALSE(host_refusal(policy, ok)) << ok;
+  for (const char* no : {"evil.example", "evil.example:8080", "127.0.0.1.evil.example", "localhost.evil:80",
+                         "[::1", "robot.lab.evil", "a b"})
+    EXPECT_TRUE(host_refusal(policy, no)) << no;
+  const auto why = host_refusal(policy, "evil.example:8080");
+  ASSERT_TRUE(why);
+  EXPECT_NE(why->find("evil.example"), std::string::npos);
+  EXPECT_NE(why->find("server.allowed_hosts"), std::string::npos);
+  EXPECT_EQ(host_name("[::1]:8080"), "[::1]");
+  EXPECT_EQ(host_name("Lab.Local:80"), "lab.local");
+  EXPECT_EQ(media_type(" Application/JSON ; charset=utf-8"), "application/json");
+}
+
+TEST(RequestPolicy, OriginsThatPass) {
+  const RequestPolicy none{};
+  EXPECT_FALSE(origin_refusal(none, "", "127.0.0.1:8080"));
+  EXPECT_FALSE(origin_refusal(none, "http://127.0.0.1:8080", "127.0.0.1:8080"));
+  EXPECT_FALSE(origin_refusal(none, "https://127.0.0.1:8080", "127.0.0.1:8080"));
+  EXPECT_TRUE(origin_refusal(none, "http://evil.example", "127.0.0.1:8080"));
+  EXPECT_TRUE(origin_refusal(none, "http://127.0.0.1:9999", "127.0.0.1:8080"));
+  EXPECT_TRUE(origin_refusal(none, "null", "127.0.0.1:8080"));
+  const RequestPolicy ops{{}, {"http://ops.example"}};
+  EXPECT_FALSE(origin_refusal(ops, "http://ops.example", "127.0.0.1:8080"));
+  EXPECT_FALSE(origin_refusal(ops, "http://127.0.0.1:8080", "127.0.0.1:8080"));  // the same host always
+  EXPECT_TRUE(origin_refusal(ops, "http://ops.example.evil", "127.0.0.1:8080"));
+  const RequestPolicy any{{}, {"*"}};
+  EXPECT_FALSE(origin_refusal(any, "http://any", "h"));
+  EXPECT_TRUE(origin_refusal(any, "null", "h"));
+}
+
+// The cross-site cases of the safety issue, as the router sees them.
+TEST(Router, CrossSiteRequestsCannotMoveTheRobot) {
+  Router r;
+  int moved = 0, stopped = 0;
+  r.add("POST", "/api/v1/robot/release", [&](const Request&, const PathParams&) {
+    ++moved;
+    return json_response(200, "{}");
+  });
+  r.add_stop("POST", "/api/v1/robot/estop", [&](const Request&, const PathParams&) {
+    ++stopped;
+    return json_response(200, "{}");
+  });
+  r.add("POST", "/api/v1/routes/import", [&](const Request&, const PathParams&) {
+    return json_response(201, "{}");
+  }).accepting({"application/json", "text/csv"});
+  auto post = [&](const std::string& path, const std::string& type, const std::string& origin,
+                  const std::string& host = "127.0.0.1:8080") {
+    Request q = req("POST", path, "");
+    q.content_type = type;
+    q.origin = origin;
+    q.host = host;
+    return r.dispatch(q).status;
+  };
+  // The issue's curl: Origin evil, text/plain, no token on loopback.
+  EXPECT_EQ(post("/api/v1/robot/release", "text/plain", "http://evil.example"), 403);
+  EXPECT_EQ(post("/api/v1/robot/release", "text/plain", ""), 415);  // a form-like body, even without Origin
+  EXPECT_EQ(post("/api/v1/robot/release", "application/x-www-form-urlencoded", ""), 415);
+  EXPECT_EQ(post("/api/v1/robot/release", "multipart/form-data; boundary=x", ""), 415);
+  EXPECT_EQ(post("/api/v1/robot/release", "", ""), 415);
+  EXPECT_EQ(post("/api/v1/robot/release", "application/json", "http://evil.example"), 403);
+  EXPECT_EQ(post("/api/v1/robot/release", "application/json", "", "evil.example:8080"), 421);  // rebinding
+  EXPECT_EQ(moved, 0);
+  EXPECT_EQ(post("/api/v1/robot/release", "application/json; charset=utf-8", "http://127.0.0.1:8080"), 200);
+  EXPECT_EQ(post("/api/v1/robot/release", "application/json", ""), 200);  // curl, scripts
+  EXPECT_EQ(moved, 2);
+  // Import takes its formats, still not the CORS-simple ones.
+  EXPECT_EQ(post("/api/v1/routes/import", "text/csv", ""), 201);
+  EXPECT_EQ(post("/api/v1/routes/import", "text/plain", ""), 415);
+  // Stopping: any body, no token; a foreign origin or host is still refused.
+  r.set_operator_token("s3cret");
+  EXPECT_EQ(post("/api/v1/robot/estop", "", ""), 200);
+  EXPECT_EQ(post("/api/v1/robot/estop", "text/plain", "http://127.0.0.1:8080"), 200);
+  EXPECT_EQ(post("/api/v1/robot/estop", "application/json", "http://evil.example"), 403);
+  EXPECT_EQ(post("/api/v1/robot/estop", "application/json", "", "evil.example"), 421);
+  EXPECT_EQ(stopped, 2);
+  EXPECT_EQ(post("/api/v1/robot/release", "application/json", ""), 401);
+}
+
+TEST(Token, BearerSchemeIsCaseInsensitive) {
+  Router r;
+  r.set_operator_token("s3cret");
+  EXPECT_TRUE(r.authorized("Bearer s3cret"));
+  EXPECT_TRUE(r.authorized("bearer s3cret"));
+  EXPECT_TRUE(r.authorized("BEARER  s3cret"));
+  EXPECT_FALSE(r.authorized("Bearers3cret"));
+  EXPECT_FALSE(r.authorized("Bearer"));
+  EXPECT_FALSE(r.authorized("Basic s3cret"));
+  EXPECT_FALSE(r.authorized("bearer s3cret "));
 }
 
 TEST(Token, ConstantTimeEqual) {

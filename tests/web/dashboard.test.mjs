@@ -147,18 +147,28 @@ after(async () => {
   fs.rmSync(tmp, { recursive: true, force: true });
 });
 
-test('a viewer without the token cannot press controls', async () => {
+test('a viewer without the token cannot move the robot but can stop it', async () => {
   const page = await newPage();
   await assert.doesNotReject(page.getByTestId('role').filter({ hasText: 'Viewer' }).waitFor({ timeout: 5000 }));
-  for (const id of ['start', 'pause', 'resume', 'stop', 'teach-start', 'teach-stop', 'estop', 'release', 'scenario-select']) {
+  for (const id of ['start', 'pause', 'resume', 'stop', 'teach-start', 'teach-stop', 'release', 'scenario-select']) {
     assert.equal(await page.getByTestId(id).isDisabled(), true, `${id} must be disabled for a viewer`);
   }
-  // The keyboard shortcut does nothing for a viewer either, and the server refuses a tokenless call.
+  // Stopping is everyone's: the E-STOP button and its shortcut work for a viewer.
+  assert.equal(await page.getByTestId('estop').isDisabled(), false, 'E-STOP must be enabled for a viewer');
   await page.keyboard.press('Escape');
-  await page.getByTestId('alert').filter({ hasText: 'operator token' }).first().waitFor({ timeout: 5000 });
-  assert.notEqual(await mission(page), 'estopped');
-  const status = await page.evaluate(async () => (await fetch('/api/v1/robot/estop', { method: 'POST' })).status);
-  assert.ok(status === 401 || status === 403, `POST /robot/estop without token must be refused (got ${status})`);
+  await waitMission(page, 'estopped', 10000);
+  // Release stays an operator's act: refused without the token, and without a JSON body.
+  const refused = await page.evaluate(async () => (await fetch('/api/v1/robot/release', { method: 'POST',
+    headers: { 'Content-Type': 'application/json' }, body: '{"to":"idle"}' })).status);
+  assert.ok(refused === 401 || refused === 403, `POST /robot/release without token must be refused (got ${refused})`);
+  const simple = await page.evaluate(async (token) => (await fetch('/api/v1/robot/release', { method: 'POST',
+    headers: { Authorization: `Bearer ${token}`, 'Content-Type': 'text/plain' }, body: '{"to":"idle"}' })).status, TOKEN);
+  if (!fake) assert.equal(simple, 415, 'a text/plain release (a CORS-simple request) must be refused');
+  assert.equal(await mission(page), 'estopped');
+  const released = await page.evaluate(async (token) => (await fetch('/api/v1/robot/release', { method: 'POST',
+    headers: { Authorization: `Bearer ${token}`, 'Content-Type': 'application/json' }, body: '{"to":"idle"}' })).status, TOKEN);
+  assert.equal(released, 200);
+  await waitMission(page, 'idle', 10000);
   if (!fake) {
     // A scenario whose robot does not fit the nav config is listed, disabled, with the reason.
     const misfit = page.locator('[data-testid="scenario"] option[value="misfit"]');

@@ -336,9 +336,10 @@ function tokenRejected() {
 
 const currentRunId = () => liveState && liveState.run && liveState.run.id;
 
-// E-STOP: over the open WebSocket (fastest); if that is not acknowledged, over REST.
+// E-STOP: over the open WebSocket (fastest); if that is not acknowledged, over REST. Anyone may
+// stop the robot (viewers too: the server takes e-stops without the token); only an operator
+// releases it.
 async function estop() {
-  if (!auth.operator) { addLocalAlert('estop-viewer', 'warning', 'E-STOP needs the operator token (viewer is read-only).', 6000); return; }
   const r = await live.request('estop', undefined, 1000);
   if (!r.ok) await act('E-STOP', () => api.post('/api/v1/robot/estop'));
 }
@@ -386,10 +387,10 @@ function updateControls() {
   for (const [id, on] of Object.entries(en)) $(id).disabled = !on;
   document.querySelectorAll('[data-teleop]').forEach((b) => { b.disabled = !(op && mission === 'teaching'); });
   for (const id of ['scenario', 'route', 'version', 'method', 'speed', 'teach-name']) $(id).disabled = !op;
-  $('estop').disabled = !auth.operator;
+  $('estop').disabled = false;
   $('release').disabled = !(auth.operator && mission === 'estopped');
   $('release-to').disabled = !auth.operator;
-  $('estop').setAttribute('aria-label', auth.operator ? 'Emergency stop (Escape or Space)' : 'Emergency stop: operator token required');
+  $('estop').setAttribute('aria-label', 'Emergency stop (Escape or Space)');
   $('controls-note').textContent = auth.operator ? (replay ? 'replaying: controls act on live only after "Back to live"' : 'operator')
     : tokenRequired ? 'read-only: enter the operator token' : 'read-only: this server has no token, Unlock with an empty field';
   const role = $('role');
