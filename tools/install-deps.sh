@@ -8,6 +8,8 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 debs=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev
       libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev curl)
+# Python 3 (stdlib only) runs the reliability suite: any working install will do.
+command -v python3 >/dev/null 2>&1 || debs+=(python3)
 # Node.js and npm: any working install will do (the machine image may ship its own build);
 # Debian's packages only when there is none.
 command -v node >/dev/null 2>&1 || debs+=(nodejs)

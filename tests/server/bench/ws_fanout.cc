@@ -1,15 +1,18 @@
 // WebSocket fan-out and e-stop latency benchmark against a running `magnav serve`.
 //   magnav_ws_bench [--host 127.0.0.1] [--port 8080] [--clients 100] [--seconds 10]
-//                   [--token T] [--estops 50]
+//                   [--token T] [--estops 50] [--import-loops 2] [--export-loops 4]
+//                   [--route-nodes 10000]
 // Each client subscribes to `state` at 20 Hz; latency = receive time - published_unix_s (same
 // machine, system clock). Then e-stop latency: POST /api/v1/robot/estop -> response and ->
-// first e-stopped state on a WebSocket, repeated with a release in between.
+// first e-stopped state on a WebSocket, repeated with a release in between, first quiet, then
+// while import and export loops run (bulk work that must not delay an e-stop: safety issue).
 #include <algorithm>
 #include <atomic>
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -18,6 +21,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "db/route_file.h"
 
 namespace beast = boost::beast;
 namespace bhttp = beast::http;
@@ -85,12 +90,13 @@ class Client : public std::enable_shared_from_this<Client> {
 };
 
 int http_post(const tcp::endpoint& ep, const std::string& host, const std::string& target, const std::string& body,
-              const std::string& token) {
+              const std::string& token, const std::string& content_type = "application/json") {
   net::io_context ioc;
   tcp::socket s(ioc);
   s.connect(ep);
   bhttp::request<bhttp::string_body> req(bhttp::verb::post, target, 11);
   req.set(bhttp::field::host, host);
+  req.set(bhttp::field::content_type, content_type);
   if (!token.empty()) req.set(bhttp::field::authorization, "Bearer " + token);
   req.body() = body;
   req.prepare_payload();
@@ -114,6 +120,60 @@ std::string http_get(const tcp::endpoint& ep, const std::string& host, const std
   return res.body();
 }
 
+// A straight route of n nodes as CSV (about 100 bytes a node).
+std::string route_csv(std::size_t n) {
+  std::vector<magnav::nav::RouteNode> nodes(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    auto& x = nodes[i];
+    x.d_m = 0.1 * static_cast<double>(i);
+    x.theta_rad = 0.0;
+    x.bz_gauss = 0.35 + 0.02 * std::sin(0.37 * static_cast<double>(i));
+    x.theta_y_rad = 0.4 + 0.05 * std::sin(0.11 * static_cast<double>(i));
+    x.gl_m = 1.5;
+    x.gr_m = 2.0;
+    x.x_m = x.d_m;
+    x.y_m = 0.0;
+  }
+  magnav::db::RouteDocument doc;
+  doc.name = "bench-load";
+  doc.map = magnav::nav::RouteMap(std::move(nodes));
+  return magnav::db::export_route(doc, magnav::db::RouteFormat::kCsv);
+}
+
+struct Load {
+  std::atomic<bool> run{true};
+  std::atomic<long> imports{0}, exports{0}, errors{0};
+  std::vector<std::thread> threads;
+};
+
+void start_load(Load& load, const tcp::endpoint& ep, const std::string& host, const std::string& token, int import_loops,
+                int export_loops, std::size_t nodes) {
+  const std::string csv = route_csv(nodes);
+  const int st = http_post(ep, host, "/api/v1/routes/import?format=csv&name=bench-load", csv, token, "text/csv");
+  if (st != 201) std::fprintf(stderr, "load: first import HTTP %d\n", st);
+  for (int i = 0; i < import_loops; ++i)
+    load.threads.emplace_back([&load, ep, host, token, csv] {
+      while (load.run) {
+        if (http_post(ep, host, "/api/v1/routes/import?format=csv&name=bench-load", csv, token, "text/csv") == 201) ++load.imports;
+        else ++load.errors;
+      }
+    });
+  for (int i = 0; i < export_loops; ++i)
+    load.threads.emplace_back([&load, ep, host] {
+      while (load.run) {
+        const std::string body = http_get(ep, host, "/api/v1/routes/1/versions/1/export?format=json");
+        if (body.size() > 1000) ++load.exports;
+        else ++load.errors;
+      }
+    });
+}
+
+void stop_load(Load& load) {
+  load.run = false;
+  for (auto& t : load.threads) t.join();
+  load.threads.clear();
+}
+
 double metric(const std::string& text, const std::string& name) {
   const auto p = text.find("\n" + name + " ");
   if (p == std::string::npos) return -1;
@@ -124,7 +184,8 @@ double metric(const std::string& text, const std::string& name) {
 
 int main(int argc, char** argv) {
   std::string host = "127.0.0.1", token;
-  int port = 8080, clients = 100, estops = 50;
+  int port = 8080, clients = 100, estops = 50, import_loops = 2, export_loops = 4;
+  std::size_t route_nodes = 10000;
   double seconds = 10;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -134,6 +195,9 @@ int main(int argc, char** argv) {
     else if (a == "--seconds") seconds = std::stod(v);
     else if (a == "--token") token = v;
     else if (a == "--estops") estops = std::stoi(v);
+    else if (a == "--import-loops") import_loops = std::stoi(v);
+    else if (a == "--export-loops") export_loops = std::stoi(v);
+    else if (a == "--route-nodes") route_nodes = static_cast<std::size_t>(std::stoul(v));
   }
   const tcp::endpoint ep(net::ip::make_address(host), static_cast<unsigned short>(port));
   const std::string hostport = host + ":" + std::to_string(port);
@@ -171,22 +235,43 @@ int main(int argc, char** argv) {
               metric(m1, "magnav_ws_clients"), metric(m1, "magnav_ws_states_replaced_total"),
               metric(m1, "magnav_ws_slow_closed_total"), metric(m1, "magnav_loop_overruns_total"));
 
-  // E-stop latency: request -> response (the loop has applied it: the next command is zero).
-  std::vector<double> estop_ms;
-  for (int i = 0; i < estops; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const int st = http_post(ep, hostport, "/api/v1/robot/estop", "", token);
-    const auto t1 = std::chrono::steady_clock::now();
-    if (st != 200) {
-      std::fprintf(stderr, "estop: HTTP %d (token?)\n", st);
-      break;
+  // E-stop latency: request -> response (the loop has applied it: the next command is zero, and
+  // the latch is on disk). Quiet, then under the import/export load.
+  auto measure = [&](const char* label) {
+    std::vector<double> estop_ms;
+    for (int i = 0; i < estops; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const int st = http_post(ep, hostport, "/api/v1/robot/estop", "", token);
+      const auto t1 = std::chrono::steady_clock::now();
+      if (st != 200) {
+        std::fprintf(stderr, "estop: HTTP %d\n", st);
+        break;
+      }
+      estop_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      const int rs = http_post(ep, hostport, "/api/v1/robot/release", R"({"to":"idle"})", token);
+      if (rs != 200) std::fprintf(stderr, "release: HTTP %d (token?)\n", rs);
     }
-    estop_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    http_post(ep, hostport, "/api/v1/robot/release", R"({"to":"idle"})", token);
+    if (!estop_ms.empty())
+      std::printf("e-stop request->stopped %s: p50 %.3f ms, p99 %.3f ms, max %.3f ms (n=%zu)\n", label,
+                  pct(estop_ms, 0.5), pct(estop_ms, 0.99), pct(estop_ms, 1.0), estop_ms.size());
+  };
+  measure("(quiet)");
+  if (import_loops + export_loops > 0) {
+    Load load;
+    start_load(load, ep, hostport, token, import_loops, export_loops, route_nodes);
+    std::this_thread::sleep_for(std::chrono::seconds(1));  // let the load build up (benchmark, not a test)
+    const std::string before = http_get(ep, hostport, "/metrics");
+    char label[128];
+    std::snprintf(label, sizeof label, "(%d import + %d export loops, %zu-node route)", import_loops, export_loops,
+                  route_nodes);
+    measure(label);
+    const std::string after = http_get(ep, hostport, "/metrics");
+    stop_load(load);
+    std::printf("load: %ld imports, %ld exports, %ld errors; control-loop period p99 under load %.3f ms (before %.3f ms)\n",
+                load.imports.load(), load.exports.load(), load.errors.load(),
+                metric(after, "magnav_loop_period_seconds{quantile=\"0.99\"}") * 1e3,
+                metric(before, "magnav_loop_period_seconds{quantile=\"0.99\"}") * 1e3);
   }
-  if (!estop_ms.empty())
-    std::printf("e-stop request->stopped (response after the loop applied it): p50 %.3f ms, p99 %.3f ms, max %.3f ms (n=%zu)\n",
-                pct(estop_ms, 0.5), pct(estop_ms, 0.99), pct(estop_ms, 1.0), estop_ms.size());
   ioc.stop();
   for (auto& t : threads) t.join();
   return 0;
