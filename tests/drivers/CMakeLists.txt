@@ -1,0 +1,8 @@
+# Device drivers: pure parser tests (vectors, generated streams, splits, corruption, clock wrap)
+# and sessions against fake devices on pseudo-terminals and loopback TCP (a fake-device thread
+# with a poll loop; no sleeps).
+magnav_gtest(drivers_unit_tests
+  SOURCES scip_parser_test.cc sensor_clock_test.cc hokuyo_session_test.cc
+  LIBS magnav_hokuyo magnav_nav
+  LABELS drivers sanitize)
+target_include_directories(drivers_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})
