@@ -6,7 +6,8 @@
 // The device is a `Behaviour`: on_input(bytes) returns the bytes to send back; when streaming()
 // is true and the output queue is empty, produce() supplies more (the loop waits for the host to
 // drain the pty/socket, so a streaming fake never outruns it). unplug() closes the device end,
-// which the host sees as EIO (pty) or EOF (TCP).
+// which the host sees as EIO (pty) or EOF (TCP). Behaviour calls happen on the loop thread
+// under its mutex; a test reads a behaviour's state only when the loop is idle or stopped.
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -34,8 +35,6 @@ class Behaviour {
   virtual std::string on_connect() { return {}; }
   virtual bool streaming() const { return false; }
   virtual std::string produce() { return {}; }
-  // Called with the loop's lock held after each step; return true to close the device end.
-  virtual bool want_unplug() const { return false; }
 };
 
 class FakeDevice {
@@ -169,7 +168,6 @@ class FakeDevice {
             const ssize_t w = write(device_fd_, out_.data(), out_.size());
             if (w > 0) out_.erase(0, static_cast<std::size_t>(w));
           }
-          if (behaviour_->want_unplug() && out_.empty()) close_device();
         }
       }
       if (listen_fd_ >= 0 && (p[idx].revents & POLLIN)) {

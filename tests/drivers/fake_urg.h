@@ -21,7 +21,6 @@ struct FakeUrgOptions {
   std::uint64_t seed = 1;
   bool streaming_at_start = false;  // a sensor left streaming MD by an earlier connection
   int corrupt_scan = -1;            // this scan number goes out with one byte changed
-  int unplug_after_scans = -1;      // close the device end after sending this many scans
 };
 
 class FakeUrg : public Behaviour {
@@ -71,10 +70,6 @@ class FakeUrg : public Behaviour {
     return s + produce();
   }
   std::string produce() override {
-    if (o_.unplug_after_scans >= 0 && static_cast<int>(scans_sent_) >= o_.unplug_after_scans) {
-      unplug_ = true;
-      return {};
-    }
     std::string s;
     const std::uint32_t t = now_ms24();
     hokuyo::scip_scan_response(md_echo_, "99", t, values(scans_sent_, start_, end_, cluster_), 3, &s);
@@ -86,7 +81,6 @@ class FakeUrg : public Behaviour {
     }
     return s;
   }
-  bool want_unplug() const override { return unplug_; }
 
   std::uint64_t scans_sent() const { return scans_sent_; }
   std::uint32_t now_ms24() const {
@@ -155,7 +149,6 @@ class FakeUrg : public Behaviour {
   std::string pending_;
   bool streaming_ = false;
   bool half_scan_pending_ = false;
-  bool unplug_ = false;
   std::string md_echo_;
   int start_ = 0, end_ = 0, cluster_ = 1;
   std::uint64_t scans_sent_ = 0;

@@ -136,29 +136,24 @@ TEST_P(SessionOnBoth, CorruptScanIsSkippedAndNamed) {
   EXPECT_NEAR(stamps[2] - stamps[1], 0.050, 1e-9);  // scan 2 is missing
 }
 
-// Unplugging the sensor (the device end closes) is reported as a disconnect, not a crash.
+// Unplugging the sensor (the device end closes while it streams) is reported as a disconnect,
+// not a crash. What was still in flight may arrive first (TCP delivers it; a pty hang-up may
+// discard it, as an unplugged USB device loses it); then the session says so, every time.
 TEST_P(SessionOnBoth, UnplugIsReportedAsDisconnect) {
-  FakeUrgOptions o;
-  o.unplug_after_scans = 3;
-  FakeUrg urg(o);
+  FakeUrg urg;
   FakeDevice dev(GetParam(), &urg);
   ScipSession s(connect(dev), ticking_clock(), generous());
   ASSERT_TRUE(s.open().ok());
   ASSERT_TRUE(s.start_streaming().ok());
-  SessionStatus st;
-  int scans = 0;
   Scan scan;
-  while ((st = s.read_scan(&scan)).ok()) ++scans;
-  // TCP delivers what was sent before the close; a pty hang-up may discard bytes still in its
-  // buffer (as an unplugged USB device loses them), so there it is at most 3.
-  if (GetParam() == FakeDevice::Kind::kTcp) {
-    EXPECT_EQ(scans, 3);
-  } else {
-    EXPECT_LE(scans, 3);
-  }
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(s.read_scan(&scan).ok());
+  dev.unplug();
+  SessionStatus st;
+  int in_flight = 0;
+  while ((st = s.read_scan(&scan)).ok() && in_flight < 100000) ++in_flight;
   EXPECT_EQ(st.code, SessionStatus::Code::kDisconnected) << st.message;
-  // Reading again after the disconnect keeps saying so.
   EXPECT_EQ(s.read_scan(&scan).code, SessionStatus::Code::kDisconnected);
+  EXPECT_EQ(s.bad_blocks(), 0u);  // a half scan at the cut is never complete, never decoded
 }
 
 INSTANTIATE_TEST_SUITE_P(PtyAndTcp, SessionOnBoth,
@@ -177,7 +172,6 @@ TEST(HokuyoSession, ReconnectWhileStreamingOverTcp) {
   ASSERT_TRUE(s.start_streaming().ok());
   Scan scan;
   ASSERT_TRUE(s.read_scan(&scan).ok());
-  ASSERT_TRUE(urg.streaming());
   SessionStatus st = s.reconnect(connect(dev));
   ASSERT_TRUE(st.ok()) << st.message;
   ASSERT_TRUE(s.start_streaming().ok());
