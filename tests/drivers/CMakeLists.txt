@@ -6,3 +6,9 @@ magnav_gtest(drivers_unit_tests
   LIBS magnav_hokuyo magnav_nav
   LABELS drivers sanitize)
 target_include_directories(drivers_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+magnav_gtest(drivers_mip_tests
+  SOURCES mip_test.cc
+  LIBS magnav_microstrain magnav_nav
+  LABELS drivers sanitize)
+target_include_directories(drivers_mip_tests PRIVATE ${PROJECT_SOURCE_DIR})

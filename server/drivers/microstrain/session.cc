@@ -95,7 +95,11 @@ SessionStatus MipSession::read_sample(ImuSample* out) {
     if (SessionStatus s = read_packet(&p); !s.ok()) return s;
     if (p.descriptor_set != desc::kSensorDataSet) continue;
     std::string error;
-    if (!decode_imu(p, &out->data, &error)) continue;  // counted by nobody: a malformed field
+    if (!decode_imu(p, &out->data, &error)) {  // a field of the wrong size: counted, skipped
+      ++bad_samples_;
+      last_error_ = error;
+      continue;
+    }
     out->host_arrival_s = last_read_s_;
     out->sequence = samples_++;
     return {};

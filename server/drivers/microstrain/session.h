@@ -54,7 +54,11 @@ class MipSession {
   int decimation() const { return decimation_; }
   bool uses_new_message_format() const { return new_format_; }
   const MipParserStats& parser_stats() const { return parser_.stats(); }
-  const std::string& last_error() const { return parser_.last_error(); }
+  // Checksum/layout errors are the parser's (parser_stats(), parser_last_error()); a 0x80 packet
+  // with a field of the wrong size is counted here.
+  const std::string& parser_last_error() const { return parser_.last_error(); }
+  std::uint64_t bad_samples() const { return bad_samples_; }
+  const std::string& last_error() const { return last_error_; }
 
  private:
   SessionStatus read_packet(MipPacket* out);
@@ -70,6 +74,8 @@ class MipSession {
   bool new_format_ = false;
   double last_read_s_ = 0;
   std::uint64_t samples_ = 0;
+  std::uint64_t bad_samples_ = 0;
+  std::string last_error_;
 };
 
 }  // namespace magnav::drivers::microstrain
