@@ -31,10 +31,11 @@ add_library(magnav_server STATIC
   cli/tour.cc
   cli/arguments.cc
   cli/replay.cc
+  cli/probe.cc
 )
 target_include_directories(magnav_server PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(magnav_server
-  PUBLIC magnav_nav magnav_sim magnav_db magnav_replay magnav_demo nlohmann_json::nlohmann_json Boost::headers Threads::Threads
+  PUBLIC magnav_nav magnav_sim magnav_db magnav_replay magnav_demo magnav_hokuyo magnav_microstrain nlohmann_json::nlohmann_json Boost::headers Threads::Threads
   PRIVATE magnav_warnings)
 target_compile_definitions(magnav_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 

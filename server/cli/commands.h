@@ -13,6 +13,7 @@ int run_serve(const Args& args);
 int run_demo(const Args& args);
 int run_tour(const Args& args);
 int run_replay(const Args& args);
+int run_probe(const Args& args);
 
 }  // namespace magnav::cli
 

@@ -12,3 +12,18 @@ magnav_gtest(drivers_mip_tests
   LIBS magnav_microstrain magnav_nav
   LABELS drivers sanitize)
 target_include_directories(drivers_mip_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+# `magnav probe` end to end against fake devices (runs the built executable).
+magnav_gtest(drivers_probe_cli_tests
+  SOURCES probe_cli_test.cc
+  LIBS magnav_hokuyo magnav_microstrain nlohmann_json::nlohmann_json
+  LABELS drivers cli)
+target_include_directories(drivers_probe_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(drivers_probe_cli_tests magnav)
+
+magnav_benchmark(drivers_bench
+  SOURCES drivers_bench.cc
+  LIBS magnav_hokuyo magnav_microstrain)
+if(TARGET drivers_bench)
+  target_include_directories(drivers_bench PRIVATE ${PROJECT_SOURCE_DIR})
+endif()
