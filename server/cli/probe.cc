@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/cli/commands.h"
+#include "server/drivers/base/session.h"
 #include "server/drivers/device_io/device_io.h"
 #include "server/drivers/hokuyo/session.h"
 #include "server/drivers/microstrain/nav_sample.h"
@@ -20,11 +21,12 @@ namespace {
 namespace io = drivers::io;
 
 constexpr const char* kProbeUsage =
-    "usage: magnav probe DEVICE-URL --kind lidar|magnetometer [--samples N] [--timeout-ms T]\n"
+    "usage: magnav probe DEVICE-URL --kind lidar|magnetometer|base [--samples N] [--timeout-ms T]\n"
     "                    [--rate-hz R]\n\n"
     "DEVICE-URL: serial:/dev/ttyACM0?baud=115200 or tcp://192.168.0.10:10940.\n"
     "lidar: Hokuyo SCIP 2.0 (QT, SCIP2.0, VV, PP, II, TM, then MD streaming).\n"
     "magnetometer: MicroStrain MIP (GX4/GX5 class) at R Hz (default 100).\n"
+    "base: MagNav base link v1 (identity, telemetry with ticks; never commands motion).\n"
     "Prints JSON lines: {\"identity\":...}, N {\"sample\":...} (default N = 5), {\"summary\":...}\n"
     "with the measured rate. A device that is silent for T ms (default 2000) is an error.\n"
     "exit status: 0 ok, 1 the device failed (reason on stderr), 2 bad usage\n";
@@ -139,6 +141,37 @@ int probe_magnetometer(const std::string& url, io::FdStream stream, long long sa
   return 0;
 }
 
+int probe_base(const std::string& url, io::FdStream stream, long long samples, int timeout_ms) {
+  using namespace drivers::base;
+  SessionOptions o;
+  o.read_timeout_ms = timeout_ms;
+  BaseSession s(std::move(stream), steady_seconds, o);
+  Identity id;
+  if (SessionStatus st = s.identify(&id); !st.ok()) return fail(url + ": " + st.message);
+  print_line({{"identity",
+               {{"kind", "base"}, {"device", url}, {"protocol_version", id.protocol_version},
+                {"name", id.name}, {"ticks_per_rev_left", id.ticks_per_rev_left},
+                {"ticks_per_rev_right", id.ticks_per_rev_right}, {"track_mm", id.track_mm}}}});
+  Telemetry t;
+  double first_host = NAN, host = NAN;
+  std::uint32_t first_base = 0;
+  for (long long i = 0; i < samples; ++i) {
+    if (SessionStatus st = s.read_telemetry(&t, &host); !st.ok()) return fail(url + ": " + st.message);
+    if (i == 0) first_host = host, first_base = t.base_time_us;
+    print_line({{"sample",
+                 {{"stamp_s", host}, {"base_time_us", t.base_time_us}, {"left_ticks", t.left_ticks},
+                  {"right_ticks", t.right_ticks}, {"ack_seq", t.ack_seq},
+                  {"watchdog_stopped", (t.flags & kFlagWatchdog) != 0}, {"flags", t.flags}}}});
+  }
+  const double base_span_s = static_cast<double>(t.base_time_us - first_base) * 1e-6;
+  print_line({{"summary",
+               {{"samples", samples}, {"rate_hz", number_or_null(rate_hz(first_host, host, samples))},
+                {"base_rate_hz", number_or_null(rate_hz(0.0, base_span_s, samples))},
+                {"invalid_lines", s.invalid_lines()}, {"base_errors", s.base_errors()},
+                {"last_error", s.last_error()}}}});
+  return 0;
+}
+
 }  // namespace
 
 int run_probe(const Args& args) {
@@ -169,9 +202,9 @@ int run_probe(const Args& args) {
       return 2;
     }
   }
-  if (url_text.empty() || (kind != "lidar" && kind != "magnetometer")) {
-    std::fprintf(stderr, "magnav probe: need DEVICE-URL and --kind lidar|magnetometer%s\n%s",
-                 kind == "base" ? " (the base link is not implemented yet)" : "", kProbeUsage);
+  if (url_text.empty() || (kind != "lidar" && kind != "magnetometer" && kind != "base")) {
+    std::fprintf(stderr, "magnav probe: need DEVICE-URL and --kind lidar|magnetometer|base\n%s",
+                 kProbeUsage);
     return 2;
   }
   drivers::io::DeviceUrl url;
@@ -185,6 +218,7 @@ int run_probe(const Args& args) {
     return fail(r.message);
   }
   if (kind == "lidar") return probe_lidar(url_text, std::move(stream), samples, static_cast<int>(timeout_ms));
+  if (kind == "base") return probe_base(url_text, std::move(stream), samples, static_cast<int>(timeout_ms));
   return probe_magnetometer(url_text, std::move(stream), samples, static_cast<int>(timeout_ms), rate);
 }
 

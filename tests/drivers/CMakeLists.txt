@@ -13,10 +13,16 @@ magnav_gtest(drivers_mip_tests
   LABELS drivers sanitize)
 target_include_directories(drivers_mip_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
+magnav_gtest(drivers_base_tests
+  SOURCES base_link_test.cc
+  LIBS magnav_base magnav_base_reference
+  LABELS drivers sanitize)
+target_include_directories(drivers_base_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
 # `magnav probe` end to end against fake devices (runs the built executable).
 magnav_gtest(drivers_probe_cli_tests
   SOURCES probe_cli_test.cc
-  LIBS magnav_hokuyo magnav_microstrain nlohmann_json::nlohmann_json
+  LIBS magnav_hokuyo magnav_microstrain magnav_base_reference nlohmann_json::nlohmann_json
   LABELS drivers cli)
 target_include_directories(drivers_probe_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(drivers_probe_cli_tests magnav)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/drivers/fake_base.h"
 #include "tests/drivers/fake_mip.h"
 #include "tests/drivers/fake_urg.h"
 
@@ -88,6 +89,22 @@ TEST(ProbeCli, MagnetometerOverTcp) {
     EXPECT_NEAR(s["bz_gauss"].get<double>(), -0.35, 1e-6);
   }
   EXPECT_TRUE(r.json[5].contains("summary"));
+}
+
+TEST(ProbeCli, BaseOnAPty) {
+  FakeBase base;
+  FakeDevice dev(FakeDevice::Kind::kPty, &base);
+  const ProbeRun r = run_probe("'" + dev.url() + "' --kind base --samples 6", &dev);
+  ASSERT_EQ(r.status, 0) << r.other;
+  ASSERT_EQ(r.json.size(), 8u) << r.other;
+  EXPECT_EQ(r.json[0]["identity"]["name"], "fake-base");
+  EXPECT_EQ(r.json[0]["identity"]["ticks_per_rev_left"], 4096);
+  for (int i = 1; i <= 6; ++i) {
+    // The probe never commands motion: the base stays stopped by its watchdog.
+    EXPECT_EQ(r.json[static_cast<std::size_t>(i)]["sample"]["watchdog_stopped"], true);
+  }
+  // The fake's clock: one line per 20 ms of base time, across the 32-bit wrap.
+  EXPECT_NEAR(r.json[7]["summary"]["base_rate_hz"].get<double>(), 50.0, 1e-6);
 }
 
 TEST(ProbeCli, SilentDeviceIsAnErrorWithTheReason) {
