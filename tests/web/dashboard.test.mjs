@@ -157,6 +157,9 @@ test('a viewer without the token cannot move the robot but can stop it', async (
   assert.equal(await page.getByTestId('estop').isDisabled(), false, 'E-STOP must be enabled for a viewer');
   await page.keyboard.press('Escape');
   await waitMission(page, 'estopped', 10000);
+  // A page-wide banner and the tab title say so (issue: safety state you cannot miss).
+  await page.getByTestId('estop-banner').waitFor({ state: 'visible', timeout: 5000 });
+  assert.match(await page.title(), /E-STOPPED/);
   // Release stays an operator's act: refused without the token, and without a JSON body.
   const refused = await page.evaluate(async () => (await fetch('/api/v1/robot/release', { method: 'POST',
     headers: { 'Content-Type': 'application/json' }, body: '{"to":"idle"}' })).status);
@@ -169,6 +172,8 @@ test('a viewer without the token cannot move the robot but can stop it', async (
     headers: { Authorization: `Bearer ${token}`, 'Content-Type': 'application/json' }, body: '{"to":"idle"}' })).status, TOKEN);
   assert.equal(released, 200);
   await waitMission(page, 'idle', 10000);
+  await page.getByTestId('estop-banner').waitFor({ state: 'hidden', timeout: 5000 });
+  assert.doesNotMatch(await page.title(), /E-STOPPED/);
   if (!fake) {
     // A scenario whose robot does not fit the nav config is listed, disabled, with the reason.
     const misfit = page.locator('[data-testid="scenario"] option[value="misfit"]');
@@ -304,6 +309,9 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   await page.getByTestId('replay-bar').waitFor({ state: 'hidden', timeout: 5000 });
   await page.keyboard.press('Escape');
   await waitMission(page, 'estopped', 10000);
+  // A page-wide banner and the tab title say so (issue: safety state you cannot miss).
+  await page.getByTestId('estop-banner').waitFor({ state: 'visible', timeout: 5000 });
+  assert.match(await page.title(), /E-STOPPED/);
   await page.getByTestId('release-to').selectOption('idle');
   await page.getByTestId('release').click();
   await waitMission(page, ['idle', 'done', 'failed'], 10000);

@@ -157,7 +157,9 @@ function renderNavigators(s) {
     const n = s && (s.navigators || []).find((x) => x.name === name);
     if (!n) { card.dataset.eligible = ''; card.dataset.winner = 'false'; continue; }
     card.dataset.eligible = n.eligible === null || n.eligible === undefined ? 'unknown' : String(!!n.eligible);
-    card.dataset.winner = String(s.winner === name);
+    // DRIVING only while the robot moves on the route: the arbiter still names a winner while
+    // e-stopped, paused or at an obstacle, but nobody drives then.
+    card.dataset.winner = String(s.winner === name && !NOT_DRIVING.has(s.mission));
     card.dataset.priority = String(n.priority);
     card.querySelector('.prio').textContent = isNum(n.priority) ? `p=${n.priority.toFixed(0)}` : '—';
     const r = reasonText(n);
@@ -185,12 +187,27 @@ function renderNavigators(s) {
   $('evidence').textContent = s ? `bz_t ${fmt(ev.bz_t_gauss, 4)} G, bz_n ${fmt(ev.bz_n_gauss, 4)} G · gl_t ${fmt(ev.gl_t_m)} / gl_n ${fmt(ev.gl_n_m)} m${edgeNote(ev.gl_gain)} · gr_t ${fmt(ev.gr_t_m)} / gr_n ${fmt(ev.gr_n_m)} m${edgeNote(ev.gr_gain)} · LIDAR ${ev.lidar_reliable ? 'reliable' : 'unreliable'}, magnetometer ${ev.magnetometer_reliable ? 'reliable' : 'unreliable'}` : '';
 }
 
+// The page-wide banner and the tab title while e-stopped, with the reason of the active e-stop
+// event (who stopped it; "latched before the restart" after a restart).
+const NOT_DRIVING = new Set(['estopped', 'paused', 'obstacle_stop', 'idle', 'done', 'failed', 'teaching']);
+
+function renderEstopBanner(estopped) {
+  const banner = $('estop-banner');
+  if (banner.hidden === !estopped && !estopped) return;
+  banner.hidden = !estopped;
+  const e = model.events.get('estop');
+  $('estop-reason').textContent = estopped && e && e.active !== false && e.text ? `— ${e.text}` : '';
+  const title = estopped ? 'E-STOPPED · MagNav' : 'MagNav dashboard';
+  if (document.title !== title) document.title = title;
+}
+
 function renderStatus(s) {
   const m = $('mission');
   const mission = s ? s.mission : 'unknown';
   m.dataset.state = mission;
   m.textContent = MISSION_LABELS[mission] || mission;
   $('estop').classList.toggle('engaged', mission === 'estopped');
+  renderEstopBanner(mission === 'estopped');
   const r = s && s.route;
   $('st-route').textContent = r ? `${r.name} v${r.version}` : '—';
   $('st-method').textContent = s && s.run ? s.run.method : s && s.method ? `${s.method} (no run)` : '—';
@@ -204,7 +221,8 @@ function renderStatus(s) {
   const along = s && s.truth ? s.truth.along_m : null;
   $('st-alongerr').textContent = isNum(along) && isNum(loc.d_m) ? fmt(loc.d_m - along, 2, 'm') : 'n/a';
   $('st-sim').textContent = s && s.driver && s.driver !== 'sim' ? s.driver : `${s && s.scenario ? s.scenario + ' ' : ''}${simText}`;
-  $('st-stop').textContent = s ? (s.stop && s.stop !== 'none' ? s.stop + (s.detail ? ` (${s.detail})` : '') : 'none') : '—';
+  $('st-stop').textContent = !s ? '—' : s.mission === 'estopped' ? 'e-stop'
+    : s.stop && s.stop !== 'none' ? s.stop + (s.detail ? ` (${s.detail})` : '') : 'none';
 }
 
 function renderConnection(st) {
