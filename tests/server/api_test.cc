@@ -466,6 +466,30 @@ TEST(EstopLatch, SurvivesARestartInSqlite) {
   for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
 }
 
+// A command whose caller gave up is cancelled, never run later: the loop is held inside the
+// driver's cycle (a stall) while start_teach waits; it answers 503 and, once the loop runs
+// again, the robot stays idle. An e-stop queued behind it goes first.
+TEST(RuntimeCommands, ATimedOutCommandIsCancelledNotRunLater) {
+  nav::NavOptions nav;
+  MemoryStore store;
+  runtime::SteadyClock clock;
+  runtime::RuntimeOptions ro;
+  ro.command_timeout_seconds = 0.05;
+  auto world = std::make_shared<testing::FakeWorld>();
+  runtime::Runtime rt(ro, nav, store, clock, testing::fake_backend(world));
+  rt.start();
+  world->close_gate_and_wait_for_loop();
+  const auto r = rt.start_teach("late", "");
+  EXPECT_EQ(r.status, 503);
+  EXPECT_NE(r.detail.find("cancelled"), std::string::npos) << r.detail;
+  world->open_gate();
+  const auto cycles = rt.metrics().cycles;
+  ASSERT_TRUE(eventually([&] { return rt.metrics().cycles > cycles + 20; }));
+  EXPECT_EQ(rt.latest()->mission, runtime::Mission::kIdle);
+  EXPECT_TRUE(store.list_routes().empty());
+  rt.shutdown();
+}
+
 TEST_F(ApiTest, TeleopRateLimitIsPerClient) {
   EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:a").status, 200);
   EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:a").status, 429);

@@ -3,6 +3,8 @@
 // y = +-2 m, a magnetic bz profile varying along x, a 1081-beam LIDAR, ideal wheels, and an
 // optional obstacle. Not the simulator: the runtime's tests must not depend on its physics.
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -19,6 +21,31 @@ struct FakeWorld {
   std::atomic<bool> compass_clockwise{false};  // theta_y = -heading (an upside-down compass)
   std::atomic<double> teach_omega_radps{0.0};  // the teach pilot turns at this rate (0: straight)
   std::atomic<bool> collided{false};  // ground truth says the robot touched something
+  // A gate the loop thread waits at inside the driver's cycle while closed: a stalled loop.
+  std::mutex gate_mutex;
+  std::condition_variable gate_cv;
+  bool gate_closed = false;   // gate_mutex
+  bool loop_at_gate = false;  // gate_mutex
+  void pass_gate() {
+    std::unique_lock lock(gate_mutex);
+    if (!gate_closed) return;
+    loop_at_gate = true;
+    gate_cv.notify_all();
+    gate_cv.wait(lock, [this] { return !gate_closed; });
+    loop_at_gate = false;
+  }
+  void close_gate_and_wait_for_loop() {
+    std::unique_lock lock(gate_mutex);
+    gate_closed = true;
+    gate_cv.wait(lock, [this] { return loop_at_gate; });
+  }
+  void open_gate() {
+    {
+      std::lock_guard lock(gate_mutex);
+      gate_closed = false;
+    }
+    gate_cv.notify_all();
+  }
 };
 
 class FakeRobot final : public drivers::RobotDriver {
@@ -35,6 +62,7 @@ class FakeRobot final : public drivers::RobotDriver {
   static double bz(double x) { return 0.40 + 0.05 * std::sin(x / 1.3) + 0.03 * std::sin(x / 0.37 + 1.0); }
 
   bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) override {
+    world_->pass_gate();
     if (world_->fail) return false;
     const double dt = period_s();
     const double wb = 0.5;
