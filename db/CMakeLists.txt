@@ -7,6 +7,7 @@ add_library(magnav_db STATIC
   run_repository.cc
   run_types.cc
   run_writer.cc
+  sample_columns.cc
   schema.cc
   sqlite.cc
 )

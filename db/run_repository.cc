@@ -1,5 +1,7 @@
 #include "db/run_repository.h"
 
+#include "db/sample_columns.h"
+
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -118,40 +120,28 @@ RunInfo RunRepository::get_run(std::int64_t run_id) {
   return read_run(s);
 }
 
+bool RunRepository::discard_run(std::int64_t run_id) {
+  sql::Transaction tx(conn_);
+  sql::Statement s(conn_,
+                   "DELETE FROM runs WHERE id = ? AND outcome = 'running' AND NOT EXISTS "
+                   "(SELECT 1 FROM run_samples WHERE run_id = ?)");
+  s.bind(1, run_id).bind(2, run_id);
+  s.run();
+  const bool deleted = conn_.changes() > 0;
+  tx.commit();
+  return deleted;
+}
+
 std::vector<Sample> RunRepository::samples(std::int64_t run_id, std::int64_t from_seq,
                                            std::int64_t limit) {
-  sql::Statement s(conn_,
-                   "SELECT seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, true_y_m, "
-                   "lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, "
-                   "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence, true_along_m FROM run_samples "
-                   "WHERE run_id = ? AND seq >= ? ORDER BY seq LIMIT ?");
+  const auto& columns = sample_columns();
+  sql::Statement s(conn_, "SELECT " + sample_column_list() +
+                              " FROM run_samples WHERE run_id = ? AND seq >= ? ORDER BY seq LIMIT ?");
   s.bind(1, run_id).bind(2, from_seq).bind(3, limit);
   std::vector<Sample> out;
   while (s.step()) {
     Sample x;
-    x.run_id = run_id;
-    x.seq = s.column_int(0);
-    x.t_s = s.column_double(1);
-    x.d_m = s.column_double(2);
-    x.node_index = static_cast<std::uint32_t>(s.column_int(3));
-    x.x_m = s.column_double(4);
-    x.y_m = s.column_double(5);
-    x.theta_rad = s.column_double(6);
-    x.true_x_m = s.column_double(7);
-    x.true_y_m = s.column_double(8);
-    x.lateral_error_m = s.column_double(9);
-    x.winner = navigator_id(s.column_text(10));
-    for (int i = 0; i < nav::kNavigatorCount; ++i) {
-      x.priority[static_cast<std::size_t>(i)] = s.column_double(11 + i);
-    }
-    x.pm = s.column_double(15);
-    x.dgl_m = s.column_double(16);
-    x.dgr_m = s.column_double(17);
-    x.v_mps = s.column_double(18);
-    x.omega_radps = s.column_double(19);
-    x.stop = stop_reason_from(s.column_text(20));
-    x.confidence = s.column_double(21);
-    x.true_along_m = s.column_double(22);
+    for (std::size_t c = 0; c < columns.size(); ++c) columns[c].read(s, static_cast<int>(c), x);
     out.push_back(x);
   }
   return out;
@@ -223,19 +213,14 @@ nlohmann::json jname(std::uint8_t id) {
 }  // namespace
 
 std::string samples_to_csv(const std::vector<Sample>& samples) {
-  std::string out =
-      "seq,t_s,d_m,node_index,x_m,y_m,theta_rad,true_x_m,true_y_m,lateral_error_m,winner,"
-      "p_odometry,p_geometric,p_magnetic,p_mnpc,pm,dgl_m,dgr_m,v_mps,omega_radps,stop,"
-      "confidence,true_along_m\n";
+  // The table's columns without run_id (the file is one run's).
+  const auto& columns = sample_columns();
+  std::string out;
+  for (std::size_t c = 1; c < columns.size(); ++c) out += (c > 1 ? "," : "") + columns[c].name;
+  out += '\n';
   for (const Sample& s : samples) {
-    out += std::to_string(s.seq) + ',' + num(s.t_s) + ',' + num(s.d_m) + ',' +
-           std::to_string(s.node_index) + ',' + num(s.x_m) + ',' + num(s.y_m) + ',' +
-           num(s.theta_rad) + ',' + num(s.true_x_m) + ',' + num(s.true_y_m) + ',' +
-           num(s.lateral_error_m) + ',' + std::string(navigator_name(s.winner).value_or(""));
-    for (double p : s.priority) out += ',' + num(p);
-    out += ',' + num(s.pm) + ',' + num(s.dgl_m) + ',' + num(s.dgr_m) + ',' + num(s.v_mps) + ',' +
-           num(s.omega_radps) + ',' + std::string(nav::to_string(s.stop)) + ',' +
-           num(s.confidence) + ',' + num(s.true_along_m) + '\n';
+    for (std::size_t c = 1; c < columns.size(); ++c) out += (c > 1 ? "," : "") + columns[c].text(s);
+    out += '\n';
   }
   return out;
 }

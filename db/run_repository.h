@@ -44,6 +44,9 @@ class RunRepository {
   std::int64_t create_run(const RunSpec& spec);
   // outcome: one of done, stopped, failed, estopped, interrupted; stats: a JSON object.
   void finish_run(std::int64_t run_id, std::string_view outcome, std::string_view stats_json);
+  // Deletes a run that is still 'running' and has no samples (it never started: the control
+  // loop refused it). False when there is no such run.
+  bool discard_run(std::int64_t run_id);
   // Runs still 'running' (left so by a crash) become 'interrupted'; returns how many. Call once
   // at start-up, before any run starts.
   int mark_interrupted_runs();

@@ -36,6 +36,7 @@ Sample make_sample(const nav::Telemetry& t, const GroundTruth* truth) {
     s.true_y_m = truth->y_m;
     s.lateral_error_m = truth->lateral_error_m;
     s.true_along_m = truth->along_m;
+    s.true_theta_rad = truth->theta_rad;
   }
   s.winner = t.winner;
   for (int i = 0; i < nav::kNavigatorCount; ++i) {
@@ -48,6 +49,37 @@ Sample make_sample(const nav::Telemetry& t, const GroundTruth* truth) {
   s.omega_radps = t.command.omega_radps;
   s.stop = t.stop;
   s.confidence = t.localization_confidence;
+  for (std::size_t i = 0; i < nav::kNavigatorCount; ++i) {
+    const nav::NavigatorTelemetry& n = t.navigators[i];
+    NavigatorSample& o = s.navigators[i];
+    o.alpha = n.alpha;
+    o.eligible = n.eligible ? 1 : 0;
+    o.why_not = n.why_not;
+    o.why_not_value = n.why_not_value;
+    o.why_not_threshold = n.why_not_threshold;
+    o.omega_radps = n.omega_radps;
+    o.lateral_offset_m = n.lateral_offset_m;
+    o.integral_correction_rad = n.integral_correction_rad;
+  }
+  s.loc_theta_rad = t.theta_rad;
+  s.d_sigma_m = t.d_sigma_m;
+  s.odometry_d_m = t.odometry_d_m;
+  s.bz_t_gauss = t.bz_t_gauss;
+  s.bz_n_gauss = t.bz_n_gauss;
+  s.gl_t_m = t.gl_t_m;
+  s.gl_n_m = t.gl_n_m;
+  s.gr_t_m = t.gr_t_m;
+  s.gr_n_m = t.gr_n_m;
+  s.gl_gain = t.gl_gain;
+  s.gr_gain = t.gr_gain;
+  s.lidar_reliable = t.lidar_reliable ? 1 : 0;
+  s.magnetometer_reliable = t.magnetometer_reliable ? 1 : 0;
+  s.odometry_age_s = t.odometry_age_s;
+  s.magnetometer_age_s = t.magnetometer_age_s;
+  s.lidar_age_s = t.lidar_age_s;
+  s.obstacle = t.obstacle ? 1 : 0;
+  s.obstacle_distance_m = t.obstacle_distance_m;
+  s.obstacle_points = t.obstacle_points;
   return s;
 }
 
@@ -69,6 +101,14 @@ nav::StopReason stop_reason_from(std::string_view name) {
     if (nav::to_string(r) == name) return r;
   }
   return nav::StopReason::kNone;
+}
+
+nav::IneligibleReason ineligible_reason_from(std::string_view name) {
+  for (int i = 0; i < 64; ++i) {
+    const auto r = static_cast<nav::IneligibleReason>(i);
+    if (nav::to_string(r) == name) return r;
+  }
+  return nav::IneligibleReason::kNone;
 }
 
 }  // namespace magnav::db

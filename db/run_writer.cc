@@ -6,21 +6,20 @@
 #include <cstdio>
 #include <cstring>
 
+#include "db/sample_columns.h"
+
 namespace magnav::db {
 
 namespace {
 
-constexpr int kSampleColumns = 24;
 constexpr std::size_t kSamplesPerInsert = 16;  // multi-row INSERT: fewer statement steps
 
 std::string insert_samples_sql(std::size_t rows) {
-  std::string q =
-      "INSERT INTO run_samples(run_id, seq, t_s, d_m, node_index, x_m, y_m, theta_rad, true_x_m, "
-      "true_y_m, lateral_error_m, winner, p_odometry, p_geometric, p_magnetic, p_mnpc, pm, "
-      "dgl_m, dgr_m, v_mps, omega_radps, stop, confidence, true_along_m) VALUES";
+  const std::size_t columns = sample_columns().size();
+  std::string q = "INSERT INTO run_samples(" + sample_column_list() + ") VALUES";
   for (std::size_t r = 0; r < rows; ++r) {
     q += r ? ",(" : "(";
-    for (int c = 0; c < kSampleColumns; ++c) q += c ? ",?" : "?";
+    for (std::size_t c = 0; c < columns; ++c) q += c ? ",?" : "?";
     q += ")";
   }
   return q;
@@ -96,7 +95,30 @@ void RunWriter::record_event(Event event) {
   wake_.notify_one();
 }
 
+void RunWriter::post(std::function<void()> job) {
+  {
+    std::lock_guard lk(mu_);
+    records_.emplace_back(Job(std::move(job)));
+  }
+  wake_.notify_one();
+}
+
+void RunWriter::set_failure_hook(std::function<void(const std::string&)> hook) {
+  std::lock_guard lk(mu_);
+  failure_hook_ = std::move(hook);
+}
+
+void RunWriter::fail(const std::string& what) {
+  std::function<void(const std::string&)> hook;
+  {
+    std::lock_guard lk(mu_);
+    hook = failure_hook_;
+  }
+  if (hook) hook(what);
+}
+
 void RunWriter::flush() {
+  if (std::this_thread::get_id() == thread_.get_id()) return;  // from a job
   std::unique_lock lk(mu_);
   const std::uint64_t ticket = ++flush_requested_;
   wake_.notify_one();
@@ -137,25 +159,13 @@ void RunWriter::write_samples(const Sample* samples, std::size_t n) {
   while (n > 0) {
     const std::size_t rows = n >= kSamplesPerInsert ? kSamplesPerInsert : 1;
     sql::Statement& st = rows > 1 ? *insert_samples_ : *insert_sample_;
+    const auto& columns = sample_columns();
+    const int width = static_cast<int>(columns.size());
     for (std::size_t r = 0; r < rows; ++r) {
-      const Sample& s = samples[r];
-      const int b = static_cast<int>(r) * kSampleColumns;
-      st.bind(b + 1, s.run_id).bind(b + 2, s.seq).bind(b + 3, s.t_s).bind(b + 4, s.d_m);
-      st.bind(b + 5, static_cast<std::int64_t>(s.node_index));
-      st.bind(b + 6, s.x_m).bind(b + 7, s.y_m).bind(b + 8, s.theta_rad);
-      st.bind(b + 9, s.true_x_m).bind(b + 10, s.true_y_m).bind(b + 11, s.lateral_error_m);
-      if (auto name = navigator_name(s.winner)) {
-        st.bind_static(b + 12, *name);  // nav::to_string returns literals
-      } else {
-        st.bind_null(b + 12);
+      const int base = static_cast<int>(r) * width;
+      for (int c = 0; c < width; ++c) {
+        columns[static_cast<std::size_t>(c)].bind(st, base + c + 1, samples[r]);
       }
-      for (int i = 0; i < nav::kNavigatorCount; ++i) {
-        st.bind(b + 13 + i, s.priority[static_cast<std::size_t>(i)]);
-      }
-      st.bind(b + 17, s.pm).bind(b + 18, s.dgl_m).bind(b + 19, s.dgr_m);
-      st.bind(b + 20, s.v_mps).bind(b + 21, s.omega_radps);
-      st.bind_static(b + 22, nav::to_string(s.stop)).bind(b + 23, s.confidence);
-      st.bind(b + 24, s.true_along_m);
     }
     st.run();
     st.reset();
@@ -173,8 +183,8 @@ void RunWriter::write_record(const Record& r) {
     st.bind(7, t->reason);
     st.run();
     st.reset();
-  } else {
-    const Event& e = std::get<Event>(r);
+  } else if (const auto* ev = std::get_if<Event>(&r)) {
+    const Event& e = *ev;
     sql::Statement& st = *insert_event_;
     st.bind(1, e.run_id).bind(2, e.t_s).bind(3, to_string(e.severity)).bind(4, e.code);
     st.bind(5, e.text);
@@ -200,6 +210,12 @@ void RunWriter::drain(std::vector<Record>& records) {
     records.emplace_back(std::move(e));
     dropped_reported_ = dropped;
   }
+  // Jobs run after this round's rows are committed (outside a transaction), in their order.
+  std::vector<Job> jobs;
+  for (Record& r : records) {
+    if (auto* j = std::get_if<Job>(&r)) jobs.push_back(std::move(*j));
+  }
+  std::erase_if(records, [](const Record& r) { return std::holds_alternative<Job>(r); });
   const std::uint64_t end = tail_.load(std::memory_order_acquire);
   std::uint64_t head = head_.load(std::memory_order_relaxed);
   std::vector<Sample> batch;
@@ -268,6 +284,10 @@ void RunWriter::drain(std::vector<Record>& records) {
       }
     }
     records_pending = false;
+    if (failed > 0) {
+      fail(std::to_string(failed) + " telemetry record(s) of run " +
+           std::to_string(last_run_id_.load(std::memory_order_relaxed)) + " not stored: " + error);
+    }
     std::lock_guard lk(mu_);
     stats_.samples_written += samples;
     stats_.transitions_written += transitions;
@@ -275,6 +295,18 @@ void RunWriter::drain(std::vector<Record>& records) {
     stats_.failed_records += failed;
     ++stats_.batches;
     if (!error.empty()) stats_.last_error = error;
+  }
+  for (Job& job : jobs) {
+    try {
+      job();
+    } catch (const std::exception& e) {
+      {
+        std::lock_guard lk(mu_);
+        ++stats_.failed_records;
+        stats_.last_error = e.what();
+      }
+      fail(e.what());
+    }
   }
   const double cpu = thread_cpu_seconds() - cpu0;
   std::lock_guard lk(mu_);
@@ -329,12 +361,13 @@ std::string transition_reason(std::uint8_t from, const nav::Telemetry& t) {
   return name_of(to) + " chosen by " + std::string(nav::to_string(t.method));
 }
 
-RunRecorder::RunRecorder(RunWriter& writer, std::int64_t run_id, double sample_rate_hz)
+RunRecorder::RunRecorder(RunSink& writer, std::int64_t run_id, double sample_rate_hz)
     : writer_(writer),
       run_id_(run_id),
       period_s_(sample_rate_hz > 0.0 ? 1.0 / sample_rate_hz : 0.0) {}
 
-void RunRecorder::observe(const nav::Telemetry& t, const GroundTruth* truth) {
+void RunRecorder::observe(const nav::Telemetry& t, const GroundTruth* truth,
+                          const nav::Command* sent) {
   if (first_ || t.winner != winner_) {
     if (!(first_ && t.winner == nav::kNoWinner)) {
       Transition tr;
@@ -358,6 +391,10 @@ void RunRecorder::observe(const nav::Telemetry& t, const GroundTruth* truth) {
   if (!due) return;
   last_sample_t_ = t.stamp_s;
   Sample s = make_sample(t, truth);
+  if (sent) {
+    s.v_mps = sent->v_mps;
+    s.omega_radps = sent->omega_radps;
+  }
   s.run_id = run_id_;
   s.seq = next_seq_++;
   writer_.offer_sample(s);

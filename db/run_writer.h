@@ -13,9 +13,13 @@
 //  - If a batch fails (disk full, I/O error), its items are retried one by one; an item that
 //    still fails is counted in Stats::failed_records with the error in Stats::last_error,
 //    except a transition or event that failed because the file stayed locked past the busy
-//    timeout: it goes back to the queue for the next round.
+//    timeout: it goes back to the queue for the next round. Every item that fails for good is
+//    also reported through the failure hook (RunSink::set_failure_hook).
+//  - Jobs (RunSink::post: a run's end, a route save) ride on the record list and run on the
+//    writer after the batch they came with is committed, outside its transaction.
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -25,12 +29,13 @@
 #include <vector>
 
 #include "db/options.h"
+#include "db/run_sink.h"
 #include "db/run_types.h"
 #include "db/sqlite.h"
 
 namespace magnav::db {
 
-class RunWriter {
+class RunWriter final : public RunSink {
  public:
   struct Stats {
     std::uint64_t samples_offered = 0;
@@ -49,22 +54,30 @@ class RunWriter {
   // thread.
   RunWriter(const std::string& path, const DbOptions& options);
   // Writes everything queued, then stops the thread.
-  ~RunWriter();
+  ~RunWriter() override;
   RunWriter(const RunWriter&) = delete;
   RunWriter& operator=(const RunWriter&) = delete;
 
   // Single producer (one thread at a time); never blocks, never allocates. Returns false when
   // the queue is full and the sample was dropped.
-  bool offer_sample(const Sample& sample);
+  bool offer_sample(const Sample& sample) override;
   // Any thread; never dropped.
-  void record_transition(Transition transition);
-  void record_event(Event event);
+  void record_transition(Transition transition) override;
+  void record_event(Event event) override;
+  void post(std::function<void()> job) override;
   // Blocks until everything queued before the call is committed. Not for the control loop.
-  void flush();
+  // Called from a job (the writer thread itself) it returns at once: what came before the job
+  // is committed already.
+  void flush() override;
+  std::uint64_t samples_dropped() const override { return dropped_.load(); }
+  std::size_t samples_queued() const override { return ring_size(); }
+  void set_failure_hook(std::function<void(const std::string&)> hook) override;
   Stats stats() const;
 
  private:
-  using Record = std::variant<Transition, Event>;
+  using Job = std::function<void()>;
+  using Record = std::variant<Transition, Event, Job>;
+  void fail(const std::string& what);
   void run();
   void drain(std::vector<Record>& records);
   void write_record(const Record& r);
@@ -83,6 +96,7 @@ class RunWriter {
   std::atomic<std::uint64_t> dropped_{0};
   std::atomic<std::int64_t> last_run_id_{0};
   std::uint64_t dropped_reported_ = 0;  // writer thread only
+  std::function<void(const std::string&)> failure_hook_;  // set before use
 
   mutable std::mutex mu_;
   std::condition_variable wake_;
@@ -102,15 +116,18 @@ class RunWriter {
 // at, not only the sampled ones). Control-loop thread only; never blocks, never throws.
 class RunRecorder {
  public:
-  RunRecorder(RunWriter& writer, std::int64_t run_id, double sample_rate_hz);
-  void observe(const nav::Telemetry& telemetry, const GroundTruth* truth = nullptr);
+  RunRecorder(RunSink& sink, std::int64_t run_id, double sample_rate_hz);
+  // sent: the command the robot was actually sent when it is not the core's (a paused mission
+  // sends zero); the sample stores that one.
+  void observe(const nav::Telemetry& telemetry, const GroundTruth* truth = nullptr,
+               const nav::Command* sent = nullptr);
   void event(Severity severity, std::string code, std::string text, double t_s);
   std::int64_t run_id() const { return run_id_; }
   std::int64_t samples_taken() const { return next_seq_; }  // offered (a dropped one leaves a seq gap)
   std::int64_t transitions() const { return next_transition_; }
 
  private:
-  RunWriter& writer_;
+  RunSink& writer_;
   std::int64_t run_id_;
   double period_s_;
   double last_sample_t_ = nav::kNaN;

@@ -90,6 +90,63 @@ CREATE INDEX events_by_run ON events(run_id);
   list.push_back({4, R"(
 ALTER TABLE run_samples ADD COLUMN true_along_m REAL;
 )"});
+  // Everything else the dashboard shows of a cycle (db/README.md "Samples"): each navigator's
+  // alpha, eligibility, why-not, proposal and terms; the evidence; the filter; the obstacle box;
+  // the true heading. Rows written before stay readable: their new columns are NULL.
+  list.push_back({5, R"(
+ALTER TABLE run_samples ADD COLUMN alpha_odometry REAL;
+ALTER TABLE run_samples ADD COLUMN eligible_odometry INTEGER;
+ALTER TABLE run_samples ADD COLUMN why_not_odometry TEXT;
+ALTER TABLE run_samples ADD COLUMN why_not_value_odometry REAL;
+ALTER TABLE run_samples ADD COLUMN why_not_threshold_odometry REAL;
+ALTER TABLE run_samples ADD COLUMN omega_odometry_radps REAL;
+ALTER TABLE run_samples ADD COLUMN offset_odometry_m REAL;
+ALTER TABLE run_samples ADD COLUMN integral_odometry_rad REAL;
+ALTER TABLE run_samples ADD COLUMN alpha_geometric REAL;
+ALTER TABLE run_samples ADD COLUMN eligible_geometric INTEGER;
+ALTER TABLE run_samples ADD COLUMN why_not_geometric TEXT;
+ALTER TABLE run_samples ADD COLUMN why_not_value_geometric REAL;
+ALTER TABLE run_samples ADD COLUMN why_not_threshold_geometric REAL;
+ALTER TABLE run_samples ADD COLUMN omega_geometric_radps REAL;
+ALTER TABLE run_samples ADD COLUMN offset_geometric_m REAL;
+ALTER TABLE run_samples ADD COLUMN integral_geometric_rad REAL;
+ALTER TABLE run_samples ADD COLUMN alpha_magnetic REAL;
+ALTER TABLE run_samples ADD COLUMN eligible_magnetic INTEGER;
+ALTER TABLE run_samples ADD COLUMN why_not_magnetic TEXT;
+ALTER TABLE run_samples ADD COLUMN why_not_value_magnetic REAL;
+ALTER TABLE run_samples ADD COLUMN why_not_threshold_magnetic REAL;
+ALTER TABLE run_samples ADD COLUMN omega_magnetic_radps REAL;
+ALTER TABLE run_samples ADD COLUMN offset_magnetic_m REAL;
+ALTER TABLE run_samples ADD COLUMN integral_magnetic_rad REAL;
+ALTER TABLE run_samples ADD COLUMN alpha_mnpc REAL;
+ALTER TABLE run_samples ADD COLUMN eligible_mnpc INTEGER;
+ALTER TABLE run_samples ADD COLUMN why_not_mnpc TEXT;
+ALTER TABLE run_samples ADD COLUMN why_not_value_mnpc REAL;
+ALTER TABLE run_samples ADD COLUMN why_not_threshold_mnpc REAL;
+ALTER TABLE run_samples ADD COLUMN omega_mnpc_radps REAL;
+ALTER TABLE run_samples ADD COLUMN offset_mnpc_m REAL;
+ALTER TABLE run_samples ADD COLUMN integral_mnpc_rad REAL;
+ALTER TABLE run_samples ADD COLUMN loc_theta_rad REAL;
+ALTER TABLE run_samples ADD COLUMN d_sigma_m REAL;
+ALTER TABLE run_samples ADD COLUMN odometry_d_m REAL;
+ALTER TABLE run_samples ADD COLUMN bz_t_gauss REAL;
+ALTER TABLE run_samples ADD COLUMN bz_n_gauss REAL;
+ALTER TABLE run_samples ADD COLUMN gl_t_m REAL;
+ALTER TABLE run_samples ADD COLUMN gl_n_m REAL;
+ALTER TABLE run_samples ADD COLUMN gr_t_m REAL;
+ALTER TABLE run_samples ADD COLUMN gr_n_m REAL;
+ALTER TABLE run_samples ADD COLUMN gl_gain REAL;
+ALTER TABLE run_samples ADD COLUMN gr_gain REAL;
+ALTER TABLE run_samples ADD COLUMN lidar_reliable INTEGER;
+ALTER TABLE run_samples ADD COLUMN magnetometer_reliable INTEGER;
+ALTER TABLE run_samples ADD COLUMN odometry_age_s REAL;
+ALTER TABLE run_samples ADD COLUMN magnetometer_age_s REAL;
+ALTER TABLE run_samples ADD COLUMN lidar_age_s REAL;
+ALTER TABLE run_samples ADD COLUMN obstacle INTEGER;
+ALTER TABLE run_samples ADD COLUMN obstacle_distance_m REAL;
+ALTER TABLE run_samples ADD COLUMN obstacle_points INTEGER;
+ALTER TABLE run_samples ADD COLUMN true_theta_rad REAL;
+)"});
   return list;
 }
 

@@ -16,6 +16,7 @@ add_library(magnav_server STATIC
   config/nav_config.cc
   runtime/mission.cc
   runtime/runtime.cc
+  runtime/event_code.cc
   runtime/sim_backend.cc
   runtime/replay_backend.cc
   api/memory_store.cc

@@ -239,85 +239,14 @@ int DbStore::abort_open_runs(double) {
   return runs_.mark_interrupted_runs();
 }
 
-void DbStore::append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) {
-  auto& seq = next_seq_[run_id];
-  for (const auto& r : rows) {
-    db::Sample s;
-    s.run_id = run_id;
-    s.seq = seq++;
-    s.t_s = r.t_s;
-    s.d_m = r.d_m;
-    s.x_m = r.x_m;
-    s.y_m = r.y_m;
-    s.theta_rad = r.theta_rad;
-    s.true_x_m = r.truth_x_m;
-    s.true_y_m = r.truth_y_m;
-    s.lateral_error_m = r.lateral_error_m;
-    s.true_along_m = r.truth_along_m;
-    s.winner = r.winner < 0 ? nav::kNoWinner : static_cast<std::uint8_t>(r.winner);
-    s.pm = r.pm;
-    s.v_mps = r.v_mps;
-    s.omega_radps = r.omega_radps;
-    s.stop = db::stop_reason_from(r.stop);
-    s.confidence = r.confidence;
-    writer_->offer_sample(s);
-  }
-}
-
-void DbStore::append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) {
-  auto& seq = next_transition_seq_[run_id];
-  for (const auto& r : rows) {
-    db::Transition t;
-    t.run_id = run_id;
-    t.seq = seq++;
-    t.t_s = r.t_s;
-    t.d_m = r.d_m;
-    t.from = db::navigator_id(r.from);
-    t.to = db::navigator_id(r.to);
-    t.reason = r.reason;
-    writer_->record_transition(std::move(t));
-  }
-}
-
-void DbStore::append_events(std::int64_t run_id, const std::vector<EventRow>& rows) {
-  for (const auto& r : rows) {
-    db::Event e;
-    e.run_id = run_id;
-    e.t_s = r.t_s;
-    try {
-      e.severity = db::parse_severity(r.severity);
-    } catch (const db::DbError&) {
-      e.severity = db::Severity::kInfo;
-    }
-    e.code = r.code;
-    e.text = r.active ? r.text : r.text + " (cleared)";
-    writer_->record_event(std::move(e));
-  }
-}
-
-std::vector<SampleRow> DbStore::samples(std::int64_t run_id) {
+bool DbStore::discard_run(std::int64_t id) {
   std::lock_guard lock(runs_mutex_);
-  std::vector<SampleRow> out;
-  for (const auto& s : runs_.samples(run_id)) {
-    SampleRow r;
-    r.t_s = s.t_s;
-    r.d_m = s.d_m;
-    r.x_m = s.x_m;
-    r.y_m = s.y_m;
-    r.theta_rad = s.theta_rad;
-    r.v_mps = s.v_mps;
-    r.omega_radps = s.omega_radps;
-    r.winner = s.winner == nav::kNoWinner ? -1 : s.winner;
-    r.pm = s.pm;
-    r.confidence = s.confidence;
-    r.stop = std::string(nav::to_string(s.stop));
-    r.truth_x_m = s.true_x_m;
-    r.truth_y_m = s.true_y_m;
-    r.lateral_error_m = s.lateral_error_m;
-    r.truth_along_m = s.true_along_m;
-    out.push_back(std::move(r));
-  }
-  return out;
+  return runs_.discard_run(id);
+}
+
+std::vector<db::Sample> DbStore::samples(std::int64_t run_id) {
+  std::lock_guard lock(runs_mutex_);
+  return runs_.samples(run_id);
 }
 
 std::vector<TransitionRow> DbStore::transitions(std::int64_t run_id) {

@@ -1,8 +1,7 @@
 #pragma once
 // RouteStore on the SQLite database of db/: one RouteRepository and one RunRepository, each
-// behind its own mutex (a repository is used by one thread at a time), and the RunWriter for
-// samples, transitions and events (fed only by the runtime's writer thread: its single
-// producer). True teach trajectories (sim reference for lateral error) are kept in memory only.
+// behind its own mutex (a repository is used by one thread at a time), and the RunWriter: the
+// run sink (its one writer thread commits samples, transitions, events and the posted jobs). True teach trajectories (sim reference for lateral error) are kept in memory only.
 #include <map>
 #include <memory>
 #include <mutex>
@@ -12,7 +11,7 @@
 
 namespace magnav::api {
 
-class DbStore final : public RouteStore {
+class DbStore : public RouteStore {
  public:
   DbStore(const std::string& path, const db::DbOptions& options);
   ~DbStore() override;
@@ -38,10 +37,9 @@ class DbStore final : public RouteStore {
   std::vector<RunInfo> list_runs() override;
   std::optional<RunInfo> get_run(std::int64_t id) override;
   int abort_open_runs(double now_unix_s) override;
-  void append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) override;
-  void append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) override;
-  void append_events(std::int64_t run_id, const std::vector<EventRow>& rows) override;
-  std::vector<SampleRow> samples(std::int64_t run_id) override;
+  bool discard_run(std::int64_t id) override;
+  db::RunSink& run_sink() override { return *writer_; }
+  std::vector<db::Sample> samples(std::int64_t run_id) override;
   std::vector<TransitionRow> transitions(std::int64_t run_id) override;
   std::uint64_t stored_sample_count() override;
   void flush() override;
@@ -55,8 +53,6 @@ class DbStore final : public RouteStore {
   std::unique_ptr<db::RunWriter> writer_;
   std::mutex local_mutex_;
   std::map<std::pair<std::int64_t, int>, std::vector<nav::Pose2>> trajectories_;
-  std::map<std::int64_t, std::int64_t> next_seq_;             // writer thread only
-  std::map<std::int64_t, std::int64_t> next_transition_seq_;  // writer thread only
   std::uint64_t samples_at_start_ = 0;
 };
 

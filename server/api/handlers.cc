@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "db/route_file.h"
+#include "db/sample_columns.h"
 #include "nav/compass_check.h"
 
 namespace magnav::api {
@@ -144,11 +145,6 @@ Response csv_response(std::string body, const std::string& filename) {
   r.body = std::move(body);
   r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + filename + "\"");
   return r;
-}
-
-std::string winner_text(int w) {
-  if (w < 0 || w >= nav::kNavigatorCount) return "none";
-  return std::string(nav::to_string(static_cast<nav::NavigatorId>(w)));
 }
 
 std::string safe_file_name(const std::string& name) {
@@ -387,24 +383,29 @@ void register_handlers(Router& router, const ApiContext& c) {
     const auto rows = store.samples(id);
     const std::string format = format_param(req, "json");
     if (format == "csv") {
-      std::string out = "t_s,d_m,x_m,y_m,theta_rad,v_mps,omega_radps,winner,pm,confidence,stop,truth_x_m,truth_y_m,lateral_error_m,truth_along_m\n";
-      for (const auto& s : rows)
+      // The first columns as before schema 5; then every other stored column (db/sample_columns).
+      const auto& columns = db::sample_columns();
+      std::string out = "t_s,d_m,x_m,y_m,theta_rad,v_mps,omega_radps,winner,pm,confidence,stop,truth_x_m,truth_y_m,lateral_error_m,truth_along_m,node_index";
+      for (const char* col : {"p_odometry", "p_geometric", "p_magnetic", "p_mnpc", "dgl_m", "dgr_m"}) out += std::string(",") + col;
+      for (std::size_t k = db::kFirstSchema5Column; k < columns.size(); ++k) out += "," + columns[k].name;
+      out += "\n";
+      for (const auto& s : rows) {
         out += csv_num(s.t_s) + "," + csv_num(s.d_m) + "," + csv_num(s.x_m) + "," + csv_num(s.y_m) + "," +
                csv_num(s.theta_rad) + "," + csv_num(s.v_mps) + "," + csv_num(s.omega_radps) + "," +
-               winner_text(s.winner) + "," + csv_num(s.pm) + "," + csv_num(s.confidence) + "," + s.stop + "," +
-               csv_num(s.truth_x_m) + "," + csv_num(s.truth_y_m) + "," + csv_num(s.lateral_error_m) + "," +
-               csv_num(s.truth_along_m) + "\n";
+               std::string(db::navigator_name(s.winner).value_or("none")) + "," + csv_num(s.pm) + "," +
+               csv_num(s.confidence) + "," + std::string(nav::to_string(s.stop)) + "," + csv_num(s.true_x_m) +
+               "," + csv_num(s.true_y_m) + "," + csv_num(s.lateral_error_m) + "," + csv_num(s.true_along_m) + "," +
+               std::to_string(s.node_index);
+        for (double pr : s.priority) out += "," + csv_num(pr);
+        out += "," + csv_num(s.dgl_m) + "," + csv_num(s.dgr_m);
+        for (std::size_t k = db::kFirstSchema5Column; k < columns.size(); ++k) out += "," + columns[k].text(s);
+        out += "\n";
+      }
       return csv_response(std::move(out), "run" + std::to_string(id) + "_samples.csv");
     }
     if (format != "json") throw ApiError(400, "format must be json or csv");
     json out = json::array();
-    for (const auto& s : rows)
-      out.push_back({{"t_s", num(s.t_s)}, {"d_m", num(s.d_m)}, {"x_m", num(s.x_m)}, {"y_m", num(s.y_m)},
-                     {"theta_rad", num(s.theta_rad)}, {"v_mps", num(s.v_mps)}, {"omega_radps", num(s.omega_radps)},
-                     {"winner", s.winner < 0 ? json(nullptr) : json(winner_text(s.winner))}, {"pm", num(s.pm)},
-                     {"confidence", num(s.confidence)}, {"stop", s.stop}, {"truth_x_m", num(s.truth_x_m)},
-                     {"truth_y_m", num(s.truth_y_m)}, {"lateral_error_m", num(s.lateral_error_m)},
-                     {"truth_along_m", num(s.truth_along_m)}});
+    for (const auto& s : rows) out.push_back(sample_json(s));
     return json_response(200, dump(out));
   });
   router.add("GET", "/api/v1/runs/{id}/transitions", [&store](const Request& req, const PathParams& p) {

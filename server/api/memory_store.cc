@@ -208,42 +208,120 @@ int MemoryStore::abort_open_runs(double now_unix_s) {
   return n;
 }
 
-void MemoryStore::append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) {
+bool MemoryStore::discard_run(std::int64_t id) {
   std::lock_guard lock(mutex_);
-  auto it = runs_.find(run_id);
-  if (it == runs_.end()) return;
-  it->second.samples.insert(it->second.samples.end(), rows.begin(), rows.end());
-  sample_count_ += rows.size();
+  merge_pending();
+  auto it = runs_.find(id);
+  if (it == runs_.end() || it->second.info.outcome != "running" || !it->second.samples.empty())
+    return false;
+  runs_.erase(it);
+  return true;
 }
 
-void MemoryStore::append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) {
-  std::lock_guard lock(mutex_);
-  auto it = runs_.find(run_id);
-  if (it != runs_.end())
-    it->second.transitions.insert(it->second.transitions.end(), rows.begin(), rows.end());
+void MemoryStore::merge_pending() {
+  std::lock_guard p(pending_mutex_);
+  for (const db::Sample& s : pending_) {
+    auto it = runs_.find(s.run_id);
+    if (it == runs_.end()) continue;
+    it->second.samples.push_back(s);
+    ++sample_count_;
+  }
+  pending_.clear();
 }
 
-void MemoryStore::append_events(std::int64_t run_id, const std::vector<EventRow>& rows) {
-  std::lock_guard lock(mutex_);
-  auto it = runs_.find(run_id);
-  if (it != runs_.end())
-    it->second.events.insert(it->second.events.end(), rows.begin(), rows.end());
+bool MemoryStore::offer_sample(const db::Sample& sample) {
+  std::lock_guard p(pending_mutex_);
+  if (pending_.size() >= pending_capacity_) {
+    dropped_.fetch_add(1);
+    return false;
+  }
+  pending_.push_back(sample);
+  std::unique_lock lock(mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return true;  // a reader has the tables: merged later
+  for (const db::Sample& s : pending_) {
+    auto it = runs_.find(s.run_id);
+    if (it == runs_.end()) continue;
+    it->second.samples.push_back(s);
+    ++sample_count_;
+  }
+  pending_.clear();
+  return true;
 }
 
-std::vector<SampleRow> MemoryStore::samples(std::int64_t run_id) {
+void MemoryStore::record_transition(db::Transition transition) {
+  std::lock_guard lock(mutex_);
+  auto it = runs_.find(transition.run_id);
+  if (it != runs_.end()) it->second.transitions.push_back(std::move(transition));
+}
+
+void MemoryStore::record_event(db::Event event) {
+  std::lock_guard lock(mutex_);
+  if (!event.run_id) return;
+  auto it = runs_.find(*event.run_id);
+  if (it != runs_.end()) it->second.events.push_back(std::move(event));
+}
+
+void MemoryStore::post(std::function<void()> job) {
+  try {
+    job();
+  } catch (const std::exception& e) {
+    std::function<void(const std::string&)> hook;
+    {
+      std::lock_guard lock(mutex_);
+      hook = failure_hook_;
+    }
+    if (hook) hook(e.what());
+  }
+}
+
+void MemoryStore::flush() {
+  std::lock_guard lock(mutex_);
+  merge_pending();
+}
+
+std::size_t MemoryStore::samples_queued() const {
+  std::lock_guard p(pending_mutex_);
+  return pending_.size();
+}
+
+void MemoryStore::set_failure_hook(std::function<void(const std::string&)> hook) {
+  std::lock_guard lock(mutex_);
+  failure_hook_ = std::move(hook);
+}
+
+std::vector<db::Sample> MemoryStore::samples(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  merge_pending();
+  auto it = runs_.find(run_id);
+  return it == runs_.end() ? std::vector<db::Sample>{} : it->second.samples;
+}
+
+std::vector<db::Event> MemoryStore::run_events(std::int64_t run_id) {
   std::lock_guard lock(mutex_);
   auto it = runs_.find(run_id);
-  return it == runs_.end() ? std::vector<SampleRow>{} : it->second.samples;
+  return it == runs_.end() ? std::vector<db::Event>{} : it->second.events;
 }
 
 std::vector<TransitionRow> MemoryStore::transitions(std::int64_t run_id) {
   std::lock_guard lock(mutex_);
   auto it = runs_.find(run_id);
-  return it == runs_.end() ? std::vector<TransitionRow>{} : it->second.transitions;
+  std::vector<TransitionRow> out;
+  if (it == runs_.end()) return out;
+  for (const db::Transition& t : it->second.transitions) {
+    TransitionRow r;
+    r.t_s = t.t_s;
+    r.d_m = t.d_m;
+    r.from = std::string(db::navigator_name(t.from).value_or("none"));
+    r.to = std::string(db::navigator_name(t.to).value_or("none"));
+    r.reason = t.reason;
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 std::uint64_t MemoryStore::stored_sample_count() {
   std::lock_guard lock(mutex_);
+  merge_pending();
   return sample_count_;
 }
 

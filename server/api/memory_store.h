@@ -1,5 +1,9 @@
 #pragma once
-// RouteStore in memory: tests, and `magnav serve` without a database. One mutex, no I/O.
+// RouteStore in memory: tests, and `magnav serve` without a database. One mutex, no I/O. Its
+// run sink stores records at once (a posted job runs on the calling thread); a sample offered
+// while a reader holds the tables waits in a bounded buffer instead (never blocks the loop).
+#include <atomic>
+#include <functional>
 #include <map>
 #include <mutex>
 
@@ -7,8 +11,9 @@
 
 namespace magnav::api {
 
-class MemoryStore final : public RouteStore {
+class MemoryStore : public RouteStore, private db::RunSink {
  public:
+  explicit MemoryStore(std::size_t pending_capacity = 8192) : pending_capacity_(pending_capacity) {}
   std::vector<RouteInfo> list_routes() override;
   std::optional<RouteInfo> get_route(std::int64_t id) override;
   std::optional<RouteInfo> find_route(const std::string& name) override;
@@ -30,14 +35,25 @@ class MemoryStore final : public RouteStore {
   std::vector<RunInfo> list_runs() override;
   std::optional<RunInfo> get_run(std::int64_t id) override;
   int abort_open_runs(double now_unix_s) override;
-  void append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) override;
-  void append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) override;
-  void append_events(std::int64_t run_id, const std::vector<EventRow>& rows) override;
-  std::vector<SampleRow> samples(std::int64_t run_id) override;
+  bool discard_run(std::int64_t id) override;
+  db::RunSink& run_sink() override { return *this; }
+  std::vector<db::Sample> samples(std::int64_t run_id) override;
+  std::vector<db::Event> run_events(std::int64_t run_id);
   std::vector<TransitionRow> transitions(std::int64_t run_id) override;
   std::uint64_t stored_sample_count() override;
 
  private:
+  // db::RunSink.
+  bool offer_sample(const db::Sample& sample) override;
+  void record_transition(db::Transition transition) override;
+  void record_event(db::Event event) override;
+  void post(std::function<void()> job) override;
+  void flush() override;
+  std::uint64_t samples_dropped() const override { return dropped_.load(); }
+  std::size_t samples_queued() const override;
+  void set_failure_hook(std::function<void(const std::string&)> hook) override;
+  void merge_pending();  // mutex_ held
+
   struct Version {
     VersionInfo info;
     nav::RouteMap map;
@@ -52,9 +68,9 @@ class MemoryStore final : public RouteStore {
                             const std::vector<nav::Pose2>& true_trajectory);
   struct Run {
     RunInfo info;
-    std::vector<SampleRow> samples;
-    std::vector<TransitionRow> transitions;
-    std::vector<EventRow> events;
+    std::vector<db::Sample> samples;
+    std::vector<db::Transition> transitions;
+    std::vector<db::Event> events;
   };
   RouteInfo summary(const Route& r) const;
   std::mutex mutex_;
@@ -63,6 +79,12 @@ class MemoryStore final : public RouteStore {
   std::int64_t next_route_id_ = 1;
   std::int64_t next_run_id_ = 1;
   std::uint64_t sample_count_ = 0;
+  // Samples offered while mutex_ was taken (producer and mergers, briefly).
+  mutable std::mutex pending_mutex_;
+  std::vector<db::Sample> pending_;
+  std::size_t pending_capacity_;
+  std::atomic<std::uint64_t> dropped_{0};
+  std::function<void(const std::string&)> failure_hook_;
 };
 
 }  // namespace magnav::api

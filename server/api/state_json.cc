@@ -126,6 +126,73 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
   return j;
 }
 
+namespace {
+json flag(std::uint8_t v) { return v == db::kFlagUnknown ? json(nullptr) : json(v != 0); }
+}  // namespace
+
+json sample_json(const db::Sample& s) {
+  json navs = json::array();
+  for (std::size_t i = 0; i < nav::kNavigatorCount; ++i) {
+    const db::NavigatorSample& n = s.navigators[i];
+    const bool recorded = n.eligible != db::kFlagUnknown;
+    navs.push_back({{"name", std::string(nav::to_string(static_cast<nav::NavigatorId>(i)))},
+                    {"priority", num(s.priority[i])},
+                    {"alpha", num(n.alpha)},
+                    {"eligible", flag(n.eligible)},
+                    {"why_not", recorded ? json(std::string(nav::to_string(n.why_not))) : json(nullptr)},
+                    {"why_not_value", num(n.why_not_value)},
+                    {"why_not_threshold", num(n.why_not_threshold)},
+                    {"omega_radps", num(n.omega_radps)},
+                    {"lateral_offset_m", num(n.lateral_offset_m)},
+                    {"integral_correction_rad", num(n.integral_correction_rad)}});
+  }
+  const auto winner = db::navigator_name(s.winner);
+  return {{"seq", s.seq},
+          {"t_s", num(s.t_s)},
+          {"d_m", num(s.d_m)},
+          {"node_index", s.node_index},
+          {"x_m", num(s.x_m)},
+          {"y_m", num(s.y_m)},
+          {"theta_rad", num(s.theta_rad)},
+          {"loc_theta_rad", num(s.loc_theta_rad)},
+          {"d_sigma_m", num(s.d_sigma_m)},
+          {"odometry_d_m", num(s.odometry_d_m)},
+          {"confidence", num(s.confidence)},
+          {"v_mps", num(s.v_mps)},
+          {"omega_radps", num(s.omega_radps)},
+          {"winner", winner ? json(std::string(*winner)) : json(nullptr)},
+          {"pm", num(s.pm)},
+          {"stop", std::string(nav::to_string(s.stop))},
+          {"truth_x_m", num(s.true_x_m)},
+          {"truth_y_m", num(s.true_y_m)},
+          {"truth_theta_rad", num(s.true_theta_rad)},
+          {"lateral_error_m", num(s.lateral_error_m)},
+          {"truth_along_m", num(s.true_along_m)},
+          {"navigators", std::move(navs)},
+          {"evidence",
+           {{"bz_t_gauss", num(s.bz_t_gauss)},
+            {"bz_n_gauss", num(s.bz_n_gauss)},
+            {"pm", num(s.pm)},
+            {"gl_t_m", num(s.gl_t_m)},
+            {"gl_n_m", num(s.gl_n_m)},
+            {"gr_t_m", num(s.gr_t_m)},
+            {"gr_n_m", num(s.gr_n_m)},
+            {"gl_gain", num(s.gl_gain)},
+            {"gr_gain", num(s.gr_gain)},
+            {"dgl_m", num(s.dgl_m)},
+            {"dgr_m", num(s.dgr_m)},
+            {"ages_s",
+             {{"odometry", num(s.odometry_age_s)},
+              {"magnetometer", num(s.magnetometer_age_s)},
+              {"lidar", num(s.lidar_age_s)}}},
+            {"lidar_reliable", flag(s.lidar_reliable)},
+            {"magnetometer_reliable", flag(s.magnetometer_reliable)}}},
+          {"obstacle",
+           {{"inside", flag(s.obstacle)},
+            {"distance_m", num(s.obstacle_distance_m)},
+            {"points", s.obstacle_points < 0 ? json(nullptr) : json(s.obstacle_points)}}}};
+}
+
 json stats_json(const RunStats& st) {
   return {{"distance_m", num(st.distance_m)},
           {"duration_s", num(st.duration_s)},

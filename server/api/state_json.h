@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "db/run_types.h"
 #include "nav/options.h"
 #include "server/runtime/runtime.h"
 
@@ -17,6 +18,11 @@ nlohmann::json state_json(const runtime::Snapshot& s, const nav::NavOptions& opt
 nlohmann::json event_json(const runtime::Event& e);
 // A run's statistics (the `stats` of a snapshot and of GET /api/v1/runs/{id}).
 nlohmann::json stats_json(const RunStats& stats);
+// One stored sample (GET /api/v1/runs/{id}/samples): the flat columns, and the navigators and
+// the evidence under the same names as in the state message, so that the dashboard draws a
+// replayed run with the fields the live run had (PROTOCOL.md "Stored samples"). null: not
+// recorded (rows from before schema 5, or NaN).
+nlohmann::json sample_json(const db::Sample& sample);
 std::string scan_frame(const nav::LidarScan& scan);  // little-endian, PROTOCOL.md
 
 inline constexpr std::uint32_t kScanFrameVersion = 1;

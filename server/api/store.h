@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "db/run_sink.h"
 #include "nav/route_map.h"
 #include "nav/types.h"
 
@@ -56,20 +57,6 @@ struct RunInfo {
   std::string started, ended;  // ISO-8601 UTC when the store keeps text (db)
   std::string outcome;  // running, done, stopped, failed, estopped, interrupted (db/ names)
   RunStats stats;
-};
-
-// One decimated telemetry row of a run.
-struct SampleRow {
-  double t_s = 0;
-  double d_m = 0;
-  double x_m = 0, y_m = 0, theta_rad = 0;  // pose estimate
-  double v_mps = 0, omega_radps = 0;
-  int winner = -1;  // NavigatorId or -1
-  double pm = nav::kNaN;
-  double confidence = 0;
-  std::string stop;  // StopReason
-  double truth_x_m = nav::kNaN, truth_y_m = nav::kNaN, lateral_error_m = nav::kNaN;
-  double truth_along_m = nav::kNaN;  // true along-track position (sim, replay with truth)
 };
 
 struct TransitionRow {
@@ -125,11 +112,15 @@ class RouteStore {
   // Runs left "running" by a crash become "interrupted"; returns how many.
   virtual int abort_open_runs(double now_unix_s) = 0;
 
-  // Called from the db writer thread, in batches.
-  virtual void append_samples(std::int64_t run_id, const std::vector<SampleRow>& rows) = 0;
-  virtual void append_transitions(std::int64_t run_id, const std::vector<TransitionRow>& rows) = 0;
-  virtual void append_events(std::int64_t run_id, const std::vector<EventRow>& rows) = 0;
-  virtual std::vector<SampleRow> samples(std::int64_t run_id) = 0;
+  // Undoes create_run for a run that never started (the control loop refused it): false when
+  // the run does not exist or has records.
+  virtual bool discard_run(std::int64_t id) = 0;
+
+  // The one recording path of a run (db/run_sink.h): samples, transitions and events from the
+  // runtime, and jobs (a run's end, a route save) that must not run on the control loop.
+  virtual db::RunSink& run_sink() = 0;
+  // What a run stored, every column (db::Sample), oldest first.
+  virtual std::vector<db::Sample> samples(std::int64_t run_id) = 0;
   virtual std::vector<TransitionRow> transitions(std::int64_t run_id) = 0;
   virtual std::uint64_t stored_sample_count() = 0;
   virtual void flush() {}

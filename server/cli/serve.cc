@@ -242,7 +242,7 @@ int run_serve(const Args& args) {
 
   std::unique_ptr<api::RouteStore> store_owner;
   if (so.database_path.empty() || so.database_path == "none") {
-    store_owner = std::make_unique<api::MemoryStore>();
+    store_owner = std::make_unique<api::MemoryStore>(cfg.storage.writer_queue_capacity);
     std::printf("magnav serve: storage in memory (routes and runs last until the server stops)\n");
   } else {
     db::DbOptions dbo;
@@ -292,8 +292,6 @@ int run_serve(const Args& args) {
   runtime::RuntimeOptions ro;
   ro.speed_factor = so.sim_speed_factor;
   ro.sample_rate_hz = cfg.storage.sample_rate_hz;
-  ro.writer_queue_capacity = cfg.storage.writer_queue_capacity;
-  ro.writer_batch_rows = cfg.storage.writer_batch_rows;
   ro.teleop_deadman_seconds = so.teleop_deadman_seconds;
   ro.teleop_max_rate_hz = so.teleop_max_rate_hz;
   runtime::SteadyClock clock;

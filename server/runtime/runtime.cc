@@ -34,19 +34,14 @@ std::optional<std::string> Runtime::taught_route_unusable(const nav::RouteMap& m
   return nav::check_route(map, nav_options_.compass_check);
 }
 
-struct Runtime::WriterItem {
-  enum class Kind { kSample, kTransition, kEvent, kJob } kind = Kind::kJob;
-  std::int64_t run_id = 0;
-  api::SampleRow sample;
-  api::TransitionRow transition;
-  api::EventRow event;
-  std::function<void(api::RouteStore&)> job;
-};
-
 Runtime::Runtime(const RuntimeOptions& options, const nav::NavOptions& nav_options,
                  api::RouteStore& store, Clock& clock, RobotBackend backend)
-    : options_(options), nav_options_(nav_options), store_(store), clock_(clock),
-      backend_(std::move(backend)) {
+    : options_(options), nav_options_(nav_options), store_(store), sink_(store.run_sink()),
+      clock_(clock), backend_(std::move(backend)) {
+  // A record or job the sink could not store reaches the operator as an event.
+  sink_.set_failure_hook([this](const std::string& what) {
+    post_event("storage", "error", EventCode::kStorageFailed, "storage failed: " + what, true);
+  });
   scenario_name_ = backend_.scenario;
   world_json_ = backend_.world_json.empty() ? "null" : backend_.world_json;
   if (backend_.make_driver) driver_ = backend_.make_driver(1, next_seed());
@@ -67,7 +62,6 @@ void Runtime::start() {
   std::lock_guard lock(mutex_);
   if (running_ || shut_down_) return;
   running_ = true;
-  writer_thread_ = std::thread([this] { writer_loop(); });
   loop_thread_ = std::thread([this] { loop(); });
 }
 
@@ -103,16 +97,11 @@ void Runtime::shutdown() {
     done.wait();
     loop_thread_.join();
   }
-  {
-    std::lock_guard lock(writer_mutex_);
-    writer_stopping_ = true;
-  }
-  writer_wake_.notify_all();
-  if (writer_thread_.joinable()) writer_thread_.join();
-  store_.flush();
+  store_.flush();  // the sink's queue: samples, the run's end
+  sink_.set_failure_hook({});
 }
 
-std::uint64_t Runtime::next_seed() { return seed_counter_++; }
+std::uint64_t Runtime::next_seed() { return seed_counter_.fetch_add(1); }
 
 CommandResult Runtime::call(std::function<CommandResult()> fn) {
   auto promise = std::make_shared<std::promise<CommandResult>>();
@@ -195,7 +184,42 @@ void Runtime::process_commands() {
   }
 }
 
+void Runtime::post_event(std::string id, std::string severity, EventCode code, std::string text,
+                         bool active) {
+  PostedEvent e{std::move(id), std::move(severity), code, std::move(text), active};
+  {
+    std::lock_guard lock(mutex_);
+    posted_events_.push_back(std::move(e));
+  }
+  wake_.notify_all();
+}
+
+void Runtime::emit_posted_events() {
+  std::vector<PostedEvent> events;
+  {
+    std::lock_guard lock(mutex_);
+    events.swap(posted_events_);
+  }
+  for (const auto& e : events) emit(e.id, e.severity, e.code, e.text, e.active);
+}
+
+void Runtime::report_dropped_samples() {
+  // At most once per wall second while samples are being dropped.
+  const std::uint64_t dropped = sink_.samples_dropped();
+  if (dropped == drops_reported_) return;
+  const double wall = clock_.now_s();
+  if (wall - drops_reported_wall_s_ < 1.0) return;
+  emit("storage_queue", "warning", EventCode::kSamplesDropped,
+       std::to_string(dropped - drops_reported_) + " telemetry samples dropped (storage queue full; " +
+           std::to_string(dropped) + " in total): the robot drives on, the stored run has gaps",
+       false);
+  drops_reported_ = dropped;
+  drops_reported_wall_s_ = wall;
+}
+
 void Runtime::cycle() {
+  emit_posted_events();
+  report_dropped_samples();
   const Mission before = mission_.state();
   // Final guard: whatever was decided last cycle, nothing moves unless the mission allows it.
   if (!mission_.robot_may_move() && mission_.state() != Mission::kIdle) command_ = {};
@@ -213,9 +237,9 @@ void Runtime::cycle() {
     // a new run plays it again.
     const bool finished = driver_->finished();
     if (finished) {
-      emit("driver", "info", "recording_ended", why, false);
+      emit("driver", "info", EventCode::kRecordingEnded, why, false);
     } else {
-      emit("driver", "error", "driver_failed", why, true);
+      emit("driver", "error", EventCode::kDriverFailed, why, true);
     }
     if (run_ && finished) {
       (void)mission_.stop();
@@ -255,7 +279,7 @@ void Runtime::cycle() {
         command_ = {};
         char where[96];
         std::snprintf(where, sizeof where, "(%.2f, %.2f)", truth->pose.x_m, truth->pose.y_m);
-        emit("teach", "error", "teach_failed",
+        emit("teach", "error", EventCode::kTeachFailed,
              std::string("teach stopped: the robot drove into something at ") + where +
                  "; nothing stored",
              true);
@@ -263,7 +287,7 @@ void Runtime::cycle() {
       }
       if (teacher_) {
         if (auto err = teacher_->step(frame_))
-          emit("teach", "warning", "teach_sample_rejected", *err, true);
+          emit("teach", "warning", EventCode::kTeachSampleRejected, *err, true);
         if (truth && teacher_->recorder().node_count() > teach_trajectory_.size())
           teach_trajectory_.push_back(truth->pose);
       }
@@ -289,7 +313,7 @@ void Runtime::cycle() {
       has_telemetry_ = true;
       mission_.obstacle(tel.stop == nav::StopReason::kObstacle);
       command_ = mission_.state() == Mission::kRepeating ? tel.command : nav::Command{};
-      record_telemetry(tel);
+      record_telemetry(tel, truth);
       if (truth) {
         if (std::isfinite(truth->lateral_error_m)) {
           lateral_error_sum_ += std::abs(truth->lateral_error_m);
@@ -300,7 +324,7 @@ void Runtime::cycle() {
                   ? std::max(stats_.max_abs_lateral_error_m, std::abs(truth->lateral_error_m))
                   : std::abs(truth->lateral_error_m);
         }
-        if (truth->collided) emit("collision", "critical", "collision", "the robot touched an object", true);
+        if (truth->collided) emit("collision", "critical", EventCode::kCollision, "the robot touched an object", true);
       }
       if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
         command_ = {};
@@ -327,7 +351,8 @@ void Runtime::cycle() {
   publish(before != mission_.state());
 }
 
-void Runtime::record_telemetry(const nav::Telemetry& tel) {
+void Runtime::record_telemetry(const nav::Telemetry& tel,
+                               const std::optional<drivers::GroundTruth>& truth) {
   ++run_cycles_;
   if (tel.winner != nav::kNoWinner && tel.winner < 4) ++drive_cycles_[tel.winner];
   for (int i = 0; i < 4; ++i)
@@ -335,69 +360,43 @@ void Runtime::record_telemetry(const nav::Telemetry& tel) {
         static_cast<double>(drive_cycles_[static_cast<std::size_t>(i)]) / static_cast<double>(run_cycles_);
   stats_.distance_m = tel.odometry_d_m;
   stats_.duration_s = tel.stamp_s - run_start_t_s_;
-  if (!run_) return;
+  if (!run_ || !recorder_) return;
+  // The one recording path: the telemetry itself, and the truth, to the run sink.
+  db::GroundTruth g;
+  if (truth) {
+    g.x_m = truth->pose.x_m;
+    g.y_m = truth->pose.y_m;
+    g.theta_rad = truth->pose.theta_rad;
+    g.lateral_error_m = truth->lateral_error_m;
+    g.along_m = truth->along_m;
+  }
+  recorder_->observe(tel, truth ? &g : nullptr, &command_);
+  samples_enqueued_.store(samples_offered_before_ + static_cast<std::uint64_t>(recorder_->samples_taken()));
+  // The operator's view of switches (stats, winner_changed events): changes between two
+  // navigators while not paused.
   if (tel.winner != last_winner_ && mission_.state() != Mission::kPaused) {
-    api::TransitionRow tr;
-    tr.t_s = tel.stamp_s;
-    tr.d_m = tel.d_m;
-    tr.from = winner_name(last_winner_);
-    tr.to = winner_name(tel.winner);
-    if (last_winner_ < 4) {
-      const auto& prev = tel.navigators[last_winner_];
-      tr.reason = prev.eligible ? "higher_priority_eligible" : std::string(nav::to_string(prev.why_not));
-    } else {
-      tr.reason = tel.stop == nav::StopReason::kNone ? "eligible" : std::string(nav::to_string(tel.stop));
-    }
     if (last_winner_ != nav::kNoWinner || tel.winner != nav::kNoWinner) {
       if (last_winner_ != nav::kNoWinner && tel.winner != nav::kNoWinner) ++stats_.switches;
-      WriterItem item;
-      item.kind = WriterItem::Kind::kTransition;
-      item.run_id = run_->id;
-      item.transition = tr;
-      enqueue_writer(std::move(item), false);
-      emit("navigator", "info", "winner_changed", tr.from + " -> " + tr.to + " (" + tr.reason + ")", true);
+      emit("navigator", "info", EventCode::kWinnerChanged,
+           winner_name(last_winner_) + " -> " + winner_name(tel.winner) + " (" +
+               db::transition_reason(last_winner_, tel) + ")",
+           true);
     }
     last_winner_ = tel.winner;
-  }
-  if (tel.stamp_s >= next_sample_t_s_) {
-    next_sample_t_s_ = tel.stamp_s + 1.0 / options_.sample_rate_hz;
-    api::SampleRow s;
-    s.t_s = tel.stamp_s;
-    s.d_m = tel.d_m;
-    s.x_m = tel.pose_estimate.x_m;
-    s.y_m = tel.pose_estimate.y_m;
-    s.theta_rad = tel.pose_estimate.theta_rad;
-    s.v_mps = command_.v_mps;
-    s.omega_radps = command_.omega_radps;
-    s.winner = tel.winner == nav::kNoWinner ? -1 : tel.winner;
-    s.pm = tel.pm;
-    s.confidence = tel.localization_confidence;
-    s.stop = std::string(nav::to_string(tel.stop));
-    if (const auto truth = driver_->truth()) {
-      s.truth_x_m = truth->pose.x_m;
-      s.truth_y_m = truth->pose.y_m;
-      s.lateral_error_m = truth->lateral_error_m;
-      s.truth_along_m = truth->along_m;
-    }
-    WriterItem item;
-    item.kind = WriterItem::Kind::kSample;
-    item.run_id = run_->id;
-    item.sample = std::move(s);
-    enqueue_writer(std::move(item), true);
   }
 }
 
 void Runtime::on_mission_change(Mission before) {
   const Mission now = mission_.state();
-  emit("mission", "info", "mission", std::string(to_string(before)) + " -> " + std::string(to_string(now)), true);
+  emit("mission", "info", EventCode::kMission, std::string(to_string(before)) + " -> " + std::string(to_string(now)), true);
   if (now == Mission::kObstacleStop) {
     ++stats_.obstacle_stops;
-    emit("obstacle", "warning", "obstacle_stop", "obstacle in the stop box: waiting", true);
+    emit("obstacle", "warning", EventCode::kObstacleStop, "obstacle in the stop box: waiting", true);
   } else if (before == Mission::kObstacleStop) {
-    emit("obstacle", "warning", "obstacle_stop", "obstacle cleared", false);
+    emit("obstacle", "warning", EventCode::kObstacleStop, "obstacle cleared", false);
   }
-  if (now == Mission::kEstopped) emit("estop", "critical", "estop", "emergency stop: release to continue", true);
-  if (before == Mission::kEstopped) emit("estop", "critical", "estop", "released", false);
+  if (now == Mission::kEstopped) emit("estop", "critical", EventCode::kEstop, "emergency stop: release to continue", true);
+  if (before == Mission::kEstopped) emit("estop", "critical", EventCode::kEstop, "released", false);
 }
 
 void Runtime::end_run(const std::string& outcome) {
@@ -405,12 +404,14 @@ void Runtime::end_run(const std::string& outcome) {
   const std::int64_t id = run_->id;
   const api::RunStats stats = stats_;
   const double ended = unix_now();
-  WriterItem item;
-  item.kind = WriterItem::Kind::kJob;
-  item.job = [id, ended, outcome, stats](api::RouteStore& s) { s.finish_run(id, ended, outcome, stats); };
-  enqueue_writer(std::move(item), false);
-  emit("run", outcome == "done" ? "info" : "warning", "run_" + outcome,
+  // After the run's samples, on the writer: no SQLite on this thread.
+  api::RouteStore* store = &store_;
+  sink_.post([store, id, ended, outcome, stats] { store->finish_run(id, ended, outcome, stats); });
+  emit("run", outcome == "done" ? "info" : "warning",
+       run_end_code(outcome).value_or(EventCode::kRunInterrupted),
        "run " + std::to_string(id) + " " + outcome, false);
+  if (recorder_) samples_offered_before_ += static_cast<std::uint64_t>(recorder_->samples_taken());
+  recorder_.reset();
   run_.reset();
 }
 
@@ -425,21 +426,30 @@ void Runtime::finish_teach(std::promise<CommandResult>* reply) {
   teach_trajectory_.clear();
   const std::string name = teach_name_, description = teach_description_;
   if (auto err = taught_route_unusable(map)) {
-    emit("teach", "error", "teach_failed", "taught route unusable: " + *err, true);
+    emit("teach", "error", EventCode::kTeachFailed, "taught route unusable: " + *err, true);
     return;
   }
-  emit("teach", "info", "teach_done",
+  emit("teach", "info", EventCode::kTeachDone,
        "taught '" + name + "': " + std::to_string(map.size()) + " nodes", false);
-  WriterItem item;
-  item.kind = WriterItem::Kind::kJob;
-  item.job = [name, description, map = std::move(map), traj = std::move(traj)](api::RouteStore& s) {
-    s.save_route(name, description, map, traj);
-  };
-  enqueue_writer(std::move(item), false);
+  // Stored by the writer, not here; the outcome comes back as an event.
+  auto taught = std::make_shared<std::pair<nav::RouteMap, std::vector<nav::Pose2>>>(std::move(map), std::move(traj));
+  sink_.post([this, name, description, taught] {
+    try {
+      const auto saved = store_.save_route(name, description, taught->first, taught->second);
+      post_event("teach", "info", EventCode::kRouteStored,
+                 "route '" + name + "' stored: id " + std::to_string(saved.route_id) + " v" +
+                     std::to_string(saved.version),
+                 false);
+    } catch (const std::exception& e) {
+      post_event("teach", "error", EventCode::kRouteStoreFailed,
+                 "taught route '" + name + "' not stored: " + e.what(), true);
+    }
+  });
 }
 
-void Runtime::emit(const std::string& id, const std::string& severity, const std::string& code,
+void Runtime::emit(const std::string& id, const std::string& severity, EventCode event_code,
                    const std::string& text, bool active) {
+  const std::string code(to_string(event_code));
   Event e;
   e.seq = ++event_seq_;
   e.row.t_s = driver_ ? driver_->time_s() : 0;
@@ -455,11 +465,13 @@ void Runtime::emit(const std::string& id, const std::string& severity, const std
     if (active) active_events_.push_back(e);
   }
   if (run_) {
-    WriterItem item;
-    item.kind = WriterItem::Kind::kEvent;
-    item.run_id = run_->id;
-    item.event = e.row;
-    enqueue_writer(std::move(item), false);
+    db::Event d;
+    d.run_id = run_->id;
+    d.t_s = e.row.t_s;
+    d.severity = db::parse_severity(severity);
+    d.code = code;
+    d.text = active ? text : text + " (cleared)";
+    sink_.record_event(std::move(d));
   }
 }
 
@@ -538,7 +550,7 @@ CommandResult Runtime::start_teach(const std::string& name, const std::string& d
     route_.reset();
     command_ = {};
     on_mission_change(before);
-    emit("teach", "info", "teach_started", "teaching '" + name + "'", true);
+    emit("teach", "info", EventCode::kTeachStarted, "teaching '" + name + "'", true);
     publish(true);
     return {200, ""};
   };
@@ -566,20 +578,31 @@ CommandResult Runtime::stop_teach() {
     command_ = {};
     on_mission_change(before);
     if (auto err = taught_route_unusable(taught->map)) {
-      emit("teach", "error", "teach_failed", "taught route unusable: " + *err, true);
+      emit("teach", "error", EventCode::kTeachFailed, "taught route unusable: " + *err, true);
       publish(true);
       return {409, "taught route unusable: " + *err};
     }
-    emit("teach", "info", "teach_done",
+    emit("teach", "info", EventCode::kTeachDone,
          "taught '" + taught->name + "': " + std::to_string(taught->map.size()) + " nodes", false);
     publish(true);
     return {200, ""};
   });
   if (!r.ok()) return r;
-  const api::RouteStore::SavedVersion saved =
-      store_.save_route(taught->name, taught->description, taught->map, taught->traj);
-  r.id = saved.route_id;
-  r.version = saved.version;
+  // On the requesting thread: the loop has handed the map over and drives on.
+  try {
+    const api::RouteStore::SavedVersion saved =
+        store_.save_route(taught->name, taught->description, taught->map, taught->traj);
+    r.id = saved.route_id;
+    r.version = saved.version;
+  } catch (const std::exception& e) {
+    post_event("teach", "error", EventCode::kRouteStoreFailed,
+               "taught route '" + taught->name + "' not stored: " + e.what(), true);
+    throw;
+  }
+  post_event("teach", "info", EventCode::kRouteStored,
+             "route '" + taught->name + "' stored: id " + std::to_string(r.id) + " v" +
+                 std::to_string(r.version),
+             false);
   return r;
 }
 
@@ -600,11 +623,35 @@ CommandResult Runtime::start_run(const RunRequest& req) {
   if (auto err = core->set_route(shared_map)) return {422, "route unusable: " + *err};
   core->set_method(req.method);
   RouteRef ref{info->id, info->name, version, shared_map->length_m()};
-  return call([this, req, core, ref, reference]() mutable -> CommandResult {
+  // The run's row is created here, on the requesting thread, before the command reaches the
+  // loop; a run the loop refuses (or never takes) is discarded again.
+  api::RunInfo run;
+  run.route_id = ref.id;
+  run.version = ref.version;
+  run.method = std::string(nav::to_string(req.method));
+  run.started_unix_s = unix_now();
+  run.outcome = "running";
+  run.seed = req.seed ? *req.seed : next_seed();
+  {
+    std::lock_guard lock(mutex_);
+    run.scenario = scenario_name_;
+  }
+  const std::int64_t id = store_.create_run(run);
+  struct Handover {
+    std::mutex mutex;
+    bool taken = false, cancelled = false;
+  };
+  auto handover = std::make_shared<Handover>();
+  CommandResult result = call([this, req, core, ref, reference, id, run, handover]() mutable -> CommandResult {
+    {
+      std::lock_guard lock(handover->mutex);
+      if (handover->cancelled) return {503, "the control loop did not answer in time"};
+      handover->taken = true;
+    }
     if (mission_.state() == Mission::kEstopped) return {409, "e-stopped: release first"};
     if (auto err = mission_.start_run()) return {409, *err};
     const Mission before = Mission::kIdle;
-    const std::uint64_t seed = req.seed ? *req.seed : next_seed();
+    const std::uint64_t seed = run.seed;
     if (backend_.make_driver) {
       driver_ = backend_.make_driver(req.day, seed);
       driver_ok_ = driver_ != nullptr;
@@ -615,16 +662,8 @@ CommandResult Runtime::start_run(const RunRequest& req) {
     core_ = std::move(core);
     const double t0 = driver_ ? driver_->time_s() : 0.0;
     core_->start(t0);
-    api::RunInfo run;
-    run.route_id = ref.id;
-    run.version = ref.version;
-    run.method = std::string(nav::to_string(req.method));
-    run.scenario = backend_.scenario;
-    run.seed = seed;
-    run.started_unix_s = unix_now();
-    run.outcome = "running";
-    const std::int64_t id = store_.create_run(run);
     run_ = RunRef{id, run.method};
+    recorder_ = std::make_unique<db::RunRecorder>(sink_, id, options_.sample_rate_hz);
     route_ = ref;
     stats_ = {};
     lateral_error_sum_ = 0;
@@ -632,12 +671,11 @@ CommandResult Runtime::start_run(const RunRequest& req) {
     drive_cycles_ = {};
     run_cycles_ = 0;
     run_start_t_s_ = t0;
-    next_sample_t_s_ = t0;
     last_winner_ = nav::kNoWinner;
     has_telemetry_ = false;
     command_ = {};
     on_mission_change(before);
-    emit("run", "info", "run_started",
+    emit("run", "info", EventCode::kRunStarted,
          "run " + std::to_string(id) + ": " + ref.name + " v" + std::to_string(ref.version) + ", " + run.method,
          true);
     publish(true);
@@ -646,6 +684,17 @@ CommandResult Runtime::start_run(const RunRequest& req) {
     r.version = ref.version;
     return r;
   });
+  if (!result.ok()) {
+    bool discard = true;
+    {
+      std::lock_guard lock(handover->mutex);
+      if (!handover->taken) handover->cancelled = true;
+      // Taken but the answer came too late: the loop may be running it; leave it to end_run.
+      else if (result.status == 503) discard = false;
+    }
+    if (discard) store_.discard_run(id);
+  }
+  return result;
 }
 
 namespace {
@@ -708,7 +757,7 @@ CommandResult Runtime::estop(const std::string& source) {
     }
     if (before != Mission::kEstopped) {
       on_mission_change(before);
-      emit("estop", "critical", "estop", "emergency stop (" + source + "): release to continue", true);
+      emit("estop", "critical", EventCode::kEstop, "emergency stop (" + source + "): release to continue", true);
     }
     publish(true);
     return {200, ""};
@@ -774,7 +823,7 @@ CommandResult Runtime::select_backend(RobotBackend backend) {
       scenario_name_ = backend_.scenario;
       world_json_ = backend_.world_json.empty() ? "null" : backend_.world_json;
     }
-    emit("scenario", "info", "scenario_selected", "scenario " + backend_.scenario, false);
+    emit("scenario", "info", EventCode::kScenarioSelected, "scenario " + backend_.scenario, false);
     publish(true);
     return {200, ""};
   });
@@ -816,78 +865,10 @@ RuntimeMetrics Runtime::metrics() const {
   m.period_p50_s = quantile(periods, 0.5);
   m.period_p99_s = quantile(periods, 0.99);
   m.busy_p99_s = quantile(busy, 0.99);
-  {
-    std::lock_guard lock(const_cast<std::mutex&>(writer_mutex_));
-    m.writer_queue_depth = writer_queue_.size();
-  }
-  m.samples_dropped = samples_dropped_.load();
+  m.writer_queue_depth = sink_.samples_queued();
+  m.samples_dropped = sink_.samples_dropped();
   m.samples_enqueued = samples_enqueued_.load();
   return m;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Writer thread.
-
-void Runtime::enqueue_writer(WriterItem item, bool droppable) {
-  {
-    std::lock_guard lock(writer_mutex_);
-    if (droppable && writer_sample_rows_ >= options_.writer_queue_capacity) {
-      ++samples_dropped_;
-      return;
-    }
-    if (item.kind == WriterItem::Kind::kSample) {
-      ++writer_sample_rows_;
-      ++samples_enqueued_;
-    }
-    writer_queue_.push_back(std::make_unique<WriterItem>(std::move(item)));
-  }
-  writer_wake_.notify_one();
-}
-
-void Runtime::writer_loop() {
-  for (;;) {
-    std::deque<std::unique_ptr<WriterItem>> batch;
-    {
-      std::unique_lock lock(writer_mutex_);
-      writer_wake_.wait(lock, [this] { return writer_stopping_ || !writer_queue_.empty(); });
-      if (writer_queue_.empty() && writer_stopping_) return;
-      batch.swap(writer_queue_);
-      writer_sample_rows_ = 0;
-    }
-    // Consecutive rows of one kind and run go to the store as one batch, in order.
-    std::size_t i = 0;
-    while (i < batch.size()) {
-      auto& item = *batch[i];
-      if (item.kind == WriterItem::Kind::kJob) {
-        try {
-          item.job(store_);
-        } catch (const std::exception& e) {
-          std::fprintf(stderr, "magnav: storage job failed: %s\n", e.what());
-        }
-        ++i;
-        continue;
-      }
-      const auto kind = item.kind;
-      const auto run = item.run_id;
-      std::vector<api::SampleRow> samples;
-      std::vector<api::TransitionRow> transitions;
-      std::vector<api::EventRow> events;
-      while (i < batch.size() && batch[i]->kind == kind && batch[i]->run_id == run &&
-             samples.size() + transitions.size() + events.size() < options_.writer_batch_rows) {
-        if (kind == WriterItem::Kind::kSample) samples.push_back(std::move(batch[i]->sample));
-        if (kind == WriterItem::Kind::kTransition) transitions.push_back(std::move(batch[i]->transition));
-        if (kind == WriterItem::Kind::kEvent) events.push_back(std::move(batch[i]->event));
-        ++i;
-      }
-      try {
-        if (!samples.empty()) store_.append_samples(run, samples);
-        if (!transitions.empty()) store_.append_transitions(run, transitions);
-        if (!events.empty()) store_.append_events(run, events);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "magnav: storage write failed: %s\n", e.what());
-      }
-    }
-  }
 }
 
 }  // namespace magnav::runtime

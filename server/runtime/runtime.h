@@ -1,7 +1,8 @@
 #pragma once
 // The runtime of architecture.md: one control-loop thread per robot on the driver's (simulated)
-// clock, paced to wall time x speed; telemetry out through a latest-value mailbox; a db writer
-// thread fed by a bounded queue; commands in through a queue that the loop drains at the top of
+// clock, paced to wall time x speed; telemetry out through a latest-value mailbox; runs recorded
+// through the store's one run sink (db/run_sink.h: one writer thread, one bounded queue; the loop
+// never calls SQLite, run creation and route saving included); commands in through a queue that the loop drains at the top of
 // every iteration (it wakes at once for a command, so an e-stop never waits for a period).
 //
 // Threads: every public method may be called from any thread, except where noted. The mission
@@ -21,9 +22,11 @@
 
 #include "nav/navigation_core.h"
 #include "nav/teach_recorder.h"
+#include "db/run_writer.h"
 #include "server/api/store.h"
 #include "server/drivers/robot_driver.h"
 #include "server/runtime/clock.h"
+#include "server/runtime/event_code.h"
 #include "server/runtime/mission.h"
 
 namespace magnav::runtime {
@@ -52,8 +55,6 @@ struct RuntimeOptions {
   double speed_factor = 1.0;          // simulated s per wall s; 0 = as fast as possible
   double publish_rate_hz = 40.0;      // mailbox publications per wall second, at most
   double sample_rate_hz = 10.0;       // run samples per simulated second
-  std::size_t writer_queue_capacity = 8192;  // sample rows waiting for the writer
-  std::size_t writer_batch_rows = 2048;
   double teleop_deadman_seconds = 0.5;
   double teleop_max_rate_hz = 50.0;
   double command_timeout_seconds = 5.0;  // a caller waiting for the loop gives up after this
@@ -123,9 +124,9 @@ struct RuntimeMetrics {
   double busy_p99_s = 0;               // wall time spent inside one cycle
   double target_period_s = 0;          // driver period / speed
   std::size_t command_queue_depth = 0;
-  std::size_t writer_queue_depth = 0;
-  std::uint64_t samples_enqueued = 0;
-  std::uint64_t samples_dropped = 0;   // writer queue full: telemetry degraded, loop not
+  std::size_t writer_queue_depth = 0;  // samples waiting in the run sink
+  std::uint64_t samples_enqueued = 0;  // samples the loop offered to the run sink
+  std::uint64_t samples_dropped = 0;   // sink queue full: telemetry degraded, loop not
   std::uint64_t publications = 0;
 };
 
@@ -163,14 +164,18 @@ class Runtime {
   const nav::NavOptions& nav_options() const { return nav_options_; }
 
  private:
-  struct WriterItem;
   CommandResult call(std::function<CommandResult()> fn);
   void loop();
-  void writer_loop();
   void process_commands();
+  // Events raised off the loop thread (storage jobs, failures): queued, emitted by the loop.
+  void post_event(std::string id, std::string severity, EventCode code, std::string text,
+                  bool active);
+  void emit_posted_events();
+  void report_dropped_samples();
   void cycle();
   void publish(bool force);
-  void emit(const std::string& id, const std::string& severity, const std::string& code,
+  // Loop thread only.
+  void emit(const std::string& id, const std::string& severity, EventCode code,
             const std::string& text, bool active);
   void on_mission_change(Mission before);
   void end_run(const std::string& outcome);
@@ -178,13 +183,13 @@ class Runtime {
   // Why a freshly taught map cannot be stored: its structure, or a compass that does not turn
   // with the robot (nav/compass_check.h).
   std::optional<std::string> taught_route_unusable(const nav::RouteMap& map) const;
-  void enqueue_writer(WriterItem item, bool droppable);
-  void record_telemetry(const nav::Telemetry& tel);
+  void record_telemetry(const nav::Telemetry& tel, const std::optional<drivers::GroundTruth>& truth);
   std::uint64_t next_seed();
 
   RuntimeOptions options_;
   nav::NavOptions nav_options_;
   api::RouteStore& store_;
+  db::RunSink& sink_;
   Clock& clock_;
   std::function<void(std::shared_ptr<const Snapshot>)> publish_hook_;
 
@@ -205,7 +210,10 @@ class Runtime {
   std::array<std::uint64_t, 4> drive_cycles_{};
   std::uint64_t run_cycles_ = 0;
   double run_start_t_s_ = 0;
-  double next_sample_t_s_ = 0;
+  std::unique_ptr<db::RunRecorder> recorder_;  // the active run's; loop thread
+  std::uint64_t samples_offered_before_ = 0;   // by earlier runs' recorders
+  std::uint64_t drops_reported_ = 0;
+  double drops_reported_wall_s_ = -1e300;
   std::uint8_t last_winner_ = nav::kNoWinner;
   std::unique_ptr<nav::SensorTeacher> teacher_;
   std::optional<TeachPilot> pilot_;
@@ -217,7 +225,7 @@ class Runtime {
   double last_publish_wall_s_ = -1e300;
   std::uint64_t publish_seq_ = 0;
   std::uint64_t event_seq_ = 0;
-  std::uint64_t seed_counter_ = 1;
+  std::atomic<std::uint64_t> seed_counter_{1};  // any thread (a run's seed is drawn by its requester)
 
   // Shared.
   mutable std::mutex mutex_;        // commands, mailbox, teleop, metrics, events
@@ -238,15 +246,14 @@ class Runtime {
   RuntimeMetrics metrics_;
   std::thread loop_thread_;
 
-  // Writer.
-  std::mutex writer_mutex_;
-  std::condition_variable writer_wake_;
-  std::deque<std::unique_ptr<WriterItem>> writer_queue_;
-  std::size_t writer_sample_rows_ = 0;
-  bool writer_stopping_ = false;
-  std::atomic<std::uint64_t> samples_dropped_{0};
+  struct PostedEvent {
+    std::string id, severity;
+    EventCode code;
+    std::string text;
+    bool active;
+  };
+  std::vector<PostedEvent> posted_events_;  // guarded by mutex_
   std::atomic<std::uint64_t> samples_enqueued_{0};
-  std::thread writer_thread_;
 };
 
 }  // namespace magnav::runtime

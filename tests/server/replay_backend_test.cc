@@ -87,8 +87,8 @@ TEST(ReplayBackend, PlaysTheRepeatLogThroughTheRuntimeToTheRouteEnd) {
   // through the runtime and the whole core.
   std::vector<double> err;
   for (const auto& x : samples) {
-    EXPECT_TRUE(std::isnan(x.truth_x_m));
-    if (!std::isnan(x.truth_along_m)) err.push_back(std::abs(x.d_m - x.truth_along_m));
+    EXPECT_TRUE(std::isnan(x.true_x_m));
+    if (!std::isnan(x.true_along_m)) err.push_back(std::abs(x.d_m - x.true_along_m));
   }
   ASSERT_GT(err.size(), 100u);
   std::sort(err.begin(), err.end());
@@ -98,7 +98,7 @@ TEST(ReplayBackend, PlaysTheRepeatLogThroughTheRuntimeToTheRouteEnd) {
   EXPECT_LE(median, 0.15);
   // It ended at the route end (20.90 m less the 0.2 m tolerance), before the recording's end.
   EXPECT_GE(samples.back().d_m, 20.9 - nav.route_end_tolerance_meters - 1e-9);
-  EXPECT_LT(samples.back().truth_along_m, repeat->rows.back().truth_along_m);
+  EXPECT_LT(samples.back().true_along_m, repeat->rows.back().truth_along_m);
 }
 
 // Lap 4's recording ends before the route end (its d reaches 20.57 of 20.90 m): the run ends
@@ -134,7 +134,7 @@ TEST(ReplayBackend, ARecordingThatEndsBeforeTheRouteEndIsNotAFailure) {
   EXPECT_EQ(store.get_run(started.id)->outcome, "interrupted");  // as stored
   const auto samples = store.samples(started.id);
   ASSERT_GT(samples.size(), 100u);
-  EXPECT_FALSE(std::isnan(samples.back().truth_along_m));  // through SQLite (schema v4)
+  EXPECT_FALSE(std::isnan(samples.back().true_along_m));  // through SQLite (schema v4)
 }
 
 }  // namespace

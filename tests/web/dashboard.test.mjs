@@ -172,6 +172,14 @@ test('a viewer without the token cannot press controls', async () => {
 test('operator: teach if needed, run (server at x10), winner changes, E-STOP, release, stop, replay; reconnects after a network loss', async () => {
   const proxy = { down: false, sockets: [] };
   const page = await newPage({ proxy });
+  // Every live state of a run the page draws, for the live-vs-replayed comparison below.
+  await page.evaluate(() => {
+    window.__liveStates = [];
+    window.magnav.model.on((what, m) => {
+      if (what !== 'state' || m.source !== 'live' || !m.state || !m.state.run || m.state.telemetry_live === false) return;
+      if (window.__liveStates.length < 20000) window.__liveStates.push(JSON.parse(JSON.stringify(m.state)));
+    });
+  });
   await page.getByTestId('token-input').fill(TOKEN);
   await page.getByTestId('unlock').click();
   await page.getByTestId('role').filter({ hasText: 'Operator' }).waitFor({ timeout: 5000 });
@@ -290,6 +298,35 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   await page.getByTestId('replay-position').fill(String(await page.getByTestId('replay-position').getAttribute('max')));
   await page.waitForFunction(() => window.magnav.model.trailEst.length > 1, null, { timeout: 10000 });
   await page.locator('[data-testid="transitions"] tr[data-tr]').first().waitFor({ timeout: 10000 });
+  if (!fake) {
+    // The replayed run shows what the live run showed: for every live state that is also a stored
+    // sample (same cycle: the same d_m), every field the panels draw (REPLAYED_FIELDS) is there
+    // in both and has the same value.
+    const cmp = await page.evaluate(async (id) => {
+      const { sampleToState, REPLAYED_FIELDS, fieldAt } = await import('/js/model.js');
+      const run = await (await fetch(`/api/v1/runs/${id}`)).json();
+      const rows = await (await fetch(`/api/v1/runs/${id}/samples`)).json();
+      const replayed = rows.map((r) => sampleToState(r, run));
+      const live = window.__liveStates.filter((s) => String(s.run.id) === String(id));
+      const byD = new Map(replayed.map((s) => [s.localization.d_m, s]));
+      const problems = [];
+      let matched = 0;
+      for (const l of live) {
+        const r = byD.get(l.localization.d_m);
+        if (!r || Math.abs(r.t_s - l.t_s) > 0.05) continue;
+        matched++;
+        for (const p of REPLAYED_FIELDS) {
+          const a = fieldAt(l, p), b = fieldAt(r, p);
+          if (a === undefined || b === undefined) { problems.push(`${p}: live ${a} replayed ${b}`); continue; }
+          const same = (typeof a === 'number' && typeof b === 'number') ? Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(a)) : a === b;
+          if (!same) problems.push(`${p} at t=${l.t_s}: live ${JSON.stringify(a)} replayed ${JSON.stringify(b)}`);
+        }
+      }
+      return { live: live.length, samples: rows.length, matched, problems: problems.slice(0, 20) };
+    }, runId);
+    assert.ok(cmp.matched >= 3, `live states that are stored samples: ${JSON.stringify(cmp)}`);
+    assert.deepEqual(cmp.problems, [], `live vs replayed fields (${cmp.matched} states compared)`);
+  }
   await page.getByTestId('replay-exit').click();
   await page.getByTestId('replay-bar').waitFor({ state: 'hidden', timeout: 5000 });
   await page.keyboard.press('Escape');

@@ -145,7 +145,7 @@ setInterval(() => {
 function endRun(outcome) {
   run.ended = new Date().toISOString(); run.outcome = outcome;
   run.stats = { mean_abs_lateral_error_m: 0.07 + 0.01 * run.id, std_lateral_error_m: 0.05, distance_m: d, switches: transitions.get(run.id).length - 1, completed: outcome === 'done' };
-  event('run', 'info', 'run_ended', `Run ${run.id} ended: ${outcome}`);
+  event('run', 'info', `run_${outcome}`, `Run ${run.id} ended: ${outcome}`);
   mission = outcome === 'done' ? 'done' : 'idle';
   run = null;
 }
@@ -181,7 +181,7 @@ const server = http.createServer(async (req, res) => {
       if (mission !== 'teaching') return problem(res, 409, 'Conflict', 'not teaching');
       const len = Math.max(1, teachD); const nodes = makeNodes(len);
       const rt = { id: routes.length + 1, name: b.name || 'route', description: '', created: new Date().toISOString(), latest_version: 1, length_m: len, node_count: nodes.length, nodes };
-      routes.push(rt); mission = 'idle'; d = 0; event('teach', 'info', 'teach_stored', 'Route stored', false);
+      routes.push(rt); mission = 'idle'; d = 0; event('teach', 'info', 'route_stored', 'Route stored', false);
       return json(res, { route_id: rt.id, version: 1 });
     }
     if (req.method === 'GET' && r === 'runs') return json(res, runs);

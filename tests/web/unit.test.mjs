@@ -110,22 +110,42 @@ test('model: route nodes give the map profile; events with the same id replace a
   assert.equal(m.events.size, 0);
 });
 
-test('replay samples: state-shaped pass through, flat rows are mapped', () => {
+test('replay samples: state-shaped pass through; the server\'s stored samples are read, not guessed', () => {
   const s = state(1, 'mnpc', [1, 2, 3, 4]);
   assert.equal(sampleToState(s, { id: 3, method: 'dcs' }).run.id, 1);
-  const flat = sampleToState({ t_s: 2, d_m: 5, x_m: 1, y_m: 2, theta_rad: 0, pm: 0.999, winner: 'magnetic', priority_mnpc: 0, priority_magnetic: 3, true_x_m: 1.1, true_y_m: 2, lateral_error_m: 0.1 }, { id: 3, method: 'dcs' });
-  assert.equal(flat.localization.d_m, 5);
-  assert.equal(flat.run.id, 3);
-  assert.equal(flat.navigators[3].eligible, false);
-  assert.equal(flat.navigators[2].priority, 3);
-  assert.equal(flat.truth.lateral_error_m, 0.1);
-  // The server's stored sample (winner only): the winner has its alpha, the others are unknown.
-  const srv = sampleToState({ t_s: 1, d_m: 2, x_m: 0, y_m: 0, theta_rad: 0, v_mps: 0.6, omega_radps: 0, winner: 'geometric', pm: 0.9, confidence: 0.8, stop: 'none', truth_x_m: null, truth_y_m: null, lateral_error_m: null }, { id: 4, method: 'dcs' });
-  assert.equal(srv.navigators[1].priority, 2);
-  assert.equal(srv.navigators[1].eligible, true);
-  assert.equal(srv.navigators[3].eligible, null);
-  assert.equal(srv.truth, undefined);
+  // A stored sample as GET /runs/{id}/samples serves it (server/api/state_json.cc sample_json).
+  const navs = [
+    { name: 'odometry', priority: 1, alpha: 1, eligible: true, why_not: 'none', why_not_value: null, why_not_threshold: null, omega_radps: 0.01, lateral_offset_m: null, integral_correction_rad: 0 },
+    { name: 'geometric', priority: 0, alpha: 2, eligible: false, why_not: 'lidar_left_difference', why_not_value: 1.4, why_not_threshold: 1.0, omega_radps: 0.02, lateral_offset_m: 0.1, integral_correction_rad: 0.001 },
+    { name: 'magnetic', priority: 3, alpha: 3, eligible: true, why_not: 'none', why_not_value: null, why_not_threshold: null, omega_radps: 0.03, lateral_offset_m: null, integral_correction_rad: 0 },
+    { name: 'mnpc', priority: 0, alpha: 4, eligible: false, why_not: 'lidar_left_difference', why_not_value: 1.4, why_not_threshold: 1.0, omega_radps: 0.04, lateral_offset_m: 0.1, integral_correction_rad: 0.002 },
+  ];
+  const srv = sampleToState({ seq: 3, t_s: 2, d_m: 5, node_index: 50, x_m: 1, y_m: 2, theta_rad: 0.1, loc_theta_rad: 0.12, d_sigma_m: 0.05, odometry_d_m: 5.1,
+    confidence: 0.8, v_mps: 0.6, omega_radps: 0.03, winner: 'magnetic', pm: 0.999, stop: 'none', truth_x_m: 1.1, truth_y_m: 2, truth_theta_rad: 0.1,
+    lateral_error_m: 0.1, truth_along_m: 5.05, navigators: navs,
+    evidence: { bz_t_gauss: 0.4, bz_n_gauss: 0.41, pm: 0.999, gl_t_m: 1.2, gl_n_m: 1.1, gr_t_m: null, gr_n_m: null, gl_gain: 1, gr_gain: null, dgl_m: 1.4, dgr_m: null,
+      ages_s: { odometry: 0.01, magnetometer: 0.02, lidar: 0.03 }, lidar_reliable: false, magnetometer_reliable: true },
+    obstacle: { inside: false, distance_m: null, points: 0 } }, { id: 3, method: 'dcs' });
+  assert.equal(srv.run.id, 3);
+  assert.equal(srv.localization.d_m, 5);
+  assert.equal(srv.localization.node_index, 50);
+  assert.equal(srv.localization.theta_rad, 0.12, 'the localized heading, not the pose estimate\'s');
+  assert.equal(srv.navigators[2].priority, 3);
+  assert.equal(srv.navigators[3].eligible, false);
+  assert.equal(srv.navigators[3].why_not, 'lidar_left_difference');
+  assert.equal(srv.navigators[3].why_not_value, 1.4);
+  assert.equal(srv.navigators[1].omega_radps, 0.02);
+  assert.equal(srv.evidence.gl_t_m, 1.2);
+  assert.equal(srv.evidence.ages_s.lidar, 0.03);
+  assert.equal(srv.evidence.magnetometer_reliable, true);
+  assert.equal(srv.truth.lateral_error_m, 0.1);
   assert.equal(srv.command.v_mps, 0.6);
+  // A row stored before schema 5: priorities only; eligibility is not recorded and not guessed.
+  const old = sampleToState({ t_s: 1, d_m: 2, winner: 'geometric', pm: 0.9, stop: 'none', truth_x_m: null, truth_along_m: null,
+    navigators: navs.map((n) => ({ name: n.name, priority: n.priority, alpha: null, eligible: null, why_not: null })) }, { id: 4, method: 'dcs' });
+  assert.equal(old.navigators[1].priority, 0);
+  assert.equal(old.navigators[1].eligible, null);
+  assert.equal(old.truth, undefined);
   // A replayed log's stored sample: no true pose, but the along-track truth.
   const rep = sampleToState({ t_s: 1, d_m: 2.1, x_m: 0, y_m: 0, theta_rad: 0, winner: 'odometry', truth_x_m: null, truth_y_m: null, lateral_error_m: null, truth_along_m: 2.0 }, { id: 5, method: 'dcs' });
   assert.equal(rep.truth.along_m, 2.0);
@@ -161,7 +181,8 @@ test('model: joining a run under way, stored samples fill what the live link did
   // Stored: mnpc, then magnetic from t = 6 s (one switch), then magnetic -> mnpc at the join (a
   // second); the samples from t = 10 s on are the live link's and count for nothing.
   const stored = [0, 2, 4, 6, 8, 10, 11, 12].map((t) => sampleToState({ t_s: t, d_m: t * 0.1, x_m: t * 0.1, y_m: 0, theta_rad: 0,
-    winner: t < 6 ? 'mnpc' : t < 10 ? 'magnetic' : 'geometric', pm: 0.999 }, run));
+    winner: t < 6 ? 'mnpc' : t < 10 ? 'magnetic' : 'geometric', pm: 0.999,
+    navigators: [['odometry', 1], ['geometric', 2], ['magnetic', 3], ['mnpc', t < 6 ? 4 : 0]].map(([name, priority]) => ({ name, priority })) }, run));
   assert.equal(m.backfill('run 8', stored), 0, "another run's samples change nothing");
   const filled = m.backfill('run 7', stored);
   assert.ok(filled >= 9, `bins 0..9 filled from samples before t = 10 s (got ${filled})`);

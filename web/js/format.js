@@ -9,7 +9,6 @@ export const NAVIGATOR_COLORS = {
 };
 // The paper's order of priority constants (config nav.arbiter.alpha_*), for stored samples that
 // record only the winner.
-export const DEFAULT_ALPHA = { odometry: 1, geometric: 2, magnetic: 3, mnpc: 4 };
 export const METHODS = [
   ['dcs', 'DCS (paper: highest priority drives)'],
   ['dcs_hysteresis', 'DCS + hysteresis (extension)'],

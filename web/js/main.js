@@ -3,6 +3,7 @@ import { Api, Auth, Live } from './connection.js';
 import { Charts, loadCharts } from './charts.js';
 import { MapView } from './map.js';
 import { Model, normalizeWorld, sampleToState } from './model.js';
+import { refreshesLists } from './events.js';
 import {
   METHODS, MISSION_LABELS, NAVIGATORS, NAVIGATOR_LABELS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
   summarize,
@@ -37,7 +38,7 @@ const live = new Live(auth, {
       onLiveState(msg);
     } else if (msg.type === 'event') {
       model.applyEvent(msg);
-      if (['run_ended', 'run_done', 'teach_done', 'teach_stored', 'route_stored'].includes(msg.code)) refreshLists();
+      if (refreshesLists(msg.code)) refreshLists();
     } else if (msg.type === 'hello_ack') {
       if (auth.token && msg.operator === false) tokenRejected();
     } else if (msg.type === 'error') {

@@ -1,6 +1,6 @@
 // The dashboard's data model: what every panel draws. Fed by the live WebSocket or by a replay of
 // a stored run (the same code path), so replay shows exactly what live shows. No DOM here.
-import { DEFAULT_ALPHA, NAVIGATORS, isNum, pt } from './format.js';
+import { NAVIGATORS, isNum, pt } from './format.js';
 
 const TRAIL_MAX = 20000;
 const TRAIL_STEP_M = 0.05;
@@ -278,55 +278,75 @@ function pushTrail(trail, x, y) {
   if (trail.length > TRAIL_MAX) trail.splice(0, trail.length - TRAIL_MAX);
 }
 
-// A stored sample (GET /runs/{id}/samples) as a state message. Samples that already have the
-// state shape pass through; flat rows (one column per figure) are mapped by name.
+// A stored sample (GET /runs/{id}/samples, server/PROTOCOL.md "Stored samples") as a state
+// message. The server stores what the live state carries under the same names: every
+// navigator's priority, alpha, eligibility, why-not and proposal, and the evidence; they are
+// read, never guessed. A row stored before schema 5 has null there (shown as "not recorded").
+// Samples that already have the state shape pass through.
+export const REPLAYED_FIELDS = [
+  'winner', 'stop', 'command.v_mps', 'command.omega_radps',
+  'localization.d_m', 'localization.node_index', 'localization.theta_rad', 'localization.d_sigma_m',
+  'localization.confidence', 'localization.odometry_d_m',
+  'localization.pose_estimate.x_m', 'localization.pose_estimate.y_m', 'localization.pose_estimate.theta_rad',
+  'evidence.bz_t_gauss', 'evidence.bz_n_gauss', 'evidence.pm', 'evidence.gl_t_m', 'evidence.gl_n_m',
+  'evidence.gr_t_m', 'evidence.gr_n_m', 'evidence.gl_gain', 'evidence.gr_gain', 'evidence.dgl_m', 'evidence.dgr_m',
+  'evidence.lidar_reliable', 'evidence.magnetometer_reliable',
+  'evidence.ages_s.odometry', 'evidence.ages_s.magnetometer', 'evidence.ages_s.lidar',
+  'obstacle.inside', 'obstacle.distance_m', 'obstacle.points',
+  'truth.pose.x_m', 'truth.pose.y_m', 'truth.pose.theta_rad', 'truth.lateral_error_m', 'truth.along_m',
+  ...NAVIGATORS.flatMap((_, i) => ['name', 'priority', 'alpha', 'eligible', 'why_not', 'why_not_value', 'why_not_threshold',
+    'omega_radps', 'lateral_offset_m', 'integral_correction_rad'].map((k) => `navigators.${i}.${k}`)),
+];
+
+// The value at a dotted path ('navigators.2.priority'), undefined when a step is missing.
+export function fieldAt(obj, path) {
+  let v = obj;
+  for (const k of path.split('.')) { if (v === null || v === undefined) return undefined; v = v[k]; }
+  return v;
+}
+
 export function sampleToState(sm, run) {
   if (sm.navigators && sm.localization) return { ...sm, run: sm.run || (run ? { id: run.id, method: run.method } : null) };
-  const g = (...keys) => { for (const k of keys) if (sm[k] !== undefined) return sm[k]; return null; };
-  const winner = g('winner');
-  const recorded = NAVIGATORS.some((name) => g(`priority_${name}`, `p_${name}`, `${name}_priority`) !== null);
+  const v = (x) => (x === undefined ? null : x);
+  const stored = Array.isArray(sm.navigators) ? sm.navigators : [];
   const navigators = NAVIGATORS.map((name) => {
-    let pri = g(`priority_${name}`, `p_${name}`, `${name}_priority`);
-    const elig = g(`eligible_${name}`, `${name}_eligible`);
-    // Samples that record only the winner: the winner had its alpha, the others are unknown.
-    if (!recorded) pri = name === winner ? g(`alpha_${name}`) ?? DEFAULT_ALPHA[name] : null;
+    const n = stored.find((x) => x && x.name === name) || {};
     return {
-      name,
-      priority: pri,
-      alpha: g(`alpha_${name}`) ?? DEFAULT_ALPHA[name],
-      eligible: elig !== null ? !!elig : recorded ? isNum(pri) && pri > 0 : name === winner ? true : null,
-      why_not: g(`why_not_${name}`, `${name}_why_not`) || 'none',
-      why_not_value: g(`why_not_value_${name}`),
-      why_not_threshold: g(`why_not_threshold_${name}`),
-      omega_radps: g(`omega_${name}_radps`, `${name}_omega_radps`),
+      name, priority: v(n.priority), alpha: v(n.alpha), eligible: v(n.eligible), why_not: v(n.why_not),
+      why_not_value: v(n.why_not_value), why_not_threshold: v(n.why_not_threshold), omega_radps: v(n.omega_radps),
+      lateral_offset_m: v(n.lateral_offset_m), integral_correction_rad: v(n.integral_correction_rad),
     };
   });
+  const ev = sm.evidence || {};
+  const ages = ev.ages_s || {};
+  const ob = sm.obstacle || {};
   // Truth: a true pose (simulator), or only the along-track position (a replayed log).
-  const hasTruth = isNum(g('true_x_m', 'truth_x_m')) || isNum(g('true_along_m', 'truth_along_m'));
+  const hasTruth = isNum(sm.truth_x_m) || isNum(sm.truth_along_m);
   return {
-    type: 'state', t_s: g('t_s', 'stamp_s'), mission: g('mission') || 'repeating',
+    type: 'state', t_s: v(sm.t_s), mission: 'repeating',
     run: run ? { id: run.id, method: run.method } : null,
-    command: { v_mps: g('v_mps', 'command_v_mps'), omega_radps: g('omega_radps', 'command_omega_radps') },
-    stop: g('stop') || 'none',
+    command: { v_mps: v(sm.v_mps), omega_radps: v(sm.omega_radps) },
+    stop: sm.stop || 'none',
     localization: {
-      d_m: g('d_m'), node_index: g('node_index'), theta_rad: g('theta_rad'), confidence: g('confidence'),
-      pose_estimate: { x_m: g('x_m', 'est_x_m'), y_m: g('y_m', 'est_y_m'), theta_rad: g('theta_rad', 'est_theta_rad') },
+      d_m: v(sm.d_m), node_index: v(sm.node_index), theta_rad: v(sm.loc_theta_rad), d_sigma_m: v(sm.d_sigma_m),
+      confidence: v(sm.confidence), odometry_d_m: v(sm.odometry_d_m),
+      pose_estimate: { x_m: v(sm.x_m), y_m: v(sm.y_m), theta_rad: v(sm.theta_rad) },
     },
     evidence: {
-      bz_t_gauss: g('bz_t_gauss'), bz_n_gauss: g('bz_n_gauss'), pm: g('pm'), pm_threshold: 0.998,
-      gl_t_m: g('gl_t_m'), gl_n_m: g('gl_n_m'), gr_t_m: g('gr_t_m'), gr_n_m: g('gr_n_m'),
-      dgl_m: g('dgl_m'), dgr_m: g('dgr_m'), lidar_threshold_m: 1.0,
-      lidar_reliable: g('lidar_reliable'), magnetometer_reliable: g('magnetometer_reliable'),
-      ages_s: {},
+      bz_t_gauss: v(ev.bz_t_gauss), bz_n_gauss: v(ev.bz_n_gauss), pm: v(sm.pm), pm_threshold: 0.998,
+      gl_t_m: v(ev.gl_t_m), gl_n_m: v(ev.gl_n_m), gr_t_m: v(ev.gr_t_m), gr_n_m: v(ev.gr_n_m),
+      gl_gain: v(ev.gl_gain), gr_gain: v(ev.gr_gain), dgl_m: v(ev.dgl_m), dgr_m: v(ev.dgr_m), lidar_threshold_m: 1.0,
+      lidar_reliable: v(ev.lidar_reliable), magnetometer_reliable: v(ev.magnetometer_reliable),
+      ages_s: { odometry: v(ages.odometry), magnetometer: v(ages.magnetometer), lidar: v(ages.lidar) },
     },
     navigators,
-    winner,
-    obstacle: { inside: !!g('obstacle') || g('stop') === 'obstacle' },
+    winner: v(sm.winner),
+    obstacle: { inside: ob.inside === undefined ? sm.stop === 'obstacle' : ob.inside, distance_m: v(ob.distance_m), points: v(ob.points) },
     truth: hasTruth ? {
       ground_truth: true,
-      pose: { x_m: g('true_x_m', 'truth_x_m'), y_m: g('true_y_m', 'truth_y_m'), theta_rad: g('true_theta_rad', 'truth_theta_rad') },
-      lateral_error_m: g('lateral_error_m'),
-      along_m: g('true_along_m', 'truth_along_m'),
+      pose: { x_m: v(sm.truth_x_m), y_m: v(sm.truth_y_m), theta_rad: v(sm.truth_theta_rad) },
+      lateral_error_m: v(sm.lateral_error_m),
+      along_m: v(sm.truth_along_m),
     } : undefined,
   };
 }
