@@ -32,6 +32,7 @@ struct ServerOptions {
   std::size_t ws_queue_limit_messages = 64;
   double teleop_deadman_seconds = 0.5;
   double teleop_max_rate_hz = 50.0;
+  double obstacle_stall_alert_seconds = 30.0;   // obstacle stop this long: paused, alert; 0 never
   double control_rate_hz = 40.0;
   // Keys below are optional in magnav.json (defaults stand when absent).
   std::size_t header_limit_bytes = 16u << 10;

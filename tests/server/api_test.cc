@@ -490,6 +490,53 @@ TEST(RuntimeCommands, ATimedOutCommandIsCancelledNotRunLater) {
   rt.shutdown();
 }
 
+// An obstacle stop that outlasts obstacle_stall_alert_seconds (driver time) pauses the run with
+// an alert that names the cause; the obstacle going away does not move the robot on, only the
+// operator's resume does, and that clears the alert.
+TEST(ObstacleStall, PausesWithTheCauseAndOnlyResumeGoesOn) {
+  nav::NavOptions nav;
+  MemoryStore store;
+  runtime::FakeClock clock;
+  runtime::RuntimeOptions ro;
+  ro.obstacle_stall_alert_seconds = 5.0;
+  auto world = std::make_shared<testing::FakeWorld>();
+  const auto route = store.create_route("c", "");
+  store.add_version(route, testing::teach_corridor(nav, 40), {});
+  runtime::Runtime rt(ro, nav, store, clock, testing::fake_backend(world));
+  rt.start();
+  runtime::RunRequest rr;
+  rr.route_id = route;
+  ASSERT_EQ(rt.start_run(rr).status, 201);
+  auto mission = [&] { return rt.latest() ? rt.latest()->mission : runtime::Mission::kIdle; };
+  ASSERT_TRUE(eventually([&] { auto s = rt.latest(); return s && s->has_telemetry && s->telemetry.d_m > 1.0; }));
+  world->obstacle = true;
+  ASSERT_TRUE(eventually([&] { return mission() == runtime::Mission::kObstacleStop; }));
+  ASSERT_TRUE(eventually([&] { return mission() == runtime::Mission::kPaused; }));
+  EXPECT_EQ(rt.latest()->command.v_mps, 0.0);
+  auto stall = [&]() -> std::optional<runtime::Event> {
+    for (const auto& e : rt.active_events())
+      if (e.row.id == "stall") return e;
+    return std::nullopt;
+  };
+  const auto alert = stall();
+  ASSERT_TRUE(alert);
+  EXPECT_EQ(alert->row.code, "obstacle_stall");
+  EXPECT_EQ(alert->row.severity, "error");
+  EXPECT_NE(alert->row.text.find("obstacle has stood in the stop box for 5 s"), std::string::npos) << alert->row.text;
+  EXPECT_NE(alert->row.text.find("0.60 m ahead"), std::string::npos) << alert->row.text;  // the fake pole
+  EXPECT_NE(alert->row.text.find("eligible before the stop: odometry"), std::string::npos) << alert->row.text;
+  // The obstacle goes away: the robot stays paused.
+  world->obstacle = false;
+  const auto cycles = rt.metrics().cycles;
+  ASSERT_TRUE(eventually([&] { return rt.metrics().cycles > cycles + 200; }));
+  EXPECT_EQ(mission(), runtime::Mission::kPaused);
+  EXPECT_EQ(rt.latest()->command.v_mps, 0.0);
+  ASSERT_EQ(rt.resume(rt.latest()->run->id).status, 200);
+  EXPECT_EQ(mission(), runtime::Mission::kRepeating);
+  EXPECT_FALSE(stall());
+  rt.shutdown();
+}
+
 TEST_F(ApiTest, TeleopRateLimitIsPerClient) {
   EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:a").status, 200);
   EXPECT_EQ(runtime_->teleop(0.2, 0.0, "ws:a").status, 429);
