@@ -15,7 +15,9 @@ using testing::tiny_scenario;
 std::string robot_json(double left, double right, double noise) {
   return R"("robot": {"left_scale_error": )" + std::to_string(left) +
          R"(, "right_scale_error": )" + std::to_string(right) +
-         R"(, "wheel_noise_m_per_sqrt_m": )" + std::to_string(noise) + "}";
+         R"(, "wheel_noise_m_per_sqrt_m": )" + std::to_string(noise) +
+         // The encoder and wheel models alone: no traction slip (realism_test.cc checks it).
+         R"(, "slip_stiffness": 0})";
 }
 
 struct DriveResult {

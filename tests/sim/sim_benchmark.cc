@@ -1,5 +1,6 @@
 // Real-time factor of simulator + navigation core (tour, dcs, 40 Hz LIDAR) on one core, and the
-// cost of one 1081-beam scan. Run: build/bench/sim_benchmark
+// cost of one 1081-beam scan; both with every error source on (the default), in the clean world
+// and with one source at a time (the cost of each). Run: build/bench/sim_benchmark
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -21,10 +22,54 @@ const TeachResult& tour_teach() {
   return t;
 }
 
+// The error sources of server/drivers/sim/README.md ("Realism"), to switch on one at a time.
+enum Sources {
+  kAll,        // the default: every source at its justified value
+  kClean,      // realism "clean": none
+  kFootprint,  // beam divergence + mixed pixels (two more fans per scan)
+  kIncidence,  // incidence-dependent range noise (with the footprint it is computed from)
+  kSkew,       // motion skew over the sweep
+  kSurfaces,   // hedge / glass / dark surfaces
+  kBicycles,   // magnetic moments of parked bicycles
+  kOwnField,   // motor currents and temperature drift at the magnetometer
+  kSlip,       // traction slip
+};
+
+std::shared_ptr<const Scenario> with_sources(const std::shared_ptr<const Scenario>& base, int which) {
+  if (which == kAll) return base;
+  auto s = std::make_shared<Scenario>(*base);
+  apply_clean_defaults(*s);
+  for (auto& g : s->bicycle_groups) g.induced_moment_am2 = g.permanent_moment_am2 = 0;
+  const Scenario& b = *base;
+  switch (which) {
+    case kFootprint:
+      s->lidar.beam_divergence_rad = b.lidar.beam_divergence_rad;
+      s->lidar.mixed_pixel_max_separation_m = b.lidar.mixed_pixel_max_separation_m;
+      break;
+    case kIncidence:  // needs the footprint's size: the footprint's cost plus its own
+      s->lidar.incidence_noise = b.lidar.incidence_noise;
+      s->lidar.beam_divergence_rad = b.lidar.beam_divergence_rad;
+      s->lidar.mixed_pixel_max_separation_m = b.lidar.mixed_pixel_max_separation_m;
+      break;
+    case kSkew: s->lidar.sweep_period_s = b.lidar.sweep_period_s; break;
+    case kSurfaces: s->lidar.surface_effects = b.lidar.surface_effects; break;
+    case kBicycles: s->bicycle_groups = b.bicycle_groups; break;
+    case kOwnField:
+      s->magnetometer.motor_coupling_gauss_per_ampere = b.magnetometer.motor_coupling_gauss_per_ampere;
+      s->magnetometer.bz_temperature_coefficient_gauss_per_kelvin =
+          b.magnetometer.bz_temperature_coefficient_gauss_per_kelvin;
+      break;
+    case kSlip: s->robot.slip_stiffness = b.robot.slip_stiffness; break;
+    default: break;
+  }
+  return s;
+}
+
 // The repeat day on `tour` (pedestrians, truck): the simulator at the start of the taught route
-// and a navigation core on the taught map.
+// and a navigation core on the taught map (taught in the default world).
 struct TourRepeat {
-  TourRepeat() : sim(tour(), repeat_day()), core(nav::NavOptions{}) {
+  explicit TourRepeat(int sources = kAll)
+      : sim(with_sources(tour(), sources), repeat_day()), core(nav::NavOptions{}) {
     sim.set_reference_trajectory(tour_teach().true_trajectory);
     sim.reset_pose(sim.start_pose());
     core.set_route(std::make_shared<nav::RouteMap>(tour_teach().map));
@@ -38,9 +83,10 @@ struct TourRepeat {
   nav::NavigationCore core;
 };
 
-// Sim + core for 60 simulated seconds per iteration, repeat day (pedestrians, truck).
+// Sim + core for 60 simulated seconds per iteration, repeat day (pedestrians, truck); the
+// argument selects the error sources (Sources).
 void BM_TourSimPlusCore(benchmark::State& state) {
-  TourRepeat run;
+  TourRepeat run(static_cast<int>(state.range(0)));
   Simulator& sim = run.sim;
   nav::NavigationCore& core = run.core;
   nav::SensorFrame frame;
@@ -60,7 +106,19 @@ void BM_TourSimPlusCore(benchmark::State& state) {
   state.counters["real_time_factor"] =
       benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_TourSimPlusCore)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_TourSimPlusCore)
+    ->ArgName("sources")
+    ->Arg(kAll)
+    ->Arg(kClean)
+    ->Arg(kFootprint)
+    ->Arg(kIncidence)
+    ->Arg(kSkew)
+    ->Arg(kSurfaces)
+    ->Arg(kBicycles)
+    ->Arg(kOwnField)
+    ->Arg(kSlip)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0);
 
 // The same loop with the navigation core's steps timed separately (steady_clock around each
 // step): its share of the time and its cost per 40 Hz cycle.
@@ -118,7 +176,9 @@ BENCHMARK(BM_TourSimOnly)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 // + odometry + magnetometer, at a fixed place on each scenario: the sweep and the per-beam range
 // noise are about half each.
 void BM_ScanCycle(benchmark::State& state, const char* name, double along) {
-  auto sc = load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/" + name + ".json");
+  auto sc = with_sources(
+      load_scenario_file(std::string(MAGNAV_SOURCE_DIR) + "/config/scenarios/" + name + ".json"),
+      static_cast<int>(state.range(0)));
   Simulator sim(sc, {});
   PathLine line(sc->desired_path);
   const Vec2 p = line.point(along);
@@ -129,9 +189,19 @@ void BM_ScanCycle(benchmark::State& state, const char* name, double along) {
     benchmark::DoNotOptimize(frame.scan->ranges_m.data());
   }
 }
-BENCHMARK_CAPTURE(BM_ScanCycle, campus_buildings, "campus", 100.0)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ScanCycle, campus_plaza, "campus", 250.0)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ScanCycle, tour_square, "tour", 465.0)->Unit(benchmark::kMicrosecond);
+// Standing still: the motion skew costs nothing here (see BM_TourSimPlusCore for it).
+BENCHMARK_CAPTURE(BM_ScanCycle, campus_buildings, "campus", 100.0)
+    ->ArgName("sources")
+    ->Arg(kAll)
+    ->Arg(kClean)
+    ->Arg(kFootprint)
+    ->Arg(kIncidence)
+    ->Arg(kSurfaces)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ScanCycle, campus_plaza, "campus", 250.0)
+    ->ArgName("sources")->Arg(kAll)->Arg(kClean)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ScanCycle, tour_square, "tour", 465.0)
+    ->ArgName("sources")->Arg(kAll)->Arg(kClean)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace magnav::sim

@@ -80,7 +80,7 @@ def campus():
     b = []  # buildings
     # Leg 1, east along y = 0: faculty buildings north (4 m), a hedge wall and trees south.
     b += [rect(5, 4, 60, 20), rect(68, 3.5, 118, 18), rect(126, 4.5, 172, 22)]
-    walls = [{"name": "hedge leg 1", "points": [[0, -5.5], [176, -5.5]]}]
+    walls = [{"name": "hedge leg 1", "points": [[0, -5.5], [176, -5.5]], "surface": "hedge"}]
     rows = [{"name": "trees leg 1", "from": [3, -2.6], "to": [175, -2.6], "spacing_m": 7,
              "radius_m": 0.22, "jitter_m": 0.3, "radius_jitter_m": 0.05, "seed": 11}]
     # Leg 2, north along x = 180: lab building east for 30 m, then the open plaza (landmark-less,

@@ -56,15 +56,39 @@ BicycleVariant read_variant(Reader r, const BicycleVariant& base) {
   return v;
 }
 
+Surface read_surface(Reader& r) {
+  const std::string v = r.string_or("surface", "solid");
+  if (v == "solid") return Surface::kSolid;
+  if (v == "hedge") return Surface::kHedge;
+  if (v == "glass") return Surface::kGlass;
+  if (v == "dark") return Surface::kDark;
+  r.fail("surface", "\"" + v + "\" is not one of solid, hedge, glass, dark");
+  return Surface::kSolid;
+}
+
+void read_materials(Reader r, Materials& m) {
+  m.hedge_mean_free_path_m =
+      r.number_or("hedge_mean_free_path_meters", m.hedge_mean_free_path_m, 0.01, 10.0);
+  m.hedge_roughness_m = r.number_or("hedge_roughness_meters", m.hedge_roughness_m, 0.0, 2.0);
+  m.hedge_thickness_m = r.number_or("hedge_thickness_meters", m.hedge_thickness_m, 0.05, 20.0);
+  m.glass_transmission = r.number_or("glass_transmission", m.glass_transmission, 0.0, 1.0);
+  m.glass_specular_cone_rad = r.degrees_or("glass_specular_cone_degrees",
+                                           m.glass_specular_cone_rad * 180 / M_PI, 0.0, 90.0);
+  m.dark_reflectivity = r.number_or("dark_reflectivity", m.dark_reflectivity, 0.001, 1.0);
+  r.finish();
+}
+
 void read_world(Reader w, Scenario& s) {
   for (Reader r : w.objects("walls", false)) {
     r.string_or("name", "");
     s.walls.push_back(read_points(r, "points", 2));
+    s.wall_surfaces.push_back(read_surface(r));
     r.finish();
   }
   for (Reader r : w.objects("buildings", false)) {
     r.string_or("name", "");
     s.buildings.push_back(read_points(r, "points", 3));
+    s.building_surfaces.push_back(read_surface(r));
     r.finish();
   }
   for (Reader r : w.objects("circles", false)) {
@@ -73,8 +97,11 @@ void read_world(Reader w, Scenario& s) {
     c.center = to_vec(r.point("center"));
     c.radius_m = r.number("radius_m", 0.01, 50.0);
     s.circles.push_back(c);
+    s.circle_surfaces.push_back(read_surface(r));
     r.finish();
   }
+  Reader mat(w.value(), "", "");
+  if (w.optional_object("materials", &mat)) read_materials(mat, s.materials);
   for (Reader r : w.objects("circle_rows", false)) {
     r.string_or("name", "");
     const Vec2 from = to_vec(r.point("from"));
@@ -83,6 +110,7 @@ void read_world(Reader w, Scenario& s) {
     const double radius = r.number("radius_m", 0.01, 50.0);
     const double jitter = r.number_or("jitter_m", 0.0, 0.0, 10.0);
     const double radius_jitter = r.number_or("radius_jitter_m", 0.0, 0.0, 10.0);
+    const Surface surface = read_surface(r);
     Rng rng(static_cast<std::uint64_t>(r.integer_or("seed", 1, 0, std::int64_t{1} << 53)),
             stream_id("circle_row"));
     r.finish();
@@ -94,6 +122,7 @@ void read_world(Reader w, Scenario& s) {
       c.center = from + d * u + jitter * rng.uniform(-1, 1) * n + jitter * rng.uniform(-1, 1) * u;
       c.radius_m = std::max(0.02, radius + radius_jitter * rng.uniform(-1, 1));
       s.circles.push_back(c);
+      s.circle_surfaces.push_back(surface);
     }
   }
   for (Reader r : w.objects("bicycle_groups", false)) {
@@ -105,6 +134,11 @@ void read_world(Reader w, Scenario& s) {
     g.length_m = r.number_or("length_m", g.length_m, 0.3, 5.0);
     g.width_m = r.number_or("width_m", g.width_m, 0.05, 3.0);
     g.angle_rad = r.degrees_or("angle_degrees", 90.0, -180.0, 180.0);
+    g.induced_moment_am2 =
+        r.number_or("induced_moment_am2", s.clean ? 0.0 : g.induced_moment_am2, 0.0, 1e4);
+    g.permanent_moment_am2 =
+        r.number_or("permanent_moment_am2", s.clean ? 0.0 : g.permanent_moment_am2, 0.0, 1e4);
+    g.dipole_height_m = r.number_or("dipole_height_m", g.dipole_height_m, 0.0, 5.0);
     Reader dv(r.value(), "", "");
     if (r.optional_object("default", &dv)) g.default_variant = read_variant(dv, g.default_variant);
     for (Reader d : r.objects("days", false)) {
@@ -273,6 +307,16 @@ void read_robot(Reader r, Scenario& s) {
     q.finish();
     p.slip_patches.push_back(sp);
   }
+  p.mass_kg = r.number_or("mass_kg", p.mass_kg, 1.0, 10000.0);
+  p.rolling_resistance = r.number_or("rolling_resistance", p.rolling_resistance, 0.0, 0.5);
+  p.wheel_torque_nm_per_ampere =
+      r.number_or("wheel_torque_nm_per_ampere", p.wheel_torque_nm_per_ampere, 0.01, 1000.0);
+  p.driven_wheel_load_share =
+      r.number_or("driven_wheel_load_share", p.driven_wheel_load_share, 0.05, 0.5);
+  p.slip_stiffness = r.number_or("slip_stiffness", p.slip_stiffness, 0.0, 1000.0);
+  if (p.slip_stiffness > 0 && p.slip_stiffness < 1)
+    r.fail("slip_stiffness", "value " + json::format_number(p.slip_stiffness) +
+                                 " is below 1 (0 = no traction slip)");
   r.finish();
 }
 
@@ -291,6 +335,16 @@ void read_sensors(Reader r, Scenario& s) {
         "heading_drift_time_constant_seconds", g.heading_drift_time_constant_s, 1.0, 1e6);
     g.height_m = m.number_or("height_meters", g.height_m, 0.0, 3.0);
     g.forward_offset_m = m.number_or("forward_offset_meters", g.forward_offset_m, -2.0, 2.0);
+    g.motor_coupling_gauss_per_ampere = m.number_or(
+        "motor_coupling_gauss_per_ampere", g.motor_coupling_gauss_per_ampere, 0.0, 0.1);
+    g.bz_temperature_coefficient_gauss_per_kelvin =
+        m.number_or("bz_temperature_coefficient_gauss_per_kelvin",
+                    g.bz_temperature_coefficient_gauss_per_kelvin, -0.01, 0.01);
+    g.ambient_temperature_sigma_kelvin = m.number_or(
+        "ambient_temperature_sigma_kelvin", g.ambient_temperature_sigma_kelvin, 0.0, 50.0);
+    g.self_heating_kelvin = m.number_or("self_heating_kelvin", g.self_heating_kelvin, 0.0, 100.0);
+    g.self_heating_time_constant_s = m.number_or(
+        "self_heating_time_constant_seconds", g.self_heating_time_constant_s, 1.0, 1e6);
     m.finish();
   }
   Reader l(r.value(), "", "");
@@ -307,12 +361,31 @@ void read_sensors(Reader r, Scenario& s) {
     g.near_limit_m = l.number_or("near_limit_meters", g.near_limit_m, 0.0, 200.0);
     g.dropout_probability = l.number_or("dropout_probability", g.dropout_probability, 0.0, 1.0);
     g.forward_offset_m = l.number_or("forward_offset_meters", g.forward_offset_m, -2.0, 2.0);
+    g.beam_divergence_rad =
+        l.degrees_or("beam_divergence_degrees", g.beam_divergence_rad * 180 / M_PI, 0.0, 5.0);
+    g.mixed_pixel_max_separation_m = l.number_or(
+        "mixed_pixel_max_separation_meters", g.mixed_pixel_max_separation_m, 0.0, 10.0);
+    g.incidence_noise = l.boolean_or("incidence_noise", g.incidence_noise);
+    g.sweep_period_s = l.number_or("sweep_period_seconds", g.sweep_period_s, 0.0, 1.0);
+    g.surface_effects = l.boolean_or("surface_effects", g.surface_effects);
     l.finish();
   }
   r.finish();
 }
 
 }  // namespace
+
+void apply_clean_defaults(Scenario& s) {
+  s.clean = true;
+  s.lidar.beam_divergence_rad = 0;
+  s.lidar.mixed_pixel_max_separation_m = 0;
+  s.lidar.incidence_noise = false;
+  s.lidar.sweep_period_s = 0;
+  s.lidar.surface_effects = false;
+  s.magnetometer.motor_coupling_gauss_per_ampere = 0;
+  s.magnetometer.bz_temperature_coefficient_gauss_per_kelvin = 0;
+  s.robot.slip_stiffness = 0;
+}
 
 const DaySpec* Scenario::find_day(int day) const {
   for (const DaySpec& d : days) {
@@ -346,6 +419,25 @@ std::vector<Box> bicycles_on_day(const BicycleGroup& g, int day) {
   return out;
 }
 
+std::vector<Dipole> bicycle_dipoles(const BicycleGroup& g, int day, const Vec3& earth_field_gauss) {
+  std::vector<Dipole> out;
+  if (g.induced_moment_am2 <= 0 && g.permanent_moment_am2 <= 0) return out;
+  auto it = g.days.find(day);
+  const BicycleVariant& v = it == g.days.end() ? g.default_variant : it->second;
+  // Its own stream (not the slots' draw): the geometry stays what it was without magnetics.
+  Rng rng(v.seed, stream_id(g.name + " magnetics"));
+  const Vec3 earth_dir = earth_field_gauss.normalized();
+  for (const Box& b : bicycles_on_day(g, day)) {
+    Vec3 perm(rng.gaussian(), rng.gaussian(), rng.gaussian());
+    perm = perm.norm() > 1e-12 ? Vec3(perm.normalized()) : Vec3(1, 0, 0);
+    Dipole d;
+    d.position_m = Vec3(b.center.x(), b.center.y(), g.dipole_height_m);
+    d.moment_am2 = g.induced_moment_am2 * earth_dir + g.permanent_moment_am2 * perm;
+    out.push_back(d);
+  }
+  return out;
+}
+
 std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
                                                     const std::string& source) {
   const json::Value doc = json::parse(text, source);
@@ -354,6 +446,14 @@ std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
   Reader root(doc, "", source);
   s->name = root.string("name");
   s->description = root.string_or("description", "");
+  // Realism first: "clean" changes the defaults of every error source added for issue 26 to
+  // off (keys given explicitly still count), so the world is the one before them.
+  const std::string realism = root.string_or("realism", "full");
+  if (realism == "clean") {
+    apply_clean_defaults(*s);
+  } else if (realism != "full") {
+    root.fail("realism", "\"" + realism + "\" is not one of full, clean");
+  }
   for (Reader d : root.objects("days", true)) {
     DaySpec day;
     day.day = static_cast<int>(d.integer("day", 0, 100000));

@@ -34,6 +34,27 @@ struct Dipole {
   Vec3 moment_am2 = Vec3::Zero();
 };
 
+// What a LIDAR beam meets (world materials below): solid (walls, trunks, cars: one diffuse
+// return at the surface), hedge (foliage: returns from inside the crown, sometimes through it),
+// glass (mostly transmitted, a return only near normal incidence), dark (low reflectivity:
+// dropouts grow with range). `realism: "clean"` treats everything as solid.
+enum class Surface { kSolid, kHedge, kGlass, kDark };
+
+struct Materials {
+  // Foliage as a turbid medium (Beer-Lambert): free path ~ Exp(mean), mean = 1 / (G * LAD) with
+  // G = 0.5 (spherical leaf angles) and LAD 8 m^2/m^3 -> 0.25 m; the face is irregular by up to
+  // roughness (leaves standing out); a beam that gets through thickness sees what is behind.
+  double hedge_mean_free_path_m = 0.25;
+  double hedge_roughness_m = 0.10;
+  double hedge_thickness_m = 0.8;
+  // Float glass: ~4 % reflected at each of two faces, ~92 % transmitted; a return to the
+  // scanner only within the specular cone of the normal, otherwise through or lost.
+  double glass_transmission = 0.92;
+  double glass_specular_cone_rad = 2.0 * M_PI / 180;
+  // Diffuse reflectivity of dark surfaces relative to the datasheet's white Kent sheet (~0.9).
+  double dark_reflectivity = 0.08;
+};
+
 struct BicycleVariant {
   double occupancy = 1.0;         // probability that a slot holds a bicycle
   std::uint64_t seed = 1;         // which slots, jitter
@@ -49,6 +70,12 @@ struct BicycleGroup {
   double angle_rad = M_PI / 2;    // bicycle axis relative to the row direction
   BicycleVariant default_variant;
   std::map<int, BicycleVariant> days;
+  // Magnetics of the steel frame (server/drivers/sim/README.md): induced along the earth field,
+  // permanent in a random direction per bicycle (drawn with the day's variant seed, so a row
+  // parked differently on another day also has another field).
+  double induced_moment_am2 = 1.5;
+  double permanent_moment_am2 = 0.5;
+  double dipole_height_m = 0.5;
 };
 
 struct Vehicle {
@@ -114,6 +141,15 @@ struct RobotSpec {
   double length_m = 0.7, width_m = 0.6; // hull, centred on the axle
   double physics_rate_hz = 200;
   std::vector<SlipPatch> slip_patches;
+  // Drive forces (motor currents for the magnetometer, traction slip): mass, rolling
+  // resistance coefficient, wheel torque per motor ampere (motor constant x gear ratio), share
+  // of the weight on each driven wheel, normalised longitudinal slip stiffness (slip ratio =
+  // traction force / (stiffness x wheel load); 0 = no traction slip).
+  double mass_kg = 40;
+  double rolling_resistance = 0.02;
+  double wheel_torque_nm_per_ampere = 1.5;
+  double driven_wheel_load_share = 0.35;
+  double slip_stiffness = 10;
 };
 
 struct MagnetometerSpec {
@@ -128,6 +164,14 @@ struct MagnetometerSpec {
   double heading_drift_time_constant_s = 120;
   double height_m = 0.3;
   double forward_offset_m = 0;
+  // The motors' currents seen at the sensor: bz += coupling * (I_left + I_right) (0 = off).
+  double motor_coupling_gauss_per_ampere = 1.5e-4;
+  // bz offset drift with temperature: a run's ambient temperature ~ N(0, sigma) around the
+  // calibration's, plus self-heating  warm (1 - exp(-t / tau)).
+  double bz_temperature_coefficient_gauss_per_kelvin = 5e-5;
+  double ambient_temperature_sigma_kelvin = 3;
+  double self_heating_kelvin = 5;
+  double self_heating_time_constant_s = 600;
 };
 
 struct LidarSpec {
@@ -139,6 +183,14 @@ struct LidarSpec {
   double noise_sigma_near_m = 0.01, noise_sigma_far_m = 0.0167, near_limit_m = 10;
   double dropout_probability = 0.0;
   double forward_offset_m = 0;
+  // Realism (server/drivers/sim/README.md; 0 / false = off). Beam divergence (full angle): a
+  // beam reports the footprint's energy-weighted mean range when its parts lie within
+  // mixed_pixel_max_separation_m (mixed pixels at depth edges), else the nearest part.
+  double beam_divergence_rad = 0.25 * M_PI / 180;
+  double mixed_pixel_max_separation_m = 0.6;
+  bool incidence_noise = true;   // the footprint's depth spread on an inclined surface
+  double sweep_period_s = 0.025; // one mirror revolution: beams measured at their own time
+  bool surface_effects = true;   // hedge / glass / dark surfaces (Materials)
 };
 
 struct DaySpec {
@@ -153,10 +205,14 @@ struct Scenario {
   int teach_day = 0;
   int repeat_day = 0;
 
+  bool clean = false;                        // realism "clean": the world before issue 26
+
   // Static geometry, every day.
   std::vector<std::vector<Vec2>> walls;      // open polylines
   std::vector<std::vector<Vec2>> buildings;  // closed polygons
   std::vector<CircleObstacle> circles;       // trees, poles (incl. expanded circle rows)
+  std::vector<Surface> wall_surfaces, building_surfaces, circle_surfaces;  // parallel to the above
+  Materials materials;
   std::vector<BicycleGroup> bicycle_groups;  // per-day
   std::vector<Vehicle> vehicles;             // per-day, dynamic
 
@@ -173,7 +229,13 @@ struct Scenario {
   const DaySpec* find_day(int day) const;
 };
 
+// Sets the defaults of every issue-26 error source to off (realism "clean"); the scenario's
+// explicit keys are read afterwards.
+void apply_clean_defaults(Scenario& s);
+
 // Bicycles of a group on a given day (seeded, deterministic).
 std::vector<Box> bicycles_on_day(const BicycleGroup& group, int day);
+// Their magnetic dipoles (one per bicycle, at dipole_height_m): empty without moments.
+std::vector<Dipole> bicycle_dipoles(const BicycleGroup& group, int day, const Vec3& earth_field_gauss);
 
 }  // namespace magnav::sim

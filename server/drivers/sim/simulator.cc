@@ -16,6 +16,10 @@ namespace magnav::sim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kWhiteKentReflectivity = 0.9;  // the datasheet's range reference
+constexpr double kEdgeAbs = 0.05, kEdgeRel = 0.02;  // a depth edge between two beams [m, share]
+constexpr double kSlopeRel = 0.2;                   // neighbours on one surface (incidence)
+constexpr double kMaxTanIncidence = 11.43;          // tan 85 deg
 
 bool on_day(const std::vector<int>& days, int day) {
   return days.empty() || std::find(days.begin(), days.end(), day) != days.end();
@@ -67,7 +71,8 @@ struct Simulator::Impl {
   SimOptions opt;
   const DaySpec* day = nullptr;
   PathLine desired;
-  RayCaster static_geometry;
+  RayCaster static_geometry;                     // solid surfaces
+  RayCaster hedge_geometry, glass_geometry, dark_geometry;  // surface effects (Materials)
   std::vector<Box> bicycles;
   DipoleField static_field;
   Vec3 earth_gauss;
@@ -86,8 +91,11 @@ struct Simulator::Impl {
   int substeps = 5;
   double next_mag_t = 0, next_scan_t = 0;
   double heading_drift = 0, last_mag_t = 0;
+  double motor_current_l = 0, motor_current_r = 0;  // [A], last physics substep
+  double run_temperature_k = 0;                     // this run's ambient offset from calibration
+  double body_v = 0, body_omega = 0;                // true, last substep (motion skew)
 
-  Rng rng_wheels, rng_mag, rng_lidar, rng_peds;
+  Rng rng_wheels, rng_mag, rng_lidar, rng_peds, rng_surface;
   std::vector<Pedestrian> peds;
   std::vector<VehicleState> vehicles;
 
@@ -111,7 +119,7 @@ struct Simulator::Impl {
   Impl(std::shared_ptr<const Scenario> s, const SimOptions& o)
       : sc(std::move(s)), opt(o), rng_wheels(o.seed, stream_id("wheels")),
         rng_mag(o.seed, stream_id("magnetometer")), rng_lidar(o.seed, stream_id("lidar")),
-        rng_peds(o.seed, stream_id("pedestrians")) {
+        rng_peds(o.seed, stream_id("pedestrians")), rng_surface(o.seed, stream_id("lidar surfaces")) {
     day = sc->find_day(opt.day);
     if (!day) {
       throw ScenarioError(sc->source + ": days: day " + std::to_string(opt.day) +
@@ -128,6 +136,13 @@ struct Simulator::Impl {
     build_geometry();
     std::vector<Dipole> dipoles = sc->manholes;
     for (const auto& a : sc->disturbed_areas) dipoles.insert(dipoles.end(), a.dipoles.begin(), a.dipoles.end());
+    for (const auto& g : sc->bicycle_groups) {
+      for (const Dipole& d : bicycle_dipoles(g, opt.day, sc->earth_field_gauss)) dipoles.push_back(d);
+    }
+    {
+      Rng temperature(o.seed, stream_id("magnetometer temperature"));
+      run_temperature_k = sc->magnetometer.ambient_temperature_sigma_kelvin * temperature.gaussian();
+    }
     static_field = DipoleField(std::move(dipoles));
     for (const Vehicle& v : sc->vehicles) {
       if (!on_day(v.days, opt.day)) continue;
@@ -185,17 +200,38 @@ struct Simulator::Impl {
   }
 
   void build_geometry() {
+    // One caster per surface class (solid, hedge, glass, dark); everything is solid without
+    // surface effects.
     std::vector<Segment> segs;
+    std::vector<Segment> class_segs[4];
+    std::vector<CircleObstacle> class_circles[4];
+    const bool surfaces = sc->lidar.surface_effects;
+    auto cls = [&](Surface v) { return surfaces ? static_cast<int>(v) : 0; };
     Vec2 lo(kInf, kInf), hi(-kInf, -kInf);
     auto grow = [&](const Vec2& p) {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     };
-    for (const auto& w : sc->walls) {
-      for (std::size_t i = 1; i < w.size(); ++i) segs.push_back({w[i - 1], w[i]});
+    for (std::size_t k = 0; k < sc->walls.size(); ++k) {
+      const auto& w = sc->walls[k];
+      auto& out = cls(sc->wall_surfaces[k]) == 0 ? segs : class_segs[cls(sc->wall_surfaces[k])];
+      for (std::size_t i = 1; i < w.size(); ++i) out.push_back({w[i - 1], w[i]});
     }
-    for (const auto& b : sc->buildings) {
-      for (std::size_t i = 0; i < b.size(); ++i) segs.push_back({b[i], b[(i + 1) % b.size()]});
+    for (std::size_t k = 0; k < sc->buildings.size(); ++k) {
+      const auto& b = sc->buildings[k];
+      auto& out = cls(sc->building_surfaces[k]) == 0 ? segs : class_segs[cls(sc->building_surfaces[k])];
+      for (std::size_t i = 0; i < b.size(); ++i) out.push_back({b[i], b[(i + 1) % b.size()]});
+    }
+    std::vector<CircleObstacle> solid_circles;
+    for (std::size_t k = 0; k < sc->circles.size(); ++k) {
+      (cls(sc->circle_surfaces[k]) == 0 ? solid_circles : class_circles[cls(sc->circle_surfaces[k])])
+          .push_back(sc->circles[k]);
+    }
+    for (int c = 1; c < 4; ++c) {
+      for (const Segment& q : class_segs[c]) {
+        grow(q.a);
+        grow(q.b);
+      }
     }
     for (const auto& g : sc->bicycle_groups) {
       for (const Box& b : bicycles_on_day(g, opt.day)) {
@@ -204,9 +240,9 @@ struct Simulator::Impl {
         for (int i = 0; i < 4; ++i) segs.push_back({c[static_cast<std::size_t>(i)], c[static_cast<std::size_t>((i + 1) % 4)]});
       }
     }
-    for (const Segment& s : segs) {
-      grow(s.a);
-      grow(s.b);
+    for (const Segment& q : segs) {
+      grow(q.a);
+      grow(q.b);
     }
     for (const auto& c : sc->circles) {
       grow(c.center - Vec2::Constant(c.radius_m));
@@ -214,8 +250,15 @@ struct Simulator::Impl {
     }
     for (const Vec2& p : sc->desired_path) grow(p);
     const Vec2 margin = Vec2::Constant(sc->lidar.range_max_m + 5.0);
-    static_geometry = RayCaster(std::move(segs), sc->circles, 3.0, lo - margin, hi + margin);
+    static_geometry = RayCaster(std::move(segs), std::move(solid_circles), 3.0, lo - margin, hi + margin);
+    RayCaster* const casters[4] = {nullptr, &hedge_geometry, &glass_geometry, &dark_geometry};
+    for (int c = 1; c < 4; ++c) {
+      if (class_segs[c].empty() && class_circles[c].empty()) continue;
+      *casters[c] = RayCaster(std::move(class_segs[c]), std::move(class_circles[c]), 3.0, lo - margin,
+                              hi + margin);
+    }
   }
+  static bool has_items(const RayCaster& c) { return c.segment_count() + c.circle_count() > 0; }
 
   // --- vehicles ---------------------------------------------------------------------------
   void update_vehicles() {
@@ -370,9 +413,25 @@ struct Simulator::Impl {
     const double radius_r = r.wheel_radius_m * (1.0 + r.right_scale_error);
     const double base = r.wheel_base_m * (1.0 + r.wheel_base_error);
     const nav::Pose2 before = pose;
+    // Drive force per wheel: half the robot's inertia times the wheel's acceleration plus
+    // rolling resistance on its half of the weight. It sets the motor current (magnetometer)
+    // and, through the tyre's slip stiffness, the traction slip (turning and accelerating
+    // wheels slip more).
+    const double g = 9.80665;
+    const double load = r.driven_wheel_load_share * r.mass_kg * g;
     for (int k = 0; k < substeps; ++k) {
+      const double old_l = wheel_rate_l, old_r = wheel_rate_r;
       wheel_rate_l += std::clamp(target_l - wheel_rate_l, -max_dw, max_dw);
       wheel_rate_r += std::clamp(target_r - wheel_rate_r, -max_dw, max_dw);
+      auto force = [&](double before_rate, double rate, double radius) {
+        const double a = (rate - before_rate) * radius / h;
+        const double roll = rate > 0 ? 1.0 : rate < 0 ? -1.0 : 0.0;
+        return 0.5 * r.mass_kg * (a + roll * r.rolling_resistance * g);
+      };
+      const double f_l = force(old_l, wheel_rate_l, radius_l);
+      const double f_r = force(old_r, wheel_rate_r, radius_r);
+      motor_current_l = f_l * radius_l / r.wheel_torque_nm_per_ampere;
+      motor_current_r = f_r * radius_r / r.wheel_torque_nm_per_ampere;
       const double dphi_l = wheel_rate_l * h, dphi_r = wheel_rate_r * h;
       enc_angle_l += dphi_l;
       enc_angle_r += dphi_r;
@@ -380,6 +439,10 @@ struct Simulator::Impl {
       if (!r.slip_patches.empty()) slip_at(Vec2(pose.x_m, pose.y_m), &sl, &sr);
       double dl = dphi_l * radius_l * (1.0 - sl);
       double dr = dphi_r * radius_r * (1.0 - sr);
+      if (r.slip_stiffness > 0) {
+        dl *= 1.0 - std::clamp(f_l / (r.slip_stiffness * load), -0.5, 0.5);
+        dr *= 1.0 - std::clamp(f_r / (r.slip_stiffness * load), -0.5, 0.5);
+      }
       if (r.wheel_noise_m_per_sqrt_m > 0) {
         dl += r.wheel_noise_m_per_sqrt_m * std::sqrt(std::abs(dl)) * rng_wheels.gaussian();
         dr += r.wheel_noise_m_per_sqrt_m * std::sqrt(std::abs(dr)) * rng_wheels.gaussian();
@@ -391,11 +454,16 @@ struct Simulator::Impl {
       pose.y_m += ds * std::sin(mid);
       pose.theta_rad = wrap_angle(pose.theta_rad + dth);
       true_travel += std::abs(ds);
+      body_v = ds / h;
+      body_omega = dth / h;
     }
     // A robot that drives into something stops there (the wheels may still turn: they slip).
     const Vec2 p(pose.x_m, pose.y_m);
     const double radius = 0.5 * r.width_m;
-    bool hit = static_geometry.any_within(p, radius);
+    bool hit = static_geometry.any_within(p, radius) ||
+               (has_items(hedge_geometry) && hedge_geometry.any_within(p, radius)) ||
+               (has_items(glass_geometry) && glass_geometry.any_within(p, radius)) ||
+               (has_items(dark_geometry) && dark_geometry.any_within(p, radius));
     for (const VehicleState& veh : vehicles) {
       if (veh.present && point_box_distance(p, veh.box) < radius) hit = true;
     }
@@ -436,7 +504,16 @@ struct Simulator::Impl {
     }
     last_mag_t = t;
     mag.stamp_s = t;
-    mag.bz_gauss = b.z() + m.bz_bias_gauss + m.bz_noise_gauss * rng_mag.gaussian();
+    // The robot's own disturbances: the motor currents (their residual cable loops) and the
+    // temperature drift of the bz offset.
+    double own = 0;
+    if (m.motor_coupling_gauss_per_ampere > 0)
+      own += m.motor_coupling_gauss_per_ampere * (motor_current_l + motor_current_r);
+    if (m.bz_temperature_coefficient_gauss_per_kelvin != 0) {
+      const double warm = m.self_heating_kelvin * (1.0 - std::exp(-t / m.self_heating_time_constant_s));
+      own += m.bz_temperature_coefficient_gauss_per_kelvin * (run_temperature_k + warm);
+    }
+    mag.bz_gauss = b.z() + own + m.bz_bias_gauss + m.bz_noise_gauss * rng_mag.gaussian();
     mag.theta_y_rad = wrap_angle(earth_azimuth - phi + m.heading_bias_rad + heading_drift +
                                  m.heading_noise_rad * rng_mag.gaussian());
   }
@@ -467,15 +544,105 @@ struct Simulator::Impl {
     }
     fan_dirs.resize(n);
     fan_best.resize(n);
-    if (first_usable <= last_usable) {
-      std::fill(fan_best.begin() + first_usable, fan_best.begin() + last_usable + 1, kInf);
-      for (int i = first_usable; i <= last_usable; ++i) fan_dirs[static_cast<std::size_t>(i)] = beam_dir(static_cast<std::size_t>(i));
-      cast_fan_items(o, pose.theta_rad, scan.angle_min_rad, scan.angle_increment_rad, first_usable,
-                     last_usable, fan_dirs.data(), dyn_segments.data(), dyn_segments.size(),
-                     dyn_circles.data(), dyn_circles.size(), kInf, fan_best.data());
-      static_geometry.cast_fan(o, pose.theta_rad, scan.angle_min_rad, scan.angle_increment_rad,
-                               first_usable, last_usable, fan_dirs.data(), L.range_max_m,
-                               fan_best.data());
+    const bool footprint = L.beam_divergence_rad > 0;
+    const bool skew = L.sweep_period_s > 0 && (body_v != 0 || body_omega != 0);
+    const bool hedge = has_items(hedge_geometry), glass = has_items(glass_geometry),
+               dark = has_items(dark_geometry);
+    const bool effects = footprint || L.incidence_noise || skew || hedge || glass || dark;
+    const int lo = first_usable, hi = last_usable;
+    if (lo <= hi) {
+      for (int i = lo; i <= hi; ++i) fan_dirs[static_cast<std::size_t>(i)] = beam_dir(static_cast<std::size_t>(i));
+      cast_solid(o, 0.0, fan_best.data());
+    }
+    if (effects && lo <= hi) {
+      if (fan_lost.size() != n) {
+        for (auto* v : {&fan_left, &fan_right, &fan_hedge, &fan_glass, &fan_dark, &fan_geo, &fan_sigma, &skew_tmp})
+          v->assign(n, kInf);
+        fan_lost.assign(n, 0);
+      }
+      std::fill(fan_lost.begin() + lo, fan_lost.begin() + hi + 1, std::uint8_t{0});
+      // The footprint's two edges (a Gaussian beam: 1/4 of the energy each, 1/2 at the centre).
+      if (footprint) {
+        cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data());
+        cast_solid(o, 0.5 * L.beam_divergence_rad, fan_right.data());
+      }
+      auto cast_class = [&](const RayCaster& caster, double* z) {
+        std::fill(z + lo, z + hi + 1, kInf);
+        caster.cast_fan(o, pose.theta_rad, scan.angle_min_rad, scan.angle_increment_rad, lo, hi,
+                        fan_dirs.data(), L.range_max_m, z);
+      };
+      if (hedge) cast_class(hedge_geometry, fan_hedge.data());
+      if (glass) cast_class(glass_geometry, fan_glass.data());
+      if (dark) cast_class(dark_geometry, fan_dark.data());
+      // Motion skew: beam i is measured (hi - i) beam periods before the scan's stamp (the
+      // last usable beam), from where the robot was then.
+      if (skew) {
+        const double beam_dt = L.sweep_period_s * scan.angle_increment_rad / (2.0 * M_PI);
+        skew_buffer(fan_best.data(), beam_dt);
+        if (footprint) {
+          skew_buffer(fan_left.data(), beam_dt);
+          skew_buffer(fan_right.data(), beam_dt);
+        }
+        if (hedge) skew_buffer(fan_hedge.data(), beam_dt);
+        if (glass) skew_buffer(fan_glass.data(), beam_dt);
+        if (dark) skew_buffer(fan_dark.data(), beam_dt);
+      }
+      const Materials& mat = sc->materials;
+      const double sep = L.mixed_pixel_max_separation_m;
+      const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
+      const double dark_snr_scale = mat.dark_reflectivity / kWhiteKentReflectivity * L.range_max_m * L.range_max_m;
+      Rng rs = rng_surface;
+      for (int i = lo; i <= hi; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        fan_geo[k] = std::min({fan_best[k], fan_hedge[k], fan_glass[k], fan_dark[k]});
+      }
+      for (int i = lo; i <= hi; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        double r = footprint ? footprint_range(fan_left[k], fan_best[k], fan_right[k], sep) : fan_best[k];
+        bool on_dark = false;
+        if (fan_dark[k] < r) {
+          r = fan_dark[k];
+          on_dark = true;
+        }
+        if (fan_hedge[k] < r) {
+          // Free path into the foliage (Beer-Lambert) from an irregular face.
+          const double depth = -mat.hedge_mean_free_path_m * std::log(1.0 - rs.uniform()) -
+                               mat.hedge_roughness_m * rs.uniform();
+          if (depth <= mat.hedge_thickness_m) {
+            const double h = std::max(fan_hedge[k] + depth, 0.0);
+            if (h < r) {
+              r = h;
+              on_dark = false;
+            }
+          }
+        }
+        if (fan_glass[k] < r) {
+          const double tan_inc = tan_incidence(fan_glass.data(), i);
+          if (tan_inc <= std::tan(mat.glass_specular_cone_rad)) {
+            r = fan_glass[k];
+            on_dark = false;
+          } else if (rs.uniform() >= mat.glass_transmission) {
+            fan_lost[k] = 1;  // reflected away
+          }
+        }
+        if (on_dark) {
+          // Received power ~ reflectivity / r^2 (extended Lambertian target); 1 at the range
+          // where the datasheet's white sheet reaches range_max.
+          const double snr = dark_snr_scale / (r * r);
+          const double p_lost = snr <= 1.0 ? 1.0 : std::exp(-3.0 * (snr - 1.0));
+          if (rs.uniform() < p_lost) fan_lost[k] = 1;
+        }
+        const double base = r <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
+        double sigma = base;
+        if (L.incidence_noise && std::isfinite(r)) {
+          // The footprint r * divergence spread in depth by tan(incidence) (uniform: / sqrt 12).
+          const double spread = r * footprint_k * tan_incidence(fan_geo.data(), i);
+          sigma = std::sqrt(base * base + spread * spread);
+        }
+        fan_sigma[k] = sigma;
+        fan_best[k] = r;
+      }
+      rng_surface = rs;
     }
     scan.stamp_s = t;
     // The noise loop works on local copies (the stream state, the spec) so that the stores into
@@ -491,6 +658,8 @@ struct Simulator::Impl {
     std::uint8_t* const valid = scan.valid.data();
     const std::uint8_t* const usable = beam_usable.data();
     const double* const best_of = fan_best.data();
+    const double* const sigma_of = effects ? fan_sigma.data() : nullptr;
+    const std::uint8_t* const lost_of = effects ? fan_lost.data() : nullptr;
     // Branch-free per beam (hits and misses alternate unpredictably along a scan).
     for (std::size_t i = 0; i < n; ++i) {
       if (!usable[i]) {
@@ -500,18 +669,112 @@ struct Simulator::Impl {
         continue;
       }
       const double best = best_of[i];
-      const double noise_sigma = best <= near_limit ? sigma_near : sigma_far;
+      const double noise_sigma =
+          sigma_of ? sigma_of[i] : (best <= near_limit ? sigma_near : sigma_far);
       const double noisy = best + noise_sigma * rng.fast_gaussian();
       const bool dropout = p_dropout > 0 && rng.uniform() < p_dropout;
-      const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !(noisy < range_min) &
+      const bool lost = lost_of && lost_of[i];
+      const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !lost & !(noisy < range_min) &
                                         !(noisy > range_max));
       ranges[i] = ok ? static_cast<float>(noisy) : invalid_range;
       valid[i] = ok ? 1 : 0;
     }
     rng_lidar = rng;
   }
-  std::vector<double> fan_best;
-  std::vector<Vec2> fan_dirs;
+
+  // The solid geometry and the moving things into z (reset to +inf) for the fan turned by
+  // `offset` (footprint edges).
+  void cast_solid(const Vec2& o, double offset, double* z) {
+    const LidarSpec& L = sc->lidar;
+    const int lo = first_usable, hi = last_usable;
+    std::fill(z + lo, z + hi + 1, kInf);
+    const Vec2* dirs = fan_dirs.data();
+    if (offset != 0.0) {
+      off_dirs.resize(fan_dirs.size());
+      const double co = std::cos(offset), so = std::sin(offset);
+      for (int i = lo; i <= hi; ++i) {
+        const Vec2& d = fan_dirs[static_cast<std::size_t>(i)];
+        off_dirs[static_cast<std::size_t>(i)] = Vec2(co * d.x() - so * d.y(), so * d.x() + co * d.y());
+      }
+      dirs = off_dirs.data();
+    }
+    cast_fan_items(o, pose.theta_rad, scan.angle_min_rad + offset, scan.angle_increment_rad, lo, hi,
+                   dirs, dyn_segments.data(), dyn_segments.size(), dyn_circles.data(),
+                   dyn_circles.size(), kInf, z);
+    static_geometry.cast_fan(o, pose.theta_rad, scan.angle_min_rad + offset, scan.angle_increment_rad,
+                             lo, hi, dirs, L.range_max_m, z);
+  }
+
+  // Beam i of the fan z measured dt = (hi - i) beam_dt before the stamp: from the pose then
+  // (heading omega dt less, origin v dt behind), to first order: the range at bearing
+  // a - omega dt + v dt sin(a) / r, plus v dt cos(a). Interpolated linearly between beams of
+  // one surface, nearest across a depth edge.
+  void skew_buffer(double* z, double beam_dt) {
+    const int lo = first_usable, hi = last_usable;
+    std::copy(z + lo, z + hi + 1, skew_tmp.begin() + lo);
+    const double inc = scan.angle_increment_rad;
+    for (int i = lo; i <= hi; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const double dt = (hi - i) * beam_dt;
+      const double r0 = skew_tmp[k];
+      const double lateral = std::isfinite(r0) ? body_v * dt * beam_sin[k] / r0 : 0.0;
+      const double f = std::clamp(i + (lateral - body_omega * dt) / inc, static_cast<double>(lo),
+                                  static_cast<double>(hi));
+      const int j = std::min(static_cast<int>(std::floor(f)), hi);
+      const int j1 = std::min(j + 1, hi);
+      const double w = f - j;
+      const double a = skew_tmp[static_cast<std::size_t>(j)], b = skew_tmp[static_cast<std::size_t>(j1)];
+      double r;
+      if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b)) {
+        r = a + w * (b - a);
+      } else {
+        r = w < 0.5 ? a : b;
+      }
+      z[k] = std::isfinite(r) ? r + body_v * dt * beam_cos[k] : r;
+    }
+  }
+
+  // tan of the incidence angle at beam i from the range profile: |dr/da| / r (central
+  // difference over neighbours on the same surface, one-sided at an edge, 0 when alone),
+  // capped at 85 deg.
+  double tan_incidence(const double* z, int i) const {
+    const double r = z[i];
+    if (!std::isfinite(r)) return 0.0;
+    auto same = [&](int j) {
+      return j >= first_usable && j <= last_usable && std::isfinite(z[j]) &&
+             std::abs(z[j] - r) < kSlopeRel * r;
+    };
+    const bool l = same(i - 1), rr = same(i + 1);
+    double slope = 0;
+    if (l && rr) slope = (z[i + 1] - z[i - 1]) / (2.0 * scan.angle_increment_rad);
+    else if (rr) slope = (z[i + 1] - r) / scan.angle_increment_rad;
+    else if (l) slope = (r - z[i - 1]) / scan.angle_increment_rad;
+    return std::min(std::abs(slope) / r, kMaxTanIncidence);
+  }
+
+  // The footprint's return from its three parts (edges 1/4 of the energy, centre 1/2): the
+  // energy-weighted mean when the parts that return lie within the pulse separation sep (a
+  // mixed pixel at a depth edge, the centre on a plane), else the nearest part (the first
+  // echo). +inf when no part returns.
+  static double footprint_range(double left, double centre, double right, double sep) {
+    double near = kInf, far = -kInf, sum = 0, weight = 0;
+    const double parts[3] = {left, centre, right};
+    const double weights[3] = {0.25, 0.5, 0.25};
+    for (int p = 0; p < 3; ++p) {
+      if (!std::isfinite(parts[p])) continue;
+      near = std::min(near, parts[p]);
+      far = std::max(far, parts[p]);
+      sum += weights[p] * parts[p];
+      weight += weights[p];
+    }
+    if (weight == 0) return kInf;
+    return far - near <= sep ? sum / weight : near;
+  }
+
+  std::vector<double> fan_best, fan_left, fan_right, fan_hedge, fan_glass, fan_dark, fan_geo, fan_sigma,
+      skew_tmp;
+  std::vector<std::uint8_t> fan_lost;
+  std::vector<Vec2> fan_dirs, off_dirs;
   std::vector<Segment> dyn_segments;
   std::vector<CircleObstacle> dyn_circles;
   int first_usable = 0, last_usable = -1;  // the usable beams are one contiguous run

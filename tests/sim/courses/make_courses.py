@@ -111,7 +111,7 @@ def park():
         pond.append(c)
     buildings.append({"name": "pond", "points": pond})
     hedge = [at_lat(path, s, -2.8)[0] for s in range(84, 126, 3)]
-    walls.append({"name": "hedge", "points": hedge})
+    walls.append({"name": "hedge", "points": hedge, "surface": "hedge"})
     # Stretch 4 (126-165): the big lawn, open both sides (nothing within 10 m).
     # Stretch 5 (165-205, east along y = 100): playground fence left, benches and trees right.
     walls.append({"name": "playground fence", "points": [[158, 104.0], [200, 104.0], [200, 120]]})
