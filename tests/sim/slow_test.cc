@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -166,7 +167,13 @@ TEST(Teach, TheOperatorWaitsOnlyForWhatIsInTheWay) {
 
   const auto wall = parse(tiny_scenario(R"("walls": [{"points": [[12, -3], [12, 3]]}])"));
   const TeachResult hit = run_teach(wall, nav::NavOptions{}, 3, 200.0);
-  EXPECT_NE(hit.error.find("the robot hit something at (11.6"), std::string::npos) << hit.error;
+  // It stops within one cycle's travel (1.5 cm) of touching: its half width 0.3 m from the wall.
+  const std::string at = "the robot hit something at (";
+  const auto pos = hit.error.find(at);
+  ASSERT_NE(pos, std::string::npos) << hit.error;
+  const double hit_x = std::stod(hit.error.substr(pos + at.size()));
+  EXPECT_GE(hit_x, 12.0 - 0.3 - 0.02) << hit.error;
+  EXPECT_LE(hit_x, 12.0 - 0.3 + 0.005) << hit.error;
   EXPECT_LT(hit.duration_s, 40.0) << "ends when it hits, not at the timeout";
   EXPECT_LT(hit.map.length_m(), 12.5) << "no travel recorded against the wall";
 }

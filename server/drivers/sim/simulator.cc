@@ -552,7 +552,7 @@ struct Simulator::Impl {
     const int lo = first_usable, hi = last_usable;
     if (lo <= hi) {
       for (int i = lo; i <= hi; ++i) fan_dirs[static_cast<std::size_t>(i)] = beam_dir(static_cast<std::size_t>(i));
-      cast_solid(o, 0.0, fan_best.data());
+      cast_solid(o, 0.0, fan_best.data(), hi);
     }
     if (effects && lo <= hi) {
       if (fan_lost.size() != n) {
@@ -562,9 +562,18 @@ struct Simulator::Impl {
       }
       std::fill(fan_lost.begin() + lo, fan_lost.begin() + hi + 1, std::uint8_t{0});
       // The footprint's two edges (a Gaussian beam: 1/4 of the energy each, 1/2 at the centre).
-      if (footprint) {
-        cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data());
-        cast_solid(o, 0.5 * L.beam_divergence_rad, fan_right.data());
+      // With a divergence of one angular step (the default) the right edge of beam i is the
+      // left edge of beam i + 1: one fan of the half-step rays serves both.
+      const bool shared_edges =
+          footprint && std::abs(L.beam_divergence_rad - scan.angle_increment_rad) < 1e-12 &&
+          hi + 1 < static_cast<int>(n);
+      if (shared_edges) {
+        fan_dirs[static_cast<std::size_t>(hi + 1)] = beam_dir(static_cast<std::size_t>(hi + 1));
+        cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data(), hi + 1);
+        std::copy(fan_left.begin() + lo + 1, fan_left.begin() + hi + 2, fan_right.begin() + lo);
+      } else if (footprint) {
+        cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data(), hi);
+        cast_solid(o, 0.5 * L.beam_divergence_rad, fan_right.data(), hi);
       }
       auto cast_class = [&](const RayCaster& caster, double* z) {
         std::fill(z + lo, z + hi + 1, kInf);
@@ -592,10 +601,15 @@ struct Simulator::Impl {
       const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
       const double dark_snr_scale = mat.dark_reflectivity / kWhiteKentReflectivity * L.range_max_m * L.range_max_m;
       Rng rs = rng_surface;
-      for (int i = lo; i <= hi; ++i) {
-        const auto k = static_cast<std::size_t>(i);
-        fan_geo[k] = std::min({fan_best[k], fan_hedge[k], fan_glass[k], fan_dark[k]});
+      if (hedge || glass || dark) {
+        for (int i = lo; i <= hi; ++i) {
+          const auto k = static_cast<std::size_t>(i);
+          fan_geo[k] = std::min(std::min(fan_best[k], fan_hedge[k]), std::min(fan_glass[k], fan_dark[k]));
+        }
+      } else {
+        std::copy(fan_best.begin() + lo, fan_best.begin() + hi + 1, fan_geo.begin() + lo);
       }
+      const double tan_cone = std::tan(mat.glass_specular_cone_rad);
       for (int i = lo; i <= hi; ++i) {
         const auto k = static_cast<std::size_t>(i);
         double r = footprint ? footprint_range(fan_left[k], fan_best[k], fan_right[k], sep) : fan_best[k];
@@ -618,7 +632,7 @@ struct Simulator::Impl {
         }
         if (fan_glass[k] < r) {
           const double tan_inc = tan_incidence(fan_glass.data(), i);
-          if (tan_inc <= std::tan(mat.glass_specular_cone_rad)) {
+          if (tan_inc <= tan_cone) {
             r = fan_glass[k];
             on_dark = false;
           } else if (rs.uniform() >= mat.glass_transmission) {
@@ -684,9 +698,9 @@ struct Simulator::Impl {
 
   // The solid geometry and the moving things into z (reset to +inf) for the fan turned by
   // `offset` (footprint edges).
-  void cast_solid(const Vec2& o, double offset, double* z) {
+  void cast_solid(const Vec2& o, double offset, double* z, int hi) {
     const LidarSpec& L = sc->lidar;
-    const int lo = first_usable, hi = last_usable;
+    const int lo = first_usable;
     std::fill(z + lo, z + hi + 1, kInf);
     const Vec2* dirs = fan_dirs.data();
     if (offset != 0.0) {
@@ -740,16 +754,16 @@ struct Simulator::Impl {
   double tan_incidence(const double* z, int i) const {
     const double r = z[i];
     if (!std::isfinite(r)) return 0.0;
-    auto same = [&](int j) {
-      return j >= first_usable && j <= last_usable && std::isfinite(z[j]) &&
-             std::abs(z[j] - r) < kSlopeRel * r;
-    };
-    const bool l = same(i - 1), rr = same(i + 1);
-    double slope = 0;
-    if (l && rr) slope = (z[i + 1] - z[i - 1]) / (2.0 * scan.angle_increment_rad);
-    else if (rr) slope = (z[i + 1] - r) / scan.angle_increment_rad;
-    else if (l) slope = (r - z[i - 1]) / scan.angle_increment_rad;
-    return std::min(std::abs(slope) / r, kMaxTanIncidence);
+    // (A +inf neighbour fails the comparison.)
+    const double tol = kSlopeRel * r;
+    const double zl = i > first_usable ? z[i - 1] : kInf, zr = i < last_usable ? z[i + 1] : kInf;
+    const bool l = std::abs(zl - r) < tol, rr = std::abs(zr - r) < tol;
+    double diff;
+    if (l && rr) diff = 0.5 * (zr - zl);
+    else if (rr) diff = zr - r;
+    else if (l) diff = r - zl;
+    else return 0.0;
+    return std::min(std::abs(diff) / (r * scan.angle_increment_rad), kMaxTanIncidence);
   }
 
   // The footprint's return from its three parts (edges 1/4 of the energy, centre 1/2): the
@@ -757,16 +771,12 @@ struct Simulator::Impl {
   // mixed pixel at a depth edge, the centre on a plane), else the nearest part (the first
   // echo). +inf when no part returns.
   static double footprint_range(double left, double centre, double right, double sep) {
-    double near = kInf, far = -kInf, sum = 0, weight = 0;
-    const double parts[3] = {left, centre, right};
-    const double weights[3] = {0.25, 0.5, 0.25};
-    for (int p = 0; p < 3; ++p) {
-      if (!std::isfinite(parts[p])) continue;
-      near = std::min(near, parts[p]);
-      far = std::max(far, parts[p]);
-      sum += weights[p] * parts[p];
-      weight += weights[p];
-    }
+    // Branch-free: a part without a return (+inf) weighs 0 and counts neither as near nor far.
+    const bool fl = std::isfinite(left), fc = std::isfinite(centre), fr = std::isfinite(right);
+    const double near = std::min(std::min(left, centre), right);
+    const double far = std::max(std::max(fl ? left : -kInf, fc ? centre : -kInf), fr ? right : -kInf);
+    const double weight = 0.25 * fl + 0.5 * fc + 0.25 * fr;
+    const double sum = 0.25 * (fl ? left : 0.0) + 0.5 * (fc ? centre : 0.0) + 0.25 * (fr ? right : 0.0);
     if (weight == 0) return kInf;
     return far - near <= sep ? sum / weight : near;
   }
