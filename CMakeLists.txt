@@ -24,6 +24,14 @@ if(MAGNAV_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The libFuzzer tree (tests/fuzz/README.md): its own build directory, CXX=clang++, only the
+# parsers under test and their small dependencies; nothing below this block is configured.
+option(MAGNAV_FUZZ "Build only the libFuzzer targets of tests/fuzz (needs clang++)" OFF)
+if(MAGNAV_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 # Boost.Beast: Debian's libboost1.81-dev, never the default 1.74.
 find_package(Boost 1.81...<1.82 REQUIRED CONFIG)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -112,5 +112,17 @@ TEST(CarmenLog, BadLinesAreErrorsNamingTheLine) {
   EXPECT_FALSE(load_carmen_log("/nonexistent/x.log"));
 }
 
+// Found by tests/fuzz (carmen_log): a range that is a finite double but past FLT_MAX became an
+// infinity in the float ranges (a "valid" beam at infinite distance). Now a bad field.
+TEST(CarmenLog, RangeBeyondFloatIsAnErrorNotAnInfinity) {
+  const auto r = parse_carmen_log_text(
+      "RAWLASER1 0 -2.35619 4.71239 0.0043633 30.0 0.03 0 4 0.5 0.6 1e39 0.8 0 1000.5 h 1000.5\n", "log");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error(), "log:1: RAWLASER1: range readings out of the float range: '1e39'");
+  const auto ok = parse_carmen_log_text("FLASER 2 3.4e38 -3.4e38 0 0 0 0 0 0 1 h 1\n", "log");
+  ASSERT_TRUE(ok) << ok.error();
+  EXPECT_TRUE(std::isfinite(ok->scans[0].ranges_m[0]));
+}
+
 }  // namespace
 }  // namespace magnav::replay

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "server/drivers/replay/text_fields.h"
@@ -64,7 +65,16 @@ class Reader {
       return;
     }
     out->reserve(static_cast<std::size_t>(n));
-    for (int i = 0; i < n && error_.empty(); ++i) out->push_back(static_cast<float>(number(what)));
+    for (int i = 0; i < n && error_.empty(); ++i) {
+      const std::string_view token = t_[pos_];
+      const double v = number(what);
+      // Stored as float: a finite double past FLT_MAX would become an infinity.
+      if (error_.empty() && std::abs(v) > std::numeric_limits<float>::max()) {
+        error_ = std::string(what) + " out of the float range: '" + detail::excerpt(token) + "'";
+        return;
+      }
+      out->push_back(static_cast<float>(v));
+    }
   }
   void expect_end() {
     if (error_.empty() && pos_ != t_.size()) {

@@ -79,7 +79,7 @@ class Parser {
         expect(':');
         skip_ws();
         Value child = parse_value(depth + 1);
-        v.members.emplace_back(std::move(key), std::move(child));
+        v.members.push_back({std::move(key), std::move(child)});
         v.member_lines.push_back(key_line);
         skip_ws();
         if (peek() == ',') {

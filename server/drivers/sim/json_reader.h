@@ -11,6 +11,9 @@
 
 namespace magnav::sim::json {
 
+struct Member;  // a key and its value (below: std::pair<std::string, Value> would need Value
+                // complete here, which clang's libstdc++ checks and gcc does not)
+
 struct Value {
   enum class Type { kNull, kBool, kNumber, kString, kArray, kObject };
   Type type = Type::kNull;
@@ -19,10 +22,15 @@ struct Value {
   bool integral = false;  // the number was written without fraction or exponent
   std::string text;       // string value
   std::vector<Value> items;
-  std::vector<std::pair<std::string, Value>> members;
+  std::vector<Member> members;
   std::vector<int> member_lines;  // line of each member's key
   int line = 0;
   int column = 0;
+};
+
+struct Member {
+  std::string first;  // the key
+  Value second;       // the value
 };
 
 const char* type_name(Value::Type t);

@@ -1,0 +1,95 @@
+# The libFuzzer targets (README.md here). Configured only with -DMAGNAV_FUZZ=ON, in a build tree
+# of its own, with CXX=clang++. Each target gets the few sources it needs, compiled with
+# -fsanitize=fuzzer-no-link,address,undefined; nothing here includes Beast.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "MAGNAV_FUZZ needs clang++ (libFuzzer): configure with CXX=clang++")
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
+
+set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+               -fno-omit-frame-pointer)
+add_compile_options(${fuzz_flags})
+set(src ${PROJECT_SOURCE_DIR})
+
+# The code under test, as small static libraries (one per module, only the sources needed).
+add_library(fuzzlib_nav STATIC
+  ${src}/nav/arbiter.cc ${src}/nav/compass_check.cc ${src}/nav/lateral_windows.cc
+  ${src}/nav/localizer.cc ${src}/nav/navigation_core.cc ${src}/nav/navigators.cc
+  ${src}/nav/route_map.cc ${src}/nav/teach_recorder.cc ${src}/nav/telemetry.cc)
+target_include_directories(fuzzlib_nav PUBLIC ${src})
+target_link_libraries(fuzzlib_nav PUBLIC Eigen3::Eigen PRIVATE magnav_warnings)
+
+# Route files need only the checksum and the file code (no SQLite).
+add_library(fuzzlib_route_file STATIC ${src}/db/route_file.cc ${src}/db/checksum.cc)
+target_link_libraries(fuzzlib_route_file PUBLIC fuzzlib_nav PRIVATE nlohmann_json::nlohmann_json magnav_warnings)
+
+add_library(fuzzlib_replay STATIC
+  ${src}/server/drivers/replay/text_fields.cc ${src}/server/drivers/replay/route_log.cc
+  ${src}/server/drivers/replay/carmen_log.cc)
+target_link_libraries(fuzzlib_replay PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
+
+add_library(fuzzlib_sim STATIC
+  ${src}/server/drivers/sim/geometry.cc ${src}/server/drivers/sim/json_reader.cc
+  ${src}/server/drivers/sim/magnetic_field.cc ${src}/server/drivers/sim/ray_caster.cc
+  ${src}/server/drivers/sim/scenario.cc ${src}/server/drivers/sim/simulator.cc)
+target_link_libraries(fuzzlib_sim PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
+
+add_library(fuzzlib_config STATIC
+  ${src}/server/config/strict_json.cc ${src}/server/config/config.cc
+  ${src}/server/config/nav_config.cc)
+target_link_libraries(fuzzlib_config PUBLIC fuzzlib_nav nlohmann_json::nlohmann_json PRIVATE magnav_warnings)
+
+# The REST side: router, handlers, the runtime and the in-memory store (the db library is
+# whole: the runtime and the store use its repository helpers). The OpenAPI text is embedded as
+# in server/CMakeLists.txt.
+file(READ ${src}/server/api/openapi.json MAGNAV_OPENAPI_JSON)
+file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/generated/server/api/openapi_embed.h
+  CONTENT "#pragma once\n// Generated from server/api/openapi.json by tests/fuzz/CMakeLists.txt.\ninline constexpr const char* kOpenApiJson = R\"MAGNAV_OPENAPI(@MAGNAV_OPENAPI_JSON@)MAGNAV_OPENAPI\";\n"
+  @ONLY)
+add_library(fuzzlib_api STATIC
+  ${src}/db/database.cc ${src}/db/route_repository.cc ${src}/db/run_repository.cc
+  ${src}/db/run_types.cc ${src}/db/run_writer.cc ${src}/db/schema.cc ${src}/db/sqlite.cc
+  ${src}/server/runtime/mission.cc ${src}/server/runtime/runtime.cc
+  ${src}/server/api/memory_store.cc ${src}/server/api/router.cc ${src}/server/api/state_json.cc
+  ${src}/server/api/handlers.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc)
+target_include_directories(fuzzlib_api PUBLIC ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(fuzzlib_api
+  PUBLIC fuzzlib_route_file fuzzlib_config nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads
+  PRIVATE magnav_warnings)
+
+# fuzz_target(NAME SOURCE LIBS...): bin/fuzz_NAME, corpus in corpus/NAME.
+set(MAGNAV_FUZZ_TARGETS "")
+function(fuzz_target name source)
+  add_executable(fuzz_${name} ${source})
+  target_link_libraries(fuzz_${name} PRIVATE ${ARGN} magnav_warnings)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_compile_definitions(fuzz_${name} PRIVATE MAGNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(fuzz_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  set(MAGNAV_FUZZ_TARGETS ${MAGNAV_FUZZ_TARGETS} ${name} PARENT_SCOPE)
+endfunction()
+
+fuzz_target(route_json route_json.cc fuzzlib_route_file nlohmann_json::nlohmann_json)
+fuzz_target(route_csv route_csv.cc fuzzlib_route_file nlohmann_json::nlohmann_json)
+fuzz_target(route_geojson route_geojson.cc fuzzlib_route_file nlohmann_json::nlohmann_json)
+fuzz_target(route_log route_log.cc fuzzlib_replay)
+fuzz_target(carmen_log carmen_log.cc fuzzlib_replay)
+fuzz_target(scenario scenario.cc fuzzlib_sim)
+fuzz_target(config config.cc fuzzlib_config)
+fuzz_target(http_target http_target.cc fuzzlib_api)
+fuzz_target(rest_dispatch rest_dispatch.cc fuzzlib_api)
+fuzz_target(ws_message ws_message.cc fuzzlib_api)
+
+# The list the scripts run (tools/test.sh, tools/fuzz.sh read it from the build tree).
+string(REPLACE ";" "\n" targets_text "${MAGNAV_FUZZ_TARGETS}")
+file(WRITE ${CMAKE_BINARY_DIR}/fuzz_targets.txt "${targets_text}\n")
+
+# The route-file seeds are written by the exporter itself (make_route_seeds.cc; not run by the
+# build: its output is committed under corpus/).
+add_executable(make_route_seeds make_route_seeds.cc)
+target_link_libraries(make_route_seeds PRIVATE fuzzlib_route_file magnav_warnings)
+target_link_options(make_route_seeds PRIVATE -fsanitize=address,undefined)
+set_target_properties(make_route_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
