@@ -434,7 +434,7 @@ RouteDocument import_csv(std::string_view text) {
         auto as_json = [&]() {
           try {
             return json::parse(value);
-          } catch (const json::parse_error&) {
+          } catch (const json::exception&) {  // syntax, or a number past the double range
             bad(at + ", " + key + ": not a JSON value: " + value);
           }
         };

@@ -6,6 +6,9 @@
 #   MAGNAV_FUZZ_TARGETS space-separated subset (default: every target)
 #   MAGNAV_FUZZ_BUILD  build directory (default build-fuzz)
 #   MAGNAV_FUZZ_SKIP_BUILD=1  run what is built (e.g. two shards of targets side by side)
+#   MAGNAV_FUZZ_FRESH=1  start from the committed seeds only, with libFuzzer's seed 1 (what
+#                        tools/test.sh does: the same mutations every time); otherwise each
+#                        target resumes from what earlier runs found, with a random seed
 # Prints per target the executions, the time, and ok / CRASH / LEAK / TIMEOUT / OOM; the inputs
 # that failed are in $MAGNAV_FUZZ_BUILD/artifacts/<target>/. Exit status 1 when any failed.
 set -euo pipefail
@@ -30,12 +33,14 @@ for t in $targets; do
   work="$build/corpus/$t"       # the seeds plus what this run finds; the repo's corpus stays as is
   art="$build/artifacts/$t"
   log="$build/logs/$t.log"
+  seed=0
+  if [ "${MAGNAV_FUZZ_FRESH:-0}" = 1 ]; then rm -rf "$work"; seed=1; fi
   mkdir -p "$work" "$art" "$(dirname "$log")"
   s=$(date +%s.%N)
   rc=0
   ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 UBSAN_OPTIONS=print_stacktrace=1 \
     "$build/bin/fuzz_$t" -runs="$runs" -timeout=30 -rss_limit_mb=2048 -print_final_stats=1 \
-    -artifact_prefix="$art/" "$work" "$root/tests/fuzz/corpus/$t" >"$log" 2>&1 || rc=$?
+    -seed="$seed" -artifact_prefix="$art/" "$work" "$root/tests/fuzz/corpus/$t" >"$log" 2>&1 || rc=$?
   secs=$(awk -v a="$s" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   result=ok

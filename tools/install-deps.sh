@@ -7,7 +7,8 @@ set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 debs=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev
-      libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev curl)
+      libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev curl
+      clang libclang-rt-14-dev)  # clang + its libFuzzer/sanitizer runtimes: tools/fuzz.sh
 # Node.js and npm: any working install will do (the machine image may ship its own build);
 # Debian's packages only when there is none.
 command -v node >/dev/null 2>&1 || debs+=(nodejs)

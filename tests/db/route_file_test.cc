@@ -106,6 +106,16 @@ TEST(RouteFile, CsvErrorsNameTheLineAndField) {
   EXPECT_HAS(import_error(replace_row(3, "3,0.3,0,0,0,,,0,0"), RouteFormat::kCsv), "checksum");
 }
 
+// Found by tests/fuzz (route_csv): a metadata number past the double range made nlohmann throw
+// out_of_range through import_route instead of DbError(kInvalidArgument).
+TEST(RouteFile, CsvMetadataNumberOverflowIsAnImportError) {
+  std::string csv = export_route(doc_of(10, 1), RouteFormat::kCsv);
+  csv.replace(csv.find("# node_count: 10"), 16, "# node_count: 1e999");
+  EXPECT_HAS(import_error(csv, RouteFormat::kCsv), "line 6, node_count: not a JSON value: 1e999");
+  csv = "# spacing_m: -1e400\n" + export_route(doc_of(3, 1), RouteFormat::kCsv);
+  EXPECT_HAS(import_error(csv, RouteFormat::kCsv), "line 1, spacing_m: not a JSON value");
+}
+
 TEST(RouteFile, JsonErrorsNameTheField) {
   const json good = json::parse(export_route(doc_of(10, 1), RouteFormat::kJson));
   auto with = [&](auto&& edit) {
