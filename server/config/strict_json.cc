@@ -121,6 +121,8 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
     std::size_t line = 1;
     for (std::size_t i = 0; i < text.size() && i < e.byte; ++i) line += text[i] == '\n';
     throw ConfigError(source + ":" + std::to_string(line) + ": invalid JSON: " + e.what());
+  } catch (const nlohmann::json::exception& e) {  // a number past the double range (1e999)
+    throw ConfigError(source + ": invalid JSON: " + e.what());
   }
 }
 

@@ -77,5 +77,17 @@ TEST(Config, InvalidJsonNamesTheLine) {
   }
 }
 
+// Found by tests/fuzz (config): a number past the double range made nlohmann throw out_of_range
+// through parse_json_text (std::terminate in a loader that catches ConfigError).
+TEST(Config, NumberPastTheDoubleRangeIsAConfigError) {
+  try {
+    parse_json_text(R"({"server": {"sim_speed_factor": 1e999}})", "x.json");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.json: invalid JSON: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("number overflow"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace magnav::config

@@ -32,10 +32,10 @@ add_library(fuzzlib_replay STATIC
   ${src}/server/drivers/replay/carmen_log.cc)
 target_link_libraries(fuzzlib_replay PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
 
-# Scenario loading needs the reader and geometry, not the simulator itself.
 add_library(fuzzlib_sim STATIC
   ${src}/server/drivers/sim/geometry.cc ${src}/server/drivers/sim/json_reader.cc
-  ${src}/server/drivers/sim/scenario.cc)
+  ${src}/server/drivers/sim/magnetic_field.cc ${src}/server/drivers/sim/ray_caster.cc
+  ${src}/server/drivers/sim/scenario.cc ${src}/server/drivers/sim/simulator.cc)
 target_link_libraries(fuzzlib_sim PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
 
 add_library(fuzzlib_config STATIC
