@@ -165,7 +165,8 @@ class FakeDevice {
           std::lock_guard<std::mutex> l(mu_);
           if (out_.empty() && behaviour_->streaming()) out_ = behaviour_->produce();
           if (!out_.empty()) {
-            const ssize_t w = write(device_fd_, out_.data(), out_.size());
+            ssize_t w = send(device_fd_, out_.data(), out_.size(), MSG_NOSIGNAL);
+            if (w < 0 && errno == ENOTSOCK) w = write(device_fd_, out_.data(), out_.size());
             if (w > 0) out_.erase(0, static_cast<std::size_t>(w));
           }
         }

@@ -170,7 +170,10 @@ IoResult FdStream::write_all(std::string_view bytes, int timeout_ms) {
   if (fd_ < 0) return fail(IoStatus::kDisconnected, "write: the stream is closed");
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    // send(MSG_NOSIGNAL) on a socket: a peer that closed is EPIPE, not a SIGPIPE that kills the
+    // process; a tty is not a socket (ENOTSOCK) and takes write().
+    ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+    if (n < 0 && errno == ENOTSOCK) n = ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n > 0) {
       done += static_cast<std::size_t>(n);
       continue;
