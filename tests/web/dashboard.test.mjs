@@ -315,8 +315,10 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   await page.locator('[data-testid="transitions"] tr[data-tr]').first().waitFor({ timeout: 10000 });
   if (!fake) {
     // The replayed run shows what the live run showed: for every live state that is also a stored
-    // sample (same cycle: the same d_m), every field the panels draw (REPLAYED_FIELDS) is there
-    // in both and has the same value.
+    // sample (the same cycle: the same t_s and d_m; a state published by a command between two
+    // cycles, e.g. the pause's, carries the last cycle's telemetry with the new command and the
+    // new mission, so only states of a repeating cycle are compared), every field the panels draw
+    // (REPLAYED_FIELDS) is there in both and has the same value.
     const cmp = await page.evaluate(async (id) => {
       const { sampleToState, REPLAYED_FIELDS, fieldAt } = await import('/js/model.js');
       const run = await (await fetch(`/api/v1/runs/${id}`)).json();
@@ -328,7 +330,7 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
       let matched = 0;
       for (const l of live) {
         const r = byD.get(l.localization.d_m);
-        if (!r || Math.abs(r.t_s - l.t_s) > 0.05) continue;
+        if (!r || Math.abs(r.t_s - l.t_s) > 1e-6 || l.mission !== 'repeating') continue;
         matched++;
         for (const p of REPLAYED_FIELDS) {
           const a = fieldAt(l, p), b = fieldAt(r, p);

@@ -48,10 +48,15 @@ Figures run_scenario(const std::string& name, std::uint64_t seed) {
   spec.day = scenario->repeat_day;
   spec.keep_samples = true;
   const demo::RunResult r = run_repeat(spec, options, demo::EvaluationOptions{});
+  // d is in the taught map's units: the teach run's odometric travel, which wheel slip makes
+  // longer than the true path (0.3 % on campus with the simulator's traction slip). The true
+  // along-track position is true arc length; turn it into map distance with the teach run's own
+  // ratio, so that the error is the localizer's and not the map's scale.
+  const double map_per_true = route->map && route->true_length_m > 0 ? route->map->length_m() / route->true_length_m : 1.0;
   std::vector<double> err;
   double next_print = 0.0;
   for (const demo::RunSample& s : r.samples) {
-    if (std::isfinite(s.along_true_m)) err.push_back(std::abs(s.d_est_m - s.along_true_m));
+    if (std::isfinite(s.along_true_m)) err.push_back(std::abs(s.d_est_m - map_per_true * s.along_true_m));
     if (std::getenv("MAGNAV_TRACE") != nullptr && s.along_true_m >= next_print) {
       next_print = s.along_true_m + 5.0;
       std::printf("trace along %.1f err %+.3f conf %.2f pm %.4f lateral %+.3f winner %d\n",
@@ -66,9 +71,9 @@ Figures run_scenario(const std::string& name, std::uint64_t seed) {
   f.mean = r.along.mean();
   f.completed_fraction = r.route_length_m > 0 ? r.progress_m / r.route_length_m : 0.0;
   f.outcome = std::string(demo::to_string(r.outcome)) + (r.detail.empty() ? "" : ": " + r.detail);
-  std::printf("[figures] %s seed %llu, dcs: along-track |d_t - true| p50 %.3f m, p95 %.3f m, "
+  std::printf("[figures] %s seed %llu, dcs: along-track |d_t - true (map units, x%.5f)| p50 %.3f m, p95 %.3f m, "
               "max %.3f m over %zu samples; outcome %s, %.0f %% of %.0f m\n",
-              name.c_str(), static_cast<unsigned long long>(seed), f.p50, f.p95, f.max,
+              name.c_str(), static_cast<unsigned long long>(seed), map_per_true, f.p50, f.p95, f.max,
               err.size(), f.outcome.c_str(), 100.0 * f.completed_fraction, r.route_length_m);
   return f;
 }
