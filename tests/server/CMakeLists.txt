@@ -14,12 +14,12 @@ magnav_gtest(server_integration_tests
 add_subdirectory(bench)
 
 # A slice of the reliability suite (tools/reliability/suite.py): the cross-site and rebinding
-# cases and 5 SIGKILLs of a real `magnav serve`; the full run (100 kills, e-stop under load) is
-# tools/reliability.sh.
+# cases, 5 SIGKILLs of a real `magnav serve` and the stale-sensor fault; the full run (100 kills,
+# e-stop under load) is tools/reliability.sh.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME reliability_slice
     COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/reliability/suite.py --magnav $<TARGET_FILE:magnav>
-            --source ${PROJECT_SOURCE_DIR} --only cross_site,kill_loop --kills 5 --seed 3)
+            --source ${PROJECT_SOURCE_DIR} --only cross_site,kill_loop,stale_sensor --kills 5 --seed 3)
   set_tests_properties(reliability_slice PROPERTIES LABELS integration TIMEOUT 600)
 endif()

@@ -113,5 +113,52 @@ TEST(Scenario, BicyclesDifferBetweenDaysAndAreSeeded) {
   for (std::size_t i = 0; i < d1.size(); ++i) EXPECT_EQ(d1[i].center, d1b[i].center);
 }
 
+// A stale-sensor fault: the sensor delivers nothing in its window on its days, everything else
+// goes on; a bad fault names the field.
+TEST(SensorFaults, SilenceTheSensorInTheWindowOnly) {
+  auto sc = parse(tiny_scenario("", "", R"("faults": [
+      {"sensor": "odometry", "from_seconds": 1.0, "to_seconds": 2.0},
+      {"sensor": "lidar", "from_seconds": 0.5, "to_seconds": 1.5, "days": [1]}])"));
+  ASSERT_EQ(sc->sensor_outages.size(), 2u);
+  for (int day : {0, 1}) {
+    SimOptions o;
+    o.day = day;
+    Simulator sim(sc, o);
+    nav::SensorFrame f;
+    int odo_silent = 0, odo_seen = 0, scans_in_lidar_window = 0, scans = 0;
+    for (int i = 0; i < 120; ++i) {  // 3 s at 40 Hz
+      ASSERT_TRUE(sim.cycle({0.3, 0.0}, &f));
+      // Frames well inside or well outside a window (the stamps add up 0.025 s steps).
+      const bool in_odo = f.stamp_s > 1.01 && f.stamp_s < 1.99;
+      const bool out_odo = f.stamp_s < 0.99 || f.stamp_s > 2.01;
+      if (in_odo) odo_silent += f.odometry == nullptr;
+      if (out_odo) odo_seen += f.odometry != nullptr;
+      if (in_odo) {
+        EXPECT_EQ(f.odometry, nullptr) << f.stamp_s;
+      }
+      if (out_odo) {
+        EXPECT_NE(f.odometry, nullptr) << f.stamp_s;
+      }
+      if (f.scan) {
+        ++scans;
+        if (f.stamp_s > 0.51 && f.stamp_s < 1.49) ++scans_in_lidar_window;
+      }
+      EXPECT_TRUE(f.magnetometer != nullptr || f.stamp_s > 0);  // untouched by the faults
+    }
+    EXPECT_GE(odo_silent, 38) << "day " << day;
+    EXPECT_GE(odo_seen, 78) << "day " << day;
+    if (day == 1) {
+      EXPECT_EQ(scans_in_lidar_window, 0);
+    } else {
+      EXPECT_GT(scans_in_lidar_window, 30);
+    }
+    EXPECT_GT(scans, 60);
+  }
+  EXPECT_THAT(error_of(tiny_scenario("", "", R"("faults": [{"sensor": "gps", "from_seconds": 1, "to_seconds": 2}])")),
+              HasSubstr("faults[0].sensor"));
+  EXPECT_THAT(error_of(tiny_scenario("", "", R"("faults": [{"sensor": "lidar", "from_seconds": 2, "to_seconds": 1}])")),
+              HasSubstr("to_seconds"));
+}
+
 }  // namespace
 }  // namespace magnav::sim

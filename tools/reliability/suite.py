@@ -14,6 +14,8 @@ Cases (each prints a line; the run ends with the plain line `N passed, N failed`
   e-stopped; after every restart: the database passes integrity_check, every route version whose
   import was acknowledged (201) is there with its checksum, and a robot e-stopped at the kill
   (acknowledged, not released since) comes back e-stopped.
+- stale_sensor: a scenario fault silences the odometry for 6 s of the repeat run; the robot must
+  stop with the reason (stop odometry_stale, speed 0) and drive on when it is back.
 - estop_load: e-stop latency (request -> 200, the loop has zeroed the command and the latch is
   on disk) while import and export loops run; printed p50/p99/max.
 
@@ -201,6 +203,55 @@ def case_cross_site(magnav, source, tmp):
         srv.stop()
 
 
+def case_stale_sensor(magnav, source, tmp):
+    """A scenario fault silences the odometry for 6 s of the repeat run: the robot must stop with
+    the reason (stop odometry_stale, speed 0) and go on when the sensor is back."""
+    with open(os.path.join(source, "config", "scenarios", "small.json")) as f:
+        sc = json.load(f)
+    sc["faults"] = [{"sensor": "odometry", "from_seconds": 8.0, "to_seconds": 14.0,
+                     "days": [sc.get("repeat_day", 1)]}]
+    path = os.path.join(tmp, "stale.json")
+    with open(path, "w") as f:
+        json.dump(sc, f)
+    srv = Server(magnav, source, os.path.join(tmp, "stale.db"), scenario=path, speed="4")
+    srv.start()
+    try:
+        st, _ = srv.request("POST", "/api/v1/teach/start", {"name": "stale"})
+        check("stale_sensor: teach started", st == 200, str(st))
+        end = time.monotonic() + 120
+        while time.monotonic() < end:
+            state = json.loads(srv.request("GET", "/api/v1/state")[1])
+            if state.get("mission") != "teaching":
+                break
+            time.sleep(0.1)  # polling another process
+        st, body = srv.request("GET", "/api/v1/routes")
+        routes = json.loads(body) if st == 200 else []
+        check("stale_sensor: the route was taught", bool(routes), body.decode()[:200])
+        if not routes:
+            return
+        st, body = srv.request("POST", "/api/v1/runs", {"route_id": routes[0]["id"], "method": "dcs"})
+        check("stale_sensor: run started", st == 201, str(st))
+        seen_stop, moved_after = None, False
+        end = time.monotonic() + 60
+        while time.monotonic() < end:
+            state = json.loads(srv.request("GET", "/api/v1/state")[1])
+            t = state.get("t_s") or 0.0
+            v = (state.get("command") or {}).get("v_mps")
+            if 9.0 < t < 13.5 and state.get("stop") not in (None, "none") and seen_stop is None:
+                seen_stop = (state.get("stop"), v, state.get("mission"))
+            if t > 16.0 and v and v > 0.1:
+                moved_after = True
+                break
+            if state.get("mission") in ("done", "failed", "idle"):
+                break
+            time.sleep(0.05)  # polling another process
+        check("stale_sensor: silenced odometry stops the robot with the reason",
+              seen_stop is not None and seen_stop[0] == "odometry_stale" and seen_stop[1] == 0.0, repr(seen_stop))
+        check("stale_sensor: it drives on once the sensor is back", moved_after)
+    finally:
+        srv.stop()
+
+
 def integrity(db):
     c = sqlite3.connect(db, timeout=10)
     try:
@@ -344,7 +395,7 @@ def main():
     ap.add_argument("--kills", type=int, default=100)
     ap.add_argument("--estops", type=int, default=100)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--only", default="cross_site,kill_loop,estop_load")
+    ap.add_argument("--only", default="cross_site,kill_loop,stale_sensor,estop_load")
     a = ap.parse_args()
     magnav = os.path.abspath(a.magnav)
     tmp = tempfile.mkdtemp(prefix="magnav-reliability-")
@@ -354,6 +405,8 @@ def main():
             case_cross_site(magnav, a.source, tmp)
         if "kill_loop" in only:
             case_kill_loop(magnav, a.source, tmp, a.kills, a.seed)
+        if "stale_sensor" in only:
+            case_stale_sensor(magnav, a.source, tmp)
         if "estop_load" in only:
             case_estop_load(magnav, a.source, tmp, a.estops)
     except Exception as e:  # a case that cannot run is a failure, with the reason

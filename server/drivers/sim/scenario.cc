@@ -473,6 +473,20 @@ std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
   read_world(root.object("world"), *s);
   read_magnetics(root.object("magnetics"), *s);
   read_pedestrians(root, *s);
+  for (Reader f : root.objects("faults", false)) {
+    SensorOutage o;
+    const std::string sensor = f.string("sensor");
+    if (sensor == "odometry") o.sensor = SensorOutage::Sensor::kOdometry;
+    else if (sensor == "magnetometer") o.sensor = SensorOutage::Sensor::kMagnetometer;
+    else if (sensor == "lidar") o.sensor = SensorOutage::Sensor::kLidar;
+    else f.fail("sensor", "\"" + sensor + "\" is not one of odometry, magnetometer, lidar");
+    o.from_s = f.number("from_seconds", 0.0, 1e7);
+    o.to_s = f.number("to_seconds", 0.0, 1e7);
+    if (!(o.to_s > o.from_s)) f.fail("to_seconds", "must be after from_seconds");
+    o.days = read_days(f);
+    f.finish();
+    s->sensor_outages.push_back(o);
+  }
   s->desired_path = read_points(root, "desired_path", 2);
   for (std::size_t i = 1; i < s->desired_path.size(); ++i) {
     if ((s->desired_path[i] - s->desired_path[i - 1]).norm() < 1e-6) {

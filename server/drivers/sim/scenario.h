@@ -199,6 +199,15 @@ struct DaySpec {
   Vec3 earth_field_offset_gauss = Vec3::Zero();  // slow drift of the ambient field
 };
 
+// A sensor that delivers nothing for a time window (a stale-sensor fault: a USB reset, a cable,
+// a crashed driver). The robot still moves; the core sees no new samples from that sensor.
+struct SensorOutage {
+  enum class Sensor { kOdometry, kMagnetometer, kLidar };
+  Sensor sensor = Sensor::kLidar;
+  double from_s = 0.0, to_s = 0.0;  // simulated time of the run [s], from <= t < to
+  std::vector<int> days;            // empty: every day
+};
+
 struct Scenario {
   std::string name, description, source;
   std::vector<DaySpec> days;
@@ -225,6 +234,7 @@ struct Scenario {
   RobotSpec robot;
   MagnetometerSpec magnetometer;
   LidarSpec lidar;
+  std::vector<SensorOutage> sensor_outages;  // "faults": [{"sensor", "from_seconds", "to_seconds", "days"}]
 
   const DaySpec* find_day(int day) const;
 };

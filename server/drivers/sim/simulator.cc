@@ -837,6 +837,14 @@ struct Simulator::Impl {
     }
   }
 
+  // A scenario fault silences this sensor now (the sample is still drawn, so that the random
+  // streams of the other sensors do not depend on the fault).
+  bool silenced(SensorOutage::Sensor sensor) const {
+    for (const auto& o : sc->sensor_outages)
+      if (o.sensor == sensor && t >= o.from_s && t < o.to_s && on_day(o.days, opt.day)) return true;
+    return false;
+  }
+
   bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) {
     integrate(cmd);
     t += period;
@@ -846,16 +854,16 @@ struct Simulator::Impl {
     *frame = nav::SensorFrame{};
     frame->stamp_s = t;
     sample_odometry();
-    frame->odometry = &odo;
+    if (!silenced(SensorOutage::Sensor::kOdometry)) frame->odometry = &odo;
     if (t + 1e-9 >= next_mag_t) {
       sample_magnetometer();
-      frame->magnetometer = &mag;
+      if (!silenced(SensorOutage::Sensor::kMagnetometer)) frame->magnetometer = &mag;
       next_mag_t += 1.0 / sc->magnetometer.rate_hz;
       if (next_mag_t < t) next_mag_t = t + 1.0 / sc->magnetometer.rate_hz;
     }
     if (t + 1e-9 >= next_scan_t) {
       sample_scan();
-      frame->scan = &scan;
+      if (!silenced(SensorOutage::Sensor::kLidar)) frame->scan = &scan;
       next_scan_t += 1.0 / sc->lidar.rate_hz;
       if (next_scan_t < t) next_scan_t = t + 1.0 / sc->lidar.rate_hz;
     }
