@@ -14,6 +14,7 @@
 #include "server/demo/progress.h"
 #include "server/demo/report.h"
 #include "server/demo/run_store.h"
+#include "server/demo/suite.h"
 #include "server/drivers/sim/simulator.h"
 
 namespace magnav::demo {
@@ -112,7 +113,8 @@ namespace {
 constexpr const char* kDemoUsage =
     "usage: magnav demo [--scenario NAME|FILE] [--seeds N] [--first-seed S] [--json FILE]\n"
     "                   [--csv-dir DIR] [--db FILE] [--threads N] [--methods a,b,...]\n"
-    "                   [--config FILE] [--demo-config FILE] [--quiet]\n\n"
+    "                   [--config FILE] [--demo-config FILE] [--quiet]\n"
+    "       magnav demo --suite DIR [--courses a,b,...] [--seeds N] [--methods ...] [--json FILE]\n\n"
     "Teach on day 0, then repeat on the repeat day (config demo.repeat_day; -1 = the scenario's, campus: 3) with every method\n"
     "(dcs, mnpc, magnetic, geometric, odometry; extension dcs_hysteresis reported separately) on\n"
     "the same maps, gains and seeds. Prints the paper's Table 2 from ground truth.\n"
@@ -121,6 +123,10 @@ constexpr const char* kDemoUsage =
     "  --json FILE  the whole report; --csv-dir DIR per-run time series and maps\n"
     "  --db FILE    store runs, samples and transitions in the SQLite database\n"
     "  --threads N  worker threads, 0 = all cores (results do not depend on it)\n"
+    "  --suite DIR  instead of --scenario: every course DIR/*.json in turn (sorted), a line per\n"
+    "               course on stderr, then per course and per method over the set: completion,\n"
+    "               mean and p95 lateral error of completed runs (tests/sim/courses/suite/)\n"
+    "  --courses a,b  with --suite: only these courses (file stems)\n"
     "  --config FILE       navigation options (default config/magnav.json)\n"
     "  --demo-config FILE  experiment options (default config/demo/demo.json)\n"
     "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
@@ -141,8 +147,51 @@ std::vector<std::string> split_commas(const std::string& s) {
 
 }  // namespace
 
+namespace {
+
+// `demo --suite DIR`: every course is loaded and checked before any runs.
+int run_suite_command(const std::string& dir, const std::string& courses, const std::string& json_path,
+                      const demo::LoadedConfigs& cfg, const demo::DemoOptions& options, bool quiet) {
+  std::vector<std::string> files;
+  std::vector<std::shared_ptr<const sim::Scenario>> worlds;
+  try {
+    files = demo::suite_course_files(dir, split_commas(courses));
+    for (const auto& f : files) {
+      auto w = sim::load_scenario_file(f);
+      if (auto err = sim::check_against_nav(sim::scenario_info(*w), cfg.nav)) throw std::runtime_error(f + ": " + *err);
+      worlds.push_back(std::move(w));
+    }
+    demo::prepare_output_file(json_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav demo: %s\n", e.what());
+    return 2;
+  }
+  demo::BatchControl control;
+  control.threads = cfg.experiment.threads;
+  demo::SuiteReport report;
+  try {
+    report = demo::run_suite(dir, files, worlds, cfg.nav, options, control,
+                             [&](const demo::SuiteReport& r, const demo::SuiteCourse& c) {
+                               if (quiet) return;
+                               std::fprintf(stderr, "%zu/%zu %s", r.courses.size(), files.size(),
+                                            demo::format_suite_course_line(r, c).c_str());
+                             });
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "magnav demo: %s\n", e.what());
+    return 1;
+  }
+  std::printf("%s", demo::format_suite_table(report).c_str());
+  std::fflush(stdout);
+  std::vector<std::function<void()>> outputs;
+  if (!json_path.empty()) outputs.emplace_back([&] { demo::write_text_file(json_path, demo::to_json(report).dump(1) + "\n"); });
+  const bool written = write_outputs("demo", outputs);
+  return report.errors.empty() && written ? 0 : 1;
+}
+
+}  // namespace
+
 int run_demo(const Args& args) {
-  std::string scenario, json_path, csv_dir, db_path, methods;
+  std::string scenario, json_path, csv_dir, db_path, methods, suite, courses;
   std::string config_path = "config/magnav.json", demo_config_path = demo::kDefaultDemoConfigPath;
   bool config_explicit = false, demo_config_explicit = false, quiet = false;
   long long seeds = -1, first_seed = -1, threads = -1;
@@ -158,6 +207,8 @@ int run_demo(const Args& args) {
       std::printf("%s", kDemoUsage);
       return 0;
     } else if (a == "--scenario" && value(&scenario)) {
+    } else if (a == "--suite" && value(&suite)) {
+    } else if (a == "--courses" && value(&courses)) {
     } else if (a == "--json" && value(&json_path)) {
     } else if (a == "--csv-dir" && value(&csv_dir)) {
     } else if (a == "--db" && value(&db_path)) {
@@ -198,6 +249,12 @@ int run_demo(const Args& args) {
     demo::parse_methods(options.methods);
     demo::parse_methods(options.extension_methods);
     if (threads >= 0) cfg.experiment.threads = static_cast<int>(threads);
+    if (!suite.empty() || !courses.empty()) {
+      if (suite.empty()) throw std::invalid_argument("--courses needs --suite");
+      if (!scenario.empty() || !csv_dir.empty() || !db_path.empty())
+        throw std::invalid_argument("--suite does not combine with --scenario, --csv-dir or --db");
+    }
+    if (!suite.empty()) return run_suite_command(suite, courses, json_path, cfg, options, quiet);
     scenario_path = sim::resolve_scenario(options.scenario, cfg.scenarios_dir);
     world = sim::load_scenario_file(scenario_path);
     if (auto err = sim::check_against_nav(sim::scenario_info(*world), cfg.nav))

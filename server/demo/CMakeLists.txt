@@ -6,6 +6,7 @@ add_library(magnav_demo STATIC
   parallel.cc
   progress.cc
   report.cc
+  suite.cc
   run_store.cc
 )
 target_include_directories(magnav_demo PUBLIC ${PROJECT_SOURCE_DIR})

@@ -30,6 +30,9 @@ void ErrorStats::add(double abs_error, double w) {
   weight += w;
   sum += w * abs_error;
   sum_sq += w * abs_error * abs_error;
+  if (histogram.empty()) histogram.assign(kBins, 0.0);
+  const double bin = std::floor(std::max(0.0, abs_error) / kBinWidthMeters);
+  histogram[static_cast<std::size_t>(std::min(bin, static_cast<double>(kBins - 1)))] += w;
 }
 
 void ErrorStats::merge(const ErrorStats& o) {
@@ -37,6 +40,21 @@ void ErrorStats::merge(const ErrorStats& o) {
   sum += o.sum;
   sum_sq += o.sum_sq;
   max = std::max(max, o.max);
+  if (o.histogram.empty()) return;
+  if (histogram.empty()) histogram.assign(kBins, 0.0);
+  for (std::size_t i = 0; i < histogram.size(); ++i) histogram[i] += o.histogram[i];
+}
+
+double ErrorStats::quantile(double q) const {
+  if (weight <= 0.0 || histogram.empty() || !(q >= 0.0 && q <= 1.0)) return nav::kNaN;
+  const double target = q * weight;
+  double cumulative = 0.0;
+  for (std::size_t i = 0; i < histogram.size(); ++i) {
+    cumulative += histogram[i];
+    if (cumulative >= target && histogram[i] > 0.0)
+      return std::min(max, static_cast<double>(i + 1) * kBinWidthMeters);
+  }
+  return max;
 }
 
 double ErrorStats::mean() const { return weight > 0.0 ? sum / weight : nav::kNaN; }

@@ -79,12 +79,21 @@ struct Transition {
 
 // Running statistics of |lateral error|, weighted by true distance travelled (stops do not count
 // twice the same place). Pools exactly across runs.
+// A fixed-bin weighted histogram (kBinWidthMeters wide bins from 0, the last bin holding
+// everything beyond kBins * kBinWidthMeters) gives exact percentiles to the bin width, per run
+// and pooled over runs.
 struct ErrorStats {
+  static constexpr double kBinWidthMeters = 0.005;
+  static constexpr int kBins = 1000;  // 0-5 m
   double weight = 0.0, sum = 0.0, sum_sq = 0.0, max = 0.0;
+  std::vector<double> histogram;      // weight per bin; empty until the first weighted add
   void add(double abs_error, double w);
   void merge(const ErrorStats& other);
   double mean() const;
   double stddev() const;
+  // The smallest bin upper edge below which a fraction q (0..1) of the weight lies, capped at
+  // max: within kBinWidthMeters above the true weighted quantile. NaN without weight.
+  double quantile(double q) const;
 };
 
 struct RunResult {

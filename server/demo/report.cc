@@ -71,7 +71,8 @@ std::string shares(const std::array<double, nav::kNavigatorCount>& share) {
 }
 
 json error_json(const ErrorStats& e) {
-  return {{"mean", e.mean()}, {"std", e.stddev()}, {"max", e.max}, {"weight_m", e.weight}};
+  return {{"mean", e.mean()}, {"std", e.stddev()}, {"max", e.max}, {"weight_m", e.weight},
+          {"p50", e.quantile(0.5)}, {"p95", e.quantile(0.95)}};
 }
 
 json share_json(const std::array<double, nav::kNavigatorCount>& a) {

@@ -92,6 +92,27 @@ TEST(Scenario, EveryEvaluationCourseLoadsAndRunsOnEveryDay) {
   EXPECT_EQ(count, 5);
 }
 
+// The generated evaluation suite (tests/sim/courses/suite/README.md): 20 tuning and 20 hold-out
+// courses of 500-900 m, every one loads, fits the default nav options and is drivable on each day.
+TEST(Scenario, EverySuiteCourseLoadsAndRunsOnEveryDay) {
+  const auto suite = std::filesystem::path(MAGNAV_SOURCE_DIR) / "tests/sim/courses/suite";
+  for (const char* set : {"tuning", "holdout"}) {
+    SCOPED_TRACE(set);
+    int count = 0;
+    check_every_scenario_in(suite / set, &count);
+    EXPECT_EQ(count, 20);
+    for (const auto& entry : std::filesystem::directory_iterator(suite / set)) {
+      const ScenarioInfo info = scenario_info(*load_scenario_file(entry.path().string()));
+      EXPECT_GE(info.desired_path_length_m, 500.0) << entry.path();
+      EXPECT_LE(info.desired_path_length_m, 900.0) << entry.path();
+      EXPECT_GE(info.days.size(), 2u) << entry.path();  // a teach day and a different repeat day
+    }
+  }
+  // No course is in both sets.
+  for (const auto& entry : std::filesystem::directory_iterator(suite / "tuning"))
+    EXPECT_FALSE(std::filesystem::exists(suite / "holdout" / entry.path().filename())) << entry.path();
+}
+
 std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
   const auto* p = static_cast<const unsigned char*>(data);
   for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
