@@ -51,8 +51,10 @@ double ErrorStats::quantile(double q) const {
   double cumulative = 0.0;
   for (std::size_t i = 0; i < histogram.size(); ++i) {
     cumulative += histogram[i];
-    if (cumulative >= target && histogram[i] > 0.0)
+    if (cumulative >= target && histogram[i] > 0.0) {
+      if (i + 1 == histogram.size()) return max;  // the open last bin
       return std::min(max, static_cast<double>(i + 1) * kBinWidthMeters);
+    }
   }
   return max;
 }

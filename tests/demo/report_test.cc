@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <vector>
 
 #include "server/demo/batch.h"
@@ -110,6 +111,35 @@ TEST(Parallel, EveryJobOnceWhateverTheThreadCount) {
   }
   EXPECT_GE(resolve_thread_count(0), 1);
   EXPECT_EQ(resolve_thread_count(3), 3);
+}
+
+// The histogram's percentiles are exact to the bin width, weighted, and pool exactly.
+TEST(ErrorStats, QuantilesExactToTheBinAndPooled) {
+  ErrorStats a, b, all;
+  for (int i = 0; i < 1000; ++i) {
+    const double e = 0.001 * i + 0.0004;  // 0.0004 .. 0.9994 m, uniform
+    (i % 2 ? a : b).add(e, 1.0);
+    all.add(e, 1.0);
+  }
+  EXPECT_NEAR(all.quantile(0.95), 0.95, ErrorStats::kBinWidthMeters);
+  EXPECT_GE(all.quantile(0.95), 0.95);  // an upper bin edge: never below the true quantile
+  EXPECT_NEAR(all.quantile(0.5), 0.5, ErrorStats::kBinWidthMeters);
+  EXPECT_LE(all.quantile(1.0), all.max);
+  ErrorStats pooled = a;
+  pooled.merge(b);
+  EXPECT_EQ(pooled.quantile(0.95), all.quantile(0.95));
+  EXPECT_EQ(pooled.histogram, all.histogram);
+  // Weighted: one heavy sample dominates.
+  ErrorStats w;
+  w.add(0.1, 99.0);
+  w.add(3.0, 1.0);
+  EXPECT_NEAR(w.quantile(0.95), 0.1, ErrorStats::kBinWidthMeters);
+  EXPECT_DOUBLE_EQ(w.quantile(1.0), 3.0);
+  // Beyond the range: the last bin, reported as the max.
+  ErrorStats far;
+  far.add(7.5, 1.0);
+  EXPECT_DOUBLE_EQ(far.quantile(0.95), 7.5);
+  EXPECT_TRUE(std::isnan(ErrorStats{}.quantile(0.95)));
 }
 
 }  // namespace
