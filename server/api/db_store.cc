@@ -252,15 +252,7 @@ std::vector<db::Sample> DbStore::samples(std::int64_t run_id) {
 std::vector<TransitionRow> DbStore::transitions(std::int64_t run_id) {
   std::lock_guard lock(runs_mutex_);
   std::vector<TransitionRow> out;
-  for (const auto& t : runs_.transitions(run_id)) {
-    TransitionRow r;
-    r.t_s = t.t_s;
-    r.d_m = t.d_m;
-    r.from = std::string(db::navigator_name(t.from).value_or("none"));
-    r.to = std::string(db::navigator_name(t.to).value_or("none"));
-    r.reason = t.reason;
-    out.push_back(std::move(r));
-  }
+  for (const auto& t : runs_.transitions(run_id)) out.push_back(transition_row(t));
   return out;
 }
 

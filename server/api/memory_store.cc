@@ -16,6 +16,16 @@ double unix_now() {
 // One checksum in the product: the one the database stores (db/checksum.h).
 std::string route_checksum(const nav::RouteMap& map) { return db::route_checksum(map); }
 
+TransitionRow transition_row(const db::Transition& t) {
+  TransitionRow r;
+  r.t_s = t.t_s;
+  r.d_m = t.d_m;
+  r.from = std::string(db::navigator_name(t.from).value_or("none"));
+  r.to = std::string(db::navigator_name(t.to).value_or("none"));
+  r.reason = t.reason;
+  return r;
+}
+
 RouteInfo MemoryStore::summary(const Route& r) const {
   RouteInfo i = r.info;
   if (!r.versions.empty()) {
@@ -307,15 +317,7 @@ std::vector<TransitionRow> MemoryStore::transitions(std::int64_t run_id) {
   auto it = runs_.find(run_id);
   std::vector<TransitionRow> out;
   if (it == runs_.end()) return out;
-  for (const db::Transition& t : it->second.transitions) {
-    TransitionRow r;
-    r.t_s = t.t_s;
-    r.d_m = t.d_m;
-    r.from = std::string(db::navigator_name(t.from).value_or("none"));
-    r.to = std::string(db::navigator_name(t.to).value_or("none"));
-    r.reason = t.reason;
-    out.push_back(std::move(r));
-  }
+  for (const db::Transition& t : it->second.transitions) out.push_back(transition_row(t));
   return out;
 }
 

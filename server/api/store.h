@@ -133,5 +133,7 @@ class RouteStore {
 };
 
 std::string route_checksum(const nav::RouteMap& map);
+// A stored transition as the API shows it (navigator names, "none" for no winner).
+TransitionRow transition_row(const db::Transition& t);
 
 }  // namespace magnav::api
