@@ -1,14 +1,14 @@
 // libFuzzer target: Router::dispatch against the real REST handlers (rest_fixture.h) with a
 // request built from the bytes, laid out like HTTP/1.1 text:
 //   METHOD SP TARGET LF (Header: value LF)* LF body
-// Headers read: Content-Type, Authorization, and X-Fuzz-Router: token (dispatch to the router
+// Headers read: Content-Type, Authorization, Host, Origin, and X-Fuzz-Router: token (dispatch to the router
 // that has an operator token; otherwise the open one). A target the server would refuse before
 // routing (not starting with '/', or a bad escape) is skipped, as server.cc does.
 // Contract: dispatch never throws; the status is one the API documents and never 500 (a
 // handler that throws anything but ApiError/DbError/JSON errors is a bug); every error is
 // application/problem+json whose body is an object with the same status and a string detail;
 // every application/json body parses; and with the token router, a state-changing request
-// that succeeds carried the operator token.
+// that succeeds carried the operator token (the e-stop excepted: anyone may stop the robot).
 #include <cstddef>
 #include <cstdint>
 #include <set>
@@ -63,6 +63,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string value(trim(line.substr(colon + 1)));
     if (name == "content-type") r.content_type = value;
     else if (name == "authorization") r.authorization = value;
+    else if (name == "host") r.host = value;
+    else if (name == "origin") r.origin = value;
     else if (name == "x-fuzz-router") with_token = value == "token";
   }
   r.body = std::string(in);
@@ -77,7 +79,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string what = r.method + " " + r.target + " -> " + std::to_string(res.status) + " " +
                            res.body.substr(0, 300);
   static const std::set<int> documented = {200, 201, 204, 400, 401, 403, 404, 405,
-                                           409, 413, 415, 422, 429, 503};
+                                           409, 413, 415, 421, 422, 429, 503};
   FUZZ_CHECK(documented.count(res.status), what);
   if (res.status >= 400) {
     FUZZ_CHECK(res.content_type == "application/problem+json", what);
@@ -88,7 +90,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else if (magnav::fuzz::starts_with(res.content_type, "application/json") && !res.body.empty()) {
     FUZZ_CHECK(!nlohmann::json::parse(res.body, nullptr, false).is_discarded(), what);
   }
-  if (with_token && res.status < 300 && r.method != "GET" && r.method != "HEAD")
-    FUZZ_CHECK(r.authorization == std::string("Bearer ") + magnav::fuzz::kOperatorToken, what);
+  // Stopping is everyone's (PROTOCOL.md): the e-stop may succeed without the token; every other
+  // change of state must have carried it (the scheme in any case).
+  if (with_token && res.status < 300 && r.method != "GET" && r.method != "HEAD" && r.path != "/api/v1/robot/estop")
+    FUZZ_CHECK(router.authorized(r.authorization), what);
   return 0;
 }
