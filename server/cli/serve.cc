@@ -339,6 +339,8 @@ int run_serve(const Args& args) {
   ho.ws_send_buffer_bytes = so.ws_send_buffer_bytes;
   ho.max_connections = so.max_connections;
   ho.threads = so.http_threads;
+  ho.bulk_threads = so.bulk_threads;
+  ho.bulk_nice_increment = so.bulk_nice_increment;
 
   api::Router router;
   router.set_operator_token(so.operator_token);

@@ -29,6 +29,8 @@ void read_server_options(StrictObject o, ServerOptions& s) {
   o.size("header_limit_bytes", s.header_limit_bytes, 1024, 1u << 20);
   o.integer("ws_send_buffer_bytes", s.ws_send_buffer_bytes, 0, 64 << 20);
   o.integer("http_threads", s.http_threads, 1, 64);
+  o.integer("bulk_threads", s.bulk_threads, 1, 64);
+  o.integer("bulk_nice_increment", s.bulk_nice_increment, 0, 19);
   o.boolean("auto_teach", s.auto_teach);
   o.size("max_connections", s.max_connections, 4, 1u << 20);
   o.finish();

@@ -38,6 +38,8 @@ struct ServerOptions {
   std::size_t header_limit_bytes = 16u << 10;
   int ws_send_buffer_bytes = 64 << 10;          // SO_SNDBUF of WebSocket sockets (bounds a dead client)
   int http_threads = 2;                         // io_context threads
+  int bulk_threads = 2;                         // workers of the bulk pool (imports, exports, samples)
+  int bulk_nice_increment = 10;                 // nice levels the bulk workers run below the loop; 0 equal
   bool auto_teach = true;                       // teach a default route for the scenario on first start
   std::size_t max_connections = 512;            // open HTTP + WebSocket connections; more: 503
 };

@@ -8,18 +8,23 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <latch>
 #include <future>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <thread>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -33,6 +38,18 @@ using tcp = net::ip::tcp;
 using nlohmann::json;
 
 namespace {
+
+// Lowers the calling thread's scheduling priority by `increment` nice levels (Linux: nice is per
+// thread). Lowering is always permitted, so bulk work yields the two cores to the control loop and
+// to the io threads that carry e-stops. Returns false (and leaves the priority) when refused.
+bool lower_thread_priority(int increment) {
+  if (increment <= 0) return true;
+  const auto tid = static_cast<id_t>(::gettid());
+  errno = 0;
+  const int now = ::getpriority(PRIO_PROCESS, tid);
+  if (errno != 0) return false;
+  return ::setpriority(PRIO_PROCESS, tid, std::min(19, now + increment)) == 0;
+}
 
 double steady_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -742,7 +759,23 @@ unsigned short Server::start() {
   im.acceptor.listen(net::socket_base::max_listen_connections);
   const unsigned short port = im.acceptor.local_endpoint().port();
   im.work.emplace(net::make_work_guard(im.ioc));
-  im.bulk.emplace(2);
+  const int bulk_threads = std::max(1, im.options.bulk_threads);
+  im.bulk.emplace(static_cast<std::size_t>(bulk_threads));
+  {
+    // One task per worker, each held at the latch until all have run: every worker lowers its own
+    // priority exactly once before any bulk request reaches it.
+    std::latch reniced(bulk_threads);
+    std::atomic<int> refused{0};
+    for (int i = 0; i < bulk_threads; ++i)
+      net::post(*im.bulk, [&reniced, &refused, inc = im.options.bulk_nice_increment] {
+        if (!lower_thread_priority(inc)) refused.fetch_add(1);
+        reniced.arrive_and_wait();
+      });
+    reniced.wait();
+    if (refused.load() > 0)
+      std::fprintf(stderr, "magnav: could not lower the priority of %d bulk worker(s); bulk work competes "
+                           "with the control loop at equal priority\n", refused.load());
+  }
   im.do_accept();
   for (int i = 0; i < std::max(1, im.options.threads); ++i)
     im.threads.emplace_back([impl = impl_] { impl->ioc.run(); });

@@ -31,6 +31,10 @@ struct HttpOptions {
   std::size_t ws_queue_limit_messages = 64;  // queued events per client before it counts as dead
   int ws_send_buffer_bytes = 64 << 10;       // SO_SNDBUF of WebSocket sockets; 0: system default
   int threads = 2;
+  // Bulk pool (route imports/exports, run samples): its workers and how many nice levels below the
+  // rest of the process they run, so the control loop and e-stops win the cores under load.
+  int bulk_threads = 2;
+  int bulk_nice_increment = 10;
   // Open connections (HTTP and WebSocket) at most; one more is answered 503 and closed.
   std::size_t max_connections = 512;
 };

@@ -826,7 +826,9 @@ CommandResult Runtime::stop(std::int64_t run_id) {
 }
 
 CommandResult Runtime::estop(const std::string& source) {
-  CommandResult r = call_urgent([this, source]() -> CommandResult {
+  const double entered_s = clock_.now_s();
+  double applied_s = entered_s;
+  CommandResult r = call_urgent([this, source, &applied_s]() -> CommandResult {
     const Mission before = mission_.state();
     mission_.estop();
     command_ = {};
@@ -841,6 +843,7 @@ CommandResult Runtime::estop(const std::string& source) {
       out.id = 1;  // this request e-stopped the robot: its reason is the latch's
     }
     publish(true);
+    applied_s = clock_.now_s();
     return out;
   });
   if (r.ok()) {
@@ -849,8 +852,23 @@ CommandResult Runtime::estop(const std::string& source) {
     r.id = 0;
     if (auto err = sync_estop_latch(first ? std::optional<std::string>("emergency stop (" + source + ")") : std::nullopt))
       return {500, "e-stopped, but the latch was not stored: " + *err};
+    record_estop_latency(applied_s - entered_s, clock_.now_s() - entered_s);
   }
   return r;
+}
+
+void Runtime::record_estop_latency(double applied_s, double acknowledged_s) {
+  constexpr std::size_t kWindow = 256;
+  std::lock_guard lock(mutex_);
+  ++metrics_.estops;
+  if (estop_applied_s_.size() < kWindow) {
+    estop_applied_s_.push_back(applied_s);
+    estop_acknowledged_s_.push_back(acknowledged_s);
+  } else {
+    estop_applied_s_[estop_next_] = applied_s;
+    estop_acknowledged_s_[estop_next_] = acknowledged_s;
+    estop_next_ = (estop_next_ + 1) % kWindow;
+  }
 }
 
 std::optional<std::string> Runtime::sync_estop_latch(const std::optional<std::string>& new_reason) {
@@ -970,14 +988,22 @@ std::string Runtime::world_json() const {
 
 RuntimeMetrics Runtime::metrics() const {
   RuntimeMetrics m;
-  std::vector<double> periods, busy;
+  std::vector<double> periods, busy, applied, acknowledged;
   {
     std::lock_guard lock(mutex_);
     m = metrics_;
     m.command_queue_depth = commands_.size();
     periods = periods_;
     busy = busy_;
+    applied = estop_applied_s_;
+    acknowledged = estop_acknowledged_s_;
   }
+  m.estop_applied_p50_s = quantile(applied, 0.5);
+  m.estop_applied_p99_s = quantile(applied, 0.99);
+  m.estop_applied_max_s = quantile(applied, 1.0);
+  m.estop_acknowledged_p50_s = quantile(acknowledged, 0.5);
+  m.estop_acknowledged_p99_s = quantile(acknowledged, 0.99);
+  m.estop_acknowledged_max_s = quantile(acknowledged, 1.0);
   m.period_p50_s = quantile(periods, 0.5);
   m.period_p99_s = quantile(periods, 0.99);
   m.busy_p99_s = quantile(busy, 0.99);

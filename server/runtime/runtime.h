@@ -133,6 +133,12 @@ struct RuntimeMetrics {
   std::uint64_t samples_enqueued = 0;  // samples the loop offered to the run sink
   std::uint64_t samples_dropped = 0;   // sink queue full: telemetry degraded, loop not
   std::uint64_t publications = 0;
+  // E-stops (last 256): from the request entering the runtime to the loop having applied it
+  // (mission estopped, command zeroed, state published), and to the acknowledgement (the latch
+  // durable on disk as well).
+  std::uint64_t estops = 0;
+  double estop_applied_p50_s = 0, estop_applied_p99_s = 0, estop_applied_max_s = 0;
+  double estop_acknowledged_p50_s = 0, estop_acknowledged_p99_s = 0, estop_acknowledged_max_s = 0;
 };
 
 class Runtime {
@@ -197,6 +203,7 @@ class Runtime {
   // the error text when the store refused.
   // new_reason: the reason of an e-stop that this caller's request started.
   std::optional<std::string> sync_estop_latch(const std::optional<std::string>& new_reason);
+  void record_estop_latency(double applied_s, double acknowledged_s);
   void record_telemetry(const nav::Telemetry& tel, const std::optional<drivers::GroundTruth>& truth);
   std::uint64_t next_seed();
 
@@ -257,6 +264,8 @@ class Runtime {
   std::vector<double> periods_;     // ring
   std::vector<double> busy_;
   std::size_t period_next_ = 0;
+  std::vector<double> estop_applied_s_, estop_acknowledged_s_;  // rings of 256
+  std::size_t estop_next_ = 0;
   RuntimeMetrics metrics_;
   std::thread loop_thread_;
 

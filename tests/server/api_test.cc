@@ -466,6 +466,35 @@ TEST(EstopLatch, SurvivesARestartInSqlite) {
   for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
 }
 
+// The e-stop's latency is measured in two parts, both in /metrics: to the loop having stopped
+// the robot, and to the acknowledgement (the latch durable). A store whose latch takes 0.3 s
+// shows in the second only.
+TEST(EstopLatch, LatencyIsMeasuredToTheStopAndToTheDurableLatch) {
+  struct SlowLatchStore final : MemoryStore {
+    runtime::FakeClock* clock = nullptr;
+    void latch_estop(const std::string& reason) override {
+      clock->advance(0.3);
+      MemoryStore::latch_estop(reason);
+    }
+  };
+  SlowLatchStore store;
+  runtime::FakeClock clock;
+  store.clock = &clock;
+  nav::NavOptions nav;
+  runtime::Runtime rt({}, nav, store, clock, testing::fake_backend(std::make_shared<testing::FakeWorld>()));
+  rt.start();
+  EXPECT_EQ(rt.metrics().estops, 0u);
+  ASSERT_EQ(rt.estop("rest").status, 200);
+  const auto m = rt.metrics();
+  EXPECT_EQ(m.estops, 1u);
+  EXPECT_GE(m.estop_applied_p99_s, 0.0);
+  EXPECT_GE(m.estop_acknowledged_p99_s - m.estop_applied_p99_s, 0.3 - 1e-6);
+  EXPECT_EQ(m.estop_acknowledged_max_s, m.estop_acknowledged_p99_s);
+  EXPECT_EQ(rt.release(runtime::Mission::kIdle).status, 200);
+  EXPECT_EQ(rt.metrics().estops, 1u);  // a release is not an e-stop
+  rt.shutdown();
+}
+
 // A command whose caller gave up is cancelled, never run later: the loop is held inside the
 // driver's cycle (a stall) while start_teach waits; it answers 503 and, once the loop runs
 // again, the robot stays idle. An e-stop queued behind it goes first.

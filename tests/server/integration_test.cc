@@ -249,6 +249,8 @@ TEST_F(Fixture, ImportRunStreamPauseEstopStopReadBack) {
   const Reply metrics = request(bhttp::verb::get, "/metrics");
   EXPECT_NE(metrics.body.find("magnav_ws_clients"), std::string::npos);
   EXPECT_NE(metrics.body.find("magnav_loop_period_seconds{quantile=\"0.99\"}"), std::string::npos);
+  EXPECT_NE(metrics.body.find("magnav_estop_applied_seconds{quantile=\"0.99\"}"), std::string::npos);
+  EXPECT_NE(metrics.body.find("magnav_estop_acknowledged_seconds{quantile=\"0.99\"}"), std::string::npos);
 }
 
 TEST_F(Fixture, BadInputIsRefusedAndTheServerStaysUp) {

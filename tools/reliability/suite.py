@@ -17,7 +17,8 @@ Cases (each prints a line; the run ends with the plain line `N passed, N failed`
 - stale_sensor: a scenario fault silences the odometry for 6 s of the repeat run; the robot must
   stop with the reason (stop odometry_stale, speed 0) and drive on when it is back.
 - estop_load: e-stop latency (request -> 200, the loop has zeroed the command and the latch is
-  on disk) while import and export loops run; printed p50/p99/max.
+  on disk) while import and export loops run; printed p50/p99/max at the client, and from the
+  server's /metrics in two parts: to the robot stopped, and to the latch durable (an fsync).
 
 Only loopback addresses are used; every loop is bounded in count and time.
 """
@@ -374,15 +375,22 @@ def case_estop_load(magnav, source, tmp, estops, imports=2, exports=4):
             st, _ = srv.request("POST", "/api/v1/robot/estop", "")
             lat.append((time.perf_counter() - t) * 1e3)
             srv.request("POST", "/api/v1/robot/release", {"to": "idle"})
+            time.sleep(0.03)  # spread the e-stops over the load (a benchmark, not a synchronisation)
         st, metrics = srv.request("GET", "/metrics")
         stop.set()
         for t in threads:
             t.join()
-        p99_line = [l for l in metrics.decode().splitlines() if l.startswith('magnav_loop_period_seconds{quantile="0.99"}')]
-        loop_p99 = float(p99_line[0].split()[-1]) * 1e3 if p99_line else float("nan")
-        print(f"estop_load: e-stop p50 {pct(lat, 0.5):.2f} ms, p99 {pct(lat, 0.99):.2f} ms, max {max(lat):.2f} ms "
+        def gauge(name):
+            line = [l for l in metrics.decode().splitlines() if l.startswith(name + " ")]
+            return float(line[0].split()[-1]) * 1e3 if line else float("nan")
+        loop_p99 = gauge('magnav_loop_period_seconds{quantile="0.99"}')
+        applied = [gauge(f'magnav_estop_applied_seconds{{quantile="{q}"}}') for q in ("0.5", "0.99", "1")]
+        acked = [gauge(f'magnav_estop_acknowledged_seconds{{quantile="{q}"}}') for q in ("0.5", "0.99", "1")]
+        print(f"estop_load: e-stop at the client p50 {pct(lat, 0.5):.2f} ms, p99 {pct(lat, 0.99):.2f} ms, max {max(lat):.2f} ms "
               f"(n={len(lat)}) with {imports} import + {exports} export loops ({counts['import']} imports, "
-              f"{counts['export']} exports); loop period p99 {loop_p99:.2f} ms", flush=True)
+              f"{counts['export']} exports); in the server, to the robot stopped p50/p99/max "
+              f"{applied[0]:.2f}/{applied[1]:.2f}/{applied[2]:.2f} ms, to the latch durable "
+              f"{acked[0]:.2f}/{acked[1]:.2f}/{acked[2]:.2f} ms; loop period p99 {loop_p99:.2f} ms", flush=True)
         check("estop_load: every e-stop answered", len(lat) == estops)
     finally:
         srv.stop()
