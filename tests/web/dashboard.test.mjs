@@ -160,6 +160,11 @@ test('a viewer without the token cannot move the robot but can stop it', async (
   // A page-wide banner and the tab title say so (issue: safety state you cannot miss).
   await page.getByTestId('estop-banner').waitFor({ state: 'visible', timeout: 5000 });
   assert.match(await page.title(), /E-STOPPED/);
+  const marks = await page.evaluate(() => ['magnav:estop-state', 'magnav:estop-banner'].map((n) => {
+    const e = performance.getEntriesByName(n); return e.length ? e[e.length - 1].startTime : null;
+  }));
+  assert.ok(marks[0] !== null && marks[1] !== null && marks[1] >= marks[0], `e-stop marks ${marks}`);
+  console.log(`# e-stop state arrived -> banner shown: ${(marks[1] - marks[0]).toFixed(1)} ms (target <= 100 ms)`);
   // Release stays an operator's act: refused without the token, and without a JSON body.
   const refused = await page.evaluate(async () => (await fetch('/api/v1/robot/release', { method: 'POST',
     headers: { 'Content-Type': 'application/json' }, body: '{"to":"idle"}' })).status);
@@ -358,8 +363,24 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   // Network loss: the link is cut and new connections are refused for a while; the dashboard
   // says so, retries with backoff and reconnects by itself once the network is back.
   proxy.down = true;
+  const cutAt = Date.now();
   for (const ws of proxy.sockets.splice(0)) await ws.close({ code: 4000, reason: 'test: network lost' });
   await page.waitForFunction(() => ['offline', 'reconnecting'].includes(document.querySelector('[data-testid="connection"]').dataset.state), null, { timeout: 15000 });
+  // Every live value greyed and stamped with its age; nothing that moves the robot can be pressed,
+  // the E-STOP can.
+  await page.waitForFunction(() => Number(getComputedStyle(document.querySelector('[data-testid="navigators"]')).opacity) < 0.6, null, { timeout: 15000, polling: 20 });
+  console.log(`# link cut -> live values greyed: ${Date.now() - cutAt} ms (target <= 1000 ms)`);
+  await page.getByTestId('stale-age').filter({ hasText: /old|no live/ }).waitFor({ timeout: 5000 });
+  for (const id of ['start', 'resume', 'teach-start', 'release']) assert.equal(await page.getByTestId(id).isDisabled(), true, `${id} must be disabled while the link is lost`);
+  assert.equal(await page.getByTestId('estop').isDisabled(), false, 'E-STOP stays enabled while the link is lost');
+  // An E-STOP that cannot be sent at all (WebSocket down, REST failing) is a blocking dialog.
+  await page.route('**/api/v1/robot/estop', (route) => route.abort('connectionfailed'));
+  await page.getByTestId('estop').click();
+  await page.getByTestId('estop-failed').waitFor({ state: 'visible', timeout: 10000 });
+  assert.match(await page.getByTestId('estop-failed').innerText(), /could not be sent/);
+  await page.getByTestId('estop-failed-ok').click();
+  await page.getByTestId('estop-failed').waitFor({ state: 'hidden', timeout: 5000 });
+  await page.unroute('**/api/v1/robot/estop');
   await page.getByTestId('alert').filter({ hasText: /reconnect/i }).first().waitFor({ timeout: 5000 });
   await page.getByTestId('connection').filter({ hasText: /attempt [2-9]/ }).waitFor({ timeout: 20000 });
   proxy.down = false;
@@ -367,4 +388,56 @@ test('operator: teach if needed, run (server at x10), winner changes, E-STOP, re
   await page.getByTestId('alert').filter({ hasText: 'Reconnected' }).first().waitFor({ timeout: 5000 });
   assert.deepEqual(pageErrors, [], 'no uncaught errors in the page');
   await page.close();
+});
+
+// Layout (issue: the operator's screen): no horizontal overflow at four widths; on a 1280x720
+// laptop the state, E-STOP, Start/Pause/Stop and the map in the first screen; on a phone the
+// sticky header at most 15 % of the height; in follow mode the robot's hull at least 12 px; the
+// dark theme on its toggle. Prints the first load to a live state.
+test('layout at 400, 1280, 1600 and 1920 px; follow scale; dark theme', async () => {
+  const sizes = [[400, 800], [1280, 720], [1600, 900], [1920, 1080]];
+  for (const [width, height] of sizes) {
+    const page = await browser.newPage();
+    page.on('pageerror', (e) => { pageErrors.push(String(e)); });
+    await page.setViewportSize({ width, height });
+    const t0 = Date.now();
+    await page.goto(`${base}/`);
+    await page.getByTestId('connection').and(page.locator('[data-state="live"]')).waitFor({ timeout: 20000 });
+    console.log(`# ${width}x${height}: first load to a live state ${Date.now() - t0} ms (target <= 1000 ms)`);
+    // Lists (long scenario descriptions) loaded before measuring.
+    await page.locator('[data-testid="scenario"] option').first().waitFor({ state: 'attached', timeout: 10000 });
+    const m = await page.evaluate(() => {
+      const r = (id) => { const b = document.querySelector(`[data-testid="${id}"]`).getBoundingClientRect(); return { top: b.top, bottom: b.bottom, left: b.left, right: b.right, h: b.height }; };
+      return {
+        docWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth,
+        header: r('status-bar'),
+        items: Object.fromEntries(['mission-state', 'estop', 'start', 'pause', 'stop', 'map'].map((id) => [id, r(id)])),
+        hull: window.magnav.mapView.hullPx,
+      };
+    });
+    assert.ok(m.docWidth <= m.innerWidth, `${width}px: the page is ${m.docWidth} px wide (no horizontal overflow)`);
+    if (width === 1280) {
+      for (const [id, b] of Object.entries(m.items)) {
+        const limit = id === 'map' ? height - 150 : height;
+        assert.ok(b.top >= 0 && (id === 'map' ? b.top : b.bottom) <= limit, `1280x720: ${id} must be in the first screen (${JSON.stringify(b)})`);
+      }
+    }
+    if (width === 400) assert.ok(m.header.h <= 0.15 * height, `phone: the sticky header takes ${m.header.h} of ${height} px`);
+    if (m.hull !== null && m.hull !== undefined) assert.ok(m.hull >= 12, `${width}px: robot hull ${m.hull} px in follow mode`);
+    else assert.fail(`${width}px: no robot drawn on the map`);
+    if (width === 1920) {
+      const before = await page.evaluate(() => getComputedStyle(document.documentElement).backgroundColor);
+      const themes = [];
+      for (let k = 0; k < 3; k++) {
+        await page.getByTestId('theme').click();
+        themes.push(await page.evaluate(() => [document.documentElement.dataset.theme, getComputedStyle(document.documentElement).backgroundColor]));
+      }
+      assert.ok(themes.some(([t, bg]) => t === 'dark' && bg !== before), `a dark theme: ${JSON.stringify(themes)} (light ${before})`);
+      assert.ok(themes.some(([t]) => t === 'light'), 'and back to light');
+      await page.screenshot({ path: shotPath.replace(/\.png$/, '-1920.png') });
+    }
+    if (width === 400 || width === 1280) await page.screenshot({ path: shotPath.replace(/\.png$/, `-${width}.png`) });
+    await page.close();
+  }
+  assert.deepEqual(pageErrors, [], 'no uncaught errors in the page');
 });

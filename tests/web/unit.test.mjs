@@ -4,6 +4,7 @@ import assert from 'node:assert/strict';
 import { encodeScan, parseScan, scanToWorld } from '../../web/js/scan.js';
 import { backoffDelayS, edgeNote, fmt, meanStd, reasonText, summarize, pt } from '../../web/js/format.js';
 import { Model, normalizeWorld, sampleToState } from '../../web/js/model.js';
+import { ObstacleTimer, clockText, obstacleText, runProgress, summaryHtml } from '../../web/js/progress.js';
 
 test('scan frame: encode and parse round trip, NaN beams kept', () => {
   const ranges = new Float32Array([1.5, NaN, 30]);
@@ -230,4 +231,51 @@ test('front-edge note: silent for the paper\'s difference, says how a clipped si
   assert.equal(edgeNote(null), '');
   assert.equal(edgeNote(0), ' (front edge: no offset)');
   assert.equal(edgeNote(0.756), ' (front edge: offset = diff / 0.76)');
+});
+
+test('progress: fraction, elapsed and ETA of a run; none without a run', () => {
+  const s = { run: { id: 3 }, route: { length_m: 200 }, localization: { d_m: 50 }, stats: { duration_s: 90 }, command: { v_mps: 0.5 } };
+  const p = runProgress(s, 0.6);
+  assert.equal(p.fraction, 0.25);
+  assert.equal(p.elapsed_s, 90);
+  assert.equal(p.eta_s, 300);  // 150 m at the commanded 0.5 m/s
+  // Waiting (v = 0): the ETA at the nominal speed; unknown without one.
+  assert.equal(runProgress({ ...s, command: { v_mps: 0 } }, 0.6).eta_s, 250);
+  assert.equal(runProgress({ ...s, command: { v_mps: 0 } }, null).eta_s, null);
+  assert.equal(runProgress({ ...s, run: null }), null);
+  assert.equal(runProgress({ ...s, localization: { d_m: null } }), null);
+  assert.equal(runProgress({ ...s, localization: { d_m: 260 } }).fraction, 1);
+  assert.equal(clockText(59.6), '1:00');
+  assert.equal(clockText(3725), '1:02:05');
+  assert.equal(clockText(null), '—');
+});
+
+test('obstacle timer: counts the wait from the first obstacle state; escalates past the stall time', () => {
+  const t = new ObstacleTimer();
+  const st = (t_s, mission, id = 1) => ({ t_s, mission, run: { id } });
+  assert.equal(t.update(st(10, 'repeating')), null);
+  assert.equal(t.update(st(11, 'obstacle_stop')), 0);
+  assert.equal(t.update(st(40, 'obstacle_stop')), 29);
+  assert.equal(obstacleText(29, 30).escalated, false);
+  assert.equal(t.update(st(42, 'obstacle_stop')), 31);
+  assert.equal(obstacleText(31, 30).escalated, true);
+  assert.match(obstacleText(31, 30).text, /operator needed/);
+  assert.equal(obstacleText(31, 0).escalated, false);  // 0: the server never escalates
+  assert.equal(t.update(st(43, 'repeating')), null);
+  assert.equal(t.update(st(44, 'obstacle_stop', 2)), 0);  // another run: a new wait
+  assert.equal(obstacleText(null, 30), null);
+});
+
+test('end-of-run summary: outcome, error, shares, stops; escaped', () => {
+  const html = summaryHtml({ id: 7, route_id: 1, version: 2, method: 'dcs', outcome: 'done',
+    stats: { mean_abs_lateral_error_m: 0.0543, max_abs_lateral_error_m: 0.31, distance_m: 749.2, duration_s: 1250,
+      drive_share: { odometry: 0.1, geometric: 0.2, magnetic: 0, mnpc: 0.7 }, obstacle_stops: 2, switches: 14 } }, '<campus>');
+  assert.match(html, /Run 7 ended: done/);
+  assert.match(html, /0\.054 m mean, 0\.31 m max/);
+  assert.match(html, /MNPC 70 %/);
+  assert.doesNotMatch(html, /Magnetic 0 %/);
+  assert.match(html, /&lt;campus&gt; v2/);
+  assert.match(html, /20:50/);
+  assert.match(summaryHtml({ id: 8, outcome: 'stopped', stats: {} }, null), /not measured/);
+  assert.equal(summaryHtml(null), '');
 });

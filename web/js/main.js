@@ -4,6 +4,8 @@ import { Charts, loadCharts } from './charts.js';
 import { MapView } from './map.js';
 import { Model, normalizeWorld, sampleToState } from './model.js';
 import { refreshesLists } from './events.js';
+import { ObstacleTimer, clockText, obstacleText, runProgress, summaryHtml } from './progress.js';
+import { Theme } from './theme.js';
 import {
   METHODS, MISSION_LABELS, NAVIGATORS, NAVIGATOR_LABELS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
   summarize,
@@ -22,12 +24,18 @@ let replay = null;             // {run, states, transitions, i, playing, lastTic
 let simText = '—';             // simulated seconds per wall second, from GET /api/v1/config
 let scenarioTouched = false;   // the operator picked another scenario: do not reset the select
 let tokenRequired = true;      // from the snapshot: false on a loopback server without a token
+let serverConfig = null;       // GET /api/v1/config: nominal speed, stall time
+let worldScenario = null;      // the scenario whose world the map shows (loaded once per scenario)
+let lastScenario = null;
+let lastRunId = null;          // the run the live states named last (its summary when it ends)
+let linkUp = false;            // the live link delivers fresh states
+const obstacleTimer = new ObstacleTimer();
 
 // ---------------------------------------------------------------- live link
 const live = new Live(auth, {
   onMessage(msg) {
     if (msg.type === 'snapshot') {
-      if (msg.world) model.setWorld(normalizeWorld(msg.world));
+      if (msg.world) { model.setWorld(normalizeWorld(msg.world)); worldScenario = msg.state ? msg.state.scenario : worldScenario; }
       model.events.clear();
       for (const e of msg.events || []) model.applyEvent(e);
       model.emit('events');
@@ -56,11 +64,28 @@ function onLiveState(s) {
   const frame = s.lateral_window && s.lateral_window.frame;
   const windowsText = frame ? `lateral windows (${frame} frame)` : 'lateral windows';
   if ($('legend-windows').textContent !== windowsText) $('legend-windows').textContent = windowsText;
-  if (s.mission !== prevMission) {
-    if (prevMission) refreshLists();
+  if (lastScenario !== null && s.scenario !== lastScenario) {
+    // Another scenario: nothing of the previous one stays on screen.
+    model.resetRun();
+    mapView.refit(true);
+    $('run-summary').hidden = true;
+  }
+  lastScenario = s.scenario;
+  const runId = s.run ? s.run.id : null;
+  const ended = lastRunId !== null && runId !== lastRunId ? lastRunId : null;
+  if (runId !== null) { lastRunId = runId; $('run-summary').hidden = true; }
+  if (s.mission !== prevMission || ended !== null) {
+    if (prevMission) refreshLists().then(() => { if (ended !== null) showSummary(ended); });
     prevMission = s.mission;
   }
+  if (ended !== null && runId === null) lastRunId = null;
   if (replay) { $('replay-live').textContent = MISSION_LABELS[s.mission] || s.mission; return; }
+  // The e-stop banner at once, not at the next 10 Hz render: nobody may miss it.
+  const estopped = s.mission === 'estopped';
+  if (estopped !== !$('estop-banner').hidden) {
+    if (estopped) performance.mark('magnav:estop-state');
+    renderEstopBanner(estopped);
+  }
   ensureRoute(s.route);
   model.applyState(s);
   backfillRun(s);
@@ -114,7 +139,7 @@ async function loadRoute(route, job) {
       model.setRouteNodes(route, nodes);
       model.setRouteWorld(traj && traj.points);
       setRouteLegend();
-      mapView.fitted = false;
+      mapView.refit();
     }
   } catch (e) {
     if (nodesLoading === job) { model.setRouteNodes(route, null); model.setRouteWorld(null); setRouteLegend(); }
@@ -168,15 +193,20 @@ function renderNavigators(s) {
     const lines = [];
     const lidarTh = isNum(ev.lidar_threshold_m) ? ev.lidar_threshold_m : 1.0;
     const pmTh = isNum(ev.pm_threshold) ? ev.pm_threshold : 0.998;
+    // An absent value is shown as absent (neutral), never as passing its threshold.
     if (USES[name].includes('lidar')) {
       for (const [k, v] of [['dgl', ev.dgl_m], ['dgr', ev.dgr_m]]) {
-        const bad = isNum(v) && v > lidarTh;
-        lines.push(`<li class="${bad ? 'bad' : 'ok'}">|${k}| ${isNum(v) ? v.toFixed(2) + ' m' : 'absent'} ${bad ? '>' : '≤'} ${lidarTh.toFixed(1)} m</li>`);
+        if (!isNum(v)) { lines.push(`<li class="absent">|${k}| absent (threshold ${lidarTh.toFixed(1)} m)</li>`); continue; }
+        const bad = v > lidarTh;
+        lines.push(`<li class="${bad ? 'bad' : 'ok'}">|${k}| ${v.toFixed(2)} m ${bad ? '>' : '≤'} ${lidarTh.toFixed(1)} m</li>`);
       }
     }
     if (USES[name].includes('magnetometer')) {
-      const bad = isNum(ev.pm) && ev.pm < pmTh;
-      lines.push(`<li class="${bad ? 'bad' : 'ok'}">pm ${fmt(ev.pm, 4)} ${bad ? '<' : '≥'} ${pmTh.toFixed(3)}</li>`);
+      if (!isNum(ev.pm)) lines.push(`<li class="absent">pm absent (threshold ${pmTh.toFixed(3)})</li>`);
+      else {
+        const bad = ev.pm < pmTh;
+        lines.push(`<li class="${bad ? 'bad' : 'ok'}">pm ${fmt(ev.pm, 4)} ${bad ? '<' : '≥'} ${pmTh.toFixed(3)}</li>`);
+      }
     }
     const ageText = USES[name].map((k) => `${k} ${isNum(ages[k]) ? (ages[k] * 1000).toFixed(0) + ' ms' : '—'}`).join(', ');
     lines.push(`<li>age: ${ageText}</li>`);
@@ -195,6 +225,7 @@ const NOT_DRIVING = new Set(['estopped', 'paused', 'obstacle_stop', 'idle', 'don
 function renderEstopBanner(estopped) {
   const banner = $('estop-banner');
   if (banner.hidden === !estopped && !estopped) return;
+  if (estopped && banner.hidden) performance.mark('magnav:estop-banner');
   banner.hidden = !estopped;
   const e = model.events.get('estop');
   $('estop-reason').textContent = estopped && e && e.active !== false && e.text ? `— ${e.text}` : '';
@@ -208,23 +239,49 @@ function renderStatus(s) {
   m.dataset.state = mission;
   m.textContent = MISSION_LABELS[mission] || mission;
   $('estop').classList.toggle('engaged', mission === 'estopped');
+  // Release only while e-stopped (a deliberate act; the box is clutter otherwise).
+  $('release').parentElement.hidden = mission !== 'estopped';
   renderEstopBanner(mission === 'estopped');
   const r = s && s.route;
   $('st-route').textContent = r ? `${r.name} v${r.version}` : '—';
   $('st-method').textContent = s && s.run ? s.run.method : s && s.method ? `${s.method} (no run)` : '—';
   const loc = (s && s.localization) || {};
   if (s && s.mission === 'teaching' && s.teach) $('st-d').textContent = `teach ${fmt(s.teach.travel_m, 1)} m, ${s.teach.nodes} nodes`;
-  else $('st-d').textContent = s ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
+  else $('st-d').textContent = s && s.run ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
   const v = s && s.command ? s.command.v_mps : null;
   $('st-speed').textContent = isNum(v) ? `${v.toFixed(2)} m/s` : '—';
   $('st-speed').dataset.value = isNum(v) ? String(v) : '';
   $('st-laterr').textContent = s && s.truth ? fmt(s.truth.lateral_error_m, 2, 'm') : 'n/a';
   const along = s && s.truth ? s.truth.along_m : null;
-  $('st-alongerr').textContent = isNum(along) && isNum(loc.d_m) ? fmt(loc.d_m - along, 2, 'm') : 'n/a';
+  $('st-alongerr').textContent = s && s.run && isNum(along) && isNum(loc.d_m) ? fmt(loc.d_m - along, 2, 'm') : 'n/a';
   $('st-sim').textContent = s && s.driver && s.driver !== 'sim' ? s.driver : `${s && s.scenario ? s.scenario + ' ' : ''}${simText}`;
   $('st-stop').textContent = !s ? '—' : s.mission === 'estopped' ? 'e-stop'
     : s.stop && s.stop !== 'none' ? s.stop + (s.detail ? ` (${s.detail})` : '') : 'none';
+  renderProgress(s);
 }
+
+// The bar under the status line: along the route with elapsed time and ETA; at an obstacle the
+// wait, which turns red once it passes server.obstacle_stall_alert_seconds.
+function renderProgress(s) {
+  const box = $('progress');
+  const p = model.source === 'live' || replay ? runProgress(s, serverConfig && serverConfig.speed) : null;
+  box.hidden = !p;
+  if (!p) return;
+  box.querySelector('.fill').style.width = `${(p.fraction * 100).toFixed(1)}%`;
+  box.dataset.fraction = p.fraction.toFixed(3);
+  const ob = obstacleText(obstacleTimer.update(s), serverConfig && serverConfig.stallS);
+  box.dataset.escalated = String(!!(ob && ob.escalated));
+  $('progress-text').textContent = `${(p.fraction * 100).toFixed(0)} % · ${fmt(p.d_m, 0)} of ${fmt(p.length_m, 0)} m · elapsed ${clockText(p.elapsed_s)} · ETA ${p.eta_s === null ? '—' : clockText(p.eta_s)}${ob ? ' · ' + ob.text : ''}`;
+}
+
+function showSummary(runId) {
+  const run = runs.find((r) => r.id === runId);
+  if (!run) return;
+  const route = routes.find((x) => x.id === run.route_id);
+  $('run-summary-body').innerHTML = summaryHtml(run, route && route.name);
+  $('run-summary').hidden = false;
+}
+$('run-summary-close').addEventListener('click', () => { $('run-summary').hidden = true; });
 
 function renderConnection(st) {
   const el = $('st-conn');
@@ -243,6 +300,14 @@ function renderConnection(st) {
   } else {
     text = state === 'reconnecting' ? 'reconnecting…' : 'connecting…';
   }
+  // Link lost or stale: every live value is greyed and stamped with its age; motion controls
+  // are disabled until fresh states arrive again.
+  const up = state === 'live';
+  document.body.dataset.link = state;
+  const ageS = st.lastMsgMs ? (now - st.lastMsgMs) / 1000 : null;
+  $('stale-age').hidden = up;
+  $('stale-age').textContent = up ? '' : ageS === null ? 'no live values yet' : `values ${ageS.toFixed(0)} s old`;
+  if (up !== linkUp) { linkUp = up; updateControls(); }
   el.textContent = text;
   el.dataset.state = state;
   el.parentElement.dataset.state = state;
@@ -316,9 +381,21 @@ async function refreshLists() {
     api.get('/api/v1/config').then((c) => {
       const f = c && c.server && c.server.sim_speed_factor;
       simText = isNum(f) ? `x${f}` : '—';
+      const control = c && c.nav && c.nav.control;
+      serverConfig = { speed: control ? control.speed_mps : null, stallS: c && c.server ? c.server.obstacle_stall_alert_seconds : null };
     }),
-    api.get('/api/v1/world').then((w) => { if (w) { model.setWorld(normalizeWorld(w)); mapView.fitted = false; } }),
   ];
+  // The world once per scenario: a mission change does not reload it nor re-fit the map.
+  const scenarioNow = liveState ? liveState.scenario : null;
+  if (!model.world || scenarioNow !== worldScenario) {
+    tasks.push(api.get('/api/v1/world').then((w) => {
+      if (!w) return;
+      const changed = worldScenario !== null && worldScenario !== scenarioNow;
+      worldScenario = scenarioNow;
+      model.setWorld(normalizeWorld(w));
+      mapView.refit(changed);
+    }));
+  }
   const results = await Promise.allSettled(tasks);
   const failed = results.filter((r) => r.status === 'rejected');
   if (failed.length) addLocalAlert('lists', 'warning', `Some lists could not be loaded: ${failed[0].reason.message}`, 10000);
@@ -360,8 +437,19 @@ const currentRunId = () => liveState && liveState.run && liveState.run.id;
 // releases it.
 async function estop() {
   const r = await live.request('estop', undefined, 1000);
-  if (!r.ok) await act('E-STOP', () => api.post('/api/v1/robot/estop'));
+  if (r.ok) return;
+  try {
+    await api.post('/api/v1/robot/estop');
+  } catch (e) {
+    // Not an ordinary error: a blocking dialog that stays until acknowledged.
+    const why = e && e.message ? e.message : String(e);
+    $('estop-failed-why').textContent = `WebSocket: ${r.text || 'no answer'}; REST: ${why}`;
+    addLocalAlert('estop-failed', 'critical', `E-STOP could not be sent (${why}).`);
+    const dlg = $('estop-failed');
+    if (!dlg.open) { if (dlg.showModal) dlg.showModal(); else dlg.setAttribute('open', ''); }
+  }
 }
+$('estop-failed-ok').addEventListener('click', () => { $('estop-failed').close(); });
 
 $('estop').addEventListener('click', estop);
 $('release').addEventListener('click', () => act('Release', () => api.post('/api/v1/robot/release', { to: $('release-to').value })));
@@ -385,29 +473,32 @@ $('scenario').addEventListener('change', () => { scenarioTouched = true; });
 $('scenario-select').addEventListener('click', () => act('Scenario', async () => {
   await api.post('/api/v1/scenarios/select', { name: $('scenario').value });
   scenarioTouched = false;
-  mapView.fitted = false;
+  worldScenario = null;  // the next refresh loads the new world and re-fits
+  model.resetRun();
+  mapView.refit(true);
   refreshLists();
 }));
 
 function updateControls() {
   const op = auth.operator && !replay;
+  const move = op && linkUp;  // nothing that moves the robot while the page cannot see it
   const mission = liveState ? liveState.mission : null;
   const idleLike = ['idle', 'done', 'failed'].includes(mission);
   const running = ['repeating', 'obstacle_stop'].includes(mission);
   const en = {
     'scenario-select': op && idleLike && !!$('scenario').value,
-    start: op && idleLike && !!$('route').value,
+    start: move && idleLike && !!$('route').value,
     pause: op && running,
-    resume: op && mission === 'paused',
+    resume: move && mission === 'paused',
     stop: op && (running || mission === 'paused'),
-    'teach-start': op && idleLike,
+    'teach-start': move && idleLike,
     'teach-stop': op && mission === 'teaching',
   };
   for (const [id, on] of Object.entries(en)) $(id).disabled = !on;
-  document.querySelectorAll('[data-teleop]').forEach((b) => { b.disabled = !(op && mission === 'teaching'); });
+  document.querySelectorAll('[data-teleop]').forEach((b) => { b.disabled = !(move && mission === 'teaching'); });
   for (const id of ['scenario', 'route', 'version', 'method', 'speed', 'teach-name']) $(id).disabled = !op;
   $('estop').disabled = false;
-  $('release').disabled = !(auth.operator && mission === 'estopped');
+  $('release').disabled = !(move && mission === 'estopped');
   $('release-to').disabled = !auth.operator;
   $('estop').setAttribute('aria-label', 'Emergency stop (Escape or Space)');
   $('controls-note').textContent = auth.operator ? (replay ? 'replaying: controls act on live only after "Back to live"' : 'operator')
@@ -440,7 +531,7 @@ function teleopSend() {
   live.command('teleop', { v_mps: v, omega_radps: w });
 }
 function teleopPress(k) {
-  if (!(auth.operator && liveState && liveState.mission === 'teaching')) return;
+  if (!(auth.operator && linkUp && liveState && liveState.mission === 'teaching')) return;
   held.add(k);
   teleopSend();
   if (!teleopTimer) teleopTimer = setInterval(() => (held.size ? teleopSend() : teleopRelease()), 100);
@@ -478,7 +569,7 @@ window.addEventListener('blur', () => { held.clear(); teleopRelease(); });
 // Space on a focused button would also click it: the E-STOP handler above already ran.
 document.addEventListener('keyup', (e) => { if (e.key === ' ' && e.target instanceof HTMLButtonElement) e.preventDefault(); }, true);
 
-$('fit').addEventListener('click', () => { $('follow').checked = false; mapView.fit(); });
+$('fit').addEventListener('click', () => { $('follow').checked = false; mapView.refit(true); mapView.fit(); });
 for (const id of ['follow', 'show-lidar', 'show-objects']) $(id).addEventListener('change', () => { mapView.dirty = true; });
 
 // ---------------------------------------------------------------- runs and replay
@@ -630,6 +721,8 @@ function frame(now) {
 }
 
 async function main() {
+  const theme = new Theme($('theme'));
+  theme.onChange = () => { mapView.dirty = true; };
   buildCards();
   updateControls();
   renderAlerts();
@@ -643,6 +736,6 @@ async function main() {
   live.start();
   refreshLists();
   requestAnimationFrame(frame);
-  window.magnav = { model, live, auth }; // for debugging in the console
+  window.magnav = { model, live, auth, mapView }; // for debugging in the console (and the browser tests)
 }
 main();

@@ -1,8 +1,14 @@
 // Map panel: world geometry, route polyline, trails, poses, LIDAR points, lateral windows and the
 // obstacle box. Canvas 2D, world x east / y north (y up on screen). Pointer drag pans, wheel and
-// pinch zoom, "Follow" keeps the robot in the middle.
+// pinch zoom, "Follow" keeps the robot in the middle at a readable scale (FOLLOW_SPAN_M across the
+// canvas' shorter side until the operator zooms). The operator's zoom and pan are kept across
+// mission changes and route reloads; only *Fit* or a new scenario re-fits. An inset shows the
+// whole route with the robot's progress.
 import { NAVIGATOR_COLORS, isNum } from './format.js';
 import { scanToWorld } from './scan.js';
+
+export const FOLLOW_SPAN_M = 25;
+const INSET_W = 170; const INSET_H = 120;
 
 export class MapView {
   constructor(canvas, model, opts) {
@@ -12,6 +18,8 @@ export class MapView {
     this.scale = 8;     // px per metre
     this.cx = 0; this.cy = 0; // world point at the canvas centre
     this.fitted = false;
+    this.userMoved = false;   // the operator panned or zoomed: keep the view, do not re-fit
+    this.followScale = null;  // px per metre while following; null: FOLLOW_SPAN_M across
     this.dirty = true;
     this.pointers = new Map();
     this.installInput();
@@ -27,7 +35,7 @@ export class MapView {
       if (this.pointers.size === 1) {
         this.cx -= (e.offsetX - px) / this.scale;
         this.cy += (e.offsetY - py) / this.scale;
-        if (Math.abs(e.offsetX - px) + Math.abs(e.offsetY - py) > 2) this.opts.setFollow(false);
+        if (Math.abs(e.offsetX - px) + Math.abs(e.offsetY - py) > 2) { this.opts.setFollow(false); this.userMoved = true; }
       } else if (this.pointers.size === 2) {
         const other = [...this.pointers.entries()].find(([id]) => id !== e.pointerId)[1];
         const d0 = Math.hypot(px - other[0], py - other[1]);
@@ -43,7 +51,19 @@ export class MapView {
     c.addEventListener('wheel', (e) => { e.preventDefault(); this.zoom(e.deltaY < 0 ? 1.2 : 1 / 1.2); }, { passive: false });
   }
 
-  zoom(f) { this.scale = Math.min(400, Math.max(0.2, this.scale * f)); this.dirty = true; }
+  zoom(f) {
+    this.scale = Math.min(400, Math.max(0.2, this.scale * f));
+    if (this.opts.follow()) this.followScale = this.scale;
+    this.userMoved = true;
+    this.dirty = true;
+  }
+
+  // A new route: fit it unless the operator has moved the view. A new scenario: always (force).
+  refit(force = false) {
+    if (force) { this.userMoved = false; this.followScale = null; }
+    if (!this.userMoved) this.fitted = false;
+    this.dirty = true;
+  }
 
   fit() {
     const pts = [];
@@ -92,10 +112,15 @@ export class MapView {
     if (c.width !== Math.round(W * dpr) || c.height !== Math.round(H * dpr)) { c.width = Math.round(W * dpr); c.height = Math.round(H * dpr); }
     if (!this.fitted) this.fit();
     const robot = this.robotPose();
-    if (robot && this.opts.follow()) { this.cx = robot.x_m; this.cy = robot.y_m; }
+    if (robot && this.opts.follow()) {
+      this.cx = robot.x_m; this.cy = robot.y_m;
+      if (this.followScale === null) this.followScale = Math.min(W, H) / FOLLOW_SPAN_M;
+      this.scale = this.followScale;
+    }
     const ctx = c.getContext('2d');
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.fillStyle = '#f7f7f2';
+    const css = getComputedStyle(c);
+    ctx.fillStyle = css.getPropertyValue('--map-bg').trim() || '#f7f7f2';
     ctx.fillRect(0, 0, W, H);
     const sx = (x) => W / 2 + (x - this.cx) * this.scale;
     const sy = (y) => H / 2 - (y - this.cy) * this.scale;
@@ -151,7 +176,7 @@ export class MapView {
             line([corner(L2, W2), corner(L2, -W2), corner(-L2, -W2), corner(-L2, W2)], true);
             ctx.fill();
           } else {
-            ctx.beginPath(); ctx.arc(sx(o.x_m), sy(o.y_m), Math.max(3, (o.radius_m || 0.3) * this.scale), 0, 2 * Math.PI); ctx.fill();
+            ctx.beginPath(); ctx.arc(sx(o.x_m), sy(o.y_m), Math.max(5, (o.radius_m || 0.3) * this.scale), 0, 2 * Math.PI); ctx.fill();
           }
         }
       }
@@ -162,10 +187,50 @@ export class MapView {
     }
     // Scale bar.
     const meters = niceLength(100 / this.scale);
-    ctx.fillStyle = '#222'; ctx.fillRect(12, H - 16, meters * this.scale, 3);
+    const ink = css.getPropertyValue('--map-ink').trim() || '#222';
+    ctx.fillStyle = ink; ctx.fillRect(12, H - 16, meters * this.scale, 3);
     ctx.font = '12px system-ui, sans-serif'; ctx.fillText(`${meters} m`, 12, H - 22);
+    this.scaleBarM = meters;
+    this.hullPx = robot ? 2.4 * this.robotRadiusPx() : null;
+    if (W >= 2.5 * INSET_W && H >= 2 * INSET_H) this.drawInset(ctx, W, H, robot, css);
     this.dirty = false;
   }
+
+  // The whole route in a corner, the part already driven darker, the robot as a dot.
+  drawInset(ctx, W, H, robot, css) {
+    const m = this.model;
+    const nodes = m.nodes && m.nodes.nodes;
+    const pts = m.routeWorld ? m.routeWorld.points : nodes ? nodes.map((n) => [n.x_m, n.y_m]) : null;
+    if (!pts || pts.length < 2) { this.insetShown = false; return; }
+    const xs = pts.map((p) => p[0]).filter(isNum); const ys = pts.map((p) => p[1]).filter(isNum);
+    const [x0, x1, y0, y1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+    const k = Math.min((INSET_W - 16) / Math.max(1, x1 - x0), (INSET_H - 16) / Math.max(1, y1 - y0));
+    const ox = W - INSET_W - 8; const oy = H - INSET_H - 8;
+    const ix = (x) => ox + 8 + (x - x0) * k; const iy = (y) => oy + INSET_H - 8 - (y - y0) * k;
+    ctx.fillStyle = css.getPropertyValue('--inset-bg').trim() || 'rgba(255,255,255,0.85)';
+    ctx.strokeStyle = '#888'; ctx.lineWidth = 1;
+    ctx.fillRect(ox, oy, INSET_W, INSET_H); ctx.strokeRect(ox, oy, INSET_W, INSET_H);
+    ctx.save();
+    ctx.beginPath(); ctx.rect(ox, oy, INSET_W, INSET_H); ctx.clip();
+    const poly = (list) => { ctx.beginPath(); list.forEach(([x, y], i) => (i ? ctx.lineTo(ix(x), iy(y)) : ctx.moveTo(ix(x), iy(y)))); ctx.stroke(); };
+    ctx.strokeStyle = 'rgba(31,78,154,0.45)'; ctx.lineWidth = 2; poly(pts);
+    const s = m.state;
+    const L = nodes && nodes.length ? nodes[nodes.length - 1].d_m : null;
+    const d = s && s.run && s.localization ? s.localization.d_m : null;
+    if (isNum(d) && isNum(L) && L > 0) {
+      const n = Math.max(2, Math.round((pts.length * Math.max(0, Math.min(1, d / L)))));
+      ctx.strokeStyle = '#1f4e9a'; ctx.lineWidth = 3; poly(pts.slice(0, n));
+    }
+    // The view's extent, so the operator sees where the main map is.
+    ctx.strokeStyle = 'rgba(214,39,40,0.8)'; ctx.lineWidth = 1;
+    const hw = W / 2 / this.scale; const hh = H / 2 / this.scale;
+    ctx.strokeRect(ix(this.cx - hw), iy(this.cy + hh), 2 * hw * k, 2 * hh * k);
+    if (robot && isNum(robot.x_m)) { ctx.fillStyle = '#d62728'; ctx.beginPath(); ctx.arc(ix(robot.x_m), iy(robot.y_m), 4, 0, 2 * Math.PI); ctx.fill(); }
+    ctx.restore();
+    this.insetShown = true;
+  }
+
+  robotRadiusPx() { return Math.max(6, 0.35 * this.scale); }
 
   drawSensors(ctx, s, pose, sx, sy, line) {
     const c = Math.cos(pose.theta_rad); const sn = Math.sin(pose.theta_rad);
@@ -215,7 +280,7 @@ export class MapView {
   }
 
   drawRobot(ctx, pose, x, y, color, hollow) {
-    const r = Math.max(6, 0.35 * this.scale);
+    const r = this.robotRadiusPx();
     const a = -pose.theta_rad;
     ctx.save(); ctx.translate(x, y); ctx.rotate(a);
     ctx.beginPath(); ctx.moveTo(r * 1.4, 0); ctx.lineTo(-r, r * 0.8); ctx.lineTo(-r * 0.6, 0); ctx.lineTo(-r, -r * 0.8); ctx.closePath();
