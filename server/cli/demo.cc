@@ -120,6 +120,8 @@ constexpr const char* kDemoUsage =
     "the same maps, gains and seeds. Prints the paper's Table 2 from ground truth.\n"
     "  --scenario   a name in the scenarios dir (campus) or a path to a scenario file\n"
     "  --seeds N    experiments (each: teach + one repeat per method), seeds S..S+N-1\n"
+    "  --first-seed S  the first seed (default from the demo config; 1)\n"
+    "  --methods a,b   the methods to repeat with (default: the paper's five, then the extensions)\n"
     "  --json FILE  the whole report; --csv-dir DIR per-run time series and maps\n"
     "  --db FILE    store runs, samples and transitions in the SQLite database\n"
     "  --threads N  worker threads, 0 = all cores (results do not depend on it)\n"
@@ -129,6 +131,8 @@ constexpr const char* kDemoUsage =
     "  --courses a,b  with --suite: only these courses (file stems)\n"
     "  --config FILE       navigation options (default config/magnav.json)\n"
     "  --demo-config FILE  experiment options (default config/demo/demo.json)\n"
+    "  --quiet      no progress lines or bar, only the tables\n"
+    "On a terminal a progress bar with the ETA is redrawn in place; otherwise a line per run.\n"
     "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
 
 std::vector<std::string> split_commas(const std::string& s) {

@@ -24,11 +24,15 @@ constexpr const char* kProbeUsage =
     "usage: magnav probe DEVICE-URL --kind lidar|magnetometer|base [--samples N] [--timeout-ms T]\n"
     "                    [--rate-hz R]\n\n"
     "DEVICE-URL: serial:/dev/ttyACM0?baud=115200 or tcp://192.168.0.10:10940.\n"
-    "lidar: Hokuyo SCIP 2.0 (QT, SCIP2.0, VV, PP, II, TM, then MD streaming).\n"
-    "magnetometer: MicroStrain MIP (GX4/GX5 class) at R Hz (default 100).\n"
-    "base: MagNav base link v1 (identity, telemetry with ticks; never commands motion).\n"
-    "Prints JSON lines: {\"identity\":...}, N {\"sample\":...} (default N = 5), {\"summary\":...}\n"
-    "with the measured rate. A device that is silent for T ms (default 2000) is an error.\n"
+    "  --kind K        what the device is:\n"
+    "                  lidar: Hokuyo SCIP 2.0 (QT, SCIP2.0, VV, PP, II, TM, then MD streaming);\n"
+    "                  magnetometer: MicroStrain MIP (GX4/GX5 class);\n"
+    "                  base: MagNav base link v1 (identity, telemetry with ticks; never commands motion)\n"
+    "  --samples N     decoded samples to print (default 5)\n"
+    "  --timeout-ms T  a device silent for T ms is an error (default 2000)\n"
+    "  --rate-hz R     the magnetometer's streaming rate (default 100)\n"
+    "Prints JSON lines: {\"identity\":...}, N {\"sample\":...}, {\"summary\":...} with the\n"
+    "measured rate.\n"
     "exit status: 0 ok, 1 the device failed (reason on stderr), 2 bad usage\n";
 
 double steady_seconds() {

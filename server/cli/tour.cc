@@ -24,6 +24,17 @@ constexpr const char* kTourUsage =
     "Teaches the tour route once (seed S, day 0), then makes N guided tours among pedestrians\n"
     "(seeds S+1..S+N) with dcs. Per run: outcome, mean/max lateral error, obstacle stops, minimum\n"
     "clearance to any pedestrian; then 'completed K/N'. Defaults from config/demo/demo.json (tour).\n"
+    "  --runs N      guided tours after the teach run (default from the demo config)\n"
+    "  --seed S      the teach run's seed; tour k uses S+k\n"
+    "  --scenario S  a name in the scenarios dir (tour) or a path to a scenario file\n"
+    "  --method M    the method the tours drive with (dcs, mnpc, ... as in demo)\n"
+    "  --json FILE   the whole report; --csv-dir DIR per-run time series and maps\n"
+    "  --db FILE     store runs, samples and transitions in the SQLite database\n"
+    "  --threads N   worker threads, 0 = all cores (results do not depend on it)\n"
+    "  --config FILE       navigation options (default config/magnav.json)\n"
+    "  --demo-config FILE  experiment options (default config/demo/demo.json)\n"
+    "  --quiet       no progress lines or bar, only the tables\n"
+    "On a terminal a progress bar with the ETA is redrawn in place; otherwise a line per run.\n"
     "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
 
 

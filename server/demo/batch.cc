@@ -93,12 +93,15 @@ std::string run_line(const RunResult& r) {
 // Runs the teach jobs then the repeat jobs, with progress; fills results in place.
 class Batch {
  public:
+  // repeat_noun: what the repeat runs are called in the header ("repeats", "tours").
   Batch(std::string title, const BatchControl& control, std::size_t teach_runs,
-        std::size_t repeat_runs, double route_length_m)
+        std::size_t repeat_runs, double route_length_m, const std::string& repeat_noun = "repeats")
       : control_(control),
         threads_(resolve_thread_count(control.threads)),
         progress_(std::move(title), teach_runs + repeat_runs,
-                  route_length_m * static_cast<double>(teach_runs + repeat_runs), control.progress_tty) {}
+                  route_length_m * static_cast<double>(teach_runs + repeat_runs), control.progress_tty, stdout,
+                  std::to_string(teach_runs) + " teach + " + std::to_string(repeat_runs) + " " +
+                      (repeat_runs == 1 ? repeat_noun.substr(0, repeat_noun.size() - 1) : repeat_noun)) {}
 
   int threads() const { return threads_; }
 
@@ -189,7 +192,7 @@ DemoReport run_demo_batch(std::shared_ptr<const sim::Scenario> scenario, const s
   rep.repeat_day = options.repeat_day >= 0 ? options.repeat_day : scenario->repeat_day;
   for (int i = 0; i < options.seeds; ++i) rep.seeds.push_back(options.first_seed + static_cast<std::uint64_t>(i));
 
-  Batch batch("demo " + name, control, rep.seeds.size(), rep.seeds.size() * all.size(),
+  Batch batch("demo on '" + name + "'", control, rep.seeds.size(), rep.seeds.size() * all.size(),
               desired_path_length(scenario));
   rep.threads = batch.threads();
   batch.teach(scenario, nav_options, rep.seeds, options.teach_max_duration_seconds, &rep.teach);
@@ -245,8 +248,8 @@ TourReport run_tour_batch(std::shared_ptr<const sim::Scenario> scenario, const s
   const nav::Method method = parse_methods({options.method}).front();
   rep.day = options.day >= 0 ? options.day : scenario->repeat_day;
 
-  Batch batch("tour " + name, control, 1, static_cast<std::size_t>(options.runs),
-              desired_path_length(scenario));
+  Batch batch("tour on '" + name + "'", control, 1, static_cast<std::size_t>(options.runs),
+              desired_path_length(scenario), "tours");
   rep.threads = batch.threads();
   std::vector<std::shared_ptr<const TaughtRoute>> teach;
   batch.teach(scenario, nav_options, {options.first_seed}, options.teach_max_duration_seconds, &teach);

@@ -10,8 +10,9 @@ namespace magnav::demo {
 bool stdout_is_tty() { return ::isatty(STDOUT_FILENO) == 1; }
 
 Progress::Progress(std::string title, std::size_t total_runs, double total_distance_m, bool tty,
-                   std::FILE* out)
+                   std::FILE* out, std::string runs_text)
     : title_(std::move(title)),
+      runs_text_(runs_text.empty() ? std::to_string(total_runs) + " runs" : std::move(runs_text)),
       total_runs_(total_runs),
       total_distance_m_(total_distance_m),
       tty_(tty),
@@ -19,7 +20,7 @@ Progress::Progress(std::string title, std::size_t total_runs, double total_dista
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {
   if (!tty_) {
-    std::fprintf(out_, "%s: %zu runs, about %.1f km simulated\n", title_.c_str(), total_runs_,
+    std::fprintf(out_, "%s: %s, about %.1f km simulated\n", title_.c_str(), runs_text_.c_str(),
                  total_distance_m_ / 1000.0);
     std::fflush(out_);
   }

@@ -10,8 +10,9 @@ namespace magnav::demo {
 class Progress {
  public:
   // total_distance_m: expected simulated distance of the whole batch (for the ETA).
+  // runs_text: how the header names the runs ("1 teach + 20 tours"); empty: "N runs".
   Progress(std::string title, std::size_t total_runs, double total_distance_m, bool tty,
-           std::FILE* out = stdout);
+           std::FILE* out = stdout, std::string runs_text = "");
   // Redraws the bar (terminal only, at most every 0.2 s unless forced).
   void update(std::size_t runs_done, double distance_m, bool force = false);
   // A finished run: printed as a line (plain mode) or above the bar (terminal).
@@ -22,6 +23,7 @@ class Progress {
 
  private:
   std::string title_;
+  std::string runs_text_;
   std::size_t total_runs_;
   double total_distance_m_;
   bool tty_;

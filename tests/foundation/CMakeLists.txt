@@ -18,4 +18,9 @@ add_test(NAME cli_version COMMAND magnav --version)
 set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "magnav [0-9]+\\.[0-9]+\\.[0-9]+")
 add_test(NAME cli_unknown_command COMMAND magnav frobnicate)
 set_tests_properties(cli_unknown_command PROPERTIES WILL_FAIL TRUE)
-set_tests_properties(cli_help cli_version cli_unknown_command PROPERTIES LABELS foundation)
+# No arguments: the usage and exit status 2; every option of a usage line explained by --help.
+add_test(NAME cli_no_arguments COMMAND sh -c "\"$0\" >/dev/null; test $? -eq 2" $<TARGET_FILE:magnav>)
+add_test(NAME cli_help_explains_every_option
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_help_test.py $<TARGET_FILE:magnav>)
+set_tests_properties(cli_help cli_version cli_unknown_command cli_no_arguments cli_help_explains_every_option
+  PROPERTIES LABELS foundation)
