@@ -50,6 +50,7 @@ add_subdirectory(server/drivers/hokuyo)
 add_subdirectory(server/drivers/microstrain)
 add_subdirectory(server/drivers/base)
 add_subdirectory(server/demo)
+add_subdirectory(server/mcap)
 add_subdirectory(server)
 
 if(MAGNAV_BUILD_TESTS)

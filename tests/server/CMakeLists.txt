@@ -23,3 +23,9 @@ if(Python3_Interpreter_FOUND)
             --source ${PROJECT_SOURCE_DIR} --only cross_site,kill_loop,stale_sensor --kills 5 --seed 3)
   set_tests_properties(reliability_slice PROPERTIES LABELS integration TIMEOUT 600)
 endif()
+
+# The MCAP writer (server/mcap) against an independent reader of the same specification.
+magnav_gtest(mcap_tests
+  SOURCES mcap_writer_test.cc
+  LIBS magnav_mcap
+  LABELS server sanitize)
