@@ -256,6 +256,11 @@ std::vector<TransitionRow> DbStore::transitions(std::int64_t run_id) {
   return out;
 }
 
+std::vector<db::Event> DbStore::run_events(std::int64_t run_id) {
+  std::lock_guard lock(runs_mutex_);
+  return runs_.events(run_id, 1000000);
+}
+
 std::uint64_t DbStore::stored_sample_count() { return writer_ ? writer_->stats().samples_written : 0; }
 
 void DbStore::flush() {

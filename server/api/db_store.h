@@ -41,6 +41,7 @@ class DbStore : public RouteStore {
   db::RunSink& run_sink() override { return *writer_; }
   std::vector<db::Sample> samples(std::int64_t run_id) override;
   std::vector<TransitionRow> transitions(std::int64_t run_id) override;
+  std::vector<db::Event> run_events(std::int64_t run_id) override;
   std::uint64_t stored_sample_count() override;
   void flush() override;
   void latch_estop(const std::string& reason) override;

@@ -12,6 +12,7 @@
 #include "db/route_file.h"
 #include "db/sample_columns.h"
 #include "nav/compass_check.h"
+#include "server/api/run_mcap.h"
 
 namespace magnav::api {
 
@@ -414,6 +415,18 @@ void register_handlers(Router& router, const ApiContext& c) {
     json out = json::array();
     for (const auto& s : rows) out.push_back(sample_json(s));
     return json_response(200, dump(out));
+  });
+  // The whole run as an MCAP file (run_mcap.h): for Foxglove, Lichtblick and the MCAP tools.
+  router.add("GET", "/api/v1/runs/{id}/export", [&store](const Request& req, const PathParams& p) {
+    const auto id = p.id("id");
+    const std::string format = format_param(req, "mcap");
+    if (format != "mcap") throw ApiError(400, "format must be mcap");
+    const RunExport run = gather_run_export(store, id);
+    Response r;
+    r.content_type = "application/octet-stream";
+    r.body = run_to_mcap(run);
+    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"run" + std::to_string(id) + ".mcap\"");
+    return r;
   });
   router.add("GET", "/api/v1/runs/{id}/transitions", [&store](const Request& req, const PathParams& p) {
     const auto id = p.id("id");

@@ -38,7 +38,7 @@ class MemoryStore : public RouteStore, private db::RunSink {
   bool discard_run(std::int64_t id) override;
   db::RunSink& run_sink() override { return *this; }
   std::vector<db::Sample> samples(std::int64_t run_id) override;
-  std::vector<db::Event> run_events(std::int64_t run_id);
+  std::vector<db::Event> run_events(std::int64_t run_id) override;
   std::vector<TransitionRow> transitions(std::int64_t run_id) override;
   std::uint64_t stored_sample_count() override;
   void latch_estop(const std::string& reason) override;

@@ -122,6 +122,8 @@ class RouteStore {
   // What a run stored, every column (db::Sample), oldest first.
   virtual std::vector<db::Sample> samples(std::int64_t run_id) = 0;
   virtual std::vector<TransitionRow> transitions(std::int64_t run_id) = 0;
+  // The events the run recorded (not the process-wide ones), oldest first.
+  virtual std::vector<db::Event> run_events(std::int64_t run_id) = 0;
   virtual std::uint64_t stored_sample_count() = 0;
   virtual void flush() {}
 

@@ -14,6 +14,7 @@ int run_demo(const Args& args);
 int run_tour(const Args& args);
 int run_replay(const Args& args);
 int run_probe(const Args& args);
+int run_export(const Args& args);
 
 }  // namespace magnav::cli
 

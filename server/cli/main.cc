@@ -22,6 +22,7 @@ constexpr Subcommand kSubcommands[] = {
      "headless: teach, then repeat with every method; prints the paper's Table 2"},
     {"tour", magnav::cli::run_tour, "headless: guided tours among pedestrians (ROBOMEC2013 demo)"},
     {"replay", magnav::cli::run_replay, "recorded logs through the navigation core"},
+    {"export", magnav::cli::run_export, "a stored run as an MCAP file (Foxglove, Lichtblick)"},
     {"probe", magnav::cli::run_probe, "bring-up: connect to one device, print identity, rate, samples"},
 };
 

@@ -57,7 +57,10 @@ add_library(fuzzlib_api STATIC
   ${src}/server/runtime/mission.cc ${src}/server/runtime/runtime.cc ${src}/server/runtime/event_code.cc
   ${src}/server/api/memory_store.cc ${src}/server/api/router.cc ${src}/server/api/request_policy.cc
   ${src}/server/api/state_json.cc
-  ${src}/server/api/handlers.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc)
+  ${src}/server/api/handlers.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
+  ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc)
+# run_mcap.cc names the version (as the main tree does).
+configure_file(${src}/cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/magnav/version.h @ONLY)
 target_include_directories(fuzzlib_api PUBLIC ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(fuzzlib_api
   PUBLIC fuzzlib_route_file fuzzlib_config nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads

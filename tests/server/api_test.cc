@@ -262,6 +262,15 @@ TEST_F(ApiTest, RunPauseResumeEstopReleaseStopAndReadBack) {
   EXPECT_EQ(csv.content_type.substr(0, 8), "text/csv");
   EXPECT_EQ(csv.body.substr(0, 8), "t_s,d_m,");
   EXPECT_EQ(call("GET", "/api/v1/runs/" + run_id + "/transitions?format=csv").status, 200);
+  // The run as an MCAP file (its content: run_mcap_test.cc and tests/web/mcap.test.mjs).
+  const Response mcap = call("GET", "/api/v1/runs/" + run_id + "/export?format=mcap");
+  EXPECT_EQ(mcap.status, 200) << mcap.body;
+  EXPECT_EQ(mcap.content_type, "application/octet-stream");
+  EXPECT_EQ(mcap.body.substr(0, 8), std::string("\x89MCAP0\r\n", 8));
+  EXPECT_GT(mcap.body.size(), 1000u);
+  EXPECT_EQ(call("GET", "/api/v1/runs/" + run_id + "/export").status, 200);  // mcap by default
+  EXPECT_EQ(call("GET", "/api/v1/runs/" + run_id + "/export?format=csv").status, 400);
+  EXPECT_EQ(call("GET", "/api/v1/runs/999/export?format=mcap").status, 404);
   EXPECT_EQ(call("DELETE", "/api/v1/routes/" + std::to_string(id)).status, 409);
   EXPECT_EQ(call("DELETE", "/api/v1/routes/" + std::to_string(id) + "?force=true").status, 204);
 }

@@ -21,3 +21,13 @@ add_test(NAME web_dashboard
           --screenshot ${PROJECT_BINARY_DIR}/web/dashboard.png
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(web_dashboard PROPERTIES LABELS "web;browser" TIMEOUT 1500 RUN_SERIAL TRUE)
+
+#  web_mcap: an exported run (magnav demo --db, magnav export --mcap) read with @mcap/core, every
+#            message validated against its schema and Foxglove's (ajv, @foxglove/schemas);
+#            needs web/node_modules (npm ci).
+add_test(NAME web_mcap
+  COMMAND ${MAGNAV_NODE} --test-reporter=tap ${CMAKE_CURRENT_SOURCE_DIR}/mcap.test.mjs
+          --magnav $<TARGET_FILE:magnav> --source ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(web_mcap PROPERTIES LABELS "web" TIMEOUT 300)
+
