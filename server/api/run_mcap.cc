@@ -1,6 +1,7 @@
 #include "server/api/run_mcap.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <string_view>
@@ -186,12 +187,28 @@ json quaternion_yaw(double yaw) {
   return {{"x", 0.0}, {"y", 0.0}, {"z", std::sin(yaw / 2)}, {"w", std::cos(yaw / 2)}};
 }
 
+void append_number(std::string& out, double v) {
+  char b[32];
+  const auto r = std::to_chars(b, b + sizeof b, v);
+  out.append(b, static_cast<std::size_t>(r.ptr - b));
+}
+
+// A foxglove.PoseInFrame in frame "map" (written directly: one per sample, twice).
 std::optional<std::string> pose_message(std::uint64_t ns, double x, double y, double theta) {
   if (!std::isfinite(x) || !std::isfinite(y)) return std::nullopt;  // nothing to draw
-  return dump({{"timestamp", stamp(ns)},
-               {"frame_id", "map"},
-               {"pose", {{"position", {{"x", x}, {"y", y}, {"z", 0.0}}},
-                         {"orientation", quaternion_yaw(std::isfinite(theta) ? theta : 0.0)}}}});
+  const double yaw = std::isfinite(theta) ? theta : 0.0;
+  std::string o = "{\"timestamp\":{\"sec\":" + std::to_string(ns / 1000000000ULL) +
+                  ",\"nsec\":" + std::to_string(ns % 1000000000ULL) +
+                  "},\"frame_id\":\"map\",\"pose\":{\"position\":{\"x\":";
+  append_number(o, x);
+  o += ",\"y\":";
+  append_number(o, y);
+  o += ",\"z\":0},\"orientation\":{\"x\":0,\"y\":0,\"z\":";
+  append_number(o, std::sin(yaw / 2));
+  o += ",\"w\":";
+  append_number(o, std::cos(yaw / 2));
+  o += "}}}";
+  return o;
 }
 
 int log_level(db::Severity s) {
@@ -293,7 +310,7 @@ std::string run_to_mcap(const RunExport& in) {
   for (const auto& s : in.samples) {
     const std::uint64_t ns = to_ns(s.t_s, last);
     last = ns;
-    messages.push_back({ns, state, dump(sample_json(s))});
+    messages.push_back({ns, state, sample_json_text(s)});
     if (auto m = pose_message(ns, s.x_m, s.y_m, s.theta_rad)) messages.push_back({ns, estimate, std::move(*m)});
     if (truth) {
       if (auto m = pose_message(ns, s.true_x_m, s.true_y_m, s.true_theta_rad))

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <bit>
+#include <charconv>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -220,6 +222,140 @@ void put(std::string& out, T v) {
   out.append(b, sizeof(T));
 }
 }  // namespace
+
+namespace {
+
+// A small JSON text builder for sample_json_text: keys are literals, strings are enum names.
+class Text {
+ public:
+  explicit Text(std::string& out) : out_(out) {}
+  void key(std::string_view k) {
+    if (!first_) out_ += ',';
+    first_ = false;
+    out_ += '"';
+    out_ += k;
+    out_ += "\":";
+  }
+  void open(char c) { out_ += c; first_ = true; }
+  void close(char c) { out_ += c; first_ = false; }
+  void comma() { if (!first_) out_ += ','; first_ = false; }
+  void number(double v) {
+    if (!std::isfinite(v)) { out_ += "null"; return; }
+    char b[32];
+    const auto r = std::to_chars(b, b + sizeof b, v);
+    std::string_view t(b, static_cast<std::size_t>(r.ptr - b));
+    out_ += t;
+    if (t.find_first_of(".eE") == std::string_view::npos) out_ += ".0";  // a double, as nlohmann writes it
+  }
+  void integer(long long v) {
+    char b[24];
+    const auto r = std::to_chars(b, b + sizeof b, v);
+    out_.append(b, static_cast<std::size_t>(r.ptr - b));
+  }
+  void flag(std::uint8_t v) { out_ += v == db::kFlagUnknown ? "null" : v ? "true" : "false"; }
+  void string(std::string_view v) {
+    out_ += '"';
+    for (char c : v) {
+      if (c == '"' || c == '\\') out_ += '\\';
+      if (static_cast<unsigned char>(c) < 0x20) {
+        char b[8];
+        std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+        out_ += b;
+        continue;
+      }
+      out_ += c;
+    }
+    out_ += '"';
+  }
+  void null() { out_ += "null"; }
+
+ private:
+  std::string& out_;
+  bool first_ = true;
+};
+
+}  // namespace
+
+std::string sample_json_text(const db::Sample& s) {
+  std::string out;
+  out.reserve(2200);
+  Text j(out);
+  auto n = [&](std::string_view k, double v) { j.key(k); j.number(v); };
+  j.open('{');
+  j.key("seq"); j.integer(s.seq);
+  n("t_s", s.t_s);
+  n("d_m", s.d_m);
+  j.key("node_index"); j.integer(s.node_index);
+  n("x_m", s.x_m);
+  n("y_m", s.y_m);
+  n("theta_rad", s.theta_rad);
+  n("loc_theta_rad", s.loc_theta_rad);
+  n("d_sigma_m", s.d_sigma_m);
+  n("odometry_d_m", s.odometry_d_m);
+  n("confidence", s.confidence);
+  n("v_mps", s.v_mps);
+  n("omega_radps", s.omega_radps);
+  j.key("winner");
+  if (const auto w = db::navigator_name(s.winner)) j.string(*w); else j.null();
+  n("pm", s.pm);
+  j.key("stop"); j.string(nav::to_string(s.stop));
+  n("truth_x_m", s.true_x_m);
+  n("truth_y_m", s.true_y_m);
+  n("truth_theta_rad", s.true_theta_rad);
+  n("lateral_error_m", s.lateral_error_m);
+  n("truth_along_m", s.true_along_m);
+  j.key("navigators");
+  j.open('[');
+  for (std::size_t i = 0; i < nav::kNavigatorCount; ++i) {
+    const db::NavigatorSample& v = s.navigators[i];
+    j.comma();
+    j.open('{');
+    j.key("name"); j.string(nav::to_string(static_cast<nav::NavigatorId>(i)));
+    n("priority", s.priority[i]);
+    n("alpha", v.alpha);
+    j.key("eligible"); j.flag(v.eligible);
+    j.key("why_not");
+    if (v.eligible != db::kFlagUnknown) j.string(nav::to_string(v.why_not)); else j.null();
+    n("why_not_value", v.why_not_value);
+    n("why_not_threshold", v.why_not_threshold);
+    n("omega_radps", v.omega_radps);
+    n("lateral_offset_m", v.lateral_offset_m);
+    n("integral_correction_rad", v.integral_correction_rad);
+    j.close('}');
+  }
+  j.close(']');
+  j.key("evidence");
+  j.open('{');
+  n("bz_t_gauss", s.bz_t_gauss);
+  n("bz_n_gauss", s.bz_n_gauss);
+  n("pm", s.pm);
+  n("gl_t_m", s.gl_t_m);
+  n("gl_n_m", s.gl_n_m);
+  n("gr_t_m", s.gr_t_m);
+  n("gr_n_m", s.gr_n_m);
+  n("gl_gain", s.gl_gain);
+  n("gr_gain", s.gr_gain);
+  n("dgl_m", s.dgl_m);
+  n("dgr_m", s.dgr_m);
+  j.key("ages_s");
+  j.open('{');
+  n("odometry", s.odometry_age_s);
+  n("magnetometer", s.magnetometer_age_s);
+  n("lidar", s.lidar_age_s);
+  j.close('}');
+  j.key("lidar_reliable"); j.flag(s.lidar_reliable);
+  j.key("magnetometer_reliable"); j.flag(s.magnetometer_reliable);
+  j.close('}');
+  j.key("obstacle");
+  j.open('{');
+  j.key("inside"); j.flag(s.obstacle);
+  n("distance_m", s.obstacle_distance_m);
+  j.key("points");
+  if (s.obstacle_points < 0) j.null(); else j.integer(s.obstacle_points);
+  j.close('}');
+  j.close('}');
+  return out;
+}
 
 std::string scan_frame(const nav::LidarScan& scan) {
   std::string out;

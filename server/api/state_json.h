@@ -23,6 +23,9 @@ nlohmann::json stats_json(const RunStats& stats);
 // replayed run with the fields the live run had (PROTOCOL.md "Stored samples"). null: not
 // recorded (rows from before schema 5, or NaN).
 nlohmann::json sample_json(const db::Sample& sample);
+// sample_json(sample).dump(), written directly (the same keys in the same order, numbers in
+// shortest round-trip form): about 10x faster, for exports of whole runs. A test compares both.
+std::string sample_json_text(const db::Sample& sample);
 std::string scan_frame(const nav::LidarScan& scan);  // little-endian, PROTOCOL.md
 
 inline constexpr std::uint32_t kScanFrameVersion = 1;

@@ -123,14 +123,14 @@ void Writer::add_message(std::uint16_t channel_id, std::uint64_t log_time_ns,
     throw std::invalid_argument("mcap: message on channel " + std::to_string(channel_id) +
                                 ", which was not added");
   const std::uint64_t offset = chunk_.size();
-  std::string content;
-  content.reserve(22 + data.size());
-  put_u16(content, channel_id);
-  put_u32(content, static_cast<std::uint32_t>(channel_counts_[channel_id]));
-  put_u64(content, log_time_ns);
-  put_u64(content, publish_time_ns);
-  content.append(data);
-  put_record(chunk_, Opcode::kMessage, content);
+  // <0x05><length><channel><sequence><log time><publish time><data>, straight into the chunk.
+  put_u8(chunk_, static_cast<std::uint8_t>(Opcode::kMessage));
+  put_u64(chunk_, 2 + 4 + 8 + 8 + data.size());
+  put_u16(chunk_, channel_id);
+  put_u32(chunk_, static_cast<std::uint32_t>(channel_counts_[channel_id]));
+  put_u64(chunk_, log_time_ns);
+  put_u64(chunk_, publish_time_ns);
+  chunk_.append(data);
   chunk_index_[channel_id].emplace_back(log_time_ns, offset);
   if (!chunk_has_messages_ || log_time_ns < chunk_start_) chunk_start_ = log_time_ns;
   if (!chunk_has_messages_ || log_time_ns > chunk_end_) chunk_end_ = log_time_ns;

@@ -212,6 +212,42 @@ TEST(RunMcap, ChannelsCarryTheStoredRun) {
   EXPECT_DOUBLE_EQ(doc.map[19].bz_gauss, run.route->nodes()[19].bz_gauss);
 }
 
+// The fast writer of a sample gives what sample_json gives, for every field set, none set, and
+// the values in between (negative, integral, huge, tiny).
+TEST(RunMcap, SampleTextEqualsSampleJson) {
+  std::vector<db::Sample> samples(4);
+  samples[1] = sample_run(true).samples[7];
+  db::Sample& full = samples[2];
+  full.seq = 123456789012LL;
+  full.t_s = 1e-300;
+  full.d_m = -0.0;
+  full.node_index = 4000000000U;
+  full.x_m = 1e300;
+  full.y_m = -12.0;
+  full.theta_rad = 3.141592653589793;
+  full.winner = 2;
+  full.stop = nav::StopReason::kObstacle;
+  for (auto& n : full.navigators) {
+    n.eligible = 0;
+    n.why_not = nav::IneligibleReason::kMagnetometerPm;
+    n.alpha = 0.1 + 0.2;
+  }
+  full.lidar_reliable = 1;
+  full.magnetometer_reliable = 0;
+  full.obstacle = 1;
+  full.obstacle_points = 17;
+  full.obstacle_distance_m = 2.5;
+  samples[3] = full;
+  samples[3].obstacle_points = 0;
+  samples[3].winner = nav::kNoWinner;
+  for (const auto& s : samples) {
+    const std::string text = sample_json_text(s);
+    ASSERT_TRUE(json::accept(text)) << text;
+    EXPECT_EQ(json::parse(text), sample_json(s)) << text;
+    EXPECT_EQ(json::parse(text).dump(), sample_json(s).dump());  // also integer vs double
+  }
+}
+
 TEST(RunMcap, WithoutTruthOrRouteThoseChannelsAreAbsent) {
   RunExport run = sample_run(false);
   run.route.reset();
