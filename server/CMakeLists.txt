@@ -26,9 +26,11 @@ add_library(magnav_server STATIC
   api/state_json.cc
   api/handlers.cc
   api/run_mcap.cc
+  api/foxglove_protocol.cc
   api/openapi.cc
   api/metrics.cc
   http/server.cc
+  http/foxglove_session.cc
   cli/serve.cc
   cli/demo.cc
   cli/tour.cc

@@ -23,6 +23,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/http/foxglove_session.h"
+
 namespace magnav::http {
 
 namespace beast = boost::beast;
@@ -142,7 +144,7 @@ bool bulk_route(const std::string& method, const std::string& path) {
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   Impl(HttpOptions o, api::Router& r, runtime::Runtime& rt, api::StateCache& c)
       : options(std::move(o)), router(r), runtime(rt), cache(c), acceptor(ioc),
-        broadcast_strand(net::make_strand(ioc)) {}
+        broadcast_strand(net::make_strand(ioc)), foxglove(std::make_shared<FoxgloveHub>(options, r, rt)) {}
 
   HttpOptions options;
   api::Router& router;
@@ -166,6 +168,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   // Route imports and exports, run samples: parsed and encoded here, never on the io threads, so
   // that an e-stop request never waits behind them (issue: e-stop 416 ms median under load).
   std::optional<net::thread_pool> bulk;
+  std::shared_ptr<FoxgloveHub> foxglove;  // the Foxglove WebSocket sessions (/foxglove)
 
   void do_accept();
   void on_accept(beast::error_code ec, tcp::socket socket);
@@ -585,9 +588,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     std::string path;
     std::map<std::string, std::string> query;
     const std::string target(req.target());
-    if (!api::parse_target(target, &path, &query) || path != "/ws") {
+    if (!api::parse_target(target, &path, &query) || (path != "/ws" && path != "/foxglove")) {
       ++srv_->ws_rejected;
-      return write(api::problem(404, "WebSocket upgrades are served at /ws"), req.version(), false, false);
+      return write(api::problem(404, "WebSocket upgrades are served at /ws and /foxglove"), req.version(), false, false);
     }
     const std::string origin(req[bhttp::field::origin]);
     const std::string host(req[bhttp::field::host]);
@@ -595,6 +598,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     if (auto why = upgrade_refusal(srv_->router.policy(), host, origin, key)) {
       ++srv_->ws_rejected;
       return write(api::problem(403, *why), req.version(), false, false);
+    }
+    if (path == "/foxglove") {  // the Foxglove protocol (foxglove_session.h), same Host/Origin rules
+      if (!FoxgloveHub::subprotocol(req)) {
+        ++srv_->ws_rejected;
+        return write(api::problem(400, "/foxglove speaks the subprotocols foxglove.websocket.v1 and foxglove.sdk.v1"),
+                     req.version(), false, false);
+      }
+      stream_.expires_never();
+      return srv_->foxglove->accept(stream_.release_socket(), std::move(req), std::shared_ptr<void>(std::move(slot_)));
     }
     stream_.expires_never();
     std::make_shared<WsSession>(stream_.release_socket(), srv_, std::move(slot_))->run(std::move(req));
@@ -724,6 +736,7 @@ void Server::Impl::broadcast(const std::shared_ptr<const runtime::Snapshot>& sna
   }
   std::shared_ptr<const Broadcast> shared = std::move(b);
   for (auto& s : targets) net::post(s->executor(), [s, shared] { s->deliver(shared); });
+  foxglove->publish(snap);
 }
 
 Server::Server(HttpOptions options, api::Router& router, runtime::Runtime& runtime, api::StateCache& cache)
@@ -764,6 +777,7 @@ void Server::stop() {
   }
   for (auto& s : targets) s->shutdown();
   targets.clear();
+  im.foxglove->shutdown();
   im.work.reset();
   // Give sessions a moment to send their close frames, then stop everything.
   net::steady_timer timer(im.ioc);

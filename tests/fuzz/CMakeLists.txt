@@ -58,8 +58,8 @@ add_library(fuzzlib_api STATIC
   ${src}/server/api/memory_store.cc ${src}/server/api/router.cc ${src}/server/api/request_policy.cc
   ${src}/server/api/state_json.cc
   ${src}/server/api/handlers.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
-  ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc)
-# run_mcap.cc names the version (as the main tree does).
+  ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc ${src}/server/api/foxglove_protocol.cc)
+# run_mcap.cc and foxglove_protocol.cc name the version (as the main tree does).
 configure_file(${src}/cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/magnav/version.h @ONLY)
 target_include_directories(fuzzlib_api PUBLIC ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(fuzzlib_api
@@ -87,6 +87,7 @@ fuzz_target(config config.cc fuzzlib_config)
 fuzz_target(http_target http_target.cc fuzzlib_api)
 fuzz_target(rest_dispatch rest_dispatch.cc fuzzlib_api)
 fuzz_target(ws_message ws_message.cc fuzzlib_api)
+fuzz_target(foxglove_message foxglove_message.cc fuzzlib_api)
 
 # The list the scripts run (tools/test.sh, tools/fuzz.sh read it from the build tree).
 string(REPLACE ";" "\n" targets_text "${MAGNAV_FUZZ_TARGETS}")

@@ -31,3 +31,11 @@ add_test(NAME web_mcap
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(web_mcap PROPERTIES LABELS "web" TIMEOUT 300)
 
+#  web_foxglove: @foxglove/ws-protocol's client against a real `magnav serve` on /foxglove: both
+#                subprotocols, every channel, every message valid against its advertised schema
+#                and Foxglove's (ajv, @foxglove/schemas), time frames, the services' token rules.
+add_test(NAME web_foxglove
+  COMMAND ${MAGNAV_NODE} --test-reporter=tap ${CMAKE_CURRENT_SOURCE_DIR}/foxglove.test.mjs
+          --magnav $<TARGET_FILE:magnav> --source ${PROJECT_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(web_foxglove PROPERTIES LABELS "web" TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,0 +1,401 @@
+#include "server/api/foxglove_protocol.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "magnav/version.h"
+#include "server/api/run_mcap.h"
+#include "server/api/state_json.h"
+
+namespace magnav::api::foxglove {
+
+using nlohmann::json;
+
+namespace {
+
+std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+void put_u8(std::string& o, std::uint8_t v) { o.push_back(static_cast<char>(v)); }
+void put_u32(std::string& o, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) o.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+}
+void put_u64(std::string& o, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) o.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+}
+std::uint32_t get_u32(std::string_view b, std::size_t at) {
+  std::uint32_t v = 0;
+  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(b[at + static_cast<std::size_t>(i)]);
+  return v;
+}
+
+std::uint64_t to_ns(double t_s) {
+  if (!std::isfinite(t_s) || t_s < 0) return 0;
+  return static_cast<std::uint64_t>(std::llround(t_s * 1e9));
+}
+json stamp(std::uint64_t ns) { return {{"sec", ns / 1000000000ULL}, {"nsec", ns % 1000000000ULL}}; }
+json yaw_quaternion(double yaw) {
+  return {{"x", 0.0}, {"y", 0.0}, {"z", std::sin(yaw / 2)}, {"w", std::cos(yaw / 2)}};
+}
+
+std::string frame_transforms_schema() {
+  const json num = {{"type", "number"}};
+  const json vec = {{"type", "object"},
+                    {"properties", {{"x", num}, {"y", num}, {"z", num}}},
+                    {"required", {"x", "y", "z"}}};
+  const json quat = {{"type", "object"},
+                     {"properties", {{"x", num}, {"y", num}, {"z", num}, {"w", num}}},
+                     {"required", {"x", "y", "z", "w"}}};
+  const json time = {{"type", "object"},
+                     {"properties", {{"sec", {{"type", "integer"}, {"minimum", 0}}},
+                                     {"nsec", {{"type", "integer"}, {"minimum", 0}, {"maximum", 999999999}}}}},
+                     {"required", {"sec", "nsec"}}};
+  const json transform = {{"type", "object"},
+                          {"properties", {{"timestamp", time},
+                                          {"parent_frame_id", {{"type", "string"}}},
+                                          {"child_frame_id", {{"type", "string"}}},
+                                          {"translation", vec},
+                                          {"rotation", quat}}},
+                          {"required", {"timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"}}};
+  return dump({{"title", "foxglove.FrameTransforms"},
+               {"type", "object"},
+               {"properties", {{"transforms", {{"type", "array"}, {"items", transform}}}}},
+               {"required", {"transforms"}}});
+}
+
+std::optional<std::string> pose(std::uint64_t ns, const nav::Pose2& p) {
+  if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) return std::nullopt;
+  return dump({{"timestamp", stamp(ns)},
+               {"frame_id", "map"},
+               {"pose", {{"position", {{"x", p.x_m}, {"y", p.y_m}, {"z", 0.0}}},
+                         {"orientation", yaw_quaternion(std::isfinite(p.theta_rad) ? p.theta_rad : 0.0)}}}});
+}
+
+int log_level(const std::string& severity) {
+  if (severity == "info") return 2;
+  if (severity == "warning") return 3;
+  if (severity == "error") return 4;
+  if (severity == "critical") return 5;
+  return 0;
+}
+int status_level(const std::string& severity) {
+  if (severity == "info") return 0;
+  if (severity == "warning") return 1;
+  return 2;
+}
+
+std::string empty_request_schema() {
+  return dump({{"type", "object"}, {"properties", {{"token", {{"type", "string"}}}}}, {"additionalProperties", false}});
+}
+std::string response_schema() {
+  return dump({{"type", "object"},
+               {"properties", {{"ok", {{"type", "boolean"}}}, {"status", {{"type", "integer"}}}, {"detail", {{"type", "string"}}}}},
+               {"required", {"ok", "status", "detail"}}});
+}
+
+const Service* find_service(std::uint32_t id) {
+  for (const auto& s : services())
+    if (static_cast<std::uint32_t>(s.id) == id) return &s;
+  return nullptr;
+}
+
+}  // namespace
+
+std::optional<std::string> choose_subprotocol(std::string_view offered) {
+  std::size_t pos = 0;
+  while (pos <= offered.size()) {
+    std::size_t comma = offered.find(',', pos);
+    if (comma == std::string_view::npos) comma = offered.size();
+    std::string_view item = offered.substr(pos, comma - pos);
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\t')) item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\t')) item.remove_suffix(1);
+    if (item == kSubprotocolV1 || item == kSubprotocolSdk) return std::string(item);
+    pos = comma + 1;
+  }
+  return std::nullopt;
+}
+
+const std::vector<Channel>& channels() {
+  static const std::vector<Channel> all = {
+      {ChannelId::kState, "/magnav/state", "magnav.Sample", mcap_schema("magnav.Sample")},
+      {ChannelId::kPoseEstimate, "/magnav/pose_estimate", "foxglove.PoseInFrame", mcap_schema("foxglove.PoseInFrame")},
+      {ChannelId::kTruePose, "/magnav/true_pose", "foxglove.PoseInFrame", mcap_schema("foxglove.PoseInFrame")},
+      {ChannelId::kTransforms, "/tf", "foxglove.FrameTransforms", frame_transforms_schema()},
+      {ChannelId::kEvents, "/magnav/events", "foxglove.Log", mcap_schema("foxglove.Log")},
+  };
+  return all;
+}
+
+const std::vector<Service>& services() {
+  static const std::vector<Service> all = {
+      {ServiceId::kEstop, "/magnav/estop", false},
+      {ServiceId::kPause, "/magnav/pause", true},
+      {ServiceId::kResume, "/magnav/resume", true},
+      {ServiceId::kStop, "/magnav/stop", true},
+  };
+  return all;
+}
+
+std::string server_info(std::string_view session_id) {
+  return dump({{"op", "serverInfo"},
+               {"name", std::string("magnav ") + kVersion},
+               {"capabilities", {"time", "services"}},
+               {"supportedEncodings", {"json"}},
+               {"metadata", {{"clock", "driver time (simulated or real), nanoseconds"}}},
+               {"sessionId", std::string(session_id)}});
+}
+
+std::string advertise() {
+  json list = json::array();
+  for (const auto& c : channels())
+    list.push_back({{"id", static_cast<std::uint32_t>(c.id)},
+                    {"topic", c.topic},
+                    {"encoding", "json"},
+                    {"schemaName", c.schema_name},
+                    {"schema", c.schema},
+                    {"schemaEncoding", "jsonschema"}});
+  return dump({{"op", "advertise"}, {"channels", std::move(list)}});
+}
+
+std::string advertise_services() {
+  json list = json::array();
+  for (const auto& s : services()) {
+    const json request = {{"encoding", "json"}, {"schemaName", "magnav.ServiceRequest"},
+                          {"schemaEncoding", "jsonschema"}, {"schema", empty_request_schema()}};
+    const json response = {{"encoding", "json"}, {"schemaName", "magnav.ServiceResponse"},
+                           {"schemaEncoding", "jsonschema"}, {"schema", response_schema()}};
+    list.push_back({{"id", static_cast<std::uint32_t>(s.id)},
+                    {"name", s.name},
+                    {"type", s.operator_only ? "magnav.OperatorCommand" : "magnav.Estop"},
+                    {"request", request},
+                    {"response", response},
+                    // The first protocol version's form, for clients that read only these.
+                    {"requestSchema", empty_request_schema()},
+                    {"responseSchema", response_schema()}});
+  }
+  return dump({{"op", "advertiseServices"}, {"services", std::move(list)}});
+}
+
+std::string status(int level, std::string_view message) {
+  return dump({{"op", "status"}, {"level", level}, {"message", std::string(message)}});
+}
+
+std::string service_call_failure(std::uint32_t service_id, std::uint32_t call_id, std::string_view message) {
+  return dump({{"op", "serviceCallFailure"}, {"serviceId", service_id}, {"callId", call_id}, {"message", std::string(message)}});
+}
+
+std::string message_data(std::uint32_t subscription_id, std::uint64_t timestamp_ns, std::string_view payload) {
+  std::string o;
+  o.reserve(13 + payload.size());
+  put_u8(o, 0x01);
+  put_u32(o, subscription_id);
+  put_u64(o, timestamp_ns);
+  o.append(payload);
+  return o;
+}
+
+std::string time_frame(std::uint64_t timestamp_ns) {
+  std::string o;
+  put_u8(o, 0x02);
+  put_u64(o, timestamp_ns);
+  return o;
+}
+
+std::string service_call_response(std::uint32_t service_id, std::uint32_t call_id, std::string_view encoding,
+                                  std::string_view payload) {
+  std::string o;
+  put_u8(o, 0x03);
+  put_u32(o, service_id);
+  put_u32(o, call_id);
+  put_u32(o, static_cast<std::uint32_t>(encoding.size()));
+  o.append(encoding);
+  o.append(payload);
+  return o;
+}
+
+Publication publication(const runtime::Snapshot& snap) {
+  Publication p;
+  p.timestamp_ns = to_ns(snap.t_s);
+  const std::uint64_t ns = p.timestamp_ns;
+  if (snap.has_telemetry) {
+    // The same form as a stored sample (magnav.Sample), so that one layout draws live and
+    // recorded runs alike.
+    db::GroundTruth g;
+    if (snap.truth) {
+      g.x_m = snap.truth->pose.x_m;
+      g.y_m = snap.truth->pose.y_m;
+      g.theta_rad = snap.truth->pose.theta_rad;
+      g.lateral_error_m = snap.truth->lateral_error_m;
+      g.along_m = snap.truth->along_m;
+    }
+    db::Sample s = db::make_sample(snap.telemetry, snap.truth ? &g : nullptr);
+    s.v_mps = snap.command.v_mps;
+    s.omega_radps = snap.command.omega_radps;
+    s.seq = static_cast<std::int64_t>(snap.seq);
+    if (snap.run) s.run_id = snap.run->id;
+    p.messages.emplace_back(ChannelId::kState, std::make_shared<const std::string>(sample_json_text(s)));
+    const nav::Pose2& est = snap.telemetry.pose_estimate;
+    if (auto m = pose(ns, est)) {
+      p.messages.emplace_back(ChannelId::kPoseEstimate, std::make_shared<const std::string>(std::move(*m)));
+      const json tf = {{"transforms",
+                        {{{"timestamp", stamp(ns)},
+                          {"parent_frame_id", "map"},
+                          {"child_frame_id", "base_link"},
+                          {"translation", {{"x", est.x_m}, {"y", est.y_m}, {"z", 0.0}}},
+                          {"rotation", yaw_quaternion(std::isfinite(est.theta_rad) ? est.theta_rad : 0.0)}}}}};
+      p.messages.emplace_back(ChannelId::kTransforms, std::make_shared<const std::string>(dump(tf)));
+    }
+  }
+  if (snap.truth && snap.has_telemetry) {  // with the estimate: one clock per run
+    if (auto m = pose(ns, snap.truth->pose))
+      p.messages.emplace_back(ChannelId::kTruePose, std::make_shared<const std::string>(std::move(*m)));
+  }
+  for (const auto& e : snap.events) {
+    const std::uint64_t t = std::isfinite(e.row.t_s) ? to_ns(e.row.t_s) : ns;
+    const json log = {{"timestamp", stamp(t)},
+                      {"level", log_level(e.row.severity)},
+                      {"message", e.row.text},
+                      {"name", e.row.code},
+                      {"file", ""},
+                      {"line", 0}};
+    p.messages.emplace_back(ChannelId::kEvents, std::make_shared<const std::string>(dump(log)));
+    p.statuses.push_back(status(status_level(e.row.severity), e.row.code + ": " + e.row.text));
+  }
+  return p;
+}
+
+Session::Session(bool operator_connection, std::function<bool(const std::string&)> token_ok)
+    : operator_connection_(operator_connection), token_ok_(std::move(token_ok)) {}
+
+Session::Output Session::open(std::string_view session_id) const {
+  Output out;
+  out.text = {server_info(session_id), advertise(), advertise_services()};
+  return out;
+}
+
+Session::Output Session::on_text(std::string_view frame) {
+  Output out;
+  const json msg = json::parse(frame, nullptr, false);
+  if (msg.is_discarded() || !msg.is_object()) {
+    out.text.push_back(status(2, "malformed JSON"));
+    return out;
+  }
+  const auto op = msg.find("op");
+  if (op == msg.end() || !op->is_string()) {
+    out.text.push_back(status(2, "a message needs a string op"));
+    return out;
+  }
+  if (*op == "subscribe") {
+    const auto subs = msg.find("subscriptions");
+    if (subs == msg.end() || !subs->is_array()) {
+      out.text.push_back(status(2, "subscribe needs an array subscriptions"));
+      return out;
+    }
+    for (const auto& s : *subs) {
+      if (!s.is_object() || !s.contains("id") || !s.contains("channelId") || !s["id"].is_number_unsigned() ||
+          !s["channelId"].is_number_unsigned()) {
+        out.text.push_back(status(2, "a subscription needs unsigned integers id and channelId"));
+        continue;
+      }
+      const auto id = s["id"].get<std::uint64_t>();
+      const auto channel = s["channelId"].get<std::uint64_t>();
+      bool known = false;
+      for (const auto& c : channels()) known |= static_cast<std::uint64_t>(c.id) == channel;
+      if (id > UINT32_MAX || !known) {
+        out.text.push_back(status(2, "no channel " + std::to_string(channel)));
+        continue;
+      }
+      if (subscriptions_.count(static_cast<std::uint32_t>(id))) {
+        out.text.push_back(status(2, "subscription id " + std::to_string(id) + " is in use"));
+        continue;
+      }
+      bool twice = false;
+      for (const auto& [sid, ch] : subscriptions_) twice |= static_cast<std::uint64_t>(ch) == channel;
+      if (twice) {
+        out.text.push_back(status(2, "channel " + std::to_string(channel) + " is already subscribed"));
+        continue;
+      }
+      subscriptions_[static_cast<std::uint32_t>(id)] = static_cast<ChannelId>(channel);
+    }
+    return out;
+  }
+  if (*op == "unsubscribe") {
+    const auto ids = msg.find("subscriptionIds");
+    if (ids == msg.end() || !ids->is_array()) {
+      out.text.push_back(status(2, "unsubscribe needs an array subscriptionIds"));
+      return out;
+    }
+    for (const auto& id : *ids)
+      if (id.is_number_unsigned() && id.get<std::uint64_t>() <= UINT32_MAX)
+        subscriptions_.erase(static_cast<std::uint32_t>(id.get<std::uint64_t>()));
+    return out;
+  }
+  out.text.push_back(status(1, "unsupported op '" + op->get<std::string>() + "'"));
+  return out;
+}
+
+Session::Output Session::on_binary(std::string_view frame) {
+  Output out;
+  if (frame.empty() || static_cast<unsigned char>(frame[0]) != 0x02) {
+    out.text.push_back(status(2, frame.empty() ? "empty binary message"
+                                                : "binary op " + std::to_string(static_cast<unsigned char>(frame[0])) +
+                                                      " is not accepted (client publishing is off)"));
+    return out;
+  }
+  if (frame.size() < 13) {
+    out.text.push_back(status(2, "service call request shorter than its header"));
+    return out;
+  }
+  const std::uint32_t service_id = get_u32(frame, 1);
+  const std::uint32_t call_id = get_u32(frame, 5);
+  const std::uint32_t encoding_length = get_u32(frame, 9);
+  if (encoding_length > frame.size() - 13) {
+    out.text.push_back(service_call_failure(service_id, call_id, "encoding length past the end of the message"));
+    return out;
+  }
+  const std::string encoding(frame.substr(13, encoding_length));
+  const std::string_view payload = frame.substr(13 + encoding_length);
+  const Service* service = find_service(service_id);
+  if (!service) {
+    out.text.push_back(service_call_failure(service_id, call_id, "no service " + std::to_string(service_id)));
+    return out;
+  }
+  if (encoding != "json") {
+    out.text.push_back(service_call_failure(service_id, call_id, "requests are json, not '" + encoding + "'"));
+    return out;
+  }
+  json request = payload.empty() ? json::object() : json::parse(payload, nullptr, false);
+  if (request.is_discarded() || !request.is_object()) {
+    // An e-stop is obeyed whatever its body says; the others refuse a malformed request.
+    if (service->id != ServiceId::kEstop) {
+      out.text.push_back(service_call_failure(service_id, call_id, "the request must be a JSON object"));
+      return out;
+    }
+    request = json::object();
+  }
+  if (service->operator_only && !operator_connection_) {
+    const auto t = request.find("token");
+    const bool ok = t != request.end() && t->is_string() && token_ok_ && token_ok_(t->get<std::string>());
+    if (!ok) {
+      out.text.push_back(service_call_failure(service_id, call_id,
+                                              service->name + " needs the operator token (e-stop does not)"));
+      return out;
+    }
+  }
+  out.calls.push_back({service->id, call_id, encoding});
+  return out;
+}
+
+std::vector<std::uint32_t> Session::subscribers(ChannelId channel) const {
+  std::vector<std::uint32_t> out;
+  for (const auto& [id, ch] : subscriptions_)
+    if (ch == channel) out.push_back(id);
+  return out;
+}
+
+std::string Session::service_response(const ServiceCall& call, const runtime::CommandResult& result) {
+  return service_call_response(static_cast<std::uint32_t>(call.service), call.call_id, call.encoding,
+                               dump({{"ok", result.ok()}, {"status", result.status}, {"detail", result.detail}}));
+}
+
+}  // namespace magnav::api::foxglove

@@ -1,0 +1,118 @@
+#pragma once
+// The Foxglove WebSocket protocol (subprotocols `foxglove.websocket.v1` and `foxglove.sdk.v1`)
+// as plain functions and a per-connection state machine, without sockets: the session in
+// server/http/foxglove_session.cc only moves the bytes this file makes and parses
+// (server/PROTOCOL.md "Foxglove WebSocket /foxglove").
+//
+// Server -> client: serverInfo (capabilities time, services), advertise (JSON-schema channels),
+// advertiseServices, status (MagNav's events), binary messageData (0x01) and time (0x02)
+// frames, binary service call responses (0x03) or serviceCallFailure.
+// Client -> server: subscribe / unsubscribe (text), service call requests (binary 0x02).
+// Services: /magnav/estop for anyone; /magnav/pause, /magnav/resume, /magnav/stop for an
+// operator: a connection whose upgrade carried the operator token (Authorization: Bearer), or a
+// request whose JSON body has "token" (the Foxglove "Service Call" panel can send one), or any
+// connection when no token is configured (the same rule as /ws and REST).
+//
+// Thread rule: a Session belongs to one connection (its strand); the free functions are pure.
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "server/runtime/runtime.h"
+
+namespace magnav::api::foxglove {
+
+inline constexpr std::string_view kSubprotocolV1 = "foxglove.websocket.v1";
+inline constexpr std::string_view kSubprotocolSdk = "foxglove.sdk.v1";
+
+// The subprotocol to echo for a Sec-WebSocket-Protocol header ("a, b, c"): the first of the two
+// Foxglove ones the client offers, or nullopt (the upgrade is then refused).
+std::optional<std::string> choose_subprotocol(std::string_view offered);
+
+enum class ChannelId : std::uint32_t {
+  kState = 1,         // magnav.Sample: what a stored sample holds (PROTOCOL.md "Stored samples")
+  kPoseEstimate = 2,  // foxglove.PoseInFrame, frame "map"
+  kTruePose = 3,      // foxglove.PoseInFrame (simulation only)
+  kTransforms = 4,    // foxglove.FrameTransforms: map -> base_link from the pose estimate
+  kEvents = 5,        // foxglove.Log
+};
+
+struct Channel {
+  ChannelId id;
+  std::string topic, schema_name, schema;  // schema: JSON Schema text
+};
+const std::vector<Channel>& channels();
+
+enum class ServiceId : std::uint32_t { kEstop = 1, kPause = 2, kResume = 3, kStop = 4 };
+struct Service {
+  ServiceId id;
+  std::string name;
+  bool operator_only;
+};
+const std::vector<Service>& services();
+
+// Text (JSON) frames.
+std::string server_info(std::string_view session_id);
+std::string advertise();
+std::string advertise_services();
+// level: 0 info, 1 warning, 2 error.
+std::string status(int level, std::string_view message);
+std::string service_call_failure(std::uint32_t service_id, std::uint32_t call_id, std::string_view message);
+
+// Binary frames (little-endian).
+std::string message_data(std::uint32_t subscription_id, std::uint64_t timestamp_ns, std::string_view payload);
+std::string time_frame(std::uint64_t timestamp_ns);
+std::string service_call_response(std::uint32_t service_id, std::uint32_t call_id,
+                                  std::string_view encoding, std::string_view payload);
+
+// What one runtime publication gives every channel: (channel, payload) pairs, and the status
+// frames of its events.
+struct Publication {
+  std::uint64_t timestamp_ns = 0;  // the snapshot's driver clock
+  std::vector<std::pair<ChannelId, std::shared_ptr<const std::string>>> messages;
+  std::vector<std::string> statuses;
+};
+Publication publication(const runtime::Snapshot& snap);
+
+// A service call the session must run on the runtime (permission already checked).
+struct ServiceCall {
+  ServiceId service;
+  std::uint32_t call_id = 0;
+  std::string encoding;
+};
+
+// Per-connection protocol state.
+class Session {
+ public:
+  // operator_connection: the upgrade proved the operator (or no token is configured).
+  // token_ok: whether a token sent in a service request is the operator token.
+  Session(bool operator_connection, std::function<bool(const std::string&)> token_ok);
+
+  struct Output {
+    std::vector<std::string> text;    // frames to send, in order
+    std::vector<ServiceCall> calls;   // to run, then answer with service_response()
+  };
+  // The frames a new connection gets first: serverInfo, advertise, advertiseServices.
+  Output open(std::string_view session_id) const;
+  Output on_text(std::string_view frame);
+  Output on_binary(std::string_view frame);
+
+  // Subscription ids of a channel (empty: nobody wants it).
+  std::vector<std::uint32_t> subscribers(ChannelId channel) const;
+  std::size_t subscription_count() const { return subscriptions_.size(); }
+
+  // The binary response to a call with the runtime's result.
+  static std::string service_response(const ServiceCall& call, const runtime::CommandResult& result);
+
+ private:
+  bool operator_connection_;
+  std::function<bool(const std::string&)> token_ok_;
+  std::map<std::uint32_t, ChannelId> subscriptions_;  // subscription id -> channel
+};
+
+}  // namespace magnav::api::foxglove

@@ -1,0 +1,59 @@
+// Benchmark (prints, never asserts; not a test): the control-loop period of a real `magnav serve`
+// during a run, without Foxglove clients and with N of them (default 20) subscribed to every
+// channel of /foxglove (issue 24 target: period unchanged within 10 %). Uses the pinned
+// @foxglove/ws-protocol client from web/node_modules.
+//   node tests/server/bench/foxglove_fanout.mjs --magnav build/magnav [--clients 20] [--seconds 10]
+import { spawn } from 'node:child_process';
+import net from 'node:net';
+import path from 'node:path';
+import { createRequire } from 'node:module';
+import { fileURLToPath } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const source = path.resolve(here, '../../..');
+const arg = (name, def) => { const i = process.argv.indexOf(name); return i > 0 ? process.argv[i + 1] : def; };
+const magnav = path.resolve(arg('--magnav', path.join(source, 'build/magnav')));
+const clients = Number(arg('--clients', 20));
+const seconds = Number(arg('--seconds', 10));
+const require = createRequire(path.join(source, 'web/package.json'));
+const { FoxgloveClient } = require('@foxglove/ws-protocol');
+const WebSocket = require('ws');
+
+const port = await new Promise((resolve) => { const s = net.createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); }); });
+const base = `http://127.0.0.1:${port}`;
+const server = spawn(magnav, ['serve', '--listen', `127.0.0.1:${port}`, '--db', 'none', '--scenario', arg('--scenario', 'campus')],
+                     { cwd: source, stdio: ['ignore', 'ignore', 'inherit'] });
+const wait = async (fn, ms = 600000) => { const end = Date.now() + ms; for (;;) { const v = await fn().catch(() => null); if (v) return v; if (Date.now() > end) throw new Error('timeout'); await new Promise((r) => setTimeout(r, 200)); } };
+const metric = async () => {
+  const text = await (await fetch(`${base}/metrics`)).text();
+  const q = (k) => Number(text.match(new RegExp(`magnav_loop_period_seconds\\{quantile="${k}"\\} (\\S+)`))[1]);
+  return { p50: q('0.5'), p99: q('0.99'), target: Number(text.match(/magnav_loop_target_period_seconds (\S+)/)[1]) };
+};
+const sleep = (s) => new Promise((r) => setTimeout(r, s * 1000));
+try {
+  const routes = await wait(async () => { const r = await (await fetch(`${base}/api/v1/routes`)).json(); return r.length && r[0].latest_version ? r : null; });
+  const run = await fetch(`${base}/api/v1/runs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ route_id: routes[0].id }) });
+  if (run.status !== 201) throw new Error(`run: ${run.status} ${await run.text()}`);
+  await sleep(seconds);  // the period summary covers the last 4096 cycles (~100 s at 40 Hz): sample twice
+  const quiet = await metric();
+  const conns = [];
+  let received = 0;
+  for (let i = 0; i < clients; i += 1) {
+    const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
+    const c = new FoxgloveClient({ ws });
+    c.on('advertise', (chs) => { for (const ch of chs) c.subscribe(ch.id); });
+    c.on('message', () => { received += 1; });
+    conns.push(c);
+  }
+  const t0 = Date.now();
+  await sleep(seconds);
+  const loaded = await metric();
+  const rate = received / ((Date.now() - t0) / 1000);
+  console.log(`loop target period ${(quiet.target * 1e3).toFixed(2)} ms`);
+  console.log(`without clients: period p50 ${(quiet.p50 * 1e3).toFixed(3)} ms, p99 ${(quiet.p99 * 1e3).toFixed(3)} ms`);
+  console.log(`with ${clients} Foxglove clients (every channel): period p50 ${(loaded.p50 * 1e3).toFixed(3)} ms, p99 ${(loaded.p99 * 1e3).toFixed(3)} ms; ${rate.toFixed(0)} messages/s received in all`);
+  console.log(`p50 change ${(100 * (loaded.p50 / quiet.p50 - 1)).toFixed(1)} %, p99 change ${(100 * (loaded.p99 / quiet.p99 - 1)).toFixed(1)} %`);
+  for (const c of conns) c.close();
+} finally {
+  server.kill('SIGTERM');
+}

@@ -1,0 +1,182 @@
+// The Foxglove WebSocket protocol without sockets (server/api/foxglove_protocol.h): subprotocol
+// choice, the opening frames, subscriptions, the binary frames byte for byte, service calls
+// and their permissions, and what a runtime publication sends on each channel.
+#include "server/api/foxglove_protocol.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace magnav::api::foxglove {
+namespace {
+
+using nlohmann::json;
+
+TEST(FoxgloveProtocol, EchoesTheFoxgloveSubprotocolTheClientOffers) {
+  EXPECT_EQ(choose_subprotocol("foxglove.websocket.v1"), "foxglove.websocket.v1");
+  EXPECT_EQ(choose_subprotocol("foxglove.sdk.v1"), "foxglove.sdk.v1");
+  EXPECT_EQ(choose_subprotocol("chat, foxglove.sdk.v1 ,foxglove.websocket.v1"), "foxglove.sdk.v1");
+  EXPECT_EQ(choose_subprotocol(" foxglove.websocket.v1,foxglove.sdk.v1"), "foxglove.websocket.v1");
+  EXPECT_EQ(choose_subprotocol(""), std::nullopt);
+  EXPECT_EQ(choose_subprotocol("foxglove.websocket.v2, chat"), std::nullopt);
+  EXPECT_EQ(choose_subprotocol("foxglove.websocket.v1x"), std::nullopt);
+}
+
+TEST(FoxgloveProtocol, OpenSendsServerInfoChannelsAndServices) {
+  Session s(false, nullptr);
+  const auto out = s.open("42");
+  ASSERT_EQ(out.text.size(), 3u);
+  const json info = json::parse(out.text[0]);
+  EXPECT_EQ(info["op"], "serverInfo");
+  EXPECT_EQ(info["sessionId"], "42");
+  EXPECT_EQ(info["capabilities"], json({"time", "services"}));
+  const json adv = json::parse(out.text[1]);
+  EXPECT_EQ(adv["op"], "advertise");
+  ASSERT_EQ(adv["channels"].size(), channels().size());
+  for (const auto& c : adv["channels"]) {
+    EXPECT_EQ(c["encoding"], "json");
+    EXPECT_EQ(c["schemaEncoding"], "jsonschema");
+    const json schema = json::parse(c["schema"].get<std::string>());
+    EXPECT_EQ(schema["type"], "object") << c["topic"];
+  }
+  EXPECT_EQ(adv["channels"][1]["topic"], "/magnav/pose_estimate");
+  EXPECT_EQ(adv["channels"][1]["schemaName"], "foxglove.PoseInFrame");
+  const json svc = json::parse(out.text[2]);
+  EXPECT_EQ(svc["op"], "advertiseServices");
+  ASSERT_EQ(svc["services"].size(), 4u);
+  EXPECT_EQ(svc["services"][0]["name"], "/magnav/estop");
+  EXPECT_EQ(svc["services"][0]["request"]["encoding"], "json");
+}
+
+TEST(FoxgloveProtocol, SubscribeAndUnsubscribe) {
+  Session s(false, nullptr);
+  auto out = s.on_text(R"({"op":"subscribe","subscriptions":[{"id":7,"channelId":1},{"id":8,"channelId":2}]})");
+  EXPECT_TRUE(out.text.empty());
+  EXPECT_EQ(s.subscribers(ChannelId::kState), std::vector<std::uint32_t>{7});
+  EXPECT_EQ(s.subscribers(ChannelId::kPoseEstimate), std::vector<std::uint32_t>{8});
+  EXPECT_TRUE(s.subscribers(ChannelId::kEvents).empty());
+  // A reused id, a second subscription of a channel and an unknown channel are refused with a
+  // status; the others of the same message still count.
+  out = s.on_text(R"({"op":"subscribe","subscriptions":[{"id":7,"channelId":5},{"id":9,"channelId":1},{"id":10,"channelId":99},{"id":11,"channelId":5}]})");
+  ASSERT_EQ(out.text.size(), 3u);
+  for (const auto& t : out.text) EXPECT_EQ(json::parse(t)["level"], 2);
+  EXPECT_NE(out.text[0].find("in use"), std::string::npos);
+  EXPECT_NE(out.text[1].find("already subscribed"), std::string::npos);
+  EXPECT_NE(out.text[2].find("no channel 99"), std::string::npos);
+  EXPECT_EQ(s.subscribers(ChannelId::kEvents), std::vector<std::uint32_t>{11});
+  EXPECT_EQ(s.subscription_count(), 3u);
+  out = s.on_text(R"({"op":"unsubscribe","subscriptionIds":[7,11,1234]})");
+  EXPECT_TRUE(out.text.empty());
+  EXPECT_TRUE(s.subscribers(ChannelId::kState).empty());
+  EXPECT_EQ(s.subscription_count(), 1u);
+}
+
+TEST(FoxgloveProtocol, BadClientMessagesGetAStatusNeverACrash) {
+  Session s(false, nullptr);
+  for (const char* bad : {"", "[]", "{", R"({"op":3})", R"({"op":"subscribe"})", R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})",
+                          R"({"op":"unsubscribe","subscriptionIds":"x"})"}) {
+    const auto out = s.on_text(bad);
+    ASSERT_EQ(out.text.size(), 1u) << bad;
+    EXPECT_EQ(json::parse(out.text[0])["op"], "status") << bad;
+  }
+  EXPECT_EQ(json::parse(s.on_text(R"({"op":"getParameters","parameterNames":[]})").text.at(0))["level"], 1);
+  EXPECT_EQ(s.subscription_count(), 0u);
+  // Binary: client publishing is not offered; truncated service calls are refused.
+  EXPECT_EQ(s.on_binary("").text.size(), 1u);
+  EXPECT_EQ(s.on_binary(std::string("\x01\0\0\0\0{}", 7)).text.size(), 1u);
+  EXPECT_EQ(s.on_binary(std::string("\x02\x01\0\0\0", 5)).text.size(), 1u);
+  const auto past = s.on_binary(std::string("\x02\x01\0\0\0\x05\0\0\0\xff\0\0\0json", 17));
+  ASSERT_EQ(past.text.size(), 1u);
+  EXPECT_EQ(json::parse(past.text[0])["op"], "serviceCallFailure");
+  EXPECT_TRUE(past.calls.empty());
+}
+
+TEST(FoxgloveProtocol, BinaryFramesByteForByte) {
+  EXPECT_EQ(message_data(0x01020304, 0x1112131415161718ULL, "{}"),
+            std::string("\x01\x04\x03\x02\x01\x18\x17\x16\x15\x14\x13\x12\x11{}", 15));
+  EXPECT_EQ(time_frame(1), std::string("\x02\x01\0\0\0\0\0\0\0", 9));
+  EXPECT_EQ(service_call_response(4, 9, "json", "{}"),
+            std::string("\x03\x04\0\0\0\x09\0\0\0\x04\0\0\0json{}", 19));
+}
+
+std::string call(std::uint32_t service, std::uint32_t call_id, const std::string& payload, const std::string& encoding = "json") {
+  std::string o("\x02", 1);
+  for (std::uint32_t v : {service, call_id, static_cast<std::uint32_t>(encoding.size())})
+    for (int i = 0; i < 4; ++i) o.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+  return o + encoding + payload;
+}
+
+TEST(FoxgloveProtocol, AnyoneMayEstopOnlyAnOperatorMayPauseResumeStop) {
+  auto token_ok = [](const std::string& t) { return t == "secret"; };
+  Session viewer(false, token_ok);
+  // E-stop: anyone, whatever the body.
+  for (const std::string body : {"", "{}", "not json", R"({"token":"wrong"})"}) {
+    const auto out = viewer.on_binary(call(1, 5, body));
+    ASSERT_EQ(out.calls.size(), 1u) << body;
+    EXPECT_EQ(out.calls[0].service, ServiceId::kEstop);
+    EXPECT_EQ(out.calls[0].call_id, 5u);
+  }
+  for (std::uint32_t service : {2u, 3u, 4u}) {
+    auto out = viewer.on_binary(call(service, 6, "{}"));
+    EXPECT_TRUE(out.calls.empty());
+    ASSERT_EQ(out.text.size(), 1u);
+    const json failure = json::parse(out.text[0]);
+    EXPECT_EQ(failure["op"], "serviceCallFailure");
+    EXPECT_EQ(failure["callId"], 6);
+    EXPECT_NE(failure["message"].get<std::string>().find("operator token"), std::string::npos);
+    EXPECT_TRUE(viewer.on_binary(call(service, 7, R"({"token":"wrong"})")).calls.empty());
+    out = viewer.on_binary(call(service, 8, R"({"token":"secret"})"));
+    ASSERT_EQ(out.calls.size(), 1u);
+    EXPECT_EQ(static_cast<std::uint32_t>(out.calls[0].service), service);
+  }
+  Session op(true, token_ok);
+  EXPECT_EQ(op.on_binary(call(4, 1, "{}")).calls.size(), 1u);
+  EXPECT_TRUE(op.on_binary(call(4, 1, "[")).calls.empty());  // malformed: refused (not an e-stop)
+  EXPECT_TRUE(op.on_binary(call(4, 1, "{}", "cbor")).calls.empty());
+  EXPECT_TRUE(op.on_binary(call(99, 1, "{}")).calls.empty());
+
+  const ServiceCall c{ServiceId::kPause, 12, "json"};
+  const std::string r = Session::service_response(c, {409, "not running", 0, 0});
+  ASSERT_GT(r.size(), 17u);
+  EXPECT_EQ(r.substr(0, 17), std::string("\x03\x02\0\0\0\x0c\0\0\0\x04\0\0\0json", 17));
+  EXPECT_EQ(json::parse(r.substr(17)), json({{"ok", false}, {"status", 409}, {"detail", "not running"}}));
+}
+
+TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
+  runtime::Snapshot snap;
+  snap.t_s = 12.5;
+  snap.has_telemetry = true;
+  snap.telemetry.pose_estimate = {1.0, 2.0, 0.5};
+  drivers::GroundTruth truth;
+  truth.pose = {1.1, 2.1, 0.4};
+  snap.truth = truth;
+  runtime::Event e;
+  e.row.severity = "warning";
+  e.row.code = "obstacle_stop";
+  e.row.text = "obstacle ahead";
+  e.row.t_s = 12.0;
+  snap.events.push_back(e);
+  const auto p = publication(snap);
+  EXPECT_EQ(p.timestamp_ns, 12500000000ULL);
+  std::map<ChannelId, json> by;
+  for (const auto& [ch, text] : p.messages) by[ch] = json::parse(*text);
+  ASSERT_EQ(by.size(), 5u);
+  // The state channel carries the stored-sample form (magnav.Sample).
+  EXPECT_EQ(by[ChannelId::kState]["x_m"], 1.0);
+  EXPECT_EQ(by[ChannelId::kState]["truth_x_m"], 1.1);
+  EXPECT_EQ(by[ChannelId::kState]["navigators"].size(), 4u);
+  EXPECT_EQ(by[ChannelId::kPoseEstimate]["pose"]["position"]["x"], 1.0);
+  EXPECT_EQ(by[ChannelId::kPoseEstimate]["timestamp"], json({{"sec", 12}, {"nsec", 500000000}}));
+  EXPECT_EQ(by[ChannelId::kTruePose]["pose"]["position"]["y"], 2.1);
+  EXPECT_EQ(by[ChannelId::kTransforms]["transforms"][0]["child_frame_id"], "base_link");
+  EXPECT_EQ(by[ChannelId::kEvents]["level"], 3);
+  EXPECT_EQ(by[ChannelId::kEvents]["timestamp"]["sec"], 12);
+  ASSERT_EQ(p.statuses.size(), 1u);
+  EXPECT_EQ(json::parse(p.statuses[0]), json({{"op", "status"}, {"level", 1}, {"message", "obstacle_stop: obstacle ahead"}}));
+  // No telemetry (idle, teaching), no truth, no events: nothing.
+  runtime::Snapshot idle;
+  EXPECT_TRUE(publication(idle).messages.empty());
+}
+
+}  // namespace
+}  // namespace magnav::api::foxglove

@@ -1,0 +1,223 @@
+// The Foxglove WebSocket server (/foxglove) against the ecosystem's own client,
+// @foxglove/ws-protocol's FoxgloveClient over the `ws` package, and a real `magnav serve`
+// (simulated robot, small scenario, x10): both subprotocols, every channel subscribed and every
+// message valid against its advertised schema (ajv) and, for foxglove.* schemas, Foxglove's
+// published ones (@foxglove/schemas); time frames; services with the token rules of /ws.
+// Run by CTest: node tests/web/foxglove.test.mjs --magnav build/magnav --source .
+// No sleeps for synchronisation: every wait polls a condition with a failure-guard timeout.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { createRequire } from 'node:module';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const arg = (name, def) => { const i = process.argv.indexOf(name); return i > 0 ? process.argv[i + 1] : def; };
+const source = path.resolve(arg('--source', path.join(here, '../..')));
+const magnav = path.resolve(arg('--magnav', path.join(source, 'build/magnav')));
+const require = createRequire(path.join(source, 'web/package.json'));
+const load = async (name) => import(pathToFileURL(require.resolve(name)).href);
+const TOKEN = 'foxglove-test-token';
+const GUARD_MS = 240000; // failure guard only
+
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'magnav-foxglove-'));
+let server; let serverLog = ''; let port; let base;
+let FoxgloveClient; let WebSocket; let Ajv; let foxgloveSchemas;
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.once('error', reject);
+    s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
+  });
+}
+
+async function waitFor(what, fn, timeoutMs = GUARD_MS) {
+  const end = Date.now() + timeoutMs;
+  let last;
+  for (;;) {
+    try { last = await fn(); if (last) return last; } catch (e) { last = e; }
+    if (Date.now() > end) throw new Error(`timed out waiting for ${what} (last: ${last?.message ?? last})\n--- server log ---\n${serverLog.slice(-3000)}`);
+    await new Promise((r) => setTimeout(r, 100)); // polling interval of a condition wait
+  }
+}
+
+const rest = async (method, p, body) => {
+  const res = await fetch(`${base}${p}`, {
+    method, headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${TOKEN}` },
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  return { status: res.status, body: await res.json().catch(() => null) };
+};
+
+// A connected FoxgloveClient and everything it received.
+async function connect(protocols = [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) {
+  const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, protocols);
+  const client = new FoxgloveClient({ ws });
+  const got = { ws, client, serverInfo: null, channels: [], services: [], messages: new Map(), times: [], statuses: [],
+    responses: [], failures: [], closed: false };
+  client.on('serverInfo', (i) => { got.serverInfo = i; });
+  client.on('advertise', (c) => { got.channels.push(...c); });
+  client.on('advertiseServices', (s) => { got.services.push(...s); });
+  client.on('message', (m) => {
+    const list = got.messages.get(m.subscriptionId) ?? [];
+    list.push({ timestamp: m.timestamp, text: Buffer.from(m.data.buffer, m.data.byteOffset, m.data.byteLength).toString('utf8') });
+    got.messages.set(m.subscriptionId, list);
+  });
+  client.on('time', (t) => { got.times.push(t.timestamp); });
+  client.on('status', (s) => { got.statuses.push(s); });
+  client.on('serviceCallResponse', (r) => { got.responses.push({ ...r, body: JSON.parse(Buffer.from(r.data.buffer, r.data.byteOffset, r.data.byteLength).toString('utf8')) }); });
+  client.on('serviceCallFailure', (f) => { got.failures.push(f); });
+  client.on('close', () => { got.closed = true; });
+  await waitFor('serverInfo, advertise and services', () => got.serverInfo && got.channels.length && got.services.length, 30000);
+  return got;
+}
+
+const call = (got, name, callId, body) => {
+  const service = got.services.find((s) => s.name === name);
+  assert.ok(service, `service ${name} advertised`);
+  got.client.sendServiceCallRequest({ serviceId: service.id, callId, encoding: 'json', data: new TextEncoder().encode(JSON.stringify(body)) });
+};
+
+before(async () => {
+  ({ FoxgloveClient } = require('@foxglove/ws-protocol'));
+  WebSocket = require('ws');
+  Ajv = (await load('ajv')).default;
+  foxgloveSchemas = await load('@foxglove/schemas/jsonschema');
+  port = await freePort();
+  base = `http://127.0.0.1:${port}`;
+  const env = { ...process.env, MAGNAV_OPERATOR_TOKEN: TOKEN };
+  server = spawn(magnav, ['serve', '--listen', `127.0.0.1:${port}`, '--db', 'none', '--scenario', 'small', '--speed', '10'],
+                 { cwd: source, env, stdio: ['ignore', 'pipe', 'pipe'] });
+  server.stdout.on('data', (d) => { serverLog += d; });
+  server.stderr.on('data', (d) => { serverLog += d; });
+  server.exited = new Promise((r) => server.once('exit', (code) => r(code)));
+  await waitFor('GET /healthz', async () => (await fetch(`${base}/healthz`)).ok);
+});
+
+after(async () => {
+  if (server && server.exitCode === null) {
+    server.kill('SIGTERM');
+    const r = await Promise.race([server.exited, new Promise((res) => setTimeout(() => res('timeout'), 10000))]);
+    if (r === 'timeout') server.kill('SIGKILL');
+  }
+  fs.rmSync(tmp, { recursive: true, force: true });
+});
+
+test('the upgrade echoes the Foxglove subprotocol offered and refuses others', async () => {
+  for (const p of ['foxglove.websocket.v1', 'foxglove.sdk.v1']) {
+    const got = await connect([p]);
+    assert.equal(got.ws.protocol, p);
+    assert.deepEqual(got.serverInfo.capabilities.sort(), ['services', 'time']);
+    got.client.close();
+  }
+  const refused = await new Promise((resolve) => {
+    const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, ['chat']);
+    ws.on('unexpected-response', (_req, res) => resolve(res.statusCode));
+    ws.on('open', () => resolve('open'));
+    ws.on('error', () => {});
+  });
+  assert.equal(refused, 400);
+});
+
+test('every channel subscribed, every message valid against its schema, time frames', async () => {
+  const routes = await waitFor('the auto-taught route', async () => {
+    const r = await rest('GET', '/api/v1/routes');
+    return r.body?.length && r.body[0].latest_version > 0 ? r.body : null;
+  });
+  const got = await connect();
+  const ours = new Ajv({ allErrors: true, strict: true });
+  const theirs = new Ajv({ allErrors: true, strict: false });
+  const subs = new Map();
+  for (const c of got.channels) {
+    assert.equal(c.encoding, 'json');
+    assert.equal(c.schemaEncoding, 'jsonschema');
+    const official = c.schemaName.startsWith('foxglove.') ? foxgloveSchemas[c.schemaName.slice(9)] : null;
+    if (c.schemaName.startsWith('foxglove.')) assert.ok(official, `@foxglove/schemas has ${c.schemaName}`);
+    subs.set(got.client.subscribe(c.id), { channel: c, ours: ours.compile(JSON.parse(c.schema)), theirs: official && theirs.compile(official) });
+  }
+  const started = await rest('POST', '/api/v1/runs', { route_id: routes[0].id });
+  assert.equal(started.status, 201, JSON.stringify(started.body));
+  // The driver clock starts anew with a run: order is checked from the run's first pose on.
+  const estimateSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/pose_estimate')[0];
+  await waitFor('the first pose of the run', () => got.messages.get(estimateSub)?.length);
+  got.times.length = 0;
+  const topicsWithData = () => [...subs].filter(([id]) => (got.messages.get(id)?.length ?? 0) >= 3).map(([, s]) => s.channel.topic);
+  await waitFor('messages on state, poses and transforms',
+    () => ['/magnav/state', '/magnav/pose_estimate', '/magnav/true_pose', '/tf'].every((t) => topicsWithData().includes(t)));
+  // An event: the e-stop, from a viewer (no token needed), gives a status and a log message.
+  call(got, '/magnav/estop', 1, {});
+  await waitFor('the e-stop response', () => got.responses.find((r) => r.callId === 1));
+  assert.equal(got.responses.find((r) => r.callId === 1).body.ok, true);
+  const eventsSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/events')[0];
+  await waitFor('the e-stop as a log and a status', () => got.messages.get(eventsSub)?.some((m) => JSON.parse(m.text).name === 'estop') &&
+    got.statuses.some((s) => s.message.startsWith('estop')));
+  let checked = 0;
+  for (const [id, list] of got.messages) {
+    const s = subs.get(id);
+    assert.ok(s, `message on subscription ${id}`);
+    for (const m of list) {
+      const value = JSON.parse(m.text);
+      assert.ok(s.ours(value), `${s.channel.topic}: ${JSON.stringify(s.ours.errors)}`);
+      if (s.theirs) assert.ok(s.theirs(value), `${s.channel.topic} (@foxglove/schemas): ${JSON.stringify(s.theirs.errors)}`);
+      checked += 1;
+    }
+    if (s.channel.topic !== '/magnav/events')  // events carry their own times
+      for (let i = 1; i < list.length; i += 1) assert.ok(list[i - 1].timestamp <= list[i].timestamp, `${s.channel.topic} in time order at ${i}: ${list[i - 1].timestamp} > ${list[i].timestamp}`);
+  }
+  assert.ok(checked > 20, `checked ${checked} messages`);
+  assert.ok(got.times.length > 3, 'time frames');
+  for (let i = 1; i < got.times.length; i += 1) assert.ok(got.times[i - 1] <= got.times[i]);
+  // Unsubscribed: nothing more on that channel.
+  const stateSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/state')[0];
+  got.client.unsubscribe(stateSub);
+  const before = got.times.length;
+  await waitFor('more time frames', () => got.times.length > before + 5);
+  const n = got.messages.get(stateSub).length;
+  const more = got.times.length;
+  await waitFor('still more time frames', () => got.times.length > more + 5);
+  assert.ok(got.messages.get(stateSub).length <= n + 1, 'no state after unsubscribe (one may have been in flight)');
+  got.client.close();
+  // Release for the next test.
+  assert.equal((await rest('POST', '/api/v1/robot/release', { to: 'idle' })).status, 200);
+});
+
+test('pause, resume and stop need the operator token; the e-stop does not', async () => {
+  const got = await connect();
+  call(got, '/magnav/pause', 10, {});
+  call(got, '/magnav/stop', 11, { token: 'wrong' });
+  await waitFor('two refusals', () => got.failures.length >= 2);
+  for (const f of got.failures) assert.match(f.message, /operator token/);
+  assert.deepEqual(got.failures.map((f) => f.callId).sort(), [10, 11]);
+  // With the token the call reaches the runtime, which answers (409: no run to pause).
+  call(got, '/magnav/pause', 12, { token: TOKEN });
+  await waitFor('the pause response', () => got.responses.find((r) => r.callId === 12));
+  const r = got.responses.find((x) => x.callId === 12).body;
+  assert.equal(typeof r.ok, 'boolean');
+  assert.equal(typeof r.status, 'number');
+  assert.notEqual(r.status, 403);
+  // A connection whose upgrade carries the token is an operator for every call.
+  const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL], { headers: { Authorization: `Bearer ${TOKEN}` } });
+  const client = new FoxgloveClient({ ws });
+  const services = [];
+  const responses = [];
+  client.on('advertiseServices', (s) => services.push(...s));
+  client.on('serviceCallResponse', (x) => responses.push(x));
+  await waitFor('services', () => services.length);
+  client.sendServiceCallRequest({ serviceId: services.find((s) => s.name === '/magnav/stop').id, callId: 1, encoding: 'json', data: new TextEncoder().encode('{}') });
+  await waitFor('the stop response', () => responses.length);
+  client.close();
+  got.client.close();
+  // A foreign Origin is refused at the upgrade, as on /ws.
+  const refused = await new Promise((resolve) => {
+    const w = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL], { origin: 'https://evil.example' });
+    w.on('unexpected-response', (_req, res) => resolve(res.statusCode));
+    w.on('open', () => resolve('open'));
+    w.on('error', () => {});
+  });
+  assert.equal(refused, 403);
+});
