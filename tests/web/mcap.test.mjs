@@ -165,3 +165,41 @@ test('the channels a viewer needs, every message valid against its schema', asyn
   assert.ok(route.nodes.length > 100);
 });
 
+// docs/foxglove/magnav_layout.json names message paths; each must exist in an exported run, so
+// that the layout's panels (the paper's Fig. 7, 8, 11) draw something.
+test('every message path of the shipped layout resolves in an exported run', async () => {
+  const layout = JSON.parse(fs.readFileSync(path.join(source, 'docs/foxglove/magnav_layout.json'), 'utf8'));
+  const indexed = await mcap.McapIndexedReader.Initialize({ readable: readable(file) });
+  const topicOf = new Map([...indexed.channelsById.values()].map((c) => [c.id, c.topic]));
+  const sample = new Map();  // topic -> a message with the most non-null fields
+  for await (const m of indexed.readMessages()) {
+    const topic = topicOf.get(m.channelId);
+    const value = JSON.parse(Buffer.from(m.data).toString('utf8'));
+    if (!sample.has(topic) || JSON.stringify(value).split('null').length < JSON.stringify(sample.get(topic)).split('null').length) sample.set(topic, value);
+  }
+  const paths = [];
+  for (const [id, cfg] of Object.entries(layout.configById)) {
+    for (const p of cfg.paths ?? []) paths.push([id, p.value]);
+    if (cfg.xAxisPath) paths.push([id, cfg.xAxisPath.value]);
+    if (cfg.topicPath) paths.push([id, cfg.topicPath]);
+    if (cfg.topicToRender) paths.push([id, cfg.topicToRender]);
+    for (const t of Object.keys(cfg.topics ?? {})) paths.push([id, t]);
+  }
+  assert.ok(paths.length >= 10);
+  const topics = new Set(topicOf.values());
+  for (const [panel, p] of paths) {
+    const topic = p.split('.')[0];
+    assert.ok(topics.has(topic), `${panel}: topic ${topic} is a channel of the file`);
+    if (p === topic) continue;  // a topic alone (3D topics, the log panel)
+    assert.ok(sample.has(topic), `${panel}: ${topic} has messages`);
+    let v = sample.get(topic);
+    for (const part of p.slice(topic.length + 1).split('.').filter(Boolean)) {
+      const m = part.match(/^(\w+)(?:\[(\d+)\])?$/);
+      assert.ok(m, `${panel}: path part ${part}`);
+      assert.ok(v !== null && typeof v === 'object' && m[1] in v, `${panel}: ${p} (no ${m[1]})`);
+      v = v[m[1]];
+      if (m[2] !== undefined) v = v[Number(m[2])];
+    }
+    assert.notEqual(v, undefined, `${panel}: ${p}`);
+  }
+});
