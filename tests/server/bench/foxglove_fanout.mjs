@@ -2,7 +2,7 @@
 // during a run, without Foxglove clients and with N of them (default 20) subscribed to every
 // channel of /foxglove (issue 24 target: period unchanged within 10 %). Uses the pinned
 // @foxglove/ws-protocol client from web/node_modules.
-//   node tests/server/bench/foxglove_fanout.mjs --magnav build/magnav [--clients 20] [--seconds 10]
+//   node tests/server/bench/foxglove_fanout.mjs --magnav build/magnav [--clients 20] [--seconds 105] [--scenario campus]
 import { spawn } from 'node:child_process';
 import net from 'node:net';
 import path from 'node:path';
@@ -14,7 +14,9 @@ const source = path.resolve(here, '../../..');
 const arg = (name, def) => { const i = process.argv.indexOf(name); return i > 0 ? process.argv[i + 1] : def; };
 const magnav = path.resolve(arg('--magnav', path.join(source, 'build/magnav')));
 const clients = Number(arg('--clients', 20));
-const seconds = Number(arg('--seconds', 10));
+// The period summary of /metrics covers the last 4096 cycles (102 s at 40 Hz): each phase lasts
+// longer than that, so that its figures are its own.
+const seconds = Number(arg('--seconds', 105));
 const require = createRequire(path.join(source, 'web/package.json'));
 const { FoxgloveClient } = require('@foxglove/ws-protocol');
 const WebSocket = require('ws');
@@ -27,14 +29,14 @@ const wait = async (fn, ms = 600000) => { const end = Date.now() + ms; for (;;) 
 const metric = async () => {
   const text = await (await fetch(`${base}/metrics`)).text();
   const q = (k) => Number(text.match(new RegExp(`magnav_loop_period_seconds\\{quantile="${k}"\\} (\\S+)`))[1]);
-  return { p50: q('0.5'), p99: q('0.99'), target: Number(text.match(/magnav_loop_target_period_seconds (\S+)/)[1]) };
+  return { p50: q('0.5'), p99: q('0.99'), target: Number(text.match(/^magnav_loop_target_period_seconds (\S+)$/m)[1]) };
 };
 const sleep = (s) => new Promise((r) => setTimeout(r, s * 1000));
 try {
   const routes = await wait(async () => { const r = await (await fetch(`${base}/api/v1/routes`)).json(); return r.length && r[0].latest_version ? r : null; });
   const run = await fetch(`${base}/api/v1/runs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ route_id: routes[0].id }) });
   if (run.status !== 201) throw new Error(`run: ${run.status} ${await run.text()}`);
-  await sleep(seconds);  // the period summary covers the last 4096 cycles (~100 s at 40 Hz): sample twice
+  await sleep(seconds);
   const quiet = await metric();
   const conns = [];
   let received = 0;
