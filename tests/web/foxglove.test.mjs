@@ -170,7 +170,7 @@ test('every channel subscribed, every message valid against its schema, time fra
       for (let i = 1; i < list.length; i += 1) assert.ok(list[i - 1].timestamp <= list[i].timestamp, `${s.channel.topic} in time order at ${i}: ${list[i - 1].timestamp} > ${list[i].timestamp}`);
   }
   assert.ok(checked > 20, `checked ${checked} messages`);
-  assert.ok(got.times.length > 3, 'time frames');
+  await waitFor('time frames after the first pose', () => got.times.length > 3);
   for (let i = 1; i < got.times.length; i += 1) assert.ok(got.times[i - 1] <= got.times[i]);
   // Unsubscribed: nothing more on that channel.
   const stateSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/state')[0];
