@@ -40,6 +40,10 @@ void Localizer::reset(const RouteMap* map, double d0_m, double theta0_rad) {
   have_fix_ = false;
   last_fix_odo_m_ = last_fix_d_m_ = 0.0;
   estimate_ = LocalizerEstimate{};
+  grid_d_m_ = d0_m;
+  out_anchor_var_m2_ = sigma * sigma;
+  out_travel_m_ = 0.0;
+  gate_travel_m_ = 0.0;
   estimate_.d_m = d0_m;
   estimate_.odometry_d_m = d0_m;
   estimate_.theta_rad = theta0_rad;
@@ -64,7 +68,11 @@ void Localizer::predict(double delta_travel_m, double delta_heading_rad) {
   if (!std::isfinite(delta_travel_m) || !std::isfinite(delta_heading_rad) || p_.empty()) return;
   const double dd = scale_ * delta_travel_m;
   origin_m_ += dd;
+  grid_d_m_ += dd;
   estimate_.d_m += dd;
+  estimate_.grid_d_m = grid_d_m_;
+  out_travel_m_ += std::abs(dd);
+  gate_travel_m_ += std::abs(dd);
   estimate_.odometry_d_m += delta_travel_m;
   theta_rad_ += delta_heading_rad;
   estimate_.theta_rad = theta_rad_;
@@ -94,9 +102,26 @@ void Localizer::predict(double delta_travel_m, double delta_heading_rad) {
 }
 
 void Localizer::set_sigma(double sigma_m) {
-  estimate_.d_sigma_m = sigma_m;
+  estimate_.grid_sigma_m = sigma_m;
+  if (!options_.gate_enabled) {
+    estimate_.d_sigma_m = sigma_m;
+  } else {
+    set_output_sigma();
+    return;
+  }
   estimate_.confidence = options_.confidence_sigma_meters > 0.0
-                             ? std::exp(-sigma_m / options_.confidence_sigma_meters)
+                             ? std::exp(-estimate_.d_sigma_m / options_.confidence_sigma_meters)
+                             : 0.0;
+}
+
+// The dead reckoning's std since the last accepted fix, with the filter's own motion model.
+void Localizer::set_output_sigma() {
+  const double l = out_travel_m_;
+  const double sn = options_.odometry_noise_sigma_meters;
+  estimate_.d_sigma_m =
+      std::sqrt(out_anchor_var_m2_ + scale_sigma_ * scale_sigma_ * l * l + sn * sn * l);
+  estimate_.confidence = options_.confidence_sigma_meters > 0.0
+                             ? std::exp(-estimate_.d_sigma_m / options_.confidence_sigma_meters)
                              : 0.0;
 }
 
@@ -199,7 +224,7 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
   summarize();
   {
     const double signed_residual =
-        std::clamp(bz - map_bz(estimate_.d_m), -3.0 * bz_sigma, 3.0 * bz_sigma);
+        std::clamp(bz - map_bz(grid_d_m_), -3.0 * bz_sigma, 3.0 * bz_sigma);
     // Plain running means over the first 1/rate updates, then exponential forgetting.
     const double first = 1.0 / static_cast<double>(estimate_.magnetic_updates + 1);
     if (options_.bz_noise_adaptation_rate > 0.0) {
@@ -214,14 +239,73 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
     }
   }
   recenter();
-  if (scale_sigma_ > 0.0) equivalent_travel_m_ = estimate_.d_sigma_m / scale_sigma_;
+  if (scale_sigma_ > 0.0) equivalent_travel_m_ = estimate_.grid_sigma_m / scale_sigma_;
+  gate(gate_travel_m_);
+  // Every confident grid fix feeds the scale fit, as without the gate: feeding only the fixes
+  // the gate took starves the fit on laps with a large scale error (docs/experiments.md).
   record_fix(false);
+}
+
+// Decides whether the reported d takes the grid's estimate (options.h, nav/README.md).
+void Localizer::gate(double travel_since_last_m) {
+  gate_travel_m_ = 0.0;
+  const std::size_t n = p_.size();
+  std::size_t mode = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (p_[i] > p_[mode]) mode = i;
+  }
+  const long h = std::lround(options_.gate_peak_half_width_meters / resolution_m_);
+  const long lo = std::max(0L, static_cast<long>(mode) - h);
+  const long hi = std::min(static_cast<long>(n) - 1, static_cast<long>(mode) + h);
+  double mass = 0.0;
+  for (long i = lo; i <= hi; ++i) mass += p_[static_cast<std::size_t>(i)];
+  estimate_.peak_mass = mass;
+  const double c = grid_d_m_ - estimate_.d_m;
+  const double l = out_travel_m_;
+  const double gs = options_.gate_odometry_scale_sigma, gn = options_.gate_odometry_noise_sigma_meters;
+  const double grid_var = grid_variance_m2_ + pending_variance_m2_;
+  const double allowed = std::sqrt(grid_var + out_anchor_var_m2_ + gs * gs * l * l + gn * gn * l);
+  estimate_.innovation_sigmas = allowed > 0.0 ? std::abs(c) / allowed : kNaN;
+  LocalizerGate decision = LocalizerGate::kAccepted;
+  if (!(estimate_.grid_sigma_m <= options_.gate_max_sigma_meters)) {
+    decision = LocalizerGate::kTooWide;
+  } else if (!(mass >= options_.gate_min_peak_mass_fraction)) {
+    decision = LocalizerGate::kAmbiguous;
+  } else if (!(std::abs(c) <= options_.gate_max_innovation_sigmas * allowed)) {
+    decision = LocalizerGate::kInconsistent;
+  }
+  if (!options_.gate_enabled) {
+    // Off: d is the grid's mean; the decision is recorded as what the gate would have done.
+    estimate_.gate = decision;
+    estimate_.d_m = grid_d_m_;
+    out_anchor_var_m2_ = grid_var;
+    out_travel_m_ = 0.0;
+    return;
+  }
+  if (decision == LocalizerGate::kAccepted) {
+    const double limit = options_.gate_max_correction_meters_per_meter * travel_since_last_m +
+                         options_.gate_max_correction_step_meters;
+    if (std::abs(c) <= limit) {
+      estimate_.d_m = grid_d_m_;
+      out_anchor_var_m2_ = grid_var;
+    } else {
+      const double step = c > 0.0 ? limit : -limit;
+      estimate_.d_m += step;
+      out_anchor_var_m2_ = grid_var + (c - step) * (c - step);
+      decision = LocalizerGate::kRateLimited;
+    }
+    out_travel_m_ = 0.0;
+  } else {
+    ++estimate_.gate_rejections;
+  }
+  estimate_.gate = decision;
+  set_output_sigma();
 }
 
 void Localizer::recenter() {
   const long n = static_cast<long>(p_.size());
   const long centre = (n - 1) / 2;
-  const long k = std::lround((estimate_.d_m - origin_m_) / resolution_m_);
+  const long k = std::lround((grid_d_m_ - origin_m_) / resolution_m_);
   const long shift = k - centre;
   if (shift == 0) return;
   for (long i = 0; i < n; ++i) {
@@ -253,15 +337,17 @@ void Localizer::summarize() {
     var += p_[i] * e * e;
   }
   if (w > 0.0) var /= w;
-  estimate_.d_m = origin_m_ + mean_index * resolution_m_;
+  grid_d_m_ = origin_m_ + mean_index * resolution_m_;
+  estimate_.grid_d_m = grid_d_m_;
+  if (!options_.gate_enabled) estimate_.d_m = grid_d_m_;
   grid_variance_m2_ = var * resolution_m_ * resolution_m_;
   set_sigma(std::sqrt(grid_variance_m2_ + pending_variance_m2_));
   estimate_.odometry_scale = scale_;
 }
 
 void Localizer::record_fix(bool force) {
-  if (!force && !(estimate_.d_sigma_m <= options_.fix_sigma_meters)) return;
-  const double x = estimate_.odometry_d_m, y = estimate_.d_m;
+  if (!force && !(estimate_.grid_sigma_m <= options_.fix_sigma_meters)) return;
+  const double x = estimate_.odometry_d_m, y = grid_d_m_;
   if (have_fix_) {
     const double cx = x - last_fix_odo_m_, cy = y - last_fix_d_m_;
     if (std::abs(cx) < options_.fix_min_spacing_meters) return;

@@ -17,6 +17,7 @@
 
 namespace magnav::nav {
 
+
 struct LocalizerEstimate {
   double d_m = 0.0;
   double d_sigma_m = 0.0;
@@ -29,6 +30,13 @@ struct LocalizerEstimate {
   double bz_bias_gauss = 0.0;   // estimated offset of today's bz against the map
   bool heading_corrected = false;     // last magnetometer sample corrected theta
   std::uint32_t magnetic_updates = 0; // grid updates applied since reset
+  // The gate (options.h): what the grid says, and why d_m did or did not take it.
+  double grid_d_m = 0.0;              // the magnetic grid's posterior mean
+  double grid_sigma_m = 0.0;          // its std
+  double peak_mass = kNaN;            // posterior mass within the mode +- peak half width
+  double innovation_sigmas = kNaN;    // |grid_d - d (before)| / its allowed std
+  LocalizerGate gate = LocalizerGate::kNoUpdate;  // the last update's decision
+  std::uint32_t gate_rejections = 0;  // updates whose correction was not taken, since reset
 };
 
 class Localizer {
@@ -54,6 +62,8 @@ class Localizer {
   void summarize();
   void set_sigma(double sigma_m);
   void record_fix(bool force);
+  void gate(double travel_since_last_m);
+  void set_output_sigma();
 
   LocalizerOptions options_;
   double bmax_gauss_;
@@ -79,6 +89,11 @@ class Localizer {
   double fit_w_ = 0.0, fit_x_ = 0.0, fit_y_ = 0.0, fit_xx_ = 0.0, fit_xy_ = 0.0;
   bool have_fix_ = false;
   double last_fix_odo_m_ = 0.0, last_fix_d_m_ = 0.0;
+  // The gated output: d_m dead-reckoned from the last accepted fix.
+  double grid_d_m_ = 0.0;            // the grid's posterior mean
+  double out_anchor_var_m2_ = 0.0;   // variance of d_m at the last accepted fix
+  double out_travel_m_ = 0.0;        // |travel| since the last accepted fix
+  double gate_travel_m_ = 0.0;       // |travel| since the last gate decision
 };
 
 }  // namespace magnav::nav

@@ -260,6 +260,11 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   t.localization_confidence = est.confidence;
   t.pose_estimate = pose_;
   t.odometry_d_m = est.odometry_d_m;
+  t.grid_d_m = est.grid_d_m;
+  t.grid_sigma_m = est.grid_sigma_m;
+  t.peak_mass = est.peak_mass;
+  t.innovation_sigmas = est.innovation_sigmas;
+  t.localizer_gate = est.gate;
 
   // Evidence.
   auto age = [&](double stamp) {

@@ -141,7 +141,29 @@ struct LocalizerOptions {
   double stable_field_pm_threshold = 0.998;
   double stable_azimuth_variation_radians = 3.0 * kDegToRad;
   double confidence_sigma_meters = 0.25;     // confidence = exp(-d_sigma / this)
+  // The gate (nav/README.md, "Knowing when it does not know"): the reported d is dead reckoning
+  // (odometry x the fitted scale) from the last accepted fix; a magnetic update moves it to the
+  // grid's posterior mean only when the posterior is narrow, single-peaked and consistent with
+  // what the odometry can have drifted since the last accepted fix. Otherwise it holds (dead
+  // reckoning) and says why. gate_enabled false (the default: on the lap set the gate did not
+  // beat the grid, docs/experiments.md) = the grid's mean is reported as it is, and the
+  // telemetry still says what the gate would have decided (peak mass, innovation, decision).
+  bool gate_enabled = false;
+  double gate_max_sigma_meters = 0.3;              // posterior std above this: too wide
+  double gate_peak_half_width_meters = 0.25;       // the peak: the mode +- this
+  double gate_min_peak_mass_fraction = 0.7;        // mass in the peak below this: ambiguous
+  // Innovation |d_grid - d_out| must be within gate_max_innovation_sigmas x sqrt(grid variance
+  // + the dead reckoning's variance); the latter grows like (gate_odometry_scale_sigma x L)^2
+  // + (gate_odometry_noise_sigma_meters)^2 L over the travel L since the last accepted fix.
+  double gate_max_innovation_sigmas = 3.0;
+  double gate_odometry_scale_sigma = 0.05;
+  double gate_odometry_noise_sigma_meters = 0.05;  // per sqrt(metre)
+  // An accepted correction moves d by at most this per metre of travel since the last gate
+  // decision, plus gate_max_correction_step_meters per update (a bounded correction rate).
+  double gate_max_correction_meters_per_meter = 1.0;
+  double gate_max_correction_step_meters = 0.05;
 };
+
 
 // nav/compass_check.h: the taught map's azimuth must turn with its odometric heading.
 struct CompassCheckOptions {

@@ -66,6 +66,18 @@ bool parse_method(std::string_view text, Method* out) {
   return false;
 }
 
+std::string_view to_string(LocalizerGate g) {
+  switch (g) {
+    case LocalizerGate::kNoUpdate: return "no_update";
+    case LocalizerGate::kAccepted: return "accepted";
+    case LocalizerGate::kRateLimited: return "rate_limited";
+    case LocalizerGate::kTooWide: return "too_wide";
+    case LocalizerGate::kAmbiguous: return "ambiguous";
+    case LocalizerGate::kInconsistent: return "inconsistent";
+  }
+  return "unknown";
+}
+
 std::string_view to_string(LateralFrame f) {
   switch (f) {
     case LateralFrame::kRobot: return "robot";

@@ -80,6 +80,13 @@ struct Telemetry {
   double localization_confidence = 0.0;      // 0..1, the filter's own
   Pose2 pose_estimate;                       // dead-reckoned, on the teach frame
   double odometry_d_m = 0.0;                 // raw odometric travel since start (for comparison)
+  // The localizer's gate (nav/README.md, "Knowing when it does not know"): what the magnetic
+  // grid says, and why d_m did or did not take it in the last magnetic update.
+  double grid_d_m = kNaN;                    // the grid's posterior mean
+  double grid_sigma_m = kNaN;                // its std
+  double peak_mass = kNaN;                   // posterior mass in the peak (0..1)
+  double innovation_sigmas = kNaN;           // |grid_d - d| / the std the gate allows
+  LocalizerGate localizer_gate = LocalizerGate::kNoUpdate;
 
   // Evidence (method.md §6).
   double bz_t_gauss = kNaN, bz_n_gauss = kNaN, pm = kNaN;
@@ -122,6 +129,7 @@ std::string_view to_string(NavigatorId id);
 std::string_view to_string(Method m);
 std::string_view to_string(IneligibleReason r);
 std::string_view to_string(StopReason r);
+std::string_view to_string(LocalizerGate g);  // "no_update", "accepted", ...
 // Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis".
 bool parse_method(std::string_view text, Method* out);
 std::string_view to_string(LateralFrame f);  // "robot", "route", "node" (nav.lateral_window.frame)

@@ -61,4 +61,15 @@ struct SensorFrame {
   const LidarScan* scan = nullptr;
 };
 
+// Why the localizer's reported d did (not) take the magnetic grid's estimate (telemetry). With
+// nav.localizer.gate_enabled false, what the gate would have decided (d is the grid's anyway).
+enum class LocalizerGate : std::uint8_t {
+  kNoUpdate = 0,   // no magnetic update yet
+  kAccepted,       // moved to the grid's estimate
+  kRateLimited,    // moved toward it, by the bounded correction rate
+  kTooWide,        // posterior std > gate_max_sigma_meters
+  kAmbiguous,      // the peak holds < gate_min_peak_mass_fraction of the mass
+  kInconsistent,   // the correction is larger than the odometry can have drifted
+};
+
 }  // namespace magnav::nav

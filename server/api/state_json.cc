@@ -49,6 +49,11 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                        {"theta_rad", num(t.theta_rad)},
                        {"confidence", num(t.localization_confidence)},
                        {"odometry_d_m", num(t.odometry_d_m)},
+                       {"gate", std::string(nav::to_string(t.localizer_gate))},
+                       {"grid_d_m", num(t.grid_d_m)},
+                       {"grid_sigma_m", num(t.grid_sigma_m)},
+                       {"peak_mass", num(t.peak_mass)},
+                       {"innovation_sigmas", num(t.innovation_sigmas)},
                        {"pose_estimate", pose_json(s.teach_pose ? *s.teach_pose : t.pose_estimate)}};
   j["evidence"] = {{"bz_t_gauss", num(t.bz_t_gauss)},
                    {"bz_n_gauss", num(t.bz_n_gauss)},

@@ -94,6 +94,18 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
     l.degrees_as_radians("stable_azimuth_variation_degrees",
                          n.localizer.stable_azimuth_variation_radians, 0.0, 180.0);
     l.number("confidence_sigma_meters", n.localizer.confidence_sigma_meters, 1e-3, 100.0);
+    l.boolean("gate_enabled", n.localizer.gate_enabled);
+    l.number("gate_max_sigma_meters", n.localizer.gate_max_sigma_meters, 0.0, 100.0);
+    l.number("gate_peak_half_width_meters", n.localizer.gate_peak_half_width_meters, 0.0, 10.0);
+    l.number("gate_min_peak_mass_fraction", n.localizer.gate_min_peak_mass_fraction, 0.0, 1.0);
+    l.number("gate_max_innovation_sigmas", n.localizer.gate_max_innovation_sigmas, 0.0, 100.0);
+    l.number("gate_odometry_scale_sigma", n.localizer.gate_odometry_scale_sigma, 0.0, 1.0);
+    l.number("gate_odometry_noise_sigma_meters", n.localizer.gate_odometry_noise_sigma_meters,
+             0.0, 10.0);
+    l.number("gate_max_correction_meters_per_meter",
+             n.localizer.gate_max_correction_meters_per_meter, 0.0, 100.0);
+    l.number("gate_max_correction_step_meters", n.localizer.gate_max_correction_step_meters, 0.0,
+             100.0);
     l.finish();
   }
   {

@@ -37,6 +37,15 @@ TEST(LocalizerConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(stable_field_pm_threshold);
   MAGNAV_EXPECT_FIELD(stable_azimuth_variation_radians);
   MAGNAV_EXPECT_FIELD(confidence_sigma_meters);
+  MAGNAV_EXPECT_FIELD(gate_max_sigma_meters);
+  MAGNAV_EXPECT_FIELD(gate_peak_half_width_meters);
+  MAGNAV_EXPECT_FIELD(gate_min_peak_mass_fraction);
+  MAGNAV_EXPECT_FIELD(gate_max_innovation_sigmas);
+  MAGNAV_EXPECT_FIELD(gate_odometry_scale_sigma);
+  MAGNAV_EXPECT_FIELD(gate_odometry_noise_sigma_meters);
+  MAGNAV_EXPECT_FIELD(gate_max_correction_meters_per_meter);
+  MAGNAV_EXPECT_FIELD(gate_max_correction_step_meters);
+  EXPECT_EQ(l.gate_enabled, d.gate_enabled);
 #undef MAGNAV_EXPECT_FIELD
 }
 
