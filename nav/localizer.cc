@@ -240,14 +240,14 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
   }
   recenter();
   if (scale_sigma_ > 0.0) equivalent_travel_m_ = estimate_.grid_sigma_m / scale_sigma_;
-  gate(gate_travel_m_);
+  gate(gate_travel_m_, bz, bz_sigma);
   // Every confident grid fix feeds the scale fit, as without the gate: feeding only the fixes
   // the gate took starves the fit on laps with a large scale error (docs/experiments.md).
   record_fix(false);
 }
 
 // Decides whether the reported d takes the grid's estimate (options.h, nav/README.md).
-void Localizer::gate(double travel_since_last_m) {
+void Localizer::gate(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss) {
   gate_travel_m_ = 0.0;
   const std::size_t n = p_.size();
   std::size_t mode = 0;
@@ -266,6 +266,18 @@ void Localizer::gate(double travel_since_last_m) {
   const double grid_var = grid_variance_m2_ + pending_variance_m2_;
   const double allowed = std::sqrt(grid_var + out_anchor_var_m2_ + gs * gs * l * l + gn * gn * l);
   estimate_.innovation_sigmas = allowed > 0.0 ? std::abs(c) / allowed : kNaN;
+  {
+    // Windowed evidence: robust log-likelihood of this bz at the grid's d and at the current d.
+    const double p_out = options_.bz_outlier_probability;
+    auto loglik = [&](double d) {
+      const double z = (bz_gauss - map_bz(d)) / bz_sigma_gauss;
+      return std::log((1.0 - p_out) * std::exp(-0.5 * z * z) + p_out);
+    };
+    const double w = options_.gate_evidence_window_meters;
+    const double forget = w > 0.0 ? std::exp(-travel_since_last_m / w) : 0.0;
+    evidence_log_ratio_ = forget * evidence_log_ratio_ + loglik(grid_d_m_) - loglik(estimate_.d_m);
+    estimate_.evidence_log_ratio = evidence_log_ratio_;
+  }
   LocalizerGate decision = LocalizerGate::kAccepted;
   if (!(estimate_.grid_sigma_m <= options_.gate_max_sigma_meters)) {
     decision = LocalizerGate::kTooWide;
@@ -273,6 +285,9 @@ void Localizer::gate(double travel_since_last_m) {
     decision = LocalizerGate::kAmbiguous;
   } else if (!(std::abs(c) <= options_.gate_max_innovation_sigmas * allowed)) {
     decision = LocalizerGate::kInconsistent;
+  } else if (options_.gate_min_evidence_log_ratio > 0.0 &&
+             !(evidence_log_ratio_ >= options_.gate_min_evidence_log_ratio)) {
+    decision = LocalizerGate::kUnexplained;
   }
   if (!options_.gate_enabled) {
     // Off: d is the grid's mean; the decision is recorded as what the gate would have done.

@@ -35,6 +35,7 @@ struct LocalizerEstimate {
   double grid_sigma_m = 0.0;          // its std
   double peak_mass = kNaN;            // posterior mass within the mode +- peak half width
   double innovation_sigmas = kNaN;    // |grid_d - d (before)| / its allowed std
+  double evidence_log_ratio = 0.0;    // the windowed evidence for the grid's track over d's
   LocalizerGate gate = LocalizerGate::kNoUpdate;  // the last update's decision
   std::uint32_t gate_rejections = 0;  // updates whose correction was not taken, since reset
 };
@@ -62,7 +63,7 @@ class Localizer {
   void summarize();
   void set_sigma(double sigma_m);
   void record_fix(bool force);
-  void gate(double travel_since_last_m);
+  void gate(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss);
   void set_output_sigma();
 
   LocalizerOptions options_;
@@ -94,6 +95,7 @@ class Localizer {
   double out_anchor_var_m2_ = 0.0;   // variance of d_m at the last accepted fix
   double out_travel_m_ = 0.0;        // |travel| since the last accepted fix
   double gate_travel_m_ = 0.0;       // |travel| since the last gate decision
+  double evidence_log_ratio_ = 0.0;  // windowed log L(grid track) - log L(dead reckoning)
 };
 
 }  // namespace magnav::nav

@@ -162,6 +162,13 @@ struct LocalizerOptions {
   // decision, plus gate_max_correction_step_meters per update (a bounded correction rate).
   double gate_max_correction_meters_per_meter = 1.0;
   double gate_max_correction_step_meters = 0.05;
+  // Evidence over a window (a sequential likelihood-ratio test): the bz log-likelihood of the
+  // grid's track minus that of the dead-reckoned d, summed over the updates with exponential
+  // forgetting over gate_evidence_window_meters of travel. d takes the grid only while the sum
+  // is >= gate_min_evidence_log_ratio: a correction the field does not explain better than the
+  // odometry does is not taken. 0 = no such test.
+  double gate_evidence_window_meters = 3.0;
+  double gate_min_evidence_log_ratio = 0.0;
 };
 
 

@@ -74,6 +74,7 @@ std::string_view to_string(LocalizerGate g) {
     case LocalizerGate::kTooWide: return "too_wide";
     case LocalizerGate::kAmbiguous: return "ambiguous";
     case LocalizerGate::kInconsistent: return "inconsistent";
+    case LocalizerGate::kUnexplained: return "unexplained";
   }
   return "unknown";
 }

@@ -70,6 +70,7 @@ enum class LocalizerGate : std::uint8_t {
   kTooWide,        // posterior std > gate_max_sigma_meters
   kAmbiguous,      // the peak holds < gate_min_peak_mass_fraction of the mass
   kInconsistent,   // the correction is larger than the odometry can have drifted
+  kUnexplained,    // the field does not favour the grid's track over dead reckoning enough
 };
 
 }  // namespace magnav::nav

@@ -106,6 +106,8 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
              n.localizer.gate_max_correction_meters_per_meter, 0.0, 100.0);
     l.number("gate_max_correction_step_meters", n.localizer.gate_max_correction_step_meters, 0.0,
              100.0);
+    l.number("gate_evidence_window_meters", n.localizer.gate_evidence_window_meters, 0.0, 1000.0);
+    l.number("gate_min_evidence_log_ratio", n.localizer.gate_min_evidence_log_ratio, 0.0, 1000.0);
     l.finish();
   }
   {

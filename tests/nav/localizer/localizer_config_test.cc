@@ -45,6 +45,8 @@ TEST(LocalizerConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(gate_odometry_noise_sigma_meters);
   MAGNAV_EXPECT_FIELD(gate_max_correction_meters_per_meter);
   MAGNAV_EXPECT_FIELD(gate_max_correction_step_meters);
+  MAGNAV_EXPECT_FIELD(gate_evidence_window_meters);
+  MAGNAV_EXPECT_FIELD(gate_min_evidence_log_ratio);
   EXPECT_EQ(l.gate_enabled, d.gate_enabled);
 #undef MAGNAV_EXPECT_FIELD
 }

@@ -61,7 +61,8 @@ TEST(LocalizerGate, AMatchingAnomalyIsAcceptedAndDEqualsTheGrid) {
   EXPECT_NEAR(loc.estimate().d_m, loc.estimate().grid_d_m, 1e-9);
   EXPECT_NEAR(loc.estimate().d_m, 12.0, 0.1);
   EXPECT_GT(loc.estimate().peak_mass, 0.7);
-  EXPECT_EQ(loc.estimate().gate_rejections, 0u);  // perfect odometry, the mapped field
+  // Before the anomaly the grid is wider than 0.3 m (3 % of 10 m): held, and said so.
+  EXPECT_GT(std::count(gates.begin(), gates.end(), LocalizerGate::kTooWide), 0);
 }
 
 // Started 1.5 m uncertain between two identical anomalies 1.6 m apart, the posterior has two
@@ -134,7 +135,7 @@ TEST(LocalizerGate, TheCorrectionRateIsBounded) {
   loc.reset(&map, 0.0, 0.0);
   double truth = 0.0, since_m = 0.0, worst_excess_m = -1.0;
   bool limited = false;
-  while (truth < 14.0) {
+  while (truth < 20.0) {
     truth += 0.02;
     loc.predict(0.02 * 0.95, 0.0);  // odometry 5 % short
     since_m += 0.02 * 0.95 * loc.estimate().odometry_scale;
@@ -150,8 +151,39 @@ TEST(LocalizerGate, TheCorrectionRateIsBounded) {
   }
   EXPECT_LE(worst_excess_m, 1e-9);
   EXPECT_TRUE(limited);
-  // The grid knows where it is; d follows at <= 0.1 m/m and has caught up 3.5 m after the bump.
+  // The grid knows where it is; d follows at <= 0.1 m/m and has caught up 9 m after the bump.
   EXPECT_NEAR(loc.estimate().d_m, loc.estimate().grid_d_m, 0.05);
+}
+
+// The windowed evidence test: with exact odometry the grid's wiggles around the truth are not
+// explained better by the field than the dead-reckoned d, so d stays nearer the odometry than
+// the grid does; with odometry 5 % short the grid's track explains the anomalies far better, and
+// d takes it.
+TEST(LocalizerGate, ACorrectionTheFieldDoesNotExplainBetterIsNotTaken) {
+  const RouteMap map = map_with({10.5, 20.5});
+  for (double odo_scale : {1.0, 0.95}) {
+    LocalizerOptions o = gated();
+    o.gate_min_evidence_log_ratio = 1.0;
+    o.gate_evidence_window_meters = 3.0;
+    Localizer loc(o);
+    loc.reset(&map, 0.0, 0.0);
+    double truth = 0.0, d_dev = 0.0, grid_dev = 0.0;
+    int unexplained = 0;
+    while (truth < 22.0) {
+      truth += 0.02;
+      loc.predict(0.02 * odo_scale, 0.0);
+      loc.update_magnetic(field({10.5, 20.5}, truth), 0.2);
+      unexplained += loc.estimate().gate == LocalizerGate::kUnexplained;
+      d_dev = std::max(d_dev, std::abs(loc.estimate().d_m - truth));
+      grid_dev = std::max(grid_dev, std::abs(loc.estimate().grid_d_m - truth));
+    }
+    if (odo_scale == 1.0) {
+      EXPECT_GT(unexplained, 0);
+      EXPECT_LT(d_dev, grid_dev);
+    } else {
+      EXPECT_NEAR(loc.estimate().d_m, truth, 0.15);  // odometry alone is 1.1 m short
+    }
+  }
 }
 
 TEST(LocalizerGate, OffReportsTheGridAsItIs) {

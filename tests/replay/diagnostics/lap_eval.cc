@@ -28,7 +28,8 @@ bool set(nav::LocalizerOptions& o, const std::string& k, double v) {
   F(max_scale_correction) F(gate_max_sigma_meters) F(gate_peak_half_width_meters)
   F(gate_min_peak_mass_fraction) F(gate_max_innovation_sigmas) F(gate_odometry_scale_sigma)
   F(gate_odometry_noise_sigma_meters) F(gate_max_correction_meters_per_meter)
-  F(gate_max_correction_step_meters) F(window_half_width_meters)
+  F(gate_max_correction_step_meters) F(window_half_width_meters) F(gate_evidence_window_meters)
+  F(gate_min_evidence_log_ratio)
 #undef F
   if (k == "gate_enabled") {
     o.gate_enabled = v != 0.0;
