@@ -6,6 +6,7 @@ add_library(magnav_nav STATIC
   localizer.cc
   navigation_core.cc
   navigators.cc
+  recovery.cc
   route_map.cc
   teach_recorder.cc
   telemetry.cc

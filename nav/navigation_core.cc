@@ -31,7 +31,8 @@ std::uint8_t single_navigator(Method m) {
     case Method::kMagnetic: return static_cast<std::uint8_t>(NavigatorId::kMagnetic);
     case Method::kMnpc: return static_cast<std::uint8_t>(NavigatorId::kMnpc);
     case Method::kDcs:
-    case Method::kDcsHysteresis: return kNoWinner;
+    case Method::kDcsHysteresis:
+    case Method::kDcsRecovery: return kNoWinner;
   }
   return kNoWinner;
 }
@@ -89,6 +90,7 @@ void NavigationCore::start(double stamp_s, double d0_m, std::optional<double> th
   eligible_since_s_.fill(kNaN);
   lateral_integral_m2_.fill(0.0);
   last_travel_d_m_ = kNaN;
+  recovery_.reset();
   pose_ = Pose2{};
   if (route_ && !route_error_) {
     const RouteNode& n = route_->nearest(d0_m);
@@ -252,6 +254,12 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
     }
   }
 
+  // Odometric forward travel of this cycle (floored at 0: the paper only drives forward).
+  const double travel_m = std::isfinite(last_travel_d_m_) ? std::max(0.0, est.odometry_d_m - last_travel_d_m_) : 0.0;
+  last_travel_d_m_ = est.odometry_d_m;
+  const bool recovering = method_ == Method::kDcsRecovery;
+  if (recovering) recovery_.advance(travel_m, wrap_pi(est.theta_rad - node.theta_rad));
+
   // The map node.
   t.node_index = static_cast<std::uint32_t>(node_index);
   t.d_m = est.d_m;
@@ -276,7 +284,43 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   in.magnetometer_age_s = age(magnetometer_stamp_s_);
   in.lidar_age_s = age(lidar_stamp_s_);
   in.absent_min_lateral_m = absent_min_lateral_m_;
-  const ArbiterAssessment a = assess(in, options_.arbiter);
+  ArbiterAssessment a = assess(in, options_.arbiter);
+
+  // Extension dcs_recovery (nav/recovery.h): where the paper's LIDAR rule fails, a consistent
+  // re-acquired offset makes the LIDAR navigators eligible again (their other sensors permitting).
+  std::array<bool, kNavigatorCount> recovered{};
+  double recovered_offset_m = kNaN;
+  t.recovery = RecoveryTelemetry{};
+  if (recovering) {
+    const RecoveryOptions& ro = options_.recovery;
+    if (new_scan) {
+      const bool lp = std::isfinite(in.gl_n_m) && std::isfinite(in.gl_t_m) && lateral_.left_gain > 0.0;
+      const bool rp = std::isfinite(in.gr_n_m) && std::isfinite(in.gr_t_m) && lateral_.right_gain > 0.0;
+      recovery_.add_scan(lp ? (in.gl_n_m - in.gl_t_m) / lateral_.left_gain : kNaN,
+                         rp ? (in.gr_t_m - in.gr_n_m) / lateral_.right_gain : kNaN, ro);
+    }
+    if (a.lidar_fresh && !a.lidar_reliable) {
+      recovery_.assess(ro, &t.recovery);
+      if (t.recovery.state == RecoveryState::kActive) {
+        recovered_offset_m = t.recovery.offset_m;
+        const std::size_t g = idx(NavigatorId::kGeometric), m = idx(NavigatorId::kMnpc);
+        if (a.odometry_fresh) recovered[g] = true;
+        if (a.magnetometer_fresh && a.magnetometer_reliable) recovered[m] = true;
+        for (std::size_t i : {g, m}) {
+          if (!recovered[i]) continue;
+          a.navigators[i].eligible = true;  // why_not keeps the paper's reason
+          a.priority[i] = a.alpha[i];
+        }
+      }
+    } else {
+      t.recovery.state = RecoveryState::kNotNeeded;
+      t.recovery.lateral_motion_m = recovery_.lateral_motion_m();
+      if (a.lidar_fresh && a.lidar_reliable) {
+        recovery_.accept(lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m,
+                                        lateral_.left_gain, lateral_.right_gain));
+      }
+    }
+  }
 
   t.bz_t_gauss = in.bz_t_gauss;
   t.bz_n_gauss = in.bz_n_gauss;
@@ -316,6 +360,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   ni.gr_t_m = in.gr_t_m;
   ni.gl_gain = lateral_.left_gain;  // 1 before the first scan (g_t is NaN then anyway)
   ni.gr_gain = lateral_.right_gain;
+  ni.lateral_override_m = recovered_offset_m;
   const ControlOptions& c = options_.control;
   ni.path_turn_rate_radps =
       c.curvature_feedforward_gain * c.speed_mps *
@@ -330,15 +375,14 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   ni.lateral_integral_m2 = lateral_integral_m2_[idx(NavigatorId::kMnpc)];
   outs[idx(NavigatorId::kMnpc)] = mnpc_navigator(ni, c);
   // Integral action: each lateral navigator integrates, over odometric travel, the offset it
-  // measured while its own readings were reliable; it holds the integral otherwise. Bounded so
-  // that its term never exceeds max_lateral_integral_correction_rad (anti-windup).
-  const double travel_m = std::isfinite(last_travel_d_m_) ? std::max(0.0, est.odometry_d_m - last_travel_d_m_) : 0.0;
-  last_travel_d_m_ = est.odometry_d_m;
+  // measured while its own readings were reliable (the paper's rule, not a recovery); it holds the
+  // integral otherwise. Bounded so that its term never exceeds max_lateral_integral_correction_rad
+  // (anti-windup).
   if (c.lateral_integral_gain_rad_per_square_meter > 0.0) {
     const double bound = c.max_lateral_integral_correction_rad / c.lateral_integral_gain_rad_per_square_meter;
     for (NavigatorId id : {NavigatorId::kGeometric, NavigatorId::kMnpc}) {
       const std::size_t i = idx(id);
-      if (!a.navigators[i].eligible || !std::isfinite(outs[i].lateral_offset_m)) continue;
+      if (!a.navigators[i].eligible || recovered[i] || !std::isfinite(outs[i].lateral_offset_m)) continue;
       lateral_integral_m2_[i] =
           std::clamp(lateral_integral_m2_[i] + outs[i].lateral_offset_m * travel_m, -bound, bound);
     }
@@ -355,6 +399,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
     nt.why_not = a.navigators[i].why_not;
     nt.why_not_value = a.navigators[i].value;
     nt.why_not_threshold = a.navigators[i].threshold;
+    nt.recovered = recovered[i];
     if (nt.eligible) {
       if (!std::isfinite(eligible_since_s_[i])) eligible_since_s_[i] = frame.stamp_s;
     } else {

@@ -11,6 +11,7 @@
 #include "nav/lateral_windows.h"
 #include "nav/localizer.h"
 #include "nav/options.h"
+#include "nav/recovery.h"
 #include "nav/route_map.h"
 #include "nav/telemetry.h"
 #include "nav/types.h"
@@ -67,6 +68,7 @@ class NavigationCore {
   // Integral of the lateral offset over travel [m*m], per navigator (geometric and MNPC use it).
   std::array<double, kNavigatorCount> lateral_integral_m2_{};
   double last_travel_d_m_ = kNaN;  // odometric travel at the previous step
+  LateralRecovery recovery_;       // extension dcs_recovery only
 };
 
 }  // namespace magnav::nav

@@ -59,7 +59,9 @@ NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOpti
   out.deflection = {difference(in.gl_n_m, in.gl_t_m), difference(in.gr_t_m, in.gr_n_m),
                     out.heading_error_rad};
   out.lateral_offset_m =
-      lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
+      std::isfinite(in.lateral_override_m)
+          ? in.lateral_override_m
+          : lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
   out.integral_correction_rad = integral_correction(in.lateral_integral_m2, c);
   out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c,
                                 in.path_turn_rate_radps, out.integral_correction_rad);
@@ -82,7 +84,9 @@ NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& 
   out.deflection = {out.heading_error_rad, difference(in.gl_n_m, in.gl_t_m),
                     difference(in.gr_t_m, in.gr_n_m)};
   out.lateral_offset_m =
-      lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
+      std::isfinite(in.lateral_override_m)
+          ? in.lateral_override_m
+          : lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
   out.integral_correction_rad = integral_correction(in.lateral_integral_m2, c);
   out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c,
                                 in.path_turn_rate_radps, out.integral_correction_rad);

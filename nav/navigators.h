@@ -24,6 +24,10 @@ struct NavigatorInputs {
   // The integral of the lateral offset over travel distance [m*m] kept by the navigator that uses
   // lateral offsets (NavigationCore integrates it); 0 = none.
   double lateral_integral_m2 = 0.0;
+  // Extension `dcs_recovery`: when finite, the geometric and MNPC navigators steer by this lateral
+  // offset [m] (the re-acquired one, nav/recovery.h) instead of the windows' differences; the
+  // deflection vector stays the paper's differences. NaN: the paper's.
+  double lateral_override_m = kNaN;
 };
 
 struct NavigatorOutput {

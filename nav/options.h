@@ -96,6 +96,35 @@ struct ControlOptions {
   double max_lateral_integral_correction_rad = 0.05;
 };
 
+// Extension method `dcs_recovery` only (nav/README.md "Recovery"): a robot more than the
+// paper's threshold off the path re-acquires its lateral offset from the scan. Every scan the
+// core records, every sample_spacing_meters of odometric travel, each side's offset against the
+// map (left: (gl_n - gl_t) / gain, right: (gr_t - gr_n) / gain) less the robot's own dead-reckoned
+// sideways motion relative to the path since the start (the integral of sin(theta_t - theta_n)
+// over travel). Where the paper's LIDAR rule fails, the samples of the last window_meters are a
+// hypothesis test for "the whole scan is the map seen from one lateral offset": a side is
+// consistent when at least min_coverage_fraction of the window's samples have an offset and none
+// is farther than max_spread_meters from their median; both consistent sides must agree within
+// max_side_disagreement_meters (allow_one_side: one consistent side is enough when the other has
+// too few samples to judge, and its median, from at least 3, agrees). The offset (the mean of the
+// consistent sides' medians plus the robot's sideways motion since) must be at most
+// max_offset_meters and reachable by drift since the last scan the paper's rule accepted: within
+// drift_margin_meters + max_drift_meters_per_meter * travel of that scan's offset moved by the
+// robot's dead-reckoned sideways motion since. Then the geometric and MNPC navigators are
+// eligible (their other sensors permitting) and steer by that offset.
+struct RecoveryOptions {
+  static constexpr int kMaxSamples = 128;  // window_meters / sample_spacing_meters at most this
+  double sample_spacing_meters = 0.2;
+  double window_meters = 3.0;
+  double min_coverage_fraction = 0.6;
+  double max_spread_meters = 0.15;
+  double max_side_disagreement_meters = 0.3;
+  bool allow_one_side = true;
+  double max_offset_meters = 2.5;
+  double max_drift_meters_per_meter = 0.05;
+  double drift_margin_meters = 0.3;
+};
+
 struct LocalizerOptions {
   // 1-D Bayes grid over along-track distance d, odometry motion model, robust bz likelihood.
   double grid_resolution_meters = 0.05;
@@ -163,6 +192,7 @@ struct NavOptions {
   ControlOptions control;
   LocalizerOptions localizer;
   CompassCheckOptions compass_check;
+  RecoveryOptions recovery;
   double lidar_forward_offset_meters = 0.0;  // LIDAR origin ahead of the axle centre
   double wheel_base_meters = 0.5;            // nominal, for odometry from wheel increments
   int expected_beam_count = 1081;            // 0 = accept any count

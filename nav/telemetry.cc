@@ -20,6 +20,7 @@ std::string_view to_string(Method m) {
     case Method::kMagnetic: return "magnetic";
     case Method::kMnpc: return "mnpc";
     case Method::kDcsHysteresis: return "dcs_hysteresis";
+    case Method::kDcsRecovery: return "dcs_recovery";
   }
   return "unknown";
 }
@@ -55,9 +56,23 @@ std::string_view to_string(StopReason r) {
   return "unknown";
 }
 
+std::string_view to_string(RecoveryState s) {
+  switch (s) {
+    case RecoveryState::kOff: return "off";
+    case RecoveryState::kNotNeeded: return "not_needed";
+    case RecoveryState::kTooFewSamples: return "too_few_samples";
+    case RecoveryState::kInconsistent: return "inconsistent";
+    case RecoveryState::kSidesDisagree: return "sides_disagree";
+    case RecoveryState::kTooFar: return "too_far";
+    case RecoveryState::kUnreachable: return "unreachable";
+    case RecoveryState::kActive: return "active";
+  }
+  return "unknown";
+}
+
 bool parse_method(std::string_view text, Method* out) {
   for (Method m : {Method::kDcs, Method::kOdometry, Method::kGeometric, Method::kMagnetic,
-                   Method::kMnpc, Method::kDcsHysteresis}) {
+                   Method::kMnpc, Method::kDcsHysteresis, Method::kDcsRecovery}) {
     if (text == to_string(m)) {
       *out = m;
       return true;

@@ -22,6 +22,36 @@ enum class Method : std::uint8_t {
   kMagnetic = 3,
   kMnpc = 4,
   kDcsHysteresis = 5,  // extension: the paper's rule plus a dwell time against chattering
+  kDcsRecovery = 6,    // extension: the paper's rule plus lateral re-acquisition (RecoveryOptions)
+};
+inline constexpr int kMethodCount = 7;
+
+// What the recovery of `dcs_recovery` decided this cycle (nav/recovery.h).
+enum class RecoveryState : std::uint8_t {
+  kOff = 0,          // the method does not recover (every paper method, dcs_hysteresis)
+  kNotNeeded,        // the paper's LIDAR rule holds (or the LIDAR is stale: nothing to judge)
+  kTooFewSamples,    // no side has enough offsets in the window
+  kInconsistent,     // a side's offsets spread more than max_spread_meters
+  kSidesDisagree,    // the two sides give different offsets (or the other side contradicts)
+  kTooFar,           // the offset is beyond max_offset_meters
+  kUnreachable,      // drift since the last accepted scan cannot explain the offset
+  kActive,           // re-acquired: the LIDAR navigators are eligible with `offset_m`
+};
+
+struct RecoveryTelemetry {
+  RecoveryState state = RecoveryState::kOff;
+  double offset_m = kNaN;        // the candidate offset now (positive: left of the path), from
+                                 // kTooFar on; the one the LIDAR navigators steer by when kActive
+  double left_m = kNaN;          // each side's median offset in the window, moved to now
+  double right_m = kNaN;
+  double left_spread_m = kNaN;   // largest distance of a side's sample from its median
+  double right_spread_m = kNaN;
+  int left_samples = 0;          // samples with an offset in the window, per side
+  int right_samples = 0;
+  int window_samples = 0;        // samples in the window
+  double expected_m = kNaN;      // the last accepted offset moved by the sideways motion since
+  double allowed_m = kNaN;       // how far from expected_m drift may have taken the robot
+  double lateral_motion_m = 0.0; // dead-reckoned sideways motion relative to the path since start
 };
 
 // Why a navigator's priority is 0 this cycle. kNone: eligible.
@@ -63,6 +93,7 @@ struct NavigatorTelemetry {
   std::array<double, 3> deflection{kNaN, kNaN, kNaN};  // e_o, e_l, e_m or e_c (method.md §5)
   double lateral_offset_m = kNaN;            // the lateral offset it used, if any
   double integral_correction_rad = 0.0;      // its integral term (geometric, MNPC; else 0)
+  bool recovered = false;  // eligible only through recovery (why_not: the paper's rule's reason)
 };
 
 struct Telemetry {
@@ -116,13 +147,17 @@ struct Telemetry {
 
   // Control law (nav/README.md): the curvature feed-forward every navigator's omega includes.
   double path_turn_rate_radps = 0.0;
+
+  // Extension `dcs_recovery` (nav/recovery.h); state kOff for every other method.
+  RecoveryTelemetry recovery;
 };
 
 std::string_view to_string(NavigatorId id);
 std::string_view to_string(Method m);
 std::string_view to_string(IneligibleReason r);
 std::string_view to_string(StopReason r);
-// Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis".
+std::string_view to_string(RecoveryState s);
+// Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis", "dcs_recovery".
 bool parse_method(std::string_view text, Method* out);
 std::string_view to_string(LateralFrame f);  // "robot", "route", "node" (nav.lateral_window.frame)
 bool parse_lateral_frame(std::string_view text, LateralFrame* out);

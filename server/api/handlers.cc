@@ -355,7 +355,7 @@ void register_handlers(Router& router, const ApiContext& c) {
     rr.version = static_cast<int>(opt_integer(b, "version", 1, 1000000).value_or(0));
     const std::string method = opt_string(b, "method").value_or("dcs");
     if (!nav::parse_method(method, &rr.method))
-      throw ApiError(422, "method must be dcs, odometry, geometric, magnetic, mnpc or dcs_hysteresis");
+      throw ApiError(422, "method must be dcs, odometry, geometric, magnetic, mnpc, dcs_hysteresis or dcs_recovery");
     rr.speed_mps = opt_number(b, "speed_mps", 0.05, 2.0);
     if (!rr.speed_mps) rr.speed_mps = opt_number(b, "speed", 0.05, 2.0);
     rr.day = static_cast<int>(opt_integer(b, "day", 0, 1000).value_or(1));

@@ -91,6 +91,27 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                     {"integral_correction_rad", num(n.integral_correction_rad)}});
   }
   j["navigators"] = std::move(navs);
+  {
+    const nav::RecoveryTelemetry& r = t.recovery;
+    json recovered = json::array();
+    for (int i = 0; i < nav::kNavigatorCount; ++i) {
+      if (t.navigators[static_cast<std::size_t>(i)].recovered)
+        recovered.push_back(std::string(nav::to_string(static_cast<nav::NavigatorId>(i))));
+    }
+    j["recovery"] = {{"state", std::string(nav::to_string(r.state))},
+                     {"offset_m", num(r.offset_m)},
+                     {"left_m", num(r.left_m)},
+                     {"right_m", num(r.right_m)},
+                     {"left_spread_m", num(r.left_spread_m)},
+                     {"right_spread_m", num(r.right_spread_m)},
+                     {"left_samples", r.left_samples},
+                     {"right_samples", r.right_samples},
+                     {"window_samples", r.window_samples},
+                     {"expected_m", num(r.expected_m)},
+                     {"allowed_m", num(r.allowed_m)},
+                     {"lateral_motion_m", num(r.lateral_motion_m)},
+                     {"recovered", std::move(recovered)}};
+  }
   if (t.winner == nav::kNoWinner || t.winner >= nav::kNavigatorCount)
     j["winner"] = nullptr;
   else

@@ -116,7 +116,8 @@ constexpr const char* kDemoUsage =
     "                   [--config FILE] [--demo-config FILE] [--quiet]\n"
     "       magnav demo --suite DIR [--courses a,b,...] [--seeds N] [--methods ...] [--json FILE]\n\n"
     "Teach on day 0, then repeat on the repeat day (config demo.repeat_day; -1 = the scenario's, campus: 3) with every method\n"
-    "(dcs, mnpc, magnetic, geometric, odometry; extension dcs_hysteresis reported separately) on\n"
+    "(dcs, mnpc, magnetic, geometric, odometry; extensions dcs_hysteresis, dcs_recovery reported\n"
+    "separately) on "
     "the same maps, gains and seeds. Prints the paper's Table 2 from ground truth.\n"
     "  --scenario   a name in the scenarios dir (campus) or a path to a scenario file\n"
     "  --seeds N    experiments (each: teach + one repeat per method), seeds S..S+N-1\n"
@@ -243,7 +244,8 @@ int run_demo(const Args& args) {
       options.methods.clear();
       options.extension_methods.clear();
       for (const auto& m : split_commas(methods)) {
-        (m == "dcs_hysteresis" ? options.extension_methods : options.methods).push_back(m);
+        const bool extension = m == "dcs_hysteresis" || m == "dcs_recovery";
+        (extension ? options.extension_methods : options.methods).push_back(m);
       }
     }
     demo::parse_methods(options.methods);

@@ -109,6 +109,24 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
              n.compass_check.min_azimuth_turn_per_heading_turn, -10.0, 10.0);
     k.finish();
   }
+  {
+    auto r = o.child("recovery");  // extension method dcs_recovery only (nav/options.h)
+    auto& ro = n.recovery;
+    r.number("sample_spacing_meters", ro.sample_spacing_meters, 0.01, 10.0);
+    r.number("window_meters", ro.window_meters, 0.05, 100.0);
+    if (ro.window_meters / ro.sample_spacing_meters > nav::RecoveryOptions::kMaxSamples) {
+      r.fail("window_meters", "window_meters / sample_spacing_meters must not exceed " +
+                                  std::to_string(nav::RecoveryOptions::kMaxSamples) + " samples");
+    }
+    r.number("min_coverage_fraction", ro.min_coverage_fraction, 0.0, 1.0);
+    r.number("max_spread_meters", ro.max_spread_meters, 0.0, 10.0);
+    r.number("max_side_disagreement_meters", ro.max_side_disagreement_meters, 0.0, 10.0);
+    r.boolean("allow_one_side", ro.allow_one_side);
+    r.number("max_offset_meters", ro.max_offset_meters, 0.0, 20.0);
+    r.number("max_drift_meters_per_meter", ro.max_drift_meters_per_meter, 0.0, 1.0);
+    r.number("drift_margin_meters", ro.drift_margin_meters, 0.0, 20.0);
+    r.finish();
+  }
   o.number("lidar_forward_offset_meters", n.lidar_forward_offset_meters, -5.0, 5.0);
   o.number("wheel_base_meters", n.wheel_base_meters, 0.01, 10.0);
   o.integer("expected_beam_count", n.expected_beam_count, 0, 100000);

@@ -181,7 +181,9 @@ std::string format_demo_table(const DemoReport& rep) {
   }
   out += "(along = mean |estimated - true| along-track distance [m])\n";
   for (const auto& s : rep.methods) {
-    if (s.method != nav::Method::kDcs && s.method != nav::Method::kDcsHysteresis) continue;
+    if (s.method != nav::Method::kDcs && s.method != nav::Method::kDcsHysteresis &&
+        s.method != nav::Method::kDcsRecovery)
+      continue;
     out += fmt("%s: driving time %s\n", method_name(s.method).c_str(), shares(s.time_share).c_str());
     out += fmt("%*s  distance     %s\n", static_cast<int>(method_name(s.method).size()), "", shares(s.distance_share).c_str());
     out += fmt("%*s  switches per run: mean %.1f (min %d, max %d)\n",

@@ -13,6 +13,7 @@ magnav_gtest(nav_tests
     arbiter_table_test.cc
     closed_loop_test.cc
     compass_check_test.cc
+    recovery_test.cc
   LIBS magnav_nav
   LABELS nav sanitize)
 

@@ -60,6 +60,7 @@ Expected rule(Method method, Mag mag, Window left, Window right, Odo odo) {
   switch (method) {
     case Method::kDcs:
     case Method::kDcsHysteresis:  // the table is steady state: the dwell has long passed
+    case Method::kDcsRecovery:    // 0.6 m in the case's state: too few samples to re-acquire
       e.winner = e.eligible[kMnpc]        ? kMnpc
                  : e.eligible[kMagnetic]  ? kMagnetic
                  : e.eligible[kGeometric] ? kGeometric
@@ -138,7 +139,8 @@ TEST(ArbiterTable, EveryCombinationForEveryMethod) {
                             Window::kAbsentOnBoth};
   const Odo odos[] = {Odo::kFresh, Odo::kStale};
   const Method methods[] = {Method::kDcs,      Method::kOdometry, Method::kGeometric,
-                            Method::kMagnetic, Method::kMnpc,     Method::kDcsHysteresis};
+                            Method::kMagnetic, Method::kMnpc,     Method::kDcsHysteresis,
+                            Method::kDcsRecovery};
   int cases = 0;
   std::array<int, kNavigatorCount + 1> wins{};
   for (Method method : methods) {
@@ -177,7 +179,7 @@ TEST(ArbiterTable, EveryCombinationForEveryMethod) {
       }
     }
   }
-  EXPECT_EQ(cases, 6 * 3 * 4 * 4 * 2);
+  EXPECT_EQ(cases, 7 * 3 * 4 * 4 * 2);
   std::cout << "arbiter table: " << cases << " cases; winners odometry " << wins[0]
             << ", geometric " << wins[1] << ", magnetic " << wins[2] << ", mnpc " << wins[3]
             << ", stopped " << wins[4] << "\n";

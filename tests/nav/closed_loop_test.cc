@@ -74,6 +74,8 @@ std::shared_ptr<RouteMap> teach(const NavOptions& o, double length_m = 60.0,
 struct Result {
   double final_lateral_m;
   double max_abs_omega;
+  int recovered_cycles = 0;  // MNPC driving only through recovery (telemetry says so)
+  double first_recovery_travel_m = NAN;  // odometric travel of the first such cycle
 };
 
 Result repeat(Method method, double y0_m) {
@@ -100,6 +102,10 @@ Result repeat(Method method, double y0_m) {
     EXPECT_TRUE(std::isfinite(tel.command.omega_radps));
     cmd = tel.command;
     r.max_abs_omega = std::max(r.max_abs_omega, std::abs(cmd.omega_radps));
+    if (tel.recovery.state == RecoveryState::kActive && tel.winner == 3 &&
+        tel.navigators[3].recovered && std::isfinite(tel.recovery.offset_m)) {
+      if (r.recovered_cycles++ == 0) r.first_recovery_travel_m = tel.odometry_d_m;
+    }
   }
   r.final_lateral_m = truth.y_m;
   return r;
@@ -121,6 +127,23 @@ TEST(ClosedLoop, LateralCompensationConvergesHeadingFollowersKeepTheOffset) {
   }
 }
 
+// Issue 19's "no way back once off": started 1.5 m off (beyond the paper's 1.0 m LIDAR threshold)
+// the paper's dcs never trusts the LIDAR again and the magnetic navigator keeps the offset; the
+// extension dcs_recovery re-acquires it from both walls once drift can explain it (0.3 m + 0.05 m
+// per metre since the start: after 24 m) and brings the robot back.
+TEST(ClosedLoop, RecoveryBringsARobotOneAndAHalfMetresOffBack) {
+  for (double y0 : {1.5, -1.5}) {
+    const Result paper = repeat(Method::kDcs, y0);
+    const Result rec = repeat(Method::kDcsRecovery, y0);
+    std::cout << "start " << y0 << " m off, after 40 m: dcs " << paper.final_lateral_m
+              << " m, dcs_recovery " << rec.final_lateral_m << " m\n";
+    EXPECT_NEAR(paper.final_lateral_m, y0, 0.1);
+    EXPECT_EQ(paper.recovered_cycles, 0);
+    EXPECT_LT(std::abs(rec.final_lateral_m), 0.05);
+    EXPECT_GT(rec.recovered_cycles, 0);
+    EXPECT_NEAR(rec.first_recovery_travel_m, 24.0, 1.0);
+  }
+}
 
 // A 90 deg corner of radius 1.0 m, perfect odometry, the odometry navigator: the lateral error
 // through the corner comes from the control law alone. Without the curvature feed-forward the

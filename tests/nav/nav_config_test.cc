@@ -54,6 +54,14 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(compass_check.min_step_turn_radians);
   MAGNAV_EXPECT_FIELD(compass_check.max_step_turn_radians);
   MAGNAV_EXPECT_FIELD(compass_check.min_azimuth_turn_per_heading_turn);
+  MAGNAV_EXPECT_FIELD(recovery.sample_spacing_meters);
+  MAGNAV_EXPECT_FIELD(recovery.window_meters);
+  MAGNAV_EXPECT_FIELD(recovery.min_coverage_fraction);
+  MAGNAV_EXPECT_FIELD(recovery.max_spread_meters);
+  MAGNAV_EXPECT_FIELD(recovery.max_side_disagreement_meters);
+  MAGNAV_EXPECT_FIELD(recovery.max_offset_meters);
+  MAGNAV_EXPECT_FIELD(recovery.max_drift_meters_per_meter);
+  MAGNAV_EXPECT_FIELD(recovery.drift_margin_meters);
   MAGNAV_EXPECT_FIELD(lidar_forward_offset_meters);
   MAGNAV_EXPECT_FIELD(wheel_base_meters);
   MAGNAV_EXPECT_FIELD(expected_beam_count);
@@ -61,6 +69,7 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
 #undef MAGNAV_EXPECT_FIELD
   EXPECT_EQ(n.lateral.frame, d.lateral.frame);
   EXPECT_EQ(n.lateral.front_edge_correction, d.lateral.front_edge_correction);
+  EXPECT_EQ(n.recovery.allow_one_side, d.recovery.allow_one_side);
   // The paper's fixed values (method.md §3, §6).
   EXPECT_EQ(n.arbiter.lidar_difference_threshold_meters, 1.0);
   EXPECT_EQ(n.arbiter.pm_threshold, 0.998);
@@ -124,6 +133,15 @@ TEST(NavConfig, FrontEdgeCorrection) {
   EXPECT_NE(e.find("nav.lateral_window.front_edge_min_gain"), std::string::npos) << e;
   e = error_of(R"({"nav": {"lateral_window": {"front_edge_fit_m": 0.3}}})");
   EXPECT_NE(e.find("nav.lateral_window.front_edge_fit_m"), std::string::npos) << e;
+}
+
+TEST(NavConfig, RecoveryWindowMustFitItsSampleBuffer) {
+  const std::string e = testing::error_of(
+      R"({"nav": {"recovery": {"window_meters": 30.0, "sample_spacing_meters": 0.2}}})");
+  EXPECT_NE(e.find("nav.recovery.window_meters"), std::string::npos) << e;
+  EXPECT_NE(e.find("128 samples"), std::string::npos) << e;
+  EXPECT_NE(testing::error_of(R"({"nav": {"recovery": {"window_m": 3.0}}})").find("nav.recovery.window_m"),
+            std::string::npos);
 }
 
 TEST(NavConfig, CompassCheckStepBoundsMustLeaveSomethingToCount) {
