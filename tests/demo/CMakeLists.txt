@@ -88,17 +88,17 @@ add_test(NAME tour_cli_three_runs_report
 set_tests_properties(tour_cli_three_runs_report PROPERTIES FIXTURES_REQUIRED tour_three LABELS demo)
 
 # The evaluation suite (tests/sim/courses/suite/README.md), a slice kept in CI: two hold-out
-# courses, two seeds, dcs and odometry, through `demo --suite`; the report's shape and its figures
+# courses, two seeds, dcs, odometry and the extension dcs_recovery, through `demo --suite`; the report's shape and its figures
 # checked against one another (counts, per-course means from the runs, the set's summary, p95
 # against p50 and max). About 25 s on 2 free cores. The full set is a command, not a test.
 add_test(NAME demo_cli_suite_slice
   COMMAND $<TARGET_FILE:demo_runner> demo --suite tests/sim/courses/suite/holdout
-          --courses course17,course26 --seeds 2 --methods dcs,odometry --threads 0 --quiet
+          --courses course17,course26 --seeds 2 --methods dcs,odometry,dcs_recovery --threads 0 --quiet
           --json ${CMAKE_CURRENT_BINARY_DIR}/demo_suite_slice.json
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(demo_cli_suite_slice PROPERTIES FIXTURES_SETUP demo_suite_slice LABELS demo TIMEOUT 600)
 add_test(NAME demo_cli_suite_slice_report
-  COMMAND check_demo_report --suite ${CMAKE_CURRENT_BINARY_DIR}/demo_suite_slice.json 2 2 dcs,odometry)
+  COMMAND check_demo_report --suite ${CMAKE_CURRENT_BINARY_DIR}/demo_suite_slice.json 2 2 dcs,odometry,dcs_recovery)
 set_tests_properties(demo_cli_suite_slice_report PROPERTIES FIXTURES_REQUIRED demo_suite_slice LABELS demo)
 # A course named in --courses that the suite does not hold is refused before any run (exit 2).
 add_test(NAME demo_cli_suite_unknown_course_fails

@@ -114,6 +114,20 @@ TEST(Scenario, EverySuiteCourseLoadsAndRunsOnEveryDay) {
     EXPECT_FALSE(std::filesystem::exists(suite / "holdout" / entry.path().filename())) << entry.path();
 }
 
+// The three generated guided-tour courses (suite/tours/, issue 19's tours target): they load, fit
+// the default nav options and their walkway is drivable on the teach and the tour day.
+TEST(Scenario, EveryGeneratedTourCourseLoadsAndRunsOnEveryDay) {
+  const auto tours = std::filesystem::path(MAGNAV_SOURCE_DIR) / "tests/sim/courses/suite/tours";
+  int count = 0;
+  check_every_scenario_in(tours, &count);
+  EXPECT_EQ(count, 3);
+  for (const auto& entry : std::filesystem::directory_iterator(tours)) {
+    const ScenarioInfo info = scenario_info(*load_scenario_file(entry.path().string()));
+    EXPECT_GE(info.desired_path_length_m, 450.0) << entry.path();
+    EXPECT_LE(info.desired_path_length_m, 650.0) << entry.path();
+  }
+}
+
 std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
   const auto* p = static_cast<const unsigned char*>(data);
   for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;

@@ -38,6 +38,8 @@ SPLIT_SEED = 1919      # the tuning / hold-out split: random.Random(SPLIT_SEED).
 TUNING = 20
 CORNER_MARGIN = 8.0    # no object within this of a vertex, along the segment
 OUT = os.path.join(HERE, "suite")
+TOURS = 3
+TOUR_SEED_BASE = 191300  # tour course k (1..3) is drawn from random.Random(TOUR_SEED_BASE + k)
 
 
 def r3(v):
@@ -517,6 +519,191 @@ class Builder:
         return doc, summary
 
 
+def draw_walkway(rng):
+    """A tour walkway: 3-5 legs of 80-180 m turning 20-60 deg, 450-650 m, legs >= 30 m apart."""
+    while True:
+        h = rng.uniform(-math.pi, math.pi)
+        pts, total = [[0.0, 0.0]], 0.0
+        target = rng.uniform(450, 650)
+        while total < target:
+            seg = min(rng.uniform(80, 180), target - total)
+            if seg < 40 and len(pts) > 1:
+                a, b = pts[-2], pts[-1]
+                d = math.dist(a, b)
+                pts[-1] = [a[0] + (b[0] - a[0]) * (d + seg) / d, a[1] + (b[1] - a[1]) * (d + seg) / d]
+                total += seg
+                break
+            if len(pts) > 1:
+                h += rng.choice((-1, 1)) * math.radians(rng.uniform(20, 60))
+            pts.append([pts[-1][0] + seg * math.cos(h), pts[-1][1] + seg * math.sin(h)])
+            total += seg
+        pts = [[round(x, 2), round(y, 2)] for x, y in pts]
+        if all(seg_dist(pts[i], pts[i + 1], pts[j], pts[j + 1]) >= 30.0
+               for i in range(len(pts) - 1) for j in range(i + 2, len(pts) - 1)):
+            return pts
+
+
+class TourBuilder(Builder):
+    """A guided-tour course like the shipped `tour` (the paper's ROBOMEC2013 demonstration): a
+    busy walkway lined with shop fronts, trees, benches and railings, an open square of 20-50 m,
+    a visitor following the robot the whole way, 6-10 groups walking past or overtaking, 2-4
+    groups crossing, children alongside, a truck parked beside the path on the tour day, bicycles;
+    a small compass bias (0.2-0.8 deg) and a well kept robot (the demonstration's)."""
+
+    def __init__(self, k):
+        self.k = k
+        self.rng = random.Random(TOUR_SEED_BASE + k)
+        self.name = "tour%02d" % k
+        self.repeat_day = 1
+        self.course = Course(draw_walkway(self.rng))
+        self.walls, self.buildings, self.rows, self.bikes, self.vehicles = [], [], [], [], []
+        self.manholes, self.areas, self.peds, self.slips = [], [], [], []
+        self.busy, self.notes, self.open = [], [], []
+
+    def stretches(self):
+        rng, L = self.rng, self.course.length
+        cuts, s = [], 0.0
+        while s < L:
+            n = rng.uniform(40, 120)
+            cuts.append((s, min(L, s + n)))
+            s += n
+        if cuts[-1][1] - cuts[-1][0] < 30 and len(cuts) > 1:
+            cuts[-2] = (cuts[-2][0], L)
+            cuts.pop()
+        # one open square of 20-50 m inside a stretch after the first
+        i = rng.randrange(1, len(cuts))
+        a, b = cuts[i]
+        n = min(rng.uniform(20, 50), b - a)
+        out = [(c, "built") for c in cuts[:i]] + [((a, a + n), "open")]
+        if b - (a + n) > 5:
+            out.append(((a + n, b), "built"))
+        return out + [(c, "built") for c in cuts[i + 1:]]
+
+    def tour_people(self):
+        rng, c = self.rng, self.course
+        day = [self.repeat_day]
+        self.peds.append({"name": "guided visitor", "behaviour": "follow", "count": 1,
+                          "trigger_along_m": 0, "gap_m": r3(rng.uniform(1.4, 2.0)),
+                          "lateral_m": r3(rng.uniform(-0.3, 0.3)), "distance_m": 2000,
+                          "speed_mps": 1.0, "jitter_m": 0.3, "days": day})
+        self.notes.append((0.0, "a visitor following the whole tour"))
+        for i in range(rng.randint(6, 10)):
+            at = rng.uniform(40, c.length - 30)
+            onc = rng.random() < 0.75
+            d = rng.uniform(40, 70)
+            g = {"name": "group %d %s" % (i + 1, "walking past" if onc else "overtaking"),
+                 "behaviour": "walk_past", "oncoming": onc, "count": rng.randint(2, 6),
+                 "trigger_along_m": r3(max(0.0, at - (d / 2 if onc else 0) - 5)), "at_along_m": r3(at),
+                 "lateral_m": r3(rng.choice((-1, 1)) * rng.uniform(1.1, 1.6)), "distance_m": r3(d),
+                 "speed_mps": r3(rng.uniform(1.0, 1.4)), "spacing_m": 1.0, "jitter_m": 0.35,
+                 "seed": rng.randint(1, 10000), "days": day}
+            self.peds.append(g)
+            self.notes.append((at, "%d %s at %.0f m" % (g["count"], "walking past" if onc else "overtaking", at)))
+        for i in range(rng.randint(2, 4)):
+            at = rng.uniform(40, c.length - 30)
+            lat = rng.choice((-1, 1)) * rng.uniform(4.5, 6.0)
+            n = rng.randint(2, 4)
+            self.peds.append({"name": "crossing group %d" % (i + 1), "behaviour": "cross", "count": n,
+                              "trigger_along_m": r3(at - 12), "at_along_m": r3(at), "lateral_m": r3(lat),
+                              "distance_m": r3(2 * abs(lat)), "speed_mps": r3(rng.uniform(1.0, 1.3)),
+                              "spacing_m": 0.8, "seed": rng.randint(1, 10000), "days": day})
+            self.notes.append((at, "%d crossing at %.0f m" % (n, at)))
+        at, d = rng.uniform(60, c.length - 80), rng.uniform(25, 45)
+        sg = rng.choice((-1, 1))
+        self.peds.append({"name": "children alongside", "behaviour": "alongside", "count": 3,
+                          "trigger_along_m": r3(at), "gap_m": 0.3, "spacing_m": 0.7,
+                          "lateral_m": r3(sg * rng.uniform(0.95, 1.2)), "distance_m": r3(d),
+                          "speed_mps": 0.8, "jitter_m": 0.15, "seed": rng.randint(1, 10000), "days": day})
+        self.notes.append((at, "children alongside %s %.0f-%.0f m" % ("left" if sg > 0 else "right", at, at + d)))
+
+    def truck(self):
+        rng, c = self.rng, self.course
+        length = rng.uniform(7, 10)
+        s0 = self.spot(length + 2, ())
+        if s0 is None:
+            return
+        side = self.side()
+        sgn = 1 if side == "left" else -1
+        p, h = c.at(s0 + 1 + length / 2, sgn * (rng.uniform(1.6, 2.4) + 1.25))
+        self.vehicles.append({"name": "delivery truck", "kind": "truck", "center": p,
+                              "heading_degrees": round(math.degrees(h) + rng.choice((0, 180)), 2),
+                              "length_m": r3(length), "width_m": 2.5,
+                              "induced_moment_am2": round(rng.uniform(500, 900), 1),
+                              "permanent_moment_am2": [200, 0, -150], "dipole_count": 4,
+                              "dipole_height_m": 0.7, "days": [self.repeat_day]})
+        self.busy.append((side, s0, s0 + length + 2))
+        self.notes.append((s0, "truck parked %s %.0f m (tour day)" % (side, s0 + 1 + length / 2)))
+
+    def build(self):
+        rng, c = self.rng, self.course
+        plan = self.stretches()
+        for (s0, s1), kind in plan:
+            if kind == "open":
+                self.open.append((s0, s1))
+                self.notes.append((s0, "open square %.0f-%.0f m" % (s0, s1)))
+        self.truck()
+        for _ in range(rng.randint(0, 2)):
+            self.bicycles()
+        self.buried()
+        self.tour_people()
+        for (s0, s1), kind in plan:
+            if kind == "open":
+                continue
+            choice = ["buildings", "trees", "railing"]
+            left = rng.choices(choice, [0.6, 0.3, 0.1])[0]
+            right = rng.choices(choice, [0.3, 0.5, 0.2])[0]
+            for side, k in (("left", left), ("right", right)):
+                self.surround(s0, s1, side, k)
+        bias = rng.choice((-1, 1)) * rng.uniform(0.2, 0.8)
+        hx, hy = EARTH[0], EARTH[1]
+        k = math.tan(math.radians(bias))
+        offset = [round(-hy * k, 6), round(hx * k, 6), 0.0]
+        wbe = rng.choice((-1, 1)) * rng.uniform(0.002, 0.01)
+        lse, rse = rng.uniform(-0.003, 0.003), rng.uniform(-0.003, 0.003)
+        drift = rng.uniform(0.3, 0.5)
+        self.notes.sort()
+        desc = ("Generated guided-tour course %d (tests/sim/courses/generate_suite.py, seed %d): "
+                "%.0f m walkway, %d legs; tour day 1; compass bias %+.2f deg, wander %.2f deg; wheel "
+                "base error %+.1f %%, scale errors %+.2f / %+.2f %%. Troubles: %s." %
+                (self.k, TOUR_SEED_BASE + self.k, c.length, len(c.path) - 1, bias, drift, 100 * wbe,
+                 100 * lse, 100 * rse, "; ".join(t for _, t in self.notes)))
+        doc = {
+            "name": self.name,
+            "description": desc,
+            "days": [{"day": 0, "name": "teach, early morning"},
+                     {"day": 1, "name": "tour", "earth_field_offset_gauss": offset}],
+            "teach_day": 0, "repeat_day": 1,
+            "world": {"walls": self.walls, "buildings": self.buildings, "circles": [],
+                      "circle_rows": self.rows, "bicycle_groups": self.bikes,
+                      "vehicles": self.vehicles},
+            "magnetics": {"earth_field_gauss": EARTH, "manholes": self.manholes,
+                          "disturbed_areas": self.areas},
+            "pedestrians": self.peds,
+            "desired_path": c.path,
+            "robot": {"wheel_base_meters": 0.5, "wheel_base_error": r3(wbe),
+                      "wheel_radius_meters": 0.1, "encoder_ticks_per_revolution": 2048,
+                      "left_scale_error": round(lse, 4), "right_scale_error": round(rse, 4),
+                      "wheel_noise_m_per_sqrt_m": 0.002, "speed_mps": 0.6,
+                      "max_accel_mps2": 1.0, "length_meters": 0.7, "width_meters": 0.6,
+                      "physics_rate_hz": 200, "slip_patches": []},
+            "sensors": {"magnetometer": {"rate_hz": 40, "bz_noise_gauss": 0.0003,
+                                         "heading_noise_degrees": 0.5, "bz_bias_gauss": 0.0,
+                                         "heading_bias_degrees": 0.0,
+                                         "heading_drift_sigma_degrees": round(drift, 2),
+                                         "heading_drift_time_constant_seconds": 120,
+                                         "height_meters": 0.3, "forward_offset_meters": 0.0},
+                        "lidar": {"rate_hz": 40, "beams": 1081, "fov_degrees": 270,
+                                  "usable_fov_degrees": 180, "range_min_meters": 0.1,
+                                  "range_max_meters": 30, "noise_sigma_near_meters": 0.01,
+                                  "noise_sigma_far_meters": 0.0167, "near_limit_meters": 10,
+                                  "dropout_probability": 0.002, "forward_offset_meters": 0.0}},
+        }
+        summary = {"name": self.name, "seed": TOUR_SEED_BASE + self.k, "length_m": round(c.length, 1),
+                   "segments": len(c.path) - 1, "repeat_day": 1, "compass_bias_degrees": round(bias, 2),
+                   "landmark_less_m": [[round(a), round(b)] for a, b in self.open]}
+        return doc, summary
+
+
 def generate():
     """{relative path: text} of every file the generator writes."""
     split = random.Random(SPLIT_SEED).sample(range(1, COURSES + 1), COURSES)
@@ -529,6 +716,13 @@ def generate():
         which = "tuning" if k in tuning else "holdout"
         files[os.path.join(which, doc["name"] + ".json")] = scenario_text(doc)
         manifest[which].append(summary)
+    # The guided-tour courses (issue 19's tours target): not part of the tuning/hold-out split.
+    manifest["tour_seed_base"] = TOUR_SEED_BASE
+    manifest["tours"] = []
+    for k in range(1, TOURS + 1):
+        doc, summary = TourBuilder(k).build()
+        files[os.path.join("tours", doc["name"] + ".json")] = scenario_text(doc)
+        manifest["tours"].append(summary)
     files["manifest.json"] = json.dumps(manifest, indent=1) + "\n"
     return files
 
