@@ -346,14 +346,14 @@ void register_handlers(Router& router, const ApiContext& c) {
     for (const auto& r : store.list_runs()) out.push_back(run_json(r));
     return json_response(200, dump(out));
   });
-  router.add("POST", "/api/v1/runs", [&rt](const Request& req, const PathParams&) {
+  router.add("POST", "/api/v1/runs", [&rt, default_method = c.default_method](const Request& req, const PathParams&) {
     const json b = body_object(req, {"route_id", "version", "method", "speed", "speed_mps", "day", "seed"});
     runtime::RunRequest rr;
     const auto route_id = opt_integer(b, "route_id", 1, INT64_MAX);
     if (!route_id) throw ApiError(422, "route_id is required");
     rr.route_id = *route_id;
     rr.version = static_cast<int>(opt_integer(b, "version", 1, 1000000).value_or(0));
-    const std::string method = opt_string(b, "method").value_or("dcs");
+    const std::string method = opt_string(b, "method").value_or(default_method);
     if (!nav::parse_method(method, &rr.method))
       throw ApiError(422, "method must be dcs, odometry, geometric, magnetic, mnpc, dcs_hysteresis or dcs_recovery");
     rr.speed_mps = opt_number(b, "speed_mps", 0.05, 2.0);

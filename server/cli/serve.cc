@@ -347,6 +347,7 @@ int run_serve(const Args& args) {
   api::ApiContext ctx;
   ctx.runtime = rt.get();
   ctx.store = &store;
+  ctx.default_method = so.default_method;
   ctx.state_cache = &cache;
   {
     // The config in effect at start: the file with the command line's overrides (--listen,
@@ -361,6 +362,7 @@ int run_serve(const Args& args) {
     server_json["scenario"] = scenario_label;  // what loaded at start (a fallback, a recording)
     server_json["sim_speed_factor"] = so.sim_speed_factor;
     server_json["auto_teach"] = so.auto_teach;
+    server_json["default_method"] = so.default_method;
     // Command-line strings are not checked as UTF-8: replace what is not, never throw.
     ctx.config_json = redacted.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }

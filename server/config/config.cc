@@ -1,5 +1,7 @@
 #include "server/config/config.h"
 
+#include "nav/telemetry.h"
+
 namespace magnav::config {
 
 void read_server_options(StrictObject o, ServerOptions& s) {
@@ -26,6 +28,10 @@ void read_server_options(StrictObject o, ServerOptions& s) {
   o.number("teleop_max_rate_hz", s.teleop_max_rate_hz, 1.0, 1000.0);
   o.number("obstacle_stall_alert_seconds", s.obstacle_stall_alert_seconds, 0.0, 86400.0);
   o.number("control_rate_hz", s.control_rate_hz, 1.0, 1000.0);
+  o.string("default_method", s.default_method);
+  if (nav::Method m; !nav::parse_method(s.default_method, &m)) {
+    o.fail("default_method", "must be dcs, odometry, geometric, magnetic, mnpc, dcs_hysteresis or dcs_recovery");
+  }
   o.size("header_limit_bytes", s.header_limit_bytes, 1024, 1u << 20);
   o.integer("ws_send_buffer_bytes", s.ws_send_buffer_bytes, 0, 64 << 20);
   o.integer("http_threads", s.http_threads, 1, 64);

@@ -34,6 +34,10 @@ struct ServerOptions {
   double teleop_max_rate_hz = 50.0;
   double obstacle_stall_alert_seconds = 30.0;   // obstacle stop this long: paused, alert; 0 never
   double control_rate_hz = 40.0;
+  // The method a run uses when POST /api/v1/runs names none, and the dashboard's preselection:
+  // the one that did best on the hold-out suite (docs/experiments.md). A name nav::parse_method
+  // accepts.
+  std::string default_method = "dcs";
   // Keys below are optional in magnav.json (defaults stand when absent).
   std::size_t header_limit_bytes = 16u << 10;
   int ws_send_buffer_bytes = 64 << 10;          // SO_SNDBUF of WebSocket sockets (bounds a dead client)

@@ -12,11 +12,30 @@ export const NAVIGATOR_COLORS = {
 export const METHODS = [
   ['dcs', 'DCS (paper: highest priority drives)'],
   ['dcs_hysteresis', 'DCS + hysteresis (extension)'],
+  ['dcs_recovery', 'DCS + recovery (extension)'],
   ['mnpc', 'MNPC only'],
   ['magnetic', 'Magnetic only'],
   ['geometric', 'Geometric only'],
   ['odometry', 'Odometry only'],
 ];
+// What each method is, in a short label, and what it adds to the paper (the status line's
+// tooltip). Unknown names are shown as they are.
+export const METHOD_INFO = {
+  dcs: ['DCS (paper)', 'The paper\'s method: the eligible navigator with the highest priority drives (Akai et al. 2014, eqs. 5-6).'],
+  dcs_hysteresis: ['DCS + hysteresis', 'The paper\'s rule plus a dwell time: a higher-priority navigator takes control back only after it has been eligible for a while (against chattering).'],
+  dcs_recovery: ['DCS + recovery', 'The paper\'s rule plus recovery: more than 1.0 m off the path, the robot re-acquires its lateral offset when the last 3 m of both windows agree on one offset that drift can explain, and the LIDAR navigators steer it back (nav/README.md "Recovery").'],
+  mnpc: ['MNPC only', 'One navigator always drives (the paper\'s comparison run).'],
+  magnetic: ['Magnetic only', 'One navigator always drives (the paper\'s comparison run).'],
+  geometric: ['Geometric only', 'One navigator always drives (the paper\'s comparison run).'],
+  odometry: ['Odometry only', 'One navigator always drives (the paper\'s comparison run).'],
+};
+
+// {label, adds} of a method name; `isDefault` marks the server's default (server.default_method).
+export function methodInfo(name, isDefault = false) {
+  const [label, adds] = METHOD_INFO[name] || [String(name || '—'), ''];
+  return { label: isDefault ? `${label} (default)` : label, adds };
+}
+
 export const MISSION_LABELS = {
   idle: 'Idle', teaching: 'Teaching', repeating: 'Repeating', paused: 'Paused',
   obstacle_stop: 'Obstacle stop', estopped: 'E-STOPPED', done: 'Done', failed: 'Failed',

@@ -5,7 +5,7 @@ import { MapView } from './map.js';
 import { Model, normalizeWorld, sampleToState } from './model.js';
 import { refreshesLists } from './events.js';
 import {
-  METHODS, MISSION_LABELS, NAVIGATORS, NAVIGATOR_LABELS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
+  METHODS, MISSION_LABELS, methodInfo, NAVIGATORS, NAVIGATOR_LABELS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
   summarize,
 } from './format.js';
 
@@ -20,6 +20,8 @@ const localAlerts = new Map(); // id -> {severity, text, t, expires}
 let nodesLoading = null;
 let replay = null;             // {run, states, transitions, i, playing, lastTick}
 let simText = '—';             // simulated seconds per wall second, from GET /api/v1/config
+let defaultMethod = 'dcs';     // server.default_method, from GET /api/v1/config
+let methodPreselected = false;
 let scenarioTouched = false;   // the operator picked another scenario: do not reset the select
 let tokenRequired = true;      // from the snapshot: false on a loopback server without a token
 
@@ -150,7 +152,9 @@ function renderNavigators(s) {
   $('switches').textContent = String(model.winnerChanges);
   const wn = s && s.winner && (s.navigators || []).find((x) => x.name === s.winner);
   const method = s && ((s.run && s.run.method) || s.method);
-  const why = method === 'dcs' ? 'highest eligible priority' : method === 'dcs_hysteresis' ? 'arbiter with dwell time' : `method ${method}`;
+  const why = method === 'dcs' ? 'highest eligible priority' : method === 'dcs_hysteresis' ? 'arbiter with dwell time'
+    : method === 'dcs_recovery' ? (s.recovery && s.recovery.state === 'active' ? `recovered offset ${fmt(s.recovery.offset_m, 2)} m` : 'highest eligible priority, recovery ready')
+      : `method ${method}`;
   $('winner-why').textContent = wn ? `(${why}, p=${fmt(wn.priority, 0)})` : s && s.stop && s.stop !== 'none' ? `(stopped: ${s.stop})` : '';
   $('nav-t').textContent = s ? fmt(s.t_s, 1) : '—';
   for (const name of NAVIGATORS) {
@@ -211,7 +215,11 @@ function renderStatus(s) {
   renderEstopBanner(mission === 'estopped');
   const r = s && s.route;
   $('st-route').textContent = r ? `${r.name} v${r.version}` : '—';
-  $('st-method').textContent = s && s.run ? s.run.method : s && s.method ? `${s.method} (no run)` : '—';
+  const shown = s && s.run ? s.run.method : s && s.method ? s.method : null;
+  const info = methodInfo(shown, shown === defaultMethod);
+  $('st-method').textContent = shown === null ? '—' : s.run ? info.label : `${info.label} (no run)`;
+  $('st-method').title = shown === null ? '' : `${shown}: ${info.adds}`;
+  $('st-method').dataset.value = shown || '';
   const loc = (s && s.localization) || {};
   if (s && s.mission === 'teaching' && s.teach) $('st-d').textContent = `teach ${fmt(s.teach.travel_m, 1)} m, ${s.teach.nodes} nodes`;
   else $('st-d').textContent = s ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
@@ -316,6 +324,13 @@ async function refreshLists() {
     api.get('/api/v1/config').then((c) => {
       const f = c && c.server && c.server.sim_speed_factor;
       simText = isNum(f) ? `x${f}` : '—';
+      const dm = c && c.server && c.server.default_method;
+      if (!methodPreselected && typeof dm === 'string' && METHODS.some(([v]) => v === dm)) {
+        methodPreselected = true;  // once: later refreshes keep the operator's choice
+        defaultMethod = dm;
+        fillSelect($('method'), METHODS.map(([v, label]) => [v, v === dm ? `${label} (default)` : label]), false);
+        $('method').value = dm;
+      }
     }),
     api.get('/api/v1/world').then((w) => { if (w) { model.setWorld(normalizeWorld(w)); mapView.fitted = false; } }),
   ];
