@@ -58,6 +58,14 @@ TEST(Config, WrongTypeIsAnError) {
   EXPECT_NE(e.find("server.listen_port"), std::string::npos) << e;
 }
 
+TEST(Config, DefaultMethodMustBeAMethod) {
+  EXPECT_EQ(parse(R"({"server": {"default_method": "dcs_recovery"}})").server.default_method, "dcs_recovery");
+  EXPECT_EQ(parse("{}").server.default_method, "dcs");
+  const std::string e = error_of(R"({"server": {"default_method": "best"}})");
+  EXPECT_NE(e.find("server.default_method"), std::string::npos) << e;
+  EXPECT_NE(e.find("dcs_recovery"), std::string::npos) << e;
+}
+
 TEST(Config, AlphaOrderOfThePaperIsEnforced) {
   const std::string e = error_of(R"({"nav": {"arbiter": {"alpha_odometry": 10.0}}})");
   EXPECT_NE(e.find("order"), std::string::npos) << e;

@@ -45,7 +45,7 @@ TEST(Allocations, NoneAfterWarmUp) {
   }
   NavigationCore core(options);
   ASSERT_FALSE(core.set_route(route));
-  for (Method method : {Method::kDcs, Method::kDcsHysteresis, Method::kMnpc}) {
+  for (Method method : {Method::kDcs, Method::kDcsHysteresis, Method::kMnpc, Method::kDcsRecovery}) {
     core.set_method(method);
     core.start(0.0);
     LidarScan scan = testing::empty_scan(0.0);

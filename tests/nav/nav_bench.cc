@@ -115,9 +115,29 @@ void BM_StepWith1081BeamScanOn10kmMap(benchmark::State& state) {
 BENCHMARK(BM_StepWith1081BeamScanOn10kmMap)
     ->Arg(static_cast<int>(Method::kDcs))
     ->Arg(static_cast<int>(Method::kDcsHysteresis))
+    ->Arg(static_cast<int>(Method::kDcsRecovery))
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond)
     ->MinTime(2.0);
+
+// The recovery's hypothesis test on a full window (what dcs_recovery adds to a step where the
+// paper's LIDAR rule fails): 15 samples per side, medians and spreads, the gates.
+void BM_RecoveryAssessFullWindow(benchmark::State& state) {
+  RecoveryOptions o;
+  LateralRecovery rec;
+  rec.reset();
+  for (int i = 0; i < 400; ++i) {
+    rec.advance(0.015, 0.01);
+    rec.add_scan(1.4 + 0.01 * (i % 7), 1.38 + 0.01 * (i % 5), o);
+  }
+  RecoveryTelemetry r;
+  for (auto _ : state) {
+    rec.assess(o, &r);
+    benchmark::DoNotOptimize(r.offset_m);
+  }
+  state.counters["window_samples"] = r.window_samples;
+}
+BENCHMARK(BM_RecoveryAssessFullWindow);
 
 // The LIDAR part alone: lateral windows and the obstacle box over 1081 beams.
 void BM_LateralWindowsAndObstacle(benchmark::State& state) {
