@@ -24,7 +24,7 @@ struct ApiContext {
   RouteStore* store = nullptr;
   StateCache* state_cache = nullptr;
   std::string config_json = "{}";  // the loaded config, token redacted
-  std::string default_method = "dcs";  // a run's method when the request names none
+  std::string default_method = "dcs_recovery";  // a run's method when the request names none
   std::function<std::string()> metrics_text;  // Prometheus text; may be null
   // Builds the backend of a scenario (name or file); throws ApiError (404 unknown, 422 invalid).
   std::function<runtime::RobotBackend(const std::string&)> make_backend;

@@ -22,7 +22,8 @@ constexpr const char* kTourUsage =
     "                   [--csv-dir DIR] [--db FILE] [--threads N] [--method M]\n"
     "                   [--config FILE] [--demo-config FILE] [--quiet]\n\n"
     "Teaches the tour route once (seed S, day 0), then makes N guided tours among pedestrians\n"
-    "(seeds S+1..S+N) with dcs. Per run: outcome, mean/max lateral error, obstacle stops, minimum\n"
+    "(seeds S+1..S+N) with tour.method (dcs_recovery, the best on the hold-out suite; --method dcs\n"
+    "for the paper's). Per run: outcome, mean/max lateral error, obstacle stops, minimum\n"
     "clearance to any pedestrian; then 'completed K/N'. Defaults from config/demo/demo.json (tour).\n"
     "exit status: 0 all runs evaluated, 1 some run could not be evaluated, 2 bad usage/config\n";
 

@@ -37,7 +37,7 @@ struct ServerOptions {
   // The method a run uses when POST /api/v1/runs names none, and the dashboard's preselection:
   // the one that did best on the hold-out suite (docs/experiments.md). A name nav::parse_method
   // accepts.
-  std::string default_method = "dcs";
+  std::string default_method = "dcs_recovery";
   // Keys below are optional in magnav.json (defaults stand when absent).
   std::size_t header_limit_bytes = 16u << 10;
   int ws_send_buffer_bytes = 64 << 10;          // SO_SNDBUF of WebSocket sockets (bounds a dead client)

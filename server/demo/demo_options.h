@@ -46,7 +46,7 @@ struct TourOptions {
   int runs = 27;                      // ROBOMEC2013: 27 guided tours
   std::uint64_t first_seed = 1;       // teach seed; run i uses first_seed + 1 + i
   int day = -1;                       // day of the tours (map taught on day 0); -1: the scenario's repeat_day
-  std::string method = "dcs";
+  std::string method = "dcs_recovery";  // the best on the hold-out suite (docs/experiments.md)
   double teach_max_duration_seconds = 7200.0;
   EvaluationOptions evaluation;
 };

@@ -60,7 +60,7 @@ TEST(Config, WrongTypeIsAnError) {
 
 TEST(Config, DefaultMethodMustBeAMethod) {
   EXPECT_EQ(parse(R"({"server": {"default_method": "dcs_recovery"}})").server.default_method, "dcs_recovery");
-  EXPECT_EQ(parse("{}").server.default_method, "dcs");
+  EXPECT_EQ(parse("{}").server.default_method, "dcs_recovery");  // best on the hold-out suite
   const std::string e = error_of(R"({"server": {"default_method": "best"}})");
   EXPECT_NE(e.find("server.default_method"), std::string::npos) << e;
   EXPECT_NE(e.find("dcs_recovery"), std::string::npos) << e;
