@@ -231,3 +231,15 @@ test('front-edge note: silent for the paper\'s difference, says how a clipped si
   assert.equal(edgeNote(0), ' (front edge: no offset)');
   assert.equal(edgeNote(0.756), ' (front edge: offset = diff / 0.76)');
 });
+
+test('method labels: every selectable method is named and says what it adds; the default is marked', async () => {
+  const { METHODS, methodInfo } = await import('../../web/js/format.js');
+  for (const [name] of METHODS) {
+    const info = methodInfo(name);
+    assert.ok(info.label.length > 0 && info.label !== name || name === 'dcs', name);
+    assert.ok(info.adds.length > 20, name);
+  }
+  assert.equal(methodInfo('dcs_recovery', true).label, 'DCS + recovery (default)');
+  assert.match(methodInfo('dcs_recovery').adds, /re-acquires/);
+  assert.equal(methodInfo('nosuch').label, 'nosuch');
+});
