@@ -279,3 +279,15 @@ test('end-of-run summary: outcome, error, shares, stops; escaped', () => {
   assert.match(summaryHtml({ id: 8, outcome: 'stopped', stats: {} }, null), /not measured/);
   assert.equal(summaryHtml(null), '');
 });
+
+test('method labels: every selectable method is named and says what it adds; the default is marked', async () => {
+  const { METHODS, methodInfo } = await import('../../web/js/format.js');
+  for (const [name] of METHODS) {
+    const info = methodInfo(name);
+    assert.ok(info.label.length > 0 && info.label !== name || name === 'dcs', name);
+    assert.ok(info.adds.length > 20, name);
+  }
+  assert.equal(methodInfo('dcs_recovery', true).label, 'DCS + recovery (default)');
+  assert.match(methodInfo('dcs_recovery').adds, /re-acquires/);
+  assert.equal(methodInfo('nosuch').label, 'nosuch');
+});
