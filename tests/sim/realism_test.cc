@@ -277,7 +277,9 @@ TEST(MagneticRealism, PermanentMomentsChangeWithTheDaysParking) {
 }
 
 TEST(MagneticRealism, MotorCurrentShiftsBzWithTheDriveForce) {
-  const auto sc = parse(tiny_scenario("", "", R"("sensors": {"magnetometer": {"bz_noise_gauss": 0,
+  // Level ground without roughness: the tilted sensor's bz is tests/sim/terrain_test.cc's.
+  const auto sc = parse(tiny_scenario(R"("terrain": {"roughness_sigma_meters": 0})", "",
+       R"("sensors": {"magnetometer": {"bz_noise_gauss": 0,
        "bz_temperature_coefficient_gauss_per_kelvin": 0}}, "robot": {"slip_stiffness": 0})"));
   Simulator sim(sc, {});
   nav::SensorFrame f;

@@ -118,11 +118,12 @@ TEST(Magnetometer, DipoleMatchesAnalyticFormula) {
 }
 
 TEST(Magnetometer, ReadsBzAndCounterClockwiseHeading) {
-  auto sc = parse(tiny_scenario("", "",
+  auto sc = parse(tiny_scenario(R"("terrain": {"roughness_sigma_meters": 0})", "",
                                 R"("sensors": {"magnetometer": {"bz_noise_gauss": 0,
        "heading_noise_degrees": 0, "bz_temperature_coefficient_gauss_per_kelvin": 0}})"));
   // The read-out of the field itself: without the temperature drift of the bz offset
-  // (tests/sim/realism_test.cc checks that one); standing still, so no motor current.
+  // (tests/sim/realism_test.cc checks that one) and on level ground (terrain_test.cc checks the
+  // tilt); standing still, so no motor current.
   Simulator sim(sc, {});
   nav::SensorFrame f;
   for (double heading : {0.0, 0.7, -2.0, 3.0}) {

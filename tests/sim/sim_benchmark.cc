@@ -33,6 +33,7 @@ enum Sources {
   kBicycles,   // magnetic moments of parked bicycles
   kOwnField,   // motor currents and temperature drift at the magnetometer
   kSlip,       // traction slip
+  kTerrain,    // terrain: roughness and features tilt the robot, magnetometer tilt, ground strikes
 };
 
 std::shared_ptr<const Scenario> with_sources(const std::shared_ptr<const Scenario>& base, int which) {
@@ -60,6 +61,11 @@ std::shared_ptr<const Scenario> with_sources(const std::shared_ptr<const Scenari
           b.magnetometer.bz_temperature_coefficient_gauss_per_kelvin;
       break;
     case kSlip: s->robot.slip_stiffness = b.robot.slip_stiffness; break;
+    case kTerrain:
+      s->terrain = b.terrain;
+      s->magnetometer.tilt_effects = b.magnetometer.tilt_effects;
+      s->lidar.ground_strikes = b.lidar.ground_strikes;
+      break;
     default: break;
   }
   return s;
@@ -117,6 +123,7 @@ BENCHMARK(BM_TourSimPlusCore)
     ->Arg(kBicycles)
     ->Arg(kOwnField)
     ->Arg(kSlip)
+    ->Arg(kTerrain)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0);
 
@@ -197,6 +204,7 @@ BENCHMARK_CAPTURE(BM_ScanCycle, campus_buildings, "campus", 100.0)
     ->Arg(kFootprint)
     ->Arg(kIncidence)
     ->Arg(kSurfaces)
+    ->Arg(kTerrain)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_ScanCycle, campus_plaza, "campus", 250.0)
     ->ArgName("sources")->Arg(kAll)->Arg(kClean)->Unit(benchmark::kMicrosecond);

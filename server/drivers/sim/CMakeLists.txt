@@ -7,6 +7,7 @@ add_library(magnav_sim STATIC
   ray_caster.cc
   scenario.cc
   simulator.cc
+  terrain.cc
 )
 target_include_directories(magnav_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(magnav_sim PUBLIC magnav_nav Eigen3::Eigen PRIVATE magnav_warnings)

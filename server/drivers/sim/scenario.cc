@@ -78,6 +78,27 @@ void read_materials(Reader r, Materials& m) {
   r.finish();
 }
 
+void read_terrain(Reader r, TerrainSpec& t) {
+  for (Reader q : r.objects("features", false)) {
+    TerrainFeature f;
+    f.name = q.string_or("name", "");
+    f.from = to_vec(q.point("from"));
+    f.to = to_vec(q.point("to"));
+    f.height_m = q.number("height_meters", -5.0, 5.0);
+    f.ramp_m = q.number_or("ramp_length_meters", 0.0, 0.0, 1000.0);
+    f.half_width_m = q.number("half_width_meters", 0.01, 1000.0);
+    f.side_ramp_m = q.number_or("side_ramp_length_meters", 0.0, 0.0, 1000.0);
+    q.finish();
+    t.features.push_back(f);
+  }
+  if (t.features.size() > 64) r.fail("features", "more than 64 terrain features");
+  t.roughness_sigma_m = r.number_or("roughness_sigma_meters", t.roughness_sigma_m, 0.0, 0.1);
+  t.roughness_cell_m = r.number_or("roughness_cell_meters", t.roughness_cell_m, 0.05, 100.0);
+  t.roughness_seed = static_cast<std::uint64_t>(
+      r.integer_or("roughness_seed", static_cast<std::int64_t>(t.roughness_seed), 0, std::int64_t{1} << 53));
+  r.finish();
+}
+
 void read_world(Reader w, Scenario& s) {
   for (Reader r : w.objects("walls", false)) {
     r.string_or("name", "");
@@ -102,6 +123,8 @@ void read_world(Reader w, Scenario& s) {
   }
   Reader mat(w.value(), "", "");
   if (w.optional_object("materials", &mat)) read_materials(mat, s.materials);
+  Reader ter(w.value(), "", "");
+  if (w.optional_object("terrain", &ter)) read_terrain(ter, s.terrain);
   for (Reader r : w.objects("circle_rows", false)) {
     r.string_or("name", "");
     const Vec2 from = to_vec(r.point("from"));
@@ -345,6 +368,10 @@ void read_sensors(Reader r, Scenario& s) {
     g.self_heating_kelvin = m.number_or("self_heating_kelvin", g.self_heating_kelvin, 0.0, 100.0);
     g.self_heating_time_constant_s = m.number_or(
         "self_heating_time_constant_seconds", g.self_heating_time_constant_s, 1.0, 1e6);
+    g.tilt_effects = m.boolean_or("tilt_effects", g.tilt_effects);
+    g.bz_tilt_compensated = m.boolean_or("bz_tilt_compensated", g.bz_tilt_compensated);
+    g.tilt_filter_time_constant_s = m.number_or(
+        "tilt_filter_time_constant_seconds", g.tilt_filter_time_constant_s, 0.0, 100.0);
     m.finish();
   }
   Reader l(r.value(), "", "");
@@ -368,6 +395,8 @@ void read_sensors(Reader r, Scenario& s) {
     g.incidence_noise = l.boolean_or("incidence_noise", g.incidence_noise);
     g.sweep_period_s = l.number_or("sweep_period_seconds", g.sweep_period_s, 0.0, 1.0);
     g.surface_effects = l.boolean_or("surface_effects", g.surface_effects);
+    g.height_m = l.number_or("height_meters", g.height_m, 0.05, 5.0);
+    g.ground_strikes = l.boolean_or("ground_strikes", g.ground_strikes);
     l.finish();
   }
   r.finish();
@@ -385,6 +414,9 @@ void apply_clean_defaults(Scenario& s) {
   s.magnetometer.motor_coupling_gauss_per_ampere = 0;
   s.magnetometer.bz_temperature_coefficient_gauss_per_kelvin = 0;
   s.robot.slip_stiffness = 0;
+  s.terrain.roughness_sigma_m = 0;
+  s.lidar.ground_strikes = false;
+  s.magnetometer.tilt_effects = false;
 }
 
 const DaySpec* Scenario::find_day(int day) const {

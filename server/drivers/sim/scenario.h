@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "server/drivers/sim/simulator.h"
+#include "server/drivers/sim/terrain.h"
 
 namespace magnav::sim {
 
@@ -172,6 +173,13 @@ struct MagnetometerSpec {
   double ambient_temperature_sigma_kelvin = 3;
   double self_heating_kelvin = 5;
   double self_heating_time_constant_s = 600;
+  // Terrain (issue 26): the sensor tilts with the robot. bz is the sensor's own z axis (the
+  // paper's bz; `bz_tilt_compensated` levels it with the tilt estimate instead); theta_y is
+  // levelled with the tilt an accelerometer estimates: the true tilt plus the robot's
+  // acceleration / g, through a first-order filter of this time constant.
+  bool tilt_effects = true;
+  bool bz_tilt_compensated = false;
+  double tilt_filter_time_constant_s = 0.5;
 };
 
 struct LidarSpec {
@@ -191,6 +199,10 @@ struct LidarSpec {
   bool incidence_noise = true;   // the footprint's depth spread on an inclined surface
   double sweep_period_s = 0.025; // one mirror revolution: beams measured at their own time
   bool surface_effects = true;   // hedge / glass / dark surfaces (Materials)
+  // Terrain (issue 26): the scan plane tilts with the robot; a beam that meets the ground
+  // (a rising path, a bank, a kerb, or the level ground under a steep tilt) returns there.
+  double height_m = 0.45;        // scan plane above the ground at the axle [m]
+  bool ground_strikes = true;
 };
 
 struct DaySpec {
@@ -222,6 +234,7 @@ struct Scenario {
   std::vector<CircleObstacle> circles;       // trees, poles (incl. expanded circle rows)
   std::vector<Surface> wall_surfaces, building_surfaces, circle_surfaces;  // parallel to the above
   Materials materials;
+  TerrainSpec terrain;                       // world.terrain (terrain.h)
   std::vector<BicycleGroup> bicycle_groups;  // per-day
   std::vector<Vehicle> vehicles;             // per-day, dynamic
 

@@ -94,6 +94,14 @@ struct Simulator::Impl {
   double motor_current_l = 0, motor_current_r = 0;  // [A], last physics substep
   double run_temperature_k = 0;                     // this run's ambient offset from calibration
   double body_v = 0, body_omega = 0;                // true, last substep (motion skew)
+  // Terrain: the robot's attitude now, its forward speed one cycle ago (acceleration for the
+  // accelerometer), the accelerometer's filtered tilt estimate (the compass's levelling).
+  Terrain terrain;
+  Attitude attitude;
+  double last_cycle_v = 0, accel_fwd = 0;
+  double tilt_est_pitch = 0, tilt_est_roll = 0, last_tilt_t = 0;
+  bool tilt_est_init = false;
+  std::vector<int> terrain_near;
 
   Rng rng_wheels, rng_mag, rng_lidar, rng_peds, rng_surface;
   std::vector<Pedestrian> peds;
@@ -134,6 +142,7 @@ struct Simulator::Impl {
     earth_gauss = sc->earth_field_gauss + day->earth_field_offset_gauss;
     earth_azimuth = std::atan2(sc->earth_field_gauss.y(), sc->earth_field_gauss.x());
     build_geometry();
+    terrain = Terrain(sc->terrain);
     std::vector<Dipole> dipoles = sc->manholes;
     for (const auto& a : sc->disturbed_areas) dipoles.insert(dipoles.end(), a.dipoles.begin(), a.dipoles.end());
     for (const auto& g : sc->bicycle_groups) {
@@ -187,6 +196,7 @@ struct Simulator::Impl {
     }
     heading_drift = sc->magnetometer.heading_drift_sigma_rad * rng_mag.gaussian();
     pose = start_pose();
+    update_attitude();
     update_vehicles();
     fill_truth();
   }
@@ -387,6 +397,15 @@ struct Simulator::Impl {
     return rp;
   }
 
+  // --- terrain --------------------------------------------------------------------------------
+  // The robot stands on the ground at its four contact points: the wheels (the true track) and
+  // the front and back of its hull (casters).
+  void update_attitude() {
+    if (terrain.empty()) return;
+    attitude = terrain.attitude(pose.x_m, pose.y_m, pose.theta_rad, sc->robot.length_m,
+                                sc->robot.wheel_base_m * (1.0 + sc->robot.wheel_base_error));
+  }
+
   // --- physics --------------------------------------------------------------------------------
   void slip_at(const Vec2& p, double* sl, double* sr) const {
     *sl = 0;
@@ -496,7 +515,9 @@ struct Simulator::Impl {
     // the heading counter-clockwise, corrected for the nominal declination.
     const double bx_body = c * b.x() + s * b.y();
     const double by_body = -s * b.x() + c * b.y();
-    const double phi = std::atan2(by_body, bx_body);
+    double phi = std::atan2(by_body, bx_body);
+    double bz_sensor = b.z();
+    if (m.tilt_effects) tilted_magnetometer(Vec3(bx_body, by_body, b.z()), &phi, &bz_sensor);
     if (m.heading_drift_sigma_rad > 0) {
       const double a = std::exp(-(t - last_mag_t) / m.heading_drift_time_constant_s);
       heading_drift = a * heading_drift +
@@ -513,9 +534,37 @@ struct Simulator::Impl {
       const double warm = m.self_heating_kelvin * (1.0 - std::exp(-t / m.self_heating_time_constant_s));
       own += m.bz_temperature_coefficient_gauss_per_kelvin * (run_temperature_k + warm);
     }
-    mag.bz_gauss = b.z() + own + m.bz_bias_gauss + m.bz_noise_gauss * rng_mag.gaussian();
+    mag.bz_gauss = bz_sensor + own + m.bz_bias_gauss + m.bz_noise_gauss * rng_mag.gaussian();
     mag.theta_y_rad = wrap_angle(earth_azimuth - phi + m.heading_bias_rad + heading_drift +
                                  m.heading_noise_rad * rng_mag.gaussian());
+  }
+
+  // The field `level` (yaw-aligned, level frame: x forward, y left, z up) as a sensor tilted by
+  // the robot's pitch (nose up) and roll (left up) reads it, levelled again with the
+  // accelerometer's tilt estimate for the azimuth: phi of the levelled field; bz the sensor's
+  // own z (or the levelled z).
+  void tilted_magnetometer(const Vec3& level, double* phi, double* bz) {
+    const MagnetometerSpec& m = sc->magnetometer;
+    const double g = 9.80665;
+    // Accelerometer: gravity's reaction plus the acceleration (forward; centripetal to the
+    // left), read as tilt; first-order filter.
+    const double raw_pitch = attitude.pitch_rad + accel_fwd / g;
+    const double raw_roll = attitude.roll_rad + body_v * body_omega / g;
+    if (!tilt_est_init) {  // switched on at rest: the static tilt
+      tilt_est_pitch = attitude.pitch_rad;
+      tilt_est_roll = attitude.roll_rad;
+      last_tilt_t = t;
+      tilt_est_init = true;
+    }
+    const double dt = t - last_tilt_t;
+    const double k = m.tilt_filter_time_constant_s > 0 ? 1.0 - std::exp(-dt / m.tilt_filter_time_constant_s) : 1.0;
+    tilt_est_pitch += k * (raw_pitch - tilt_est_pitch);
+    tilt_est_roll += k * (raw_roll - tilt_est_roll);
+    last_tilt_t = t;
+    const Vec3 sensor = level_to_body(level, attitude.pitch_rad, attitude.roll_rad);
+    const Vec3 levelled = body_to_level(sensor, tilt_est_pitch, tilt_est_roll);
+    *phi = std::atan2(levelled.y(), levelled.x());
+    *bz = m.bz_tilt_compensated ? levelled.z() : sensor.z();
   }
 
   void sample_scan() {
@@ -658,6 +707,7 @@ struct Simulator::Impl {
       }
       rng_surface = rs;
     }
+    if (L.ground_strikes && !terrain.empty() && lo <= hi) ground_strikes(o, lo, hi);
     scan.stamp_s = t;
     // The noise loop works on local copies (the stream state, the spec) so that the stores into
     // the scan, a uint8_t array that may alias anything, do not force them through memory. The
@@ -694,6 +744,37 @@ struct Simulator::Impl {
       valid[i] = ok ? 1 : 0;
     }
     rng_lidar = rng;
+  }
+
+  // Where the tilted scan plane meets the ground: beam i (bearing a in the robot frame) rises
+  // sin(pitch) cos(a) + cos(pitch) sin(roll) sin(a) per metre of its length; the ground is the
+  // terrain's features and the level datum. The nearer of that and the geometry's hit.
+  void ground_strikes(const Vec2& o, int lo, int hi) {
+    const LidarSpec& L = sc->lidar;
+    const double oz = attitude.ground_m + L.height_m;
+    const double sp = std::sin(attitude.pitch_rad), cp = std::cos(attitude.pitch_rad);
+    const double sr = std::sin(attitude.roll_rad);
+    double max_height = 0;
+    terrain.features_near(o.x(), o.y(), L.range_max_m, &terrain_near, &max_height);
+    // Without features only the level datum: reachable within range only under a steep tilt.
+    const double max_dip = std::abs(sp) + std::abs(cp * sr);
+    if (terrain_near.empty() && (oz <= 0 || max_dip * L.range_max_m < oz)) return;
+    for (int i = lo; i <= hi; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const double dz = sp * beam_cos[k] + cp * sr * beam_sin[k];
+      const double horizontal = std::sqrt(std::max(1.0 - dz * dz, 1e-12));
+      const double rise = dz / horizontal;  // per metre of horizontal travel
+      const double slant = 1.0 / horizontal;
+      const Vec2& d = fan_dirs[k];
+      const double s_max = std::min(fan_best[k], L.range_max_m) / slant;
+      const double s = terrain.ground_strike(o.x(), o.y(), oz, d.x(), d.y(), rise, s_max, terrain_near,
+                                             max_height);
+      if (s * slant < fan_best[k]) {
+        fan_best[k] = s * slant;
+        if (!fan_sigma.empty() && fan_sigma.size() == fan_best.size())
+          fan_sigma[k] = fan_best[k] <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
+      }
+    }
   }
 
   // The solid geometry and the moving things into z (reset to +inf) for the fan turned by
@@ -847,6 +928,9 @@ struct Simulator::Impl {
 
   bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) {
     integrate(cmd);
+    update_attitude();
+    accel_fwd = (body_v - last_cycle_v) / period;
+    last_cycle_v = body_v;
     t += period;
     update_vehicles();
     update_pedestrians(period);
@@ -895,6 +979,8 @@ void Simulator::set_reference_trajectory(std::vector<nav::Pose2> true_poses) {
 void Simulator::reset_pose(const nav::Pose2& true_pose) {
   impl_->pose = true_pose;
   impl_->wheel_rate_l = impl_->wheel_rate_r = 0;
+  impl_->update_attitude();
+  impl_->tilt_est_init = false;  // placed at rest: the accelerometer starts from the true tilt
   impl_->desired_tracked = false;
   impl_->ref_tracked = false;
   impl_->fill_truth();
