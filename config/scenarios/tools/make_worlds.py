@@ -74,6 +74,85 @@ def sensors():
                       "forward_offset_meters": 0.0}}
 
 
+def campus_crowd(path, rng):
+    """The repeat day's passers-by (issue 26): the paper's campus had "many pedestrians and
+    bicycles come and go" (Akai et al. 2014, Background and Abstract). A group of 1-3 students
+    every 45 m on average (oncoming, overtaking or crossing), a cyclist every 90 m, from 20 m after
+    the start to 20 m before the end; none in the landmark-less plaza (the paper's "landmark-less
+    area": nothing to see there, people included). About 2.5 people a minute at the robot's
+    0.6 m/s: a quiet walkway (Fruin's level of service A is anything below 23 per minute and
+    metre of width)."""
+    length = path_length(path)
+    groups = []
+    s = 20.0
+    k = 0
+    while s < length - 20:
+        s += rng.expovariate(1 / 45.0)
+        if s >= length - 20:
+            break
+        if 205 <= s <= 300:  # the plaza
+            continue
+        kind = rng.random()
+        k += 1
+        if kind < 0.45:
+            groups.append({"name": "passers-by %d" % k, "behaviour": "walk_past",
+                           "count": rng.randint(1, 3), "trigger_along_m": round(s - 20, 1),
+                           "at_along_m": round(s, 1), "lateral_m": round(rng.choice([-1, 1]) * rng.uniform(1.1, 2.2), 2),
+                           "distance_m": 40, "speed_mps": round(rng.uniform(1.0, 1.4), 2),
+                           "seed": 100 + k, "days": [3]})
+        elif kind < 0.75:
+            groups.append({"name": "overtaking %d" % k, "behaviour": "walk_past", "oncoming": False,
+                           "count": rng.randint(1, 2), "trigger_along_m": round(s, 1),
+                           "at_along_m": round(max(s - 12, 0.5), 1),
+                           "lateral_m": round(rng.choice([-1, 1]) * rng.uniform(1.1, 2.0), 2),
+                           "distance_m": 40, "speed_mps": round(rng.uniform(1.2, 1.5), 2),
+                           "seed": 100 + k, "days": [3]})
+        else:
+            groups.append({"name": "crossing %d" % k, "behaviour": "cross", "count": rng.randint(1, 2),
+                           "trigger_along_m": round(s - 8, 1), "at_along_m": round(s, 1),
+                           "lateral_m": round(rng.choice([-1, 1]) * rng.uniform(4, 6), 2),
+                           "distance_m": 10, "speed_mps": round(rng.uniform(1.1, 1.4), 2),
+                           "seed": 100 + k, "days": [3]})
+    s = 20.0
+    while True:
+        s += rng.expovariate(1 / 90.0)
+        if s >= length - 30:
+            break
+        if 205 <= s <= 300:
+            continue
+        k += 1
+        oncoming = rng.random() < 0.5
+        groups.append({"name": "cyclist %d" % k, "behaviour": "walk_past", "oncoming": oncoming,
+                       "count": 1, "radius_m": 0.35,
+                       "trigger_along_m": round(s - 30 if oncoming else s, 1),
+                       "at_along_m": round(s if oncoming else max(s - 25, 0.5), 1),
+                       "lateral_m": round(rng.choice([-1, 1]) * rng.uniform(1.2, 2.0), 2),
+                       "distance_m": 60, "speed_mps": round(rng.uniform(3.5, 5.0), 2),
+                       "seed": 100 + k, "days": [3]})
+    return groups
+
+
+def campus_terrain():
+    """The campus ground (issue 26; server/drivers/sim/README.md, "Terrain"): paving roughness
+    everywhere (the loader's default, ISO 8608 class B) and a few features of typical size: the
+    walkway's cross fall (2 %, the usual drainage fall and the accessibility limit), lowered
+    kerbs where the route crosses the service road before the plaza (road 0.12 m below the
+    walkway, ramps of 1:12 over 1.4 m), a ramp of 1:20 up to the library level on leg 3 and lawn
+    banks (1:4, 0.8 m high) beside the avenue of leg 6."""
+    return {"features": [
+        {"name": "service road (lowered kerbs)", "from": [180, 31.4], "to": [180, 36.6],
+         "height_meters": -0.12, "ramp_length_meters": 1.4, "half_width_meters": 4,
+         "side_ramp_length_meters": 0.02},
+        {"name": "ramp to the library level", "from": [168, 120], "to": [60, 120], "height_meters": 0.3,
+         "ramp_length_meters": 6, "half_width_meters": 6, "side_ramp_length_meters": 2},
+        {"name": "cross fall leg 1 (crown 1.5 m north of the path)", "from": [0, 1.5], "to": [176, 1.5],
+         "height_meters": 0.06, "half_width_meters": 0.01, "side_ramp_length_meters": 3},
+        {"name": "lawn bank avenue west", "from": [-65.5, 256], "to": [-65.5, 326], "height_meters": 0.8,
+         "half_width_meters": 0.5, "side_ramp_length_meters": 3.2},
+        {"name": "lawn bank avenue east", "from": [-54.5, 259], "to": [-54.5, 326], "height_meters": 0.8,
+         "half_width_meters": 0.5, "side_ramp_length_meters": 3.2}]}
+
+
 def campus():
     rng = random.Random(2014)
     path = [[0, 0], [180, 0], [180, 120], [60, 120], [60, 250], [-60, 250], [-60, 330]]
@@ -99,13 +178,17 @@ def campus():
               "spacing_m": 0.65, "length_m": 1.75, "width_m": 0.5, "angle_degrees": 90,
               "default": {"occupancy": 0.95, "seed": 1, "position_jitter_m": 0.08,
                           "angle_jitter_degrees": 4},
-              "days": [{"day": 3, "occupancy": 0.55, "seed": 7, "setback_m": -0.45,
+              # Repeat day: parked 0.45 m (B: 0.3 m) nearer the path. setback_m is along the
+              # row's left normal, south here (the row runs west): positive is towards the path.
+              # (Before issue 26 the signs were negative, which moved the rows away from the
+              # path, against this intent.)
+              "days": [{"day": 3, "occupancy": 0.55, "seed": 7, "setback_m": 0.45,
                         "position_jitter_m": 0.25, "angle_jitter_degrees": 12}]},
              {"name": "bicycle parking B", "from": [132, 122.0], "to": [108, 122.0],
               "spacing_m": 0.65, "length_m": 1.75, "width_m": 0.5, "angle_degrees": 75,
               "default": {"occupancy": 0.4, "seed": 2, "position_jitter_m": 0.1,
                           "angle_jitter_degrees": 5},
-              "days": [{"day": 3, "occupancy": 0.9, "seed": 8, "setback_m": -0.3,
+              "days": [{"day": 3, "occupancy": 0.9, "seed": 8, "setback_m": 0.3,
                         "position_jitter_m": 0.15, "angle_jitter_degrees": 8}]}]
     # Leg 4, north along x = 60: buildings both sides (4-5 m), the disturbed slab (a reinforced
     # concrete deck over a service tunnel) from y = 150 to 205.
@@ -130,13 +213,16 @@ def campus():
         "description": "Modeled on the course of Akai et al. 2014 (Fig. 6): %.0f m through a campus; "
                        "buildings and trees along most of it, a landmark-less plaza, a bicycle parking "
                        "area whose bicycles change between teach day 0 and repeat day 3, a disturbed "
-                       "magnetic field over a reinforced slab, manholes every 10-40 m." % length,
+                       "magnetic field over a reinforced slab, manholes every 10-40 m; on the repeat day "
+                       "passers-by and cyclists along the route (\"many pedestrians and bicycles come "
+                       "and go\"); lowered kerbs, a ramp, a cross fall and lawn banks on the ground." % length,
         "days": [{"day": 0, "name": "teach"},
                  {"day": 3, "name": "repeat, three days later",
                   "earth_field_offset_gauss": [0.00004, -0.00003, 0.00012]}],
         "teach_day": 0, "repeat_day": 3,
         "world": {"walls": walls,
                   "buildings": [{"name": f"building {i + 1}", "points": p} for i, p in enumerate(b)],
+                  "terrain": campus_terrain(),
                   "circles": [], "circle_rows": rows, "bicycle_groups": bikes, "vehicles": [
                       {"name": "parked car", "kind": "car", "center": [-20, 240], "heading_degrees": 0,
                        "length_m": 4.4, "width_m": 1.8, "induced_moment_am2": 150,
@@ -157,7 +243,7 @@ def campus():
             {"name": "crossing leg 4", "behaviour": "cross", "count": 2, "trigger_along_m": 505,
              "at_along_m": 515, "lateral_m": 5, "distance_m": 10, "speed_mps": 1.3, "days": [3]},
             {"name": "students leg 5", "behaviour": "walk_past", "count": 4, "trigger_along_m": 600,
-             "at_along_m": 635, "lateral_m": -1.3, "distance_m": 60, "speed_mps": 1.1, "days": [3]}],
+             "at_along_m": 635, "lateral_m": -1.3, "distance_m": 60, "speed_mps": 1.1, "days": [3]}] + campus_crowd(path, random.Random(2026)),
         "desired_path": path,
         "robot": robot() | {"slip_patches": [
             {"polygon": rect(175, 40, 185, 70), "left_slip": 0.01, "right_slip": 0.025}]},

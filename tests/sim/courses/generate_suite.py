@@ -38,6 +38,7 @@ SPLIT_SEED = 1919      # the tuning / hold-out split: random.Random(SPLIT_SEED).
 TUNING = 20
 CORNER_MARGIN = 8.0    # no object within this of a vertex, along the segment
 OUT = os.path.join(HERE, "suite")
+TERRAIN_SEED_OFFSET = 500000  # --terrain: course k's terrain from random.Random(SEED_BASE + k + this)
 
 
 def r3(v):
@@ -126,8 +127,9 @@ def draw_path(rng):
 
 
 class Builder:
-    def __init__(self, k):
+    def __init__(self, k, with_terrain=False):
         self.k = k
+        self.with_terrain = with_terrain
         self.rng = random.Random(SEED_BASE + k)
         self.name = "course%02d" % k
         self.repeat_day = self.rng.randint(1, 7)
@@ -423,6 +425,74 @@ class Builder:
                            "right_slip": r3(right)})
         self.notes.append((s0, "slip %.0f-%.0f m (%.0f/%.0f %%)" % (s0, s0 + n, 100 * left, 100 * right)))
 
+    # ---------------------------------------------------------------- terrain (--terrain)
+    def terrain(self):
+        """world.terrain for this course (server/drivers/sim/README.md, "Terrain"), drawn from its
+        own generator so that every other draw of the course stays what it was: 1-2 ramps along a
+        segment (1:20-1:12, 0.2-0.6 m), 0-2 lowered-kerb dips across the path (0.10-0.15 m, ramps
+        1:12), 0-2 cross falls (2 %, crown 1.5 m to one side) and 0-2 lawn banks beside the path
+        (1:4-1:3, 0.5-1.0 m high, toe 1.8-3 m out). The paving roughness is the loader's default."""
+        rng = random.Random(SEED_BASE + self.k + TERRAIN_SEED_OFFSET)
+        c, out = self.course, []
+
+        def piece(n):
+            parts = [p for p in c.pieces(0, c.length) if p[1] - p[0] > n + 4]
+            if not parts:
+                return None
+            lo, hi = rng.choice(parts)
+            return rng.uniform(lo + 2, hi - n - 2)
+
+        for _ in range(rng.randint(1, 2)):
+            rise, grade = rng.uniform(0.2, 0.6), rng.uniform(1 / 20, 1 / 12)
+            n = rng.uniform(15, 40)
+            s0 = piece(n + 2 * rise / grade)
+            if s0 is None:
+                continue
+            ramp = rise / grade
+            a, _ = c.at(s0 + ramp)
+            b, _ = c.at(s0 + ramp + n)
+            out.append({"name": "ramp %.0f m" % s0, "from": a, "to": b, "height_meters": r3(rise),
+                        "ramp_length_meters": r3(ramp), "half_width_meters": 6.0,
+                        "side_ramp_length_meters": 2.0})
+            self.notes.append((s0, "ramp %.0f-%.0f m (%.2f m)" % (s0, s0 + n + 2 * ramp, rise)))
+        for _ in range(rng.randint(0, 2)):
+            depth, road = rng.uniform(0.10, 0.15), rng.uniform(5, 8)
+            s0 = piece(road + 4)
+            if s0 is None:
+                continue
+            ramp = 12 * depth
+            a, _ = c.at(s0 + ramp)
+            b, _ = c.at(s0 + ramp + road - 2 * ramp)
+            out.append({"name": "road crossing %.0f m" % s0, "from": a, "to": b,
+                        "height_meters": -r3(depth), "ramp_length_meters": r3(ramp),
+                        "half_width_meters": 5.0, "side_ramp_length_meters": 0.02})
+            self.notes.append((s0, "lowered kerbs %.0f m (%.2f m)" % (s0, depth)))
+        for _ in range(rng.randint(0, 2)):
+            n = rng.uniform(30, 80)
+            s0 = piece(n)
+            if s0 is None:
+                continue
+            lat = rng.choice((-1.5, 1.5))
+            a, _ = c.at(s0, lat)
+            b, _ = c.at(s0 + n, lat)
+            out.append({"name": "cross fall %.0f m" % s0, "from": a, "to": b, "height_meters": 0.06,
+                        "half_width_meters": 0.01, "side_ramp_length_meters": 3.0})
+        for _ in range(rng.randint(0, 2)):
+            n = rng.uniform(30, 80)
+            s0 = piece(n)
+            if s0 is None:
+                continue
+            side = rng.choice((-1, 1))
+            height, grade, toe = rng.uniform(0.5, 1.0), rng.uniform(1 / 4, 1 / 3), rng.uniform(1.8, 3.0)
+            slope = height / grade
+            lat = side * (toe + slope + 0.5)
+            a, _ = c.at(s0, lat)
+            b, _ = c.at(s0 + n, lat)
+            out.append({"name": "lawn bank %.0f m" % s0, "from": a, "to": b, "height_meters": r3(height),
+                        "half_width_meters": 0.5, "side_ramp_length_meters": r3(slope)})
+            self.notes.append((s0, "bank %.0f-%.0f m %s (%.1f m)" % (s0, s0 + n, "left" if side > 0 else "right", height)))
+        return {"features": out}
+
     # ---------------------------------------------------------------- the whole course
     def build(self):
         rng, c = self.rng, self.course
@@ -458,6 +528,7 @@ class Builder:
             for side, k in (("left", left), ("right", right)):
                 if k != "none":
                     self.surround(s0, s1, side, k)
+        terrain = self.terrain() if self.with_terrain else None
         # the day-to-day compass bias: the repeat day's horizontal field turned by bias
         bias = rng.choice((-1, 1)) * rng.uniform(0.5, 1.5)
         hx, hy = EARTH[0], EARTH[1]
@@ -486,7 +557,7 @@ class Builder:
             "teach_day": 0, "repeat_day": self.repeat_day,
             "world": {"walls": self.walls, "buildings": self.buildings, "circles": [],
                       "circle_rows": self.rows, "bicycle_groups": self.bikes,
-                      "vehicles": self.vehicles},
+                      "vehicles": self.vehicles} | ({"terrain": terrain} if terrain else {}),
             "magnetics": {"earth_field_gauss": EARTH, "manholes": self.manholes,
                           "disturbed_areas": self.areas},
             "pedestrians": self.peds,
@@ -517,7 +588,7 @@ class Builder:
         return doc, summary
 
 
-def generate():
+def generate(with_terrain=False):
     """{relative path: text} of every file the generator writes."""
     split = random.Random(SPLIT_SEED).sample(range(1, COURSES + 1), COURSES)
     tuning = sorted(split[:TUNING])
@@ -525,7 +596,7 @@ def generate():
                            "seed_base": SEED_BASE, "split_seed": SPLIT_SEED,
                            "tuning": [], "holdout": []}
     for k in range(1, COURSES + 1):
-        doc, summary = Builder(k).build()
+        doc, summary = Builder(k, with_terrain).build()
         which = "tuning" if k in tuning else "holdout"
         files[os.path.join(which, doc["name"] + ".json")] = scenario_text(doc)
         manifest[which].append(summary)
@@ -534,10 +605,24 @@ def generate():
 
 
 def main():
-    check = "--check" in sys.argv[1:]
+    args = sys.argv[1:]
+    check = "--check" in args
+    # --terrain: every course also gets world.terrain (ramps, kerbs, cross falls, banks); written
+    # to --out DIR (required with it: the committed suite is the one without), never over suite/.
+    with_terrain = "--terrain" in args
+    out = OUT
+    if "--out" in args:
+        i = args.index("--out")
+        if i + 1 >= len(args):
+            print("generate_suite.py: --out needs a directory")
+            return 2
+        out = args[i + 1]
+    if with_terrain and os.path.abspath(out) == os.path.abspath(OUT):
+        print("generate_suite.py: --terrain writes a variant of the suite: give --out DIR (not suite/)")
+        return 2
     bad = []
-    for rel, text in sorted(generate().items()):
-        path = os.path.join(OUT, rel)
+    for rel, text in sorted(generate(with_terrain).items()):
+        path = os.path.join(out, rel)
         if check:
             try:
                 with open(path) as f:

@@ -563,12 +563,54 @@ def sloppy():
     }
 
 
-def write(name, doc):
-    with open(os.path.join(HERE, name + ".json"), "w") as f:
+def terrain(path, seed):
+    """world.terrain for --terrain (server/drivers/sim/README.md, "Terrain"), from its own
+    generator: on each segment longer than 40 m, 12 m clear of its corners, with probability 1/2
+    a ramp along it (1:20-1:12, 0.2-0.5 m) and with probability 1/3 a lawn bank beside it (1:4,
+    0.5-0.9 m, toe 1.8-3 m out, either side). The paving roughness is the loader's default."""
+    rng = random.Random(seed)
+    out = []
+    s0 = 0.0
+    for a, b in zip(path, path[1:]):
+        n = math.dist(a, b)
+        lo, hi = s0 + 12, s0 + n - 12
+        if hi - lo > 16:
+            if rng.random() < 0.5:
+                rise, grade = rng.uniform(0.2, 0.5), rng.uniform(1 / 20, 1 / 12)
+                ramp = rise / grade
+                if hi - lo > 2 * ramp + 4:
+                    f, _ = at_lat(path, lo + ramp, 0)
+                    t, _ = at_lat(path, hi - ramp, 0)
+                    out.append({"name": "ramp %.0f m" % lo, "from": f, "to": t, "height_meters": round(rise, 3),
+                                "ramp_length_meters": round(ramp, 3), "half_width_meters": 6.0,
+                                "side_ramp_length_meters": 2.0})
+            if rng.random() < 1 / 3:
+                height, toe, side = rng.uniform(0.5, 0.9), rng.uniform(1.8, 3.0), rng.choice((-1, 1))
+                lat = side * (toe + 4 * height + 0.5)
+                f, _ = at_lat(path, lo, lat)
+                t, _ = at_lat(path, hi, lat)
+                out.append({"name": "lawn bank %.0f m" % lo, "from": f, "to": t, "height_meters": round(height, 3),
+                            "half_width_meters": 0.5, "side_ramp_length_meters": round(4 * height, 3)})
+        s0 += n
+    return {"features": out}
+
+
+def write(name, doc, out_dir=HERE):
+    with open(os.path.join(out_dir, name + ".json"), "w") as f:
         f.write(scenario_text(doc))
     print(name, "%.0f m" % path_length(doc["desired_path"]))
 
 
 if __name__ == "__main__":
-    for fn in (park, corridors, square, winding, sloppy):
-        write(fn.__name__, fn())
+    # --terrain --out DIR: the same courses with world.terrain added (ramps, lawn banks), written
+    # to DIR; without it the committed courses here, unchanged.
+    args = sys.argv[1:]
+    with_terrain = "--terrain" in args
+    out_dir = args[args.index("--out") + 1] if "--out" in args and args.index("--out") + 1 < len(args) else HERE
+    if with_terrain and os.path.abspath(out_dir) == os.path.abspath(HERE):
+        sys.exit("make_courses.py: --terrain writes variants: give --out DIR (not this directory)")
+    for k, fn in enumerate((park, corridors, square, winding, sloppy)):
+        doc = fn()
+        if with_terrain:
+            doc["world"]["terrain"] = terrain(doc["desired_path"], 7700 + k)
+        write(fn.__name__, doc, out_dir)
