@@ -299,7 +299,8 @@ TEST(MagneticRealism, MotorCurrentShiftsBzWithTheDriveForce) {
 
 TEST(MagneticRealism, BzOffsetDriftsWithTemperature) {
   const std::string mag = R"("sensors": {"magnetometer": {"bz_noise_gauss": 0}})";
-  const auto sc = parse(tiny_scenario("", "", mag));
+  // On level ground: the paving's tilt would add its own fixed bz offset (terrain_test.cc).
+  const auto sc = parse(tiny_scenario(R"("terrain": {"roughness_sigma_meters": 0})", "", mag));
   // Self-heating: bz(t2) - bz(t1) = 5e-5 G/K * 5 K * (e^(-t1/600) - e^(-t2/600)).
   Simulator sim(sc, {});
   nav::SensorFrame f;

@@ -632,19 +632,6 @@ struct Simulator::Impl {
       if (hedge) cast_class(hedge_geometry, fan_hedge.data());
       if (glass) cast_class(glass_geometry, fan_glass.data());
       if (dark) cast_class(dark_geometry, fan_dark.data());
-      // Motion skew: beam i is measured (hi - i) beam periods before the scan's stamp (the
-      // last usable beam), from where the robot was then.
-      if (skew) {
-        const double beam_dt = L.sweep_period_s * scan.angle_increment_rad / (2.0 * M_PI);
-        skew_buffer(fan_best.data(), beam_dt);
-        if (footprint) {
-          skew_buffer(fan_left.data(), beam_dt);
-          skew_buffer(fan_right.data(), beam_dt);
-        }
-        if (hedge) skew_buffer(fan_hedge.data(), beam_dt);
-        if (glass) skew_buffer(fan_glass.data(), beam_dt);
-        if (dark) skew_buffer(fan_dark.data(), beam_dt);
-      }
       const Materials& mat = sc->materials;
       const double sep = L.mixed_pixel_max_separation_m;
       const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
@@ -706,6 +693,14 @@ struct Simulator::Impl {
         fan_best[k] = r;
       }
       rng_surface = rs;
+      // Motion skew: beam i is measured (hi - i) beam periods before the scan's stamp (the
+      // last usable beam), from where the robot was then. Applied once to the combined
+      // returns (footprint, surfaces) and their losses: the parts of one footprint are
+      // measured at the same instant.
+      if (skew) {
+        const double beam_dt = L.sweep_period_s * scan.angle_increment_rad / (2.0 * M_PI);
+        skew_buffer(fan_best.data(), beam_dt, fan_lost.data());
+      }
     }
     if (L.ground_strikes && !terrain.empty() && lo <= hi) ground_strikes(o, lo, hi);
     scan.stamp_s = t;
@@ -804,9 +799,10 @@ struct Simulator::Impl {
   // (heading omega dt less, origin v dt behind), to first order: the range at bearing
   // a - omega dt + v dt sin(a) / r, plus v dt cos(a). Interpolated linearly between beams of
   // one surface, nearest across a depth edge.
-  void skew_buffer(double* z, double beam_dt) {
+  void skew_buffer(double* z, double beam_dt, std::uint8_t* lost) {
     const int lo = first_usable, hi = last_usable;
     std::copy(z + lo, z + hi + 1, skew_tmp.begin() + lo);
+    lost_tmp.assign(lost + lo, lost + hi + 1);
     const double inc = scan.angle_increment_rad;
     for (int i = lo; i <= hi; ++i) {
       const auto k = static_cast<std::size_t>(i);
@@ -815,7 +811,7 @@ struct Simulator::Impl {
       const double lateral = std::isfinite(r0) ? body_v * dt * beam_sin[k] / r0 : 0.0;
       const double f = std::clamp(i + (lateral - body_omega * dt) / inc, static_cast<double>(lo),
                                   static_cast<double>(hi));
-      const int j = std::min(static_cast<int>(std::floor(f)), hi);
+      const int j = std::min(static_cast<int>(f), hi);  // f >= lo >= 0: truncation is floor
       const int j1 = std::min(j + 1, hi);
       const double w = f - j;
       const double a = skew_tmp[static_cast<std::size_t>(j)], b = skew_tmp[static_cast<std::size_t>(j1)];
@@ -826,6 +822,7 @@ struct Simulator::Impl {
         r = w < 0.5 ? a : b;
       }
       z[k] = std::isfinite(r) ? r + body_v * dt * beam_cos[k] : r;
+      lost[k] = lost_tmp[static_cast<std::size_t>((w < 0.5 ? j : j1) - lo)];
     }
   }
 
@@ -864,7 +861,7 @@ struct Simulator::Impl {
 
   std::vector<double> fan_best, fan_left, fan_right, fan_hedge, fan_glass, fan_dark, fan_geo, fan_sigma,
       skew_tmp;
-  std::vector<std::uint8_t> fan_lost;
+  std::vector<std::uint8_t> fan_lost, lost_tmp;
   std::vector<Vec2> fan_dirs, off_dirs;
   std::vector<Segment> dyn_segments;
   std::vector<CircleObstacle> dyn_circles;
