@@ -754,6 +754,9 @@ struct Simulator::Impl {
     // Without features only the level datum: reachable within range only under a steep tilt.
     const double max_dip = std::abs(sp) + std::abs(cp * sr);
     if (terrain_near.empty() && (oz <= 0 || max_dip * L.range_max_m < oz)) return;
+    // No beam descends from oz to the highest feature (or the datum below it) within range:
+    // nothing to meet (exact: a beam drops at most max_dip per metre of its length).
+    if (oz - max_height > max_dip * L.range_max_m) return;
     for (int i = lo; i <= hi; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const double dz = sp * beam_cos[k] + cp * sr * beam_sin[k];
@@ -762,6 +765,10 @@ struct Simulator::Impl {
       const double slant = 1.0 / horizontal;
       const Vec2& d = fan_dirs[k];
       const double s_max = std::min(fan_best[k], L.range_max_m) / slant;
+      // This beam cannot reach the ground before its hit (exact bounds, as above): rising
+      // beams only meet features higher than the sensor, falling ones only where they have
+      // come down to the highest feature.
+      if (rise >= 0 ? max_height <= oz : oz - max_height > -rise * s_max) continue;
       const double s = terrain.ground_strike(o.x(), o.y(), oz, d.x(), d.y(), rise, s_max, terrain_near,
                                              max_height);
       if (s * slant < fan_best[k]) {
