@@ -49,6 +49,7 @@ add_subdirectory(server/drivers/device_io)
 add_subdirectory(server/drivers/hokuyo)
 add_subdirectory(server/drivers/microstrain)
 add_subdirectory(server/drivers/base)
+add_subdirectory(server/drivers/robot)
 add_subdirectory(server/demo)
 add_subdirectory(server)
 

@@ -37,7 +37,7 @@ add_library(magnav_server STATIC
 )
 target_include_directories(magnav_server PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(magnav_server
-  PUBLIC magnav_nav magnav_sim magnav_db magnav_replay magnav_demo magnav_hokuyo magnav_microstrain magnav_base nlohmann_json::nlohmann_json Boost::headers Threads::Threads
+  PUBLIC magnav_nav magnav_sim magnav_db magnav_replay magnav_demo magnav_hokuyo magnav_microstrain magnav_base magnav_robot nlohmann_json::nlohmann_json Boost::headers Threads::Threads
   PRIVATE magnav_warnings)
 target_compile_definitions(magnav_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 

@@ -1,6 +1,7 @@
 #pragma once
 // The one interface between the runtime and a robot: simulated, replayed or real.
 // Called from the control-loop thread only.
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,21 @@ struct GroundTruth {
   std::vector<TruthObject> objects;    // moving things now
 };
 
+// One device of a real robot, for the dashboard's device panel (sim and replay have none).
+struct DeviceState {
+  std::string name;            // "lidar", "magnetometer", "base"
+  std::string url;             // serial:/dev/ttyACM0?baud=115200, tcp://host:port
+  std::string identity;        // model / firmware as the device reported it
+  bool connected = false;      // the handshake succeeded and the stream is open
+  bool stale = true;           // no sample within the device's timeout
+  double rate_hz = 0;          // samples per second over the last second
+  double age_s = nav::kNaN;    // since the last sample [s]
+  double clock_offset_s = nav::kNaN;  // host - sensor clock (LIDAR), NaN where unknown
+  std::uint64_t samples = 0, bad_messages = 0, reconnects = 0;
+  std::string last_error;      // the latest problem (kept after recovery)
+  std::string fault;           // non-empty while the device cannot deliver: what the operator sees
+};
+
 class RobotDriver {
  public:
   virtual ~RobotDriver() = default;
@@ -40,6 +56,8 @@ class RobotDriver {
   // which is not a failure (error() then says where it ended).
   virtual bool finished() const { return false; }
   virtual std::string name() const = 0;        // "sim", "replay", ...
+  // Real robots: the state of each device, as of the last cycle.
+  virtual std::vector<DeviceState> devices() const { return {}; }
 };
 
 }  // namespace magnav::drivers

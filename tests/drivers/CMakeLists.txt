@@ -33,3 +33,10 @@ magnav_benchmark(drivers_bench
 if(TARGET drivers_bench)
   target_include_directories(drivers_bench PRIVATE ${PROJECT_SOURCE_DIR})
 endif()
+
+# RealRobot (server/drivers/robot) against scripted devices on socketpairs, injected time.
+magnav_gtest(drivers_robot_tests
+  SOURCES real_robot_test.cc
+  LIBS magnav_robot magnav_base_reference
+  LABELS drivers sanitize)
+target_include_directories(drivers_robot_tests PRIVATE ${PROJECT_SOURCE_DIR})

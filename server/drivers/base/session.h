@@ -39,6 +39,8 @@ class BaseSession {
   std::uint64_t base_errors() const { return base_errors_; }
   std::uint64_t invalid_lines() const { return parser_.invalid_lines(); }
   const std::string& last_error() const { return last_error_; }
+  // After the handshake: 0 makes every read a poll (a partial message stays in the parser).
+  void set_read_timeout_ms(int ms) { opt_.read_timeout_ms = ms; }
 
  private:
   SessionStatus read_message(BaseMessage* out);

@@ -68,6 +68,8 @@ class ScipSession {
   std::uint64_t scans() const { return scans_; }
   std::uint64_t bad_blocks() const { return bad_blocks_; }
   const std::string& last_error() const { return last_error_; }
+  // After the handshake: 0 makes every read a poll (a partial message stays in the parser).
+  void set_read_timeout_ms(int ms) { opt_.read_timeout_ms = ms; }
 
  private:
   SessionStatus read_response(ScipResponse* out);  // the next framed response

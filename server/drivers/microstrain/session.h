@@ -59,6 +59,8 @@ class MipSession {
   const std::string& parser_last_error() const { return parser_.last_error(); }
   std::uint64_t bad_samples() const { return bad_samples_; }
   const std::string& last_error() const { return last_error_; }
+  // After the handshake: 0 makes every read a poll (a partial message stays in the parser).
+  void set_read_timeout_ms(int ms) { opt_.read_timeout_ms = ms; }
 
  private:
   SessionStatus read_packet(MipPacket* out);
