@@ -19,6 +19,7 @@ add_library(magnav_server STATIC
   runtime/event_code.cc
   runtime/sim_backend.cc
   runtime/replay_backend.cc
+  runtime/robot_backend.cc
   api/memory_store.cc
   api/db_store.cc
   api/router.cc
@@ -29,6 +30,7 @@ add_library(magnav_server STATIC
   api/metrics.cc
   http/server.cc
   cli/serve.cc
+  cli/serve_robot.cc
   cli/demo.cc
   cli/tour.cc
   cli/arguments.cc

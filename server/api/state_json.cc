@@ -122,6 +122,17 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                   {"collided", g.collided},
                   {"objects", std::move(objects)}};
   }
+  if (!s.devices.empty()) {
+    json devices = json::array();
+    for (const auto& d : s.devices)
+      devices.push_back({{"name", d.name}, {"url", d.url}, {"identity", d.identity},
+                         {"connected", d.connected}, {"stale", d.stale}, {"rate_hz", num(d.rate_hz)},
+                         {"age_s", num(d.age_s)}, {"clock_offset_s", num(d.clock_offset_s)},
+                         {"samples", d.samples}, {"bad_messages", d.bad_messages},
+                         {"reconnects", d.reconnects}, {"last_error", d.last_error},
+                         {"fault", d.fault.empty() ? json(nullptr) : json(d.fault)}});
+    j["devices"] = std::move(devices);
+  }
   j["stats"] = stats_json(s.stats);
   return j;
 }

@@ -19,6 +19,7 @@
 #include "server/api/request_policy.h"
 #include "server/api/metrics.h"
 #include "server/cli/commands.h"
+#include "server/cli/serve_robot.h"
 #include "server/config/config.h"
 #include "server/http/server.h"
 #include "server/drivers/replay/route_log_driver.h"
@@ -35,6 +36,7 @@ const char* kUsage =
     "usage: magnav serve [--config FILE] [--db FILE] [--listen HOST:PORT] [--scenario NAME|FILE]\n"
     "                    [--speed X] [--no-auto-teach]\n"
     "                    [--replay-teach TEACH.csv --replay-repeat REPEAT.csv [--azimuth-clockwise]]\n"
+    "                    [--robot config/robots/NAME.json]\n"
     "  --config FILE     config/magnav.json by default (strict: unknown keys are errors)\n"
     "  --db FILE         SQLite database (server.database_path); \"none\": in memory only\n"
     "  --listen H:P      address to bind, 127.0.0.1:8080 by default; port 0 picks a free one\n"
@@ -46,6 +48,8 @@ const char* kUsage =
     "  --replay-repeat F the log each run plays; it moves on while the robot is commanded to move\n"
     "  --azimuth-clockwise  the logs' theta_y is clockwise: negate it (the compass check refuses\n"
     "                    a route whose azimuth turns against its heading)\n"
+    "  --robot F         the real robot described by F (config/README.md): its LIDAR, magnetometer\n"
+    "                    and base instead of the simulator; teaching by teleop from the dashboard\n"
     "environment: MAGNAV_OPERATOR_TOKEN sets the operator token (overrides the config)\n";
 
 bool is_loopback(const std::string& host) {
@@ -69,6 +73,7 @@ int run_serve(const Args& args) {
   bool no_auto_teach = false;
   std::string replay_teach, replay_repeat;
   bool azimuth_clockwise = false;
+  std::string robot_file;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](const char* what) -> std::string {
@@ -103,6 +108,8 @@ int run_serve(const Args& args) {
       replay_teach = value("--replay-teach");
     } else if (a == "--replay-repeat") {
       replay_repeat = value("--replay-repeat");
+    } else if (a == "--robot") {
+      robot_file = value("--robot");
     } else if (a == "--azimuth-clockwise") {
       azimuth_clockwise = true;
     } else {
@@ -131,6 +138,17 @@ int run_serve(const Args& args) {
     return 2;
   }
   auto& so = cfg.server;
+  std::optional<runtime::RobotBackend> robot;  // --robot: the real robot instead of a simulator
+  if (!robot_file.empty()) {
+    std::string why;
+    if (replaying || !scenario_arg.empty()) why = "--robot excludes --scenario and --replay-*";
+    else if (!(robot = robot_backend_for_serve(robot_file, cfg, &why))) why = "robot: " + why;
+    if (!robot) {
+      std::fprintf(stderr, "magnav serve: %s\n%s", why.c_str(), kUsage);
+      return 2;
+    }
+    so.auto_teach = false;
+  }
   if (!listen.empty()) {
     const auto colon = listen.rfind(':');
     if (colon == std::string::npos) {
@@ -214,7 +232,7 @@ int run_serve(const Args& args) {
   std::shared_ptr<const sim::Scenario> scenario;
   std::string scenario_path = sim::resolve_scenario(so.scenario, so.scenarios_dir);
   std::error_code exists_ec;
-  if (replaying) {
+  if (replaying || robot) {
     // no simulator
   } else if (!std::filesystem::exists(scenario_path, exists_ec) && scenario_arg.empty()) {
     // The configured default is not shipped (yet): take the first usable scenario there is.
@@ -236,7 +254,7 @@ int run_serve(const Args& args) {
     }
   }
   try {
-    if (!replaying) {
+    if (!replaying && !robot) {
       auto loaded = sim::load_scenario_file(scenario_path);
       if (auto err = sim::check_against_nav(sim::scenario_info(*loaded), cfg.nav))
         throw sim::ScenarioError(scenario_path + ": " + *err);
@@ -250,7 +268,7 @@ int run_serve(const Args& args) {
     std::printf("magnav serve: no usable scenario (%s): serving without a robot\n", e.what());
   }
   const std::string scenario_label =
-      replaying ? "replay:" + runtime::scenario_name(replay_repeat)
+      robot ? robot->scenario : replaying ? "replay:" + runtime::scenario_name(replay_repeat)
                 : scenario ? runtime::scenario_name(scenario_path) : "none";
 
   std::unique_ptr<api::RouteStore> store_owner;
@@ -303,7 +321,7 @@ int run_serve(const Args& args) {
   }
 
   runtime::RuntimeOptions ro;
-  ro.speed_factor = so.sim_speed_factor;
+  ro.speed_factor = robot ? 1.0 : so.sim_speed_factor;  // a real robot runs in real time
   ro.sample_rate_hz = cfg.storage.sample_rate_hz;
   ro.teleop_deadman_seconds = so.teleop_deadman_seconds;
   ro.teleop_max_rate_hz = so.teleop_max_rate_hz;
@@ -313,7 +331,8 @@ int run_serve(const Args& args) {
   try {
     rt = std::make_unique<runtime::Runtime>(
         ro, cfg.nav, store, clock,
-        replaying  ? runtime::make_replay_backend(repeat_log, scenario_label, cfg.nav.wheel_base_meters)
+        robot      ? std::move(*robot)
+        : replaying ? runtime::make_replay_backend(repeat_log, scenario_label, cfg.nav.wheel_base_meters)
         : scenario ? runtime::make_sim_backend(scenario, scenario_label, so.control_rate_hz)
                    : runtime::RobotBackend{});
   } catch (const std::exception& e) {
@@ -371,7 +390,9 @@ int run_serve(const Args& args) {
   const std::string scenarios_dir = so.scenarios_dir;
   const double control_rate = so.control_rate_hz;
   const nav::NavOptions nav_options = cfg.nav;
-  ctx.make_backend = [scenarios_dir, control_rate, replaying, nav_options](const std::string& name) {
+  ctx.make_backend = [scenarios_dir, control_rate, replaying, nav_options,
+                      real = !robot_file.empty()](const std::string& name) {
+    if (real) throw api::ApiError(409, "serving a real robot (--robot): restart magnav serve without it to load a scenario");
     if (replaying) {
       throw api::ApiError(409, "serving a recording (--replay-*): restart magnav serve without it to load a scenario");
     }

@@ -28,6 +28,7 @@ std::string_view to_string(EventCode code) {
     case EventCode::kStorageFailed: return "storage_failed";
     case EventCode::kEstopLatchFailed: return "estop_latch_failed";
     case EventCode::kObstacleStall: return "obstacle_stall";
+    case EventCode::kDeviceFault: return "device_fault";
   }
   return "unknown";
 }

@@ -34,9 +34,10 @@ enum class EventCode : std::uint8_t {
   kStorageFailed,        // a record or job could not be stored
   kEstopLatchFailed,     // the e-stop latch could not be written (the robot is stopped anyway)
   kObstacleStall,        // an obstacle stop outlasted obstacle_stall_alert_seconds: the run is paused
+  kDeviceFault,          // real robot: a device is stale or disconnected (active) or recovered
 };
 
-inline constexpr std::array<EventCode, 24> kAllEventCodes = {
+inline constexpr std::array<EventCode, 25> kAllEventCodes = {
     EventCode::kMission,         EventCode::kEstop,           EventCode::kObstacleStop,
     EventCode::kCollision,       EventCode::kDriverFailed,    EventCode::kRecordingEnded,
     EventCode::kScenarioSelected, EventCode::kTeachStarted,   EventCode::kTeachDone,
@@ -45,6 +46,7 @@ inline constexpr std::array<EventCode, 24> kAllEventCodes = {
     EventCode::kRunStopped,      EventCode::kRunFailed,       EventCode::kRunEstopped,
     EventCode::kRunInterrupted,  EventCode::kWinnerChanged,   EventCode::kSamplesDropped,
     EventCode::kStorageFailed,   EventCode::kEstopLatchFailed, EventCode::kObstacleStall,
+    EventCode::kDeviceFault,
 };
 
 std::string_view to_string(EventCode code);

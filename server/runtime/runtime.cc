@@ -288,6 +288,7 @@ void Runtime::cycle() {
     return;
   }
   if (frame_.scan) frame_has_scan_ = true;
+  check_device_faults();
   const auto truth = driver_->truth();
   const double wall = clock_.now_s();
   nav::Command teleop_cmd;
@@ -416,6 +417,20 @@ void Runtime::record_telemetry(const nav::Telemetry& tel,
            true);
     }
     last_winner_ = tel.winner;
+  }
+}
+
+void Runtime::check_device_faults() {
+  for (const drivers::DeviceState& d : driver_->devices()) {
+    std::string& known = device_faults_[d.name];
+    if (d.fault == known) continue;
+    // The base carries the odometry: without it nothing can drive and the robot is stopped.
+    if (!d.fault.empty())
+      emit("device:" + d.name, d.name == "base" ? "critical" : "warning", EventCode::kDeviceFault,
+           d.name == "base" ? d.fault + ": the robot is stopped" : d.fault, true);
+    else
+      emit("device:" + d.name, "info", EventCode::kDeviceFault, d.name + " " + d.url + ": delivering again", false);
+    known = d.fault;
   }
 }
 
@@ -573,6 +588,7 @@ void Runtime::publish(bool force) {
   s->has_telemetry = has_telemetry_;
   s->telemetry = telemetry_;
   if (driver_) s->truth = driver_->truth();
+  if (driver_) s->devices = driver_->devices();
   s->stats = stats_;
   if (teacher_) {
     s->teach_nodes = teacher_->recorder().node_count();

@@ -120,6 +120,7 @@ struct Snapshot {
   bool has_scan = false;          // a scan newer than the previous publication
   nav::LidarScan scan;
   std::vector<Event> events;      // new since the previous publication (never skipped)
+  std::vector<drivers::DeviceState> devices;  // real robot: one per device; empty otherwise
 };
 
 struct RuntimeMetrics {
@@ -266,6 +267,9 @@ class Runtime {
   std::array<bool, nav::kNavigatorCount> eligible_last_{};
   bool stall_active_ = false;
   void check_obstacle_stall(const nav::Telemetry& tel);
+  // Real robot: a device_fault event when a device's fault appears, changes or clears.
+  void check_device_faults();
+  std::map<std::string, std::string> device_faults_;  // loop thread: device -> its fault now
 
   // The e-stop latch (store): mirrored mission state and the reason of the current e-stop.
   std::mutex latch_mutex_;

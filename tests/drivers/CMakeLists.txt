@@ -40,3 +40,11 @@ magnav_gtest(drivers_robot_tests
   LIBS magnav_robot magnav_base_reference
   LABELS drivers sanitize)
 target_include_directories(drivers_robot_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The end-to-end loop: the simulator's world as device bytes, the real drivers, the core, the
+# commands back over the base link; compared with the direct path.
+magnav_gtest(drivers_device_loop_tests
+  SOURCES device_loop_test.cc
+  LIBS magnav_server magnav_base_reference
+  LABELS drivers)
+target_include_directories(drivers_device_loop_tests PRIVATE ${PROJECT_SOURCE_DIR})

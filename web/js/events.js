@@ -26,6 +26,7 @@ export const EVENT_CODES = {
   storage_failed: {},
   estop_latch_failed: {},
   obstacle_stall: { stall: true },
+  device_fault: {},
 };
 
 // Whether an event makes the route and run lists stale.
