@@ -144,7 +144,7 @@ int run_serve(const Args& args) {
     if (replaying || !scenario_arg.empty()) why = "--robot excludes --scenario and --replay-*";
     else if (!(robot = robot_backend_for_serve(robot_file, cfg, &why))) why = "robot: " + why;
     if (!robot) {
-      std::fprintf(stderr, "magnav serve: %s\n%s", why.c_str(), kUsage);
+      std::fprintf(stderr, "magnav serve: %s\n", why.c_str());
       return 2;
     }
     so.auto_teach = false;

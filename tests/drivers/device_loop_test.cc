@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "nav/navigation_core.h"
 #include "server/config/config.h"
@@ -148,13 +149,16 @@ struct Stretch {
   double max_abs_lateral_m = 0;
   double along_m = 0;
   int cycles = 0;
+  bool done = false;
   std::array<int, nav::kNavigatorCount> winner_cycles{};
 };
 
-TEST(DeviceLoop, ARepeatThroughTheDevicesDrivesLikeTheDirectPath) {
+// Teaches `scenario` on the direct path, then repeats it for at most max_cycles (to the route end
+// when it comes first) on the direct path and through the devices, same seeds.
+void compare_paths(const std::string& scenario, int max_cycles, bool whole_route) {
   const config::Config cfg = config::load_config_file(MAGNAV_SOURCE_DIR "/config/magnav.json");
   const nav::NavOptions& nav = cfg.nav;
-  auto sc = sim::load_scenario_file(MAGNAV_SOURCE_DIR "/config/scenarios/small.json");
+  auto sc = sim::load_scenario_file(MAGNAV_SOURCE_DIR "/config/scenarios/" + scenario + ".json");
   const sim::ScenarioInfo info = sim::scenario_info(*sc);
   ASSERT_EQ(sim::check_against_nav(info, nav), std::nullopt);
   const sim::TeachResult taught = sim::run_teach(sc, nav, 1);
@@ -164,7 +168,7 @@ TEST(DeviceLoop, ARepeatThroughTheDevicesDrivesLikeTheDirectPath) {
   so.day = info.repeat_day;
   so.seed = 77;
   so.control_rate_hz = cfg.server.control_rate_hz;
-  const int cycles = 1200;  // 30 s of repeat
+  const int cycles = max_cycles;
 
   auto run = [&](bool devices) {
     Stretch st;
@@ -182,6 +186,7 @@ TEST(DeviceLoop, ARepeatThroughTheDevicesDrivesLikeTheDirectPath) {
     nav::Command cmd;
     nav::SensorFrame frame;
     double sum = 0;
+    bool done = false;
     for (int i = 0; i < cycles; ++i) {
       if (devices) {
         dev->cycle(cmd, &frame);
@@ -199,26 +204,46 @@ TEST(DeviceLoop, ARepeatThroughTheDevicesDrivesLikeTheDirectPath) {
       }
       if (tel.winner < nav::kNavigatorCount) ++st.winner_cycles[tel.winner];
       ++st.cycles;
-      if (tel.done) break;
+      if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
+        done = true;
+        break;
+      }
     }
+    st.done = done;
     st.mean_abs_lateral_m = sum / std::max(1, st.cycles);
     return st;
   };
   const Stretch direct = run(false);
   const Stretch device = run(true);
-  ASSERT_FALSE(HasFatalFailure());
-  std::printf("direct: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
-              direct.cycles, direct.along_m, direct.mean_abs_lateral_m, direct.max_abs_lateral_m,
+  ASSERT_FALSE(::testing::Test::HasFatalFailure());
+  std::printf("%s direct: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
+              scenario.c_str(), direct.cycles, direct.along_m, direct.mean_abs_lateral_m, direct.max_abs_lateral_m,
               direct.winner_cycles[0], direct.winner_cycles[1], direct.winner_cycles[2], direct.winner_cycles[3]);
-  std::printf("device: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
-              device.cycles, device.along_m, device.mean_abs_lateral_m, device.max_abs_lateral_m,
+  std::printf("%s device: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
+              scenario.c_str(), device.cycles, device.along_m, device.mean_abs_lateral_m, device.max_abs_lateral_m,
               device.winner_cycles[0], device.winner_cycles[1], device.winner_cycles[2], device.winner_cycles[3]);
   EXPECT_GT(direct.along_m, 5.0);
+  EXPECT_EQ(device.done, direct.done);
+  if (whole_route) {
+    EXPECT_TRUE(device.done);
+  }
   EXPECT_NEAR(device.along_m, direct.along_m, 0.3);
   EXPECT_NEAR(device.mean_abs_lateral_m, direct.mean_abs_lateral_m, 0.01);
   // The fused navigators drive through the devices too (not only odometry).
   const int fused = device.winner_cycles[1] + device.winner_cycles[2] + device.winner_cycles[3];
   EXPECT_GT(fused, device.cycles / 2);
+}
+
+TEST(DeviceLoop, ARepeatThroughTheDevicesDrivesLikeTheDirectPath) {
+  compare_paths("small", 1200, false);  // 30 s of repeat
+}
+
+// The whole route of a scenario (MAGNAV_DEVICE_LOOP_SCENARIO=campus): too long for every test
+// run; the figures go to the closing note.
+TEST(DeviceLoop, AWholeRouteWhenAsked) {
+  const char* name = std::getenv("MAGNAV_DEVICE_LOOP_SCENARIO");
+  if (!name || !*name) GTEST_SKIP() << "set MAGNAV_DEVICE_LOOP_SCENARIO=campus to run a whole route";
+  compare_paths(name, 400000, true);
 }
 
 }  // namespace
