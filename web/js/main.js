@@ -202,7 +202,35 @@ function renderEstopBanner(estopped) {
   if (document.title !== title) document.title = title;
 }
 
+// Real robot (serve --robot): one row per device (connected, rate, age, clock offset, last
+// error); hidden for the simulator and recordings, which have no devices.
+function renderDevices(s) {
+  const box = $('devices');
+  const list = s && Array.isArray(s.devices) ? s.devices : [];
+  box.hidden = list.length === 0;
+  if (!list.length) return;
+  const body = $('devices-body');
+  while (body.rows.length > list.length) body.deleteRow(-1);
+  while (body.rows.length < list.length) {
+    const row = body.insertRow();
+    for (let i = 0; i < 6; ++i) row.insertCell();
+  }
+  list.forEach((d, i) => {
+    const c = body.rows[i].cells;
+    const state = !d.connected ? 'disconnected' : d.stale ? 'stale' : 'ok';
+    body.rows[i].dataset.state = state;
+    body.rows[i].title = d.fault || d.identity || '';
+    c[0].textContent = `${d.name} ${d.url}`;
+    c[1].textContent = state;
+    c[2].textContent = isNum(d.rate_hz) ? `${d.rate_hz.toFixed(0)} Hz` : '—';
+    c[3].textContent = isNum(d.age_s) ? `${(d.age_s * 1000).toFixed(0)} ms` : '—';
+    c[4].textContent = isNum(d.clock_offset_s) ? `${d.clock_offset_s.toFixed(4)} s` : '—';
+    c[5].textContent = d.last_error || '';
+  });
+}
+
 function renderStatus(s) {
+  renderDevices(s);
   const m = $('mission');
   const mission = s ? s.mission : 'unknown';
   m.dataset.state = mission;
