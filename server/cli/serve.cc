@@ -138,17 +138,6 @@ int run_serve(const Args& args) {
     return 2;
   }
   auto& so = cfg.server;
-  std::optional<runtime::RobotBackend> robot;  // --robot: the real robot instead of a simulator
-  if (!robot_file.empty()) {
-    std::string why;
-    if (replaying || !scenario_arg.empty()) why = "--robot excludes --scenario and --replay-*";
-    else if (!(robot = robot_backend_for_serve(robot_file, cfg, &why))) why = "robot: " + why;
-    if (!robot) {
-      std::fprintf(stderr, "magnav serve: %s\n", why.c_str());
-      return 2;
-    }
-    so.auto_teach = false;
-  }
   if (!listen.empty()) {
     const auto colon = listen.rfind(':');
     if (colon == std::string::npos) {
@@ -171,6 +160,17 @@ int run_serve(const Args& args) {
   if (!scenario_arg.empty()) so.scenario = scenario_arg;
   if (speed > 0) so.sim_speed_factor = speed;
   if (no_auto_teach) so.auto_teach = false;
+  std::optional<runtime::RobotBackend> robot;  // --robot: the real robot instead of a simulator
+  if (!robot_file.empty()) {
+    std::string why;
+    if (replaying || !scenario_arg.empty()) why = "--robot excludes --scenario and --replay-*";
+    else if (!(robot = robot_backend_for_serve(robot_file, cfg, &why))) why = "robot: " + why;
+    if (!robot) {
+      std::fprintf(stderr, "magnav serve: %s\n", why.c_str());
+      return 2;
+    }
+    so.auto_teach = false;
+  }
   if (const char* env = std::getenv("MAGNAV_OPERATOR_TOKEN"); env && *env) so.operator_token = env;
   // Host names the dashboard is reached by (DNS rebinding guard; IP literals and localhost
   // always pass): config server.allowed_hosts, plus MAGNAV_ALLOWED_HOSTS=a.example,b.example.

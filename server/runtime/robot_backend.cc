@@ -7,6 +7,7 @@
 
 #include "server/config/strict_json.h"
 #include "server/drivers/device_io/device_io.h"
+#include "server/drivers/robot/route_log_writer.h"
 
 namespace magnav::runtime {
 
@@ -139,7 +140,50 @@ class RobotView : public drivers::RobotDriver {
   std::shared_ptr<drivers::RobotDriver> r_;
 };
 
+// The robot with every frame also written to a route log.
+class RecordingRobot : public drivers::RobotDriver {
+ public:
+  RecordingRobot(std::unique_ptr<drivers::robot::RealRobot> r, std::unique_ptr<drivers::robot::RouteLogWriter> w)
+      : r_(std::move(r)), w_(std::move(w)) {}
+  bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) override {
+    const bool ok = r_->cycle(cmd, frame);
+    if (ok && w_) w_->step(*frame);
+    return ok;
+  }
+  double time_s() const override { return r_->time_s(); }
+  double period_s() const override { return r_->period_s(); }
+  std::string error() const override { return r_->error(); }
+  std::string name() const override { return r_->name(); }
+  std::vector<drivers::DeviceState> devices() const override {
+    auto d = r_->devices();
+    if (w_ && !w_->ok())
+      for (auto& s : d) s.last_error = s.last_error.empty() ? w_->error() : s.last_error;
+    return d;
+  }
+
+ private:
+  std::unique_ptr<drivers::robot::RealRobot> r_;
+  std::unique_ptr<drivers::robot::RouteLogWriter> w_;
+};
+
 }  // namespace
+
+std::optional<RobotBackend> make_recording_robot_backend(const RobotConfig& robot, const nav::NavOptions& nav,
+                                                         const std::string& record_path, std::string* error) {
+  std::unique_ptr<drivers::robot::RouteLogWriter> writer;
+  if (!record_path.empty()) {
+    writer = std::make_unique<drivers::robot::RouteLogWriter>(record_path, "real robot " + robot.name, nav);
+    if (!writer->ok()) {
+      *error = writer->error();
+      return std::nullopt;
+    }
+  }
+  auto clock = [] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  };
+  auto real = std::make_unique<drivers::robot::RealRobot>(robot, clock, drivers::robot::default_opener());
+  return make_robot_backend(std::make_shared<RecordingRobot>(std::move(real), std::move(writer)), robot.name);
+}
 
 RobotBackend make_robot_backend(const RobotConfig& robot, drivers::robot::Opener opener,
                                 drivers::robot::HostClock clock) {

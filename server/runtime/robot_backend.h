@@ -31,6 +31,11 @@ std::optional<std::string> check_robot_against_nav(const drivers::robot::RobotCo
 RobotBackend make_robot_backend(const drivers::robot::RobotConfig& robot,
                                 drivers::robot::Opener opener = drivers::robot::default_opener(),
                                 drivers::robot::HostClock clock = {});
+// With the session recorded as a route log v1 at record_path (empty: not recorded); *error
+// says when the file cannot be opened (the backend is then not made).
+std::optional<RobotBackend> make_recording_robot_backend(const drivers::robot::RobotConfig& robot,
+                                                         const nav::NavOptions& nav, const std::string& record_path,
+                                                         std::string* error);
 // The same around any one driver shared by every run (tests wrap a RealRobot that feeds its
 // scripted devices first).
 RobotBackend make_robot_backend(std::shared_ptr<drivers::RobotDriver> robot, const std::string& name);

@@ -17,6 +17,8 @@
 #include "nav/navigation_core.h"
 #include "server/config/config.h"
 #include "server/drivers/hokuyo/scip_encoder.h"
+#include "server/drivers/replay/route_replay.h"
+#include "server/drivers/robot/route_log_writer.h"
 #include "server/drivers/sim/simulator.h"
 #include "tests/drivers/scripted_devices.h"
 
@@ -155,7 +157,7 @@ struct Stretch {
 
 // Teaches `scenario` on the direct path, then repeats it for at most max_cycles (to the route end
 // when it comes first) on the direct path and through the devices, same seeds.
-void compare_paths(const std::string& scenario, int max_cycles, bool whole_route) {
+void compare_paths(const std::string& scenario, int max_cycles, bool whole_route, const std::string& record = "") {
   const config::Config cfg = config::load_config_file(MAGNAV_SOURCE_DIR "/config/magnav.json");
   const nav::NavOptions& nav = cfg.nav;
   auto sc = sim::load_scenario_file(MAGNAV_SOURCE_DIR "/config/scenarios/" + scenario + ".json");
@@ -179,6 +181,11 @@ void compare_paths(const std::string& scenario, int max_cycles, bool whole_route
     sim::Simulator& sim = devices ? dev->sim() : *direct;
     sim.set_reference_trajectory(taught.true_trajectory);
     if (devices) dev->connect();
+    std::unique_ptr<drivers::robot::RouteLogWriter> writer;
+    if (devices && !record.empty()) {
+      writer = std::make_unique<drivers::robot::RouteLogWriter>(record, "device loop on " + scenario, nav);
+      EXPECT_TRUE(writer->ok()) << writer->error();
+    }
     nav::NavigationCore core(nav);
     EXPECT_EQ(core.set_route(map), std::nullopt);
     core.set_method(nav::Method::kDcs);
@@ -195,6 +202,7 @@ void compare_paths(const std::string& scenario, int max_cycles, bool whole_route
         EXPECT_TRUE(sim.cycle(cmd, &frame));
       }
       const nav::Telemetry& tel = core.step(frame);
+      if (writer) writer->step(frame);
       cmd = tel.command;
       const auto truth = sim.truth();
       if (truth && std::isfinite(truth->lateral_error_m)) {
@@ -235,7 +243,17 @@ void compare_paths(const std::string& scenario, int max_cycles, bool whole_route
 }
 
 TEST(DeviceLoop, ARepeatThroughTheDevicesDrivesLikeTheDirectPath) {
-  compare_paths("small", 1200, false);  // 30 s of repeat
+  const std::string log = ::testing::TempDir() + "device_loop_small.csv";
+  compare_paths("small", 1200, false, log);  // 30 s of repeat
+  // The device path's session as a route log v1: it loads, and teaches a map as a replay would.
+  auto loaded = replay::load_route_log(log);
+  ASSERT_TRUE(loaded) << loaded.error();
+  EXPECT_GT(loaded.value().rows.size(), 1000u);
+  EXPECT_GT(loaded.value().rows.back().odom_m, 15.0);
+  auto map = replay::teach_route_map(loaded.value());
+  ASSERT_TRUE(map) << map.error();
+  EXPECT_GT(map.value().length_m(), 15.0);
+  std::remove(log.c_str());
 }
 
 // The whole route of a scenario (MAGNAV_DEVICE_LOOP_SCENARIO=campus): too long for every test
