@@ -29,7 +29,7 @@ add_dependencies(drivers_probe_cli_tests magnav)
 
 magnav_benchmark(drivers_bench
   SOURCES drivers_bench.cc
-  LIBS magnav_hokuyo magnav_microstrain)
+  LIBS magnav_hokuyo magnav_microstrain magnav_robot magnav_base_reference)
 if(TARGET drivers_bench)
   target_include_directories(drivers_bench PRIVATE ${PROJECT_SOURCE_DIR})
 endif()

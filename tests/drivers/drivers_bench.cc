@@ -3,6 +3,10 @@
 //         make_scan (metres, NaN). Target >= 50x real time (2 000 scans/s).
 //   MIP:  a 0x80 packet with accel, gyro, mag and timestamp (100 Hz): bytes -> MipParser ->
 //         decode_imu -> mag_heading. Target >= 100x real time (10 000 packets/s).
+//   RealRobot cycle: one 1081-beam scan, two MIP packets and a telemetry line waiting on
+//         socketpairs -> RealRobot::cycle (V line out, polls, parses, the frame). The in-process
+//         part of "last byte of a scan in to the base command out" (p50/p99 per cycle printed);
+//         the command computed from that frame goes out at the next cycle (one period later).
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -15,6 +19,10 @@
 #include "server/drivers/microstrain/mag_heading.h"
 #include "server/drivers/microstrain/mip_messages.h"
 #include "server/drivers/microstrain/mip_parser.h"
+#include "tests/drivers/scripted_devices.h"
+
+#include <algorithm>
+#include <chrono>
 
 namespace {
 using namespace magnav::drivers;
@@ -91,6 +99,55 @@ void BM_MipImuPacket(benchmark::State& state) {
   state.counters["x_100Hz"] = benchmark::Counter(static_cast<double>(packets) / 100.0, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_MipImuPacket);
+
+void BM_RealRobotCycle(benchmark::State& state) {
+  using magnav::test::FakeBase;
+  using magnav::test::FakeMip;
+  using magnav::test::FakeUrg;
+  FakeUrg urg;
+  FakeMip mip;
+  magnav::test::FakeBaseOptions bo;
+  bo.track_mm = 500;
+  FakeBase base(bo);
+  magnav::test::ScriptedRobot devices;
+  robot::RobotConfig c;
+  c.lidar.url = "tcp://l:1";
+  c.magnetometer.url = "serial:/m";
+  c.base.url = "serial:/b";
+  c.lidar_tm_syncs = 1;
+  c.lidar.stale_timeout_s = c.magnetometer.stale_timeout_s = c.base.stale_timeout_s = 1e9;
+  c.lidar.reopen_silence_s = c.magnetometer.reopen_silence_s = c.base.reopen_silence_s = 1e9;
+  devices.handshake = [&](const std::string& url) {
+    if (url == c.lidar.url) return magnav::test::urg_handshake(urg, 1);
+    if (url == c.magnetometer.url) return magnav::test::mip_handshake(mip, 1000, 100);
+    return base.on_input(base::query_line(1));
+  };
+  double t = 0;
+  robot::RealRobot r(c, [&t] { return t; }, devices.opener());
+  magnav::nav::SensorFrame frame;
+  r.cycle({}, &frame);
+  std::vector<double> us;
+  for (auto _ : state) {
+    state.PauseTiming();
+    devices.link(c.lidar.url)->write(urg.produce());
+    devices.link(c.magnetometer.url)->write(mip.produce() + mip.produce());
+    auto* b = devices.link(c.base.url);
+    (void)b->read();
+    b->write(base.produce());
+    t += 0.025;
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    r.cycle({0.5, 0.1}, &frame);
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    benchmark::DoNotOptimize(frame.scan);
+  }
+  std::sort(us.begin(), us.end());
+  if (!us.empty()) {
+    state.counters["p50_us"] = us[us.size() / 2];
+    state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+  }
+}
+BENCHMARK(BM_RealRobotCycle)->Iterations(4000);
 
 }  // namespace
 

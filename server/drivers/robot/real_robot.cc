@@ -237,7 +237,7 @@ void RealRobot::poll_mag() {
     sampled(s, mag_->sample.host_arrival_s);
   }
   const auto& ps = ses.parser_stats();
-  s.state.bad_messages = ps.checksum_errors + ps.layout_errors + ses.bad_samples() + mag_->refused;
+  s.state.bad_messages = ps.checksum_errors + ps.layout_errors + ses.bad_samples();
   if (!ses.last_error().empty()) s.state.last_error = ses.last_error();
   if (now_s_ - std::max(s.last_sample_s, s.opened_s) > cfg_.magnetometer.reopen_silence_s)
     failed(s, "silent for more than " + format_s(cfg_.magnetometer.reopen_silence_s));
