@@ -19,6 +19,7 @@ add_library(magnav_server STATIC
   runtime/event_code.cc
   runtime/sim_backend.cc
   runtime/replay_backend.cc
+  runtime/robot_backend.cc
   api/memory_store.cc
   api/db_store.cc
   api/router.cc
@@ -32,6 +33,7 @@ add_library(magnav_server STATIC
   http/server.cc
   http/foxglove_session.cc
   cli/serve.cc
+  cli/serve_robot.cc
   cli/demo.cc
   cli/tour.cc
   cli/arguments.cc
@@ -41,7 +43,7 @@ add_library(magnav_server STATIC
 )
 target_include_directories(magnav_server PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(magnav_server
-  PUBLIC magnav_nav magnav_sim magnav_db magnav_replay magnav_demo magnav_hokuyo magnav_microstrain magnav_base magnav_mcap nlohmann_json::nlohmann_json Boost::headers Threads::Threads
+  PUBLIC magnav_nav magnav_sim magnav_db magnav_replay magnav_demo magnav_hokuyo magnav_microstrain magnav_base magnav_robot magnav_mcap nlohmann_json::nlohmann_json Boost::headers Threads::Threads
   PRIVATE magnav_warnings)
 target_compile_definitions(magnav_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
