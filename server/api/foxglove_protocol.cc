@@ -1,5 +1,6 @@
 #include "server/api/foxglove_protocol.h"
 
+#include <charconv>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -63,6 +64,138 @@ std::string frame_transforms_schema() {
                {"required", {"transforms"}}});
 }
 
+std::string laser_scan_schema() {
+  const json num = {{"type", "number"}};
+  const json vec = {{"type", "object"},
+                    {"properties", {{"x", num}, {"y", num}, {"z", num}}},
+                    {"required", {"x", "y", "z"}}};
+  const json quat = {{"type", "object"},
+                     {"properties", {{"x", num}, {"y", num}, {"z", num}, {"w", num}}},
+                     {"required", {"x", "y", "z", "w"}}};
+  const json time = {{"type", "object"},
+                     {"properties", {{"sec", {{"type", "integer"}, {"minimum", 0}}},
+                                     {"nsec", {{"type", "integer"}, {"minimum", 0}, {"maximum", 999999999}}}}},
+                     {"required", {"sec", "nsec"}}};
+  return dump({{"title", "foxglove.LaserScan"},
+               {"type", "object"},
+               {"properties",
+                {{"timestamp", time},
+                 {"frame_id", {{"type", "string"}}},
+                 {"pose", {{"type", "object"},
+                           {"properties", {{"position", vec}, {"orientation", quat}}},
+                           {"required", {"position", "orientation"}}}},
+                 {"start_angle", num},
+                 {"end_angle", num},
+                 {"ranges", {{"type", "array"}, {"items", num}}},
+                 {"intensities", {{"type", "array"}, {"items", num}}}}},
+               {"required", {"timestamp", "frame_id", "pose", "start_angle", "end_angle", "ranges", "intensities"}}});
+}
+
+void append_number(std::string& out, double v) {
+  char b[32];
+  const auto r = std::to_chars(b, b + sizeof b, v);
+  out.append(b, static_cast<std::size_t>(r.ptr - b));
+}
+
+std::string time_text(std::uint64_t ns) {
+  return "{\"sec\":" + std::to_string(ns / 1000000000ULL) + ",\"nsec\":" + std::to_string(ns % 1000000000ULL) + "}";
+}
+
+// Written directly: ~1000 beams per scan.
+std::optional<std::string> laser_scan(std::uint64_t ns, const nav::LidarScan& scan) {
+  const std::size_t n = scan.ranges_m.size();
+  if (n == 0 || !std::isfinite(scan.angle_min_rad) || !std::isfinite(scan.angle_increment_rad)) return std::nullopt;
+  std::string o;
+  o.reserve(160 + 7 * n);
+  o += "{\"timestamp\":" + time_text(ns) +
+       ",\"frame_id\":\"laser\",\"pose\":{\"position\":{\"x\":0,\"y\":0,\"z\":0},"
+       "\"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}},\"start_angle\":";
+  append_number(o, scan.angle_min_rad);
+  o += ",\"end_angle\":";
+  append_number(o, scan.angle_min_rad + static_cast<double>(n - 1) * scan.angle_increment_rad);
+  o += ",\"ranges\":[";
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i) o.push_back(',');
+    const double r = scan.ranges_m[i];
+    const bool ok = i < scan.valid.size() && scan.valid[i] != 0 && std::isfinite(r) && r > 0.0 &&
+                    r >= scan.range_min_m && (scan.range_max_m <= 0.0 || r <= scan.range_max_m);
+    append_number(o, ok ? std::round(r * 1000.0) / 1000.0 : kInvalidRange);  // mm
+  }
+  o += "],\"intensities\":[]}";
+  return o;
+}
+
+json rgba(double r, double g, double b, double a) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
+
+json scene_entity(std::uint64_t ns, const char* id, json cubes, json lines) {
+  return {{"timestamp", stamp(ns)},
+          {"frame_id", "laser"},
+          {"id", id},
+          {"lifetime", {{"sec", 0}, {"nsec", 0}}},  // until replaced
+          {"frame_locked", true},                  // moves with the laser
+          {"metadata", json::array()},
+          {"arrows", json::array()},
+          {"cubes", std::move(cubes)},
+          {"spheres", json::array()},
+          {"cylinders", json::array()},
+          {"lines", std::move(lines)},
+          {"triangles", json::array()},
+          {"texts", json::array()},
+          {"models", json::array()}};
+}
+
+// One lateral window as the navigator laid it in the last scan (nav/lateral_windows.cc): a
+// sector of radius R between bearings lo and hi in the window's frame, which is the laser frame
+// turned by -rot and moved back by `shift` along its x axis.
+json window_line(double lo, double hi, double range_m, double rot, double shift, const json& color) {
+  const double r = std::isfinite(rot) ? rot : 0.0;
+  const double sh = std::isfinite(shift) ? shift : 0.0;
+  json points = json::array();
+  points.push_back({{"x", 0.0}, {"y", 0.0}, {"z", 0.0}});
+  constexpr int kArc = 12;
+  for (int k = 0; k <= kArc; ++k) {
+    const double b = lo + (hi - lo) * k / kArc;
+    points.push_back({{"x", range_m * std::cos(b)}, {"y", range_m * std::sin(b)}, {"z", 0.0}});
+  }
+  points.push_back({{"x", 0.0}, {"y", 0.0}, {"z", 0.0}});
+  return {{"type", 0},  // LINE_STRIP
+          {"pose", {{"position", {{"x", -sh * std::cos(r)}, {"y", sh * std::sin(r)}, {"z", 0.0}}},
+                    {"orientation", yaw_quaternion(-r)}}},
+          {"thickness", 0.03},
+          {"scale_invariant", false},
+          {"points", std::move(points)},
+          {"color", color},
+          {"colors", json::array()},
+          {"indices", json::array()}};
+}
+
+std::string scene(std::uint64_t ns, const runtime::Snapshot& snap, const nav::NavOptions& nav) {
+  const auto& ob = nav.obstacle;
+  const bool inside = snap.has_telemetry && snap.telemetry.obstacle;
+  json box = {{"pose", {{"position", {{"x", ob.box_length_meters / 2}, {"y", 0.0}, {"z", 0.0}}},
+                        {"orientation", yaw_quaternion(0)}}},
+              {"size", {{"x", ob.box_length_meters}, {"y", ob.box_width_meters}, {"z", 0.05}}},
+              {"color", inside ? rgba(1.0, 0.1, 0.1, 0.6) : rgba(1.0, 0.6, 0.1, 0.25)}};
+  const double a = nav.lateral.angle_radians, R = nav.lateral.range_meters, half_pi = 0.5 * M_PI;
+  const nav::Telemetry& t = snap.telemetry;
+  const bool tel = snap.has_telemetry;
+  json lines = json::array({window_line(half_pi - a, half_pi, R, tel ? t.gl_rotation_rad : 0.0, tel ? t.gl_shift_m : 0.0,
+                                        rgba(0.1, 0.8, 0.3, 0.9)),
+                            window_line(-half_pi, -half_pi + a, R, tel ? t.gr_rotation_rad : 0.0,
+                                        tel ? t.gr_shift_m : 0.0, rgba(0.9, 0.3, 0.8, 0.9))});
+  json entities = json::array({scene_entity(ns, "obstacle_box", json::array({std::move(box)}), json::array()),
+                               scene_entity(ns, "lateral_windows", json::array(), std::move(lines))});
+  return dump({{"deletions", json::array()}, {"entities", std::move(entities)}});
+}
+
+json transform(std::uint64_t ns, const char* parent, const char* child, double x, double y, double yaw) {
+  return {{"timestamp", stamp(ns)},
+          {"parent_frame_id", parent},
+          {"child_frame_id", child},
+          {"translation", {{"x", x}, {"y", y}, {"z", 0.0}}},
+          {"rotation", yaw_quaternion(std::isfinite(yaw) ? yaw : 0.0)}};
+}
+
 std::optional<std::string> pose(std::uint64_t ns, const nav::Pose2& p) {
   if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) return std::nullopt;
   return dump({{"timestamp", stamp(ns)},
@@ -122,6 +255,8 @@ const std::vector<Channel>& channels() {
       {ChannelId::kTruePose, "/magnav/true_pose", "foxglove.PoseInFrame", mcap_schema("foxglove.PoseInFrame")},
       {ChannelId::kTransforms, "/tf", "foxglove.FrameTransforms", frame_transforms_schema()},
       {ChannelId::kEvents, "/magnav/events", "foxglove.Log", mcap_schema("foxglove.Log")},
+      {ChannelId::kScan, "/magnav/scan", "foxglove.LaserScan", laser_scan_schema()},
+      {ChannelId::kScene, "/magnav/scene", "foxglove.SceneUpdate", mcap_schema("foxglove.SceneUpdate")},
   };
   return all;
 }
@@ -213,10 +348,15 @@ std::string service_call_response(std::uint32_t service_id, std::uint32_t call_i
   return o;
 }
 
-Publication publication(const runtime::Snapshot& snap) {
+Publication publication(const runtime::Snapshot& snap, const nav::NavOptions& nav) {
   Publication p;
   p.timestamp_ns = to_ns(snap.t_s);
   const std::uint64_t ns = p.timestamp_ns;
+  auto add = [&p](ChannelId c, std::string text) {
+    p.messages.emplace_back(c, std::make_shared<const std::string>(std::move(text)));
+  };
+  // /tf: map -> base_link from the pose estimate (runs), base_link -> laser always.
+  json tf = json::array();
   if (snap.has_telemetry) {
     // The same form as a stored sample (magnav.Sample), so that one layout draws live and
     // recorded runs alike.
@@ -233,23 +373,22 @@ Publication publication(const runtime::Snapshot& snap) {
     s.omega_radps = snap.command.omega_radps;
     s.seq = static_cast<std::int64_t>(snap.seq);
     if (snap.run) s.run_id = snap.run->id;
-    p.messages.emplace_back(ChannelId::kState, std::make_shared<const std::string>(sample_json_text(s)));
+    add(ChannelId::kState, sample_json_text(s));
     const nav::Pose2& est = snap.telemetry.pose_estimate;
     if (auto m = pose(ns, est)) {
-      p.messages.emplace_back(ChannelId::kPoseEstimate, std::make_shared<const std::string>(std::move(*m)));
-      const json tf = {{"transforms",
-                        {{{"timestamp", stamp(ns)},
-                          {"parent_frame_id", "map"},
-                          {"child_frame_id", "base_link"},
-                          {"translation", {{"x", est.x_m}, {"y", est.y_m}, {"z", 0.0}}},
-                          {"rotation", yaw_quaternion(std::isfinite(est.theta_rad) ? est.theta_rad : 0.0)}}}}};
-      p.messages.emplace_back(ChannelId::kTransforms, std::make_shared<const std::string>(dump(tf)));
+      add(ChannelId::kPoseEstimate, std::move(*m));
+      tf.push_back(transform(ns, "map", "base_link", est.x_m, est.y_m, est.theta_rad));
     }
   }
   if (snap.truth && snap.has_telemetry) {  // with the estimate: one clock per run
-    if (auto m = pose(ns, snap.truth->pose))
-      p.messages.emplace_back(ChannelId::kTruePose, std::make_shared<const std::string>(std::move(*m)));
+    if (auto m = pose(ns, snap.truth->pose)) add(ChannelId::kTruePose, std::move(*m));
   }
+  tf.push_back(transform(ns, "base_link", "laser", nav.lidar_forward_offset_meters, 0.0, 0.0));
+  add(ChannelId::kTransforms, dump({{"transforms", std::move(tf)}}));
+  if (snap.has_scan) {
+    if (auto m = laser_scan(ns, snap.scan)) add(ChannelId::kScan, std::move(*m));
+  }
+  add(ChannelId::kScene, scene(ns, snap, nav));
   for (const auto& e : snap.events) {
     const std::uint64_t t = std::isfinite(e.row.t_s) ? to_ns(e.row.t_s) : ns;
     const json log = {{"timestamp", stamp(t)},

@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "nav/options.h"
 #include "server/runtime/runtime.h"
 
 namespace magnav::api::foxglove {
@@ -40,7 +41,16 @@ enum class ChannelId : std::uint32_t {
   kTruePose = 3,      // foxglove.PoseInFrame (simulation only)
   kTransforms = 4,    // foxglove.FrameTransforms: map -> base_link from the pose estimate
   kEvents = 5,        // foxglove.Log
+  kScan = 6,          // foxglove.LaserScan, frame "laser"; invalid beams = kInvalidRange
+  kScene = 7,         // foxglove.SceneUpdate, frame "laser": the obstacle box, the lateral windows
 };
+
+// The range of a beam without a usable return (nav::LidarScan::valid == 0, non-finite, <= 0,
+// outside [range_min, range_max]). JSON has no NaN or Infinity; this finite number is beyond
+// float32's range, so the Float32Array in which Foxglove's and Lichtblick's 3D panels hold the
+// ranges reads it as +Infinity and the point is not drawn (evidence: docs/foxglove/README.md
+// "Invalid beams").
+inline constexpr double kInvalidRange = 1e39;
 
 struct Channel {
   ChannelId id;
@@ -77,7 +87,9 @@ struct Publication {
   std::vector<std::pair<ChannelId, std::shared_ptr<const std::string>>> messages;
   std::vector<std::string> statuses;
 };
-Publication publication(const runtime::Snapshot& snap);
+// nav: the laser's place on the robot (base_link -> laser) and the obstacle box and lateral
+// windows of the scene.
+Publication publication(const runtime::Snapshot& snap, const nav::NavOptions& nav);
 
 // A service call the session must run on the runtime (permission already checked).
 struct ServiceCall {

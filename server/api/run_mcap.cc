@@ -91,7 +91,7 @@ json scene_update_schema() {
                         {"frame_locked", {{"type", "boolean"}}},
                         {"metadata", array_of(object({{"key", {{"type", "string"}}}, {"value", {{"type", "string"}}}}))},
                         {"arrows", array_of({{"type", "object"}})},
-                        {"cubes", array_of({{"type", "object"}})},
+                        {"cubes", array_of(object({{"pose", pose_schema()}, {"size", vector3()}, {"color", color()}}))},
                         {"spheres", array_of({{"type", "object"}})},
                         {"cylinders", array_of({{"type", "object"}})},
                         {"lines", array_of(line)},

@@ -205,7 +205,7 @@ void FoxgloveHub::publish(const std::shared_ptr<const runtime::Snapshot>& snap) 
       if (auto s = w.lock()) targets.push_back(std::move(s));
   }
   if (targets.empty()) return;  // nobody listens: encode nothing
-  auto p = std::make_shared<const fox::Publication>(fox::publication(*snap));
+  auto p = std::make_shared<const fox::Publication>(fox::publication(*snap, runtime_.nav_options()));
   for (auto& s : targets) net::post(s->executor(), [s, p] { s->deliver(p); });
 }
 

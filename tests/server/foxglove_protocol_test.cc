@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include <nlohmann/json.hpp>
 
 namespace magnav::api::foxglove {
@@ -156,11 +159,56 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   e.row.text = "obstacle ahead";
   e.row.t_s = 12.0;
   snap.events.push_back(e);
-  const auto p = publication(snap);
+  snap.has_scan = true;
+  snap.scan.angle_min_rad = -1.0;
+  snap.scan.angle_increment_rad = 0.5;
+  snap.scan.range_min_m = 0.1;
+  snap.scan.range_max_m = 30.0;
+  snap.scan.ranges_m = {1.23449f, 2.0f, std::nanf(""), 0.05f, 40.0f};
+  snap.scan.valid = {1, 0, 1, 1, 1};
+  snap.telemetry.obstacle = true;
+  snap.telemetry.gl_rotation_rad = 0.2;
+  snap.telemetry.gl_shift_m = 0.5;
+  nav::NavOptions nav;
+  nav.lidar_forward_offset_meters = 0.25;
+  nav.obstacle.box_length_meters = 1.2;
+  nav.obstacle.box_width_meters = 0.6;
+  const auto p = publication(snap, nav);
   EXPECT_EQ(p.timestamp_ns, 12500000000ULL);
   std::map<ChannelId, json> by;
   for (const auto& [ch, text] : p.messages) by[ch] = json::parse(*text);
-  ASSERT_EQ(by.size(), 5u);
+  ASSERT_EQ(by.size(), 7u);
+  // The scan in frame laser: valid beams in mm, every unusable one (flagged, NaN, below
+  // range_min, beyond range_max) the out-of-float32 marker; evenly spaced bearings.
+  const json scan = by[ChannelId::kScan];
+  EXPECT_EQ(scan["frame_id"], "laser");
+  EXPECT_DOUBLE_EQ(scan["start_angle"].get<double>(), -1.0);
+  EXPECT_DOUBLE_EQ(scan["end_angle"].get<double>(), 1.0);
+  EXPECT_EQ(scan["ranges"], json({1.234, kInvalidRange, kInvalidRange, kInvalidRange, kInvalidRange}));
+  EXPECT_GT(kInvalidRange, static_cast<double>(std::numeric_limits<float>::max()));
+  // The transforms: map -> base_link (estimate), base_link -> laser (the nav offset).
+  const json tf = by[ChannelId::kTransforms]["transforms"];
+  ASSERT_EQ(tf.size(), 2u);
+  EXPECT_EQ(tf[1]["parent_frame_id"], "base_link");
+  EXPECT_EQ(tf[1]["child_frame_id"], "laser");
+  EXPECT_DOUBLE_EQ(tf[1]["translation"]["x"].get<double>(), 0.25);
+  // The scene: the obstacle box (red: an obstacle is inside) and the two windows, in frame laser.
+  const json ents = by[ChannelId::kScene]["entities"];
+  ASSERT_EQ(ents.size(), 2u);
+  EXPECT_EQ(ents[0]["id"], "obstacle_box");
+  EXPECT_EQ(ents[0]["frame_id"], "laser");
+  EXPECT_DOUBLE_EQ(ents[0]["cubes"][0]["pose"]["position"]["x"].get<double>(), 0.6);
+  EXPECT_DOUBLE_EQ(ents[0]["cubes"][0]["size"]["y"].get<double>(), 0.6);
+  EXPECT_DOUBLE_EQ(ents[0]["cubes"][0]["color"]["a"].get<double>(), 0.6);
+  EXPECT_EQ(ents[1]["id"], "lateral_windows");
+  ASSERT_EQ(ents[1]["lines"].size(), 2u);
+  // The left window's frame: turned by -rot, moved back by the shift along its own x axis.
+  const json lp = ents[1]["lines"][0]["pose"];
+  EXPECT_NEAR(lp["position"]["x"].get<double>(), -0.5 * std::cos(0.2), 1e-12);
+  EXPECT_NEAR(lp["position"]["y"].get<double>(), 0.5 * std::sin(0.2), 1e-12);
+  EXPECT_NEAR(lp["orientation"]["z"].get<double>(), std::sin(-0.1), 1e-12);
+  const json lpts = ents[1]["lines"][0]["points"];
+  EXPECT_NEAR(lpts[lpts.size() - 2]["y"].get<double>(), nav.lateral.range_meters, 1e-12);  // the 90 deg edge
   // The state channel carries the stored-sample form (magnav.Sample).
   EXPECT_EQ(by[ChannelId::kState]["x_m"], 1.0);
   EXPECT_EQ(by[ChannelId::kState]["truth_x_m"], 1.1);
@@ -173,9 +221,14 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_EQ(by[ChannelId::kEvents]["timestamp"]["sec"], 12);
   ASSERT_EQ(p.statuses.size(), 1u);
   EXPECT_EQ(json::parse(p.statuses[0]), json({{"op", "status"}, {"level", 1}, {"message", "obstacle_stop: obstacle ahead"}}));
-  // No telemetry (idle, teaching), no truth, no events: nothing.
+  // No telemetry (idle, teaching), no truth, no scan, no events: the laser's transform and the
+  // scene only.
   runtime::Snapshot idle;
-  EXPECT_TRUE(publication(idle).messages.empty());
+  std::map<ChannelId, json> idle_by;
+  for (const auto& [ch, text] : publication(idle, nav).messages) idle_by[ch] = json::parse(*text);
+  ASSERT_EQ(idle_by.size(), 2u);
+  EXPECT_EQ(idle_by[ChannelId::kTransforms]["transforms"].size(), 1u);
+  EXPECT_EQ(idle_by[ChannelId::kScene]["entities"][0]["cubes"][0]["color"]["a"], 0.25);
 }
 
 }  // namespace

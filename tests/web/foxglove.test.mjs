@@ -146,9 +146,11 @@ test('every channel subscribed, every message valid against its schema, time fra
   const estimateSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/pose_estimate')[0];
   await waitFor('the first pose of the run', () => got.messages.get(estimateSub)?.length);
   got.times.length = 0;
+  // Channels that also stream while idle: their time order is checked from here on.
+  const runFrom = new Map([...subs.keys()].map((id) => [id, got.messages.get(id)?.length ?? 0]));
   const topicsWithData = () => [...subs].filter(([id]) => (got.messages.get(id)?.length ?? 0) >= 3).map(([, s]) => s.channel.topic);
   await waitFor('messages on state, poses and transforms',
-    () => ['/magnav/state', '/magnav/pose_estimate', '/magnav/true_pose', '/tf'].every((t) => topicsWithData().includes(t)));
+    () => ['/magnav/state', '/magnav/pose_estimate', '/magnav/true_pose', '/tf', '/magnav/scan', '/magnav/scene'].every((t) => topicsWithData().includes(t)));
   // An event: the e-stop, from a viewer (no token needed), gives a status and a log message.
   call(got, '/magnav/estop', 1, {});
   await waitFor('the e-stop response', () => got.responses.find((r) => r.callId === 1));
@@ -167,9 +169,32 @@ test('every channel subscribed, every message valid against its schema, time fra
       checked += 1;
     }
     if (s.channel.topic !== '/magnav/events')  // events carry their own times
-      for (let i = 1; i < list.length; i += 1) assert.ok(list[i - 1].timestamp <= list[i].timestamp, `${s.channel.topic} in time order at ${i}: ${list[i - 1].timestamp} > ${list[i].timestamp}`);
+      for (let i = Math.max(1, runFrom.get(id) + 1); i < list.length; i += 1) assert.ok(list[i - 1].timestamp <= list[i].timestamp, `${s.channel.topic} in time order at ${i}: ${list[i - 1].timestamp} > ${list[i].timestamp}`);
   }
   assert.ok(checked > 20, `checked ${checked} messages`);
+  // The scan: every beam either a range the viewer draws or the invalid marker, which the
+  // Float32Array of Foxglove's and Lichtblick's 3D panels (normalizeFloat32Array) turns into
+  // +Infinity, a point they do not draw (docs/foxglove/README.md "Invalid beams").
+  const scanSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/scan')[0];
+  let drawn = 0; let hidden = 0;
+  for (const m of got.messages.get(scanSub)) {
+    const scan = JSON.parse(m.text);
+    assert.equal(scan.frame_id, 'laser');
+    assert.ok(scan.ranges.length > 100);
+    const f32 = new Float32Array(scan.ranges);
+    scan.ranges.forEach((r, i) => {
+      if (r > 1e38) { assert.equal(f32[i], Infinity); hidden += 1; } else { assert.ok(r > 0 && r <= 100 && Number.isFinite(f32[i]), `beam ${i}: ${r}`); drawn += 1; }
+    });
+  }
+  assert.ok(drawn > 0, 'beams with a return');
+  console.log(`# scans: ${got.messages.get(scanSub).length}, beams drawn ${drawn}, invalid (not drawn) ${hidden}`);
+  // The frames: base_link -> laser always; the scene in frame laser.
+  const tfSub = [...subs].find(([, s]) => s.channel.topic === '/tf')[0];
+  assert.ok(got.messages.get(tfSub).every((m) => JSON.parse(m.text).transforms.some((t) => t.parent_frame_id === 'base_link' && t.child_frame_id === 'laser')));
+  const sceneSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/scene')[0];
+  const scene = JSON.parse(got.messages.get(sceneSub).at(-1).text);
+  assert.deepEqual(scene.entities.map((e) => e.id), ['obstacle_box', 'lateral_windows']);
+  assert.ok(scene.entities.every((e) => e.frame_id === 'laser'));
   await waitFor('time frames after the first pose', () => got.times.length > 3);
   for (let i = 1; i < got.times.length; i += 1) assert.ok(got.times[i - 1] <= got.times[i]);
   // Unsubscribed: nothing more on that channel.
