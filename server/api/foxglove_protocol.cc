@@ -196,6 +196,23 @@ json transform(std::uint64_t ns, const char* parent, const char* child, double x
           {"rotation", yaw_quaternion(std::isfinite(yaw) ? yaw : 0.0)}};
 }
 
+// /magnav/state live: the stored sample (magnav.Sample) and what says whether and what runs.
+std::string live_state_schema() {
+  json j = json::parse(mcap_schema("magnav.Sample"));
+  j["title"] = "magnav.LiveState";
+  auto& props = j["properties"];
+  props["mission"] = {{"type", "string"},
+                      {"enum", {"idle", "teaching", "repeating", "paused", "obstacle_stop", "estopped", "done", "failed"}}};
+  props["run_id"] = {{"type", json::array({"integer", "null"})}, {"minimum", 1}};
+  props["route_id"] = {{"type", json::array({"integer", "null"})}, {"minimum", 1}};
+  props["route_version"] = {{"type", json::array({"integer", "null"})}, {"minimum", 1}};
+  props["teach_nodes"] = {{"type", "integer"}, {"minimum", 0}};
+  props["teach_travel_m"] = {{"type", "number"}};
+  for (const char* k : {"mission", "run_id", "route_id", "route_version", "teach_nodes", "teach_travel_m"})
+    j["required"].push_back(k);
+  return dump(j);
+}
+
 std::optional<std::string> pose(std::uint64_t ns, const nav::Pose2& p) {
   if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) return std::nullopt;
   return dump({{"timestamp", stamp(ns)},
@@ -250,7 +267,7 @@ std::optional<std::string> choose_subprotocol(std::string_view offered) {
 
 const std::vector<Channel>& channels() {
   static const std::vector<Channel> all = {
-      {ChannelId::kState, "/magnav/state", "magnav.Sample", mcap_schema("magnav.Sample")},
+      {ChannelId::kState, "/magnav/state", "magnav.LiveState", live_state_schema()},
       {ChannelId::kPoseEstimate, "/magnav/pose_estimate", "foxglove.PoseInFrame", mcap_schema("foxglove.PoseInFrame")},
       {ChannelId::kTruePose, "/magnav/true_pose", "foxglove.PoseInFrame", mcap_schema("foxglove.PoseInFrame")},
       {ChannelId::kTransforms, "/tf", "foxglove.FrameTransforms", frame_transforms_schema()},
@@ -357,9 +374,10 @@ Publication publication(const runtime::Snapshot& snap, const nav::NavOptions& na
   };
   // /tf: map -> base_link from the pose estimate (runs), base_link -> laser always.
   json tf = json::array();
-  if (snap.has_telemetry) {
+  {
     // The same form as a stored sample (magnav.Sample), so that one layout draws live and
-    // recorded runs alike.
+    // recorded runs alike, plus the mission: sent in every state, idle and teaching too (then
+    // the navigation fields are null; teaching gives the teach pose as x_m, y_m, theta_rad).
     db::GroundTruth g;
     if (snap.truth) {
       g.x_m = snap.truth->pose.x_m;
@@ -368,12 +386,38 @@ Publication publication(const runtime::Snapshot& snap, const nav::NavOptions& na
       g.lateral_error_m = snap.truth->lateral_error_m;
       g.along_m = snap.truth->along_m;
     }
-    db::Sample s = db::make_sample(snap.telemetry, snap.truth ? &g : nullptr);
+    db::Sample s;
+    if (snap.has_telemetry) {
+      s = db::make_sample(snap.telemetry, snap.truth ? &g : nullptr);
+    } else {
+      s.t_s = snap.t_s;
+      if (snap.truth) {
+        s.true_x_m = g.x_m;
+        s.true_y_m = g.y_m;
+        s.true_theta_rad = g.theta_rad;
+      }
+      if (snap.teach_pose) {
+        s.x_m = snap.teach_pose->x_m;
+        s.y_m = snap.teach_pose->y_m;
+        s.theta_rad = snap.teach_pose->theta_rad;
+      }
+    }
     s.v_mps = snap.command.v_mps;
     s.omega_radps = snap.command.omega_radps;
     s.seq = static_cast<std::int64_t>(snap.seq);
     if (snap.run) s.run_id = snap.run->id;
-    add(ChannelId::kState, sample_json_text(s));
+    std::string text = sample_json_text(s);
+    text.pop_back();  // the closing brace
+    text += ",\"mission\":\"" + std::string(runtime::to_string(snap.mission)) + "\",\"run_id\":" +
+            (snap.run ? std::to_string(snap.run->id) : "null") + ",\"route_id\":" +
+            (snap.route ? std::to_string(snap.route->id) : "null") + ",\"route_version\":" +
+            (snap.route && snap.route->version > 0 ? std::to_string(snap.route->version) : "null") +
+            ",\"teach_nodes\":" + std::to_string(snap.teach_nodes) + ",\"teach_travel_m\":";
+    append_number(text, std::isfinite(snap.teach_travel_m) ? snap.teach_travel_m : 0.0);
+    text += "}";
+    add(ChannelId::kState, std::move(text));
+  }
+  if (snap.has_telemetry) {
     const nav::Pose2& est = snap.telemetry.pose_estimate;
     if (auto m = pose(ns, est)) {
       add(ChannelId::kPoseEstimate, std::move(*m));

@@ -159,6 +159,8 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   e.row.text = "obstacle ahead";
   e.row.t_s = 12.0;
   snap.events.push_back(e);
+  snap.mission = runtime::Mission::kRepeating;
+  snap.run = runtime::RunRef{3, "dcs"};
   snap.has_scan = true;
   snap.scan.angle_min_rad = -1.0;
   snap.scan.angle_increment_rad = 0.5;
@@ -213,6 +215,8 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_EQ(by[ChannelId::kState]["x_m"], 1.0);
   EXPECT_EQ(by[ChannelId::kState]["truth_x_m"], 1.1);
   EXPECT_EQ(by[ChannelId::kState]["navigators"].size(), 4u);
+  EXPECT_EQ(by[ChannelId::kState]["mission"], "repeating");
+  EXPECT_EQ(by[ChannelId::kState]["run_id"], 3);
   EXPECT_EQ(by[ChannelId::kPoseEstimate]["pose"]["position"]["x"], 1.0);
   EXPECT_EQ(by[ChannelId::kPoseEstimate]["timestamp"], json({{"sec", 12}, {"nsec", 500000000}}));
   EXPECT_EQ(by[ChannelId::kTruePose]["pose"]["position"]["y"], 2.1);
@@ -221,12 +225,30 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_EQ(by[ChannelId::kEvents]["timestamp"]["sec"], 12);
   ASSERT_EQ(p.statuses.size(), 1u);
   EXPECT_EQ(json::parse(p.statuses[0]), json({{"op", "status"}, {"level", 1}, {"message", "obstacle_stop: obstacle ahead"}}));
-  // No telemetry (idle, teaching), no truth, no scan, no events: the laser's transform and the
-  // scene only.
+  // No telemetry (idle, teaching), no truth, no scan, no events: the state, the laser's
+  // transform and the scene.
   runtime::Snapshot idle;
   std::map<ChannelId, json> idle_by;
   for (const auto& [ch, text] : publication(idle, nav).messages) idle_by[ch] = json::parse(*text);
-  ASSERT_EQ(idle_by.size(), 2u);
+  ASSERT_EQ(idle_by.size(), 3u);
+  // The state while idle: the mission says so, no run, the navigation fields null.
+  EXPECT_EQ(idle_by[ChannelId::kState]["mission"], "idle");
+  EXPECT_TRUE(idle_by[ChannelId::kState]["run_id"].is_null());
+  EXPECT_TRUE(idle_by[ChannelId::kState]["d_m"].is_null());
+  EXPECT_EQ(idle_by[ChannelId::kState]["teach_nodes"], 0);
+  // Teaching: the teach pose and progress.
+  runtime::Snapshot teach;
+  teach.mission = runtime::Mission::kTeaching;
+  teach.teach_pose = nav::Pose2{3.0, 4.0, 0.1};
+  teach.teach_nodes = 17;
+  teach.teach_travel_m = 8.5;
+  json taught;
+  for (const auto& [ch, text] : publication(teach, nav).messages)
+    if (ch == ChannelId::kState) taught = json::parse(*text);
+  EXPECT_EQ(taught["mission"], "teaching");
+  EXPECT_EQ(taught["x_m"], 3.0);
+  EXPECT_EQ(taught["teach_nodes"], 17);
+  EXPECT_EQ(taught["teach_travel_m"], 8.5);
   EXPECT_EQ(idle_by[ChannelId::kTransforms]["transforms"].size(), 1u);
   EXPECT_EQ(idle_by[ChannelId::kScene]["entities"][0]["cubes"][0]["color"]["a"], 0.25);
 }

@@ -140,6 +140,10 @@ test('every channel subscribed, every message valid against its schema, time fra
     if (c.schemaName.startsWith('foxglove.')) assert.ok(official, `@foxglove/schemas has ${c.schemaName}`);
     subs.set(got.client.subscribe(c.id), { channel: c, ours: ours.compile(JSON.parse(c.schema)), theirs: official && theirs.compile(official) });
   }
+  // /magnav/state streams while idle too, and says so.
+  const stateId = [...subs].find(([, s]) => s.channel.topic === '/magnav/state')[0];
+  await waitFor('a state while idle', () => got.messages.get(stateId)?.some((m) => JSON.parse(m.text).mission === 'idle'));
+  assert.ok(got.messages.get(stateId).every((m) => JSON.parse(m.text).run_id === null));
   const started = await rest('POST', '/api/v1/runs', { route_id: routes[0].id });
   assert.equal(started.status, 201, JSON.stringify(started.body));
   // The driver clock starts anew with a run: order is checked from the run's first pose on.
@@ -158,6 +162,9 @@ test('every channel subscribed, every message valid against its schema, time fra
   const eventsSub = [...subs].find(([, s]) => s.channel.topic === '/magnav/events')[0];
   await waitFor('the e-stop as a log and a status', () => got.messages.get(eventsSub)?.some((m) => JSON.parse(m.text).name === 'estop') &&
     got.statuses.some((s) => s.message.startsWith('estop')));
+  await waitFor('a state of the run', () => got.messages.get(stateId).some((m) => {
+    const v = JSON.parse(m.text); return v.mission === 'repeating' && v.run_id === started.body.id && v.d_m !== null;
+  }));
   let checked = 0;
   for (const [id, list] of got.messages) {
     const s = subs.get(id);
