@@ -7,7 +7,10 @@
 // Server -> client: serverInfo (capabilities time, services), advertise (JSON-schema channels),
 // advertiseServices, status (MagNav's events), binary messageData (0x01) and time (0x02)
 // frames, binary service call responses (0x03) or serviceCallFailure.
-// Client -> server: subscribe / unsubscribe (text), service call requests (binary 0x02).
+// Client -> server: subscribe / unsubscribe (text), service call requests (binary 0x02), client
+// publish (capability clientPublish): advertise / unadvertise (text) of /magnav/teleop or
+// /cmd_vel (json), then message data (binary 0x01): {"v_mps","omega_radps"} or a Twist
+// {"linear":{"x"},"angular":{"z"}}, optionally with "token"; operator only (as services).
 // Services: /magnav/estop for anyone; /magnav/pause, /magnav/resume, /magnav/stop for an
 // operator: a connection whose upgrade carried the operator token (Authorization: Bearer), or a
 // request whose JSON body has "token" (the Foxglove "Service Call" panel can send one), or any
@@ -91,6 +94,15 @@ struct Publication {
 // windows of the scene.
 Publication publication(const runtime::Snapshot& snap, const nav::NavOptions& nav);
 
+// A teleop command a client published (client publish, op 0x01; permission already checked):
+// the session gives it to Runtime::teleop (its per-client rate limit and deadman apply).
+inline constexpr std::string_view kTeleopTopic = "/magnav/teleop";
+inline constexpr std::string_view kCmdVelTopic = "/cmd_vel";  // the Teleop panel's default
+struct Teleop {
+  std::uint32_t channel = 0;  // the client's channel id
+  double v_mps = 0, omega_radps = 0;
+};
+
 // A service call the session must run on the runtime (permission already checked).
 struct ServiceCall {
   ServiceId service;
@@ -108,11 +120,13 @@ class Session {
   struct Output {
     std::vector<std::string> text;    // frames to send, in order
     std::vector<ServiceCall> calls;   // to run, then answer with service_response()
+    std::vector<Teleop> teleops;      // to give the runtime, in order
   };
   // The frames a new connection gets first: serverInfo, advertise, advertiseServices.
   Output open(std::string_view session_id) const;
   Output on_text(std::string_view frame);
   Output on_binary(std::string_view frame);
+  std::size_t client_channel_count() const { return client_channels_.size(); }
 
   // Subscription ids of a channel (empty: nobody wants it).
   std::vector<std::uint32_t> subscribers(ChannelId channel) const;
@@ -122,9 +136,16 @@ class Session {
   static std::string service_response(const ServiceCall& call, const runtime::CommandResult& result);
 
  private:
+  Output on_client_message(std::string_view frame);
+
   bool operator_connection_;
   std::function<bool(const std::string&)> token_ok_;
   std::map<std::uint32_t, ChannelId> subscriptions_;  // subscription id -> channel
+  struct ClientChannel {
+    std::string topic;
+    bool refusal_reported = false;  // one status per channel for messages refused for the token
+  };
+  std::map<std::uint32_t, ClientChannel> client_channels_;  // advertised by the client
 };
 
 }  // namespace magnav::api::foxglove

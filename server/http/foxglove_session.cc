@@ -120,6 +120,15 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
         const auto result = run_call(call);
         queue_.push_back({std::make_shared<const std::string>(fox::Session::service_response(call, result)), true});
       }
+      for (const auto& t : out.teleops) {
+        // The runtime's per-client rate limit and deadman apply; a refusal (409 not idle or
+        // teaching, 429 too fast) is reported once until the answer changes.
+        const auto r = hub_->runtime().teleop(t.v_mps, t.omega_radps, client_id_);
+        const std::string refusal = r.ok() ? "" : std::to_string(r.status) + " " + r.detail;
+        if (!refusal.empty() && refusal != last_teleop_refusal_)
+          queue_.push_back({std::make_shared<const std::string>(fox::status(1, "teleop refused: " + refusal)), false});
+        last_teleop_refusal_ = refusal;
+      }
       do_write();
     }
     do_read();
@@ -174,6 +183,9 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   std::deque<Frame> queue_;
   bool open_ = false, closing_ = false, writing_ = false;
   double write_started_s_ = 0, last_state_s_ = -1e300;
+  std::string last_teleop_refusal_;
+  // The teleop rate limit is per client (Runtime::teleop).
+  std::string client_id_ = "foxglove:" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
 };
 
 FoxgloveHub::FoxgloveHub(const HttpOptions& options, api::Router& router, runtime::Runtime& runtime)

@@ -5,7 +5,9 @@
 // Contract: nothing throws; every text frame the session answers is JSON with a string op
 // ("status" or "serviceCallFailure"); a call is returned only for an advertised service, and an
 // operator-only one only with the right token (the session is a viewer; "secret" is the token);
-// subscriptions only name advertised channels.
+// subscriptions only name advertised channels; a teleop command only with the token.
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -47,6 +49,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                    "operator call without the token");
       }
     }
+    // Client publish: a teleop command only from a client message (0x01) whose JSON has the
+    // token (the session is a viewer), with finite numbers.
+    for (const auto& t : out.teleops) {
+      FUZZ_CHECK(binary && !frame.empty() && static_cast<unsigned char>(frame[0]) == 0x01, "teleop from a non-message frame");
+      const json body = json::parse(frame.substr(std::min<std::size_t>(frame.size(), 5)), nullptr, false);
+      FUZZ_CHECK(body.is_object() && body.value("token", std::string()) == "secret", "teleop without the token");
+      FUZZ_CHECK(std::isfinite(t.v_mps) && std::isfinite(t.omega_radps), "teleop with a non-finite number");
+    }
+    FUZZ_CHECK(session.client_channel_count() <= 16, "more than 16 client channels");
     for (const auto& ch : fox::channels()) (void)session.subscribers(ch.id);
   }
   return 0;

@@ -32,7 +32,7 @@ TEST(FoxgloveProtocol, OpenSendsServerInfoChannelsAndServices) {
   const json info = json::parse(out.text[0]);
   EXPECT_EQ(info["op"], "serverInfo");
   EXPECT_EQ(info["sessionId"], "42");
-  EXPECT_EQ(info["capabilities"], json({"time", "services"}));
+  EXPECT_EQ(info["capabilities"], json({"time", "services", "clientPublish"}));
   const json adv = json::parse(out.text[1]);
   EXPECT_EQ(adv["op"], "advertise");
   ASSERT_EQ(adv["channels"].size(), channels().size());
@@ -143,6 +143,53 @@ TEST(FoxgloveProtocol, AnyoneMayEstopOnlyAnOperatorMayPauseResumeStop) {
   ASSERT_GT(r.size(), 17u);
   EXPECT_EQ(r.substr(0, 17), std::string("\x03\x02\0\0\0\x0c\0\0\0\x04\0\0\0json", 17));
   EXPECT_EQ(json::parse(r.substr(17)), json({{"ok", false}, {"status", 409}, {"detail", "not running"}}));
+}
+
+std::string client_message(std::uint32_t channel, const std::string& payload) {
+  std::string f(1, '\x01');
+  for (int i = 0; i < 4; ++i) f.push_back(static_cast<char>((channel >> (8 * i)) & 0xFF));
+  return f + payload;
+}
+
+TEST(FoxgloveProtocol, ClientPublishIsTeleopForTheOperatorOnly) {
+  auto token_ok = [](const std::string& t) { return t == "secret"; };
+  Session op(true, token_ok);
+  // Only the teleop topics, json only.
+  EXPECT_EQ(op.on_text(R"({"op":"advertise","channels":[{"id":1,"topic":"/cmd_vel","encoding":"json","schemaName":"geometry_msgs/Twist"},
+                                                  {"id":2,"topic":"/magnav/teleop","encoding":"json","schemaName":"x"},
+                                                  {"id":3,"topic":"/other","encoding":"json","schemaName":"x"},
+                                                  {"id":4,"topic":"/cmd_vel","encoding":"cbor","schemaName":"x"}]})")
+                .text.size(),
+            2u);
+  EXPECT_EQ(op.client_channel_count(), 2u);
+  // A Twist (the Teleop panel) and MagNav's own form.
+  auto out = op.on_binary(client_message(1, R"({"linear":{"x":0.3,"y":0,"z":0},"angular":{"x":0,"y":0,"z":-0.2}})"));
+  ASSERT_EQ(out.teleops.size(), 1u);
+  EXPECT_EQ(out.teleops[0].v_mps, 0.3);
+  EXPECT_EQ(out.teleops[0].omega_radps, -0.2);
+  out = op.on_binary(client_message(2, R"({"v_mps":-0.1,"omega_radps":0.5})"));
+  ASSERT_EQ(out.teleops.size(), 1u);
+  EXPECT_EQ(out.teleops[0].v_mps, -0.1);
+  // Malformed, unknown channel, too short: a status, no command.
+  for (const std::string& f : {client_message(1, R"({"linear":{"x":"fast"}})"), client_message(1, "["),
+                               client_message(9, R"({"v_mps":0,"omega_radps":0})"), std::string("\x01\x01", 2)}) {
+    out = op.on_binary(f);
+    EXPECT_TRUE(out.teleops.empty());
+    ASSERT_EQ(out.text.size(), 1u);
+    EXPECT_EQ(json::parse(out.text[0])["level"], 2);
+  }
+  // Unadvertised: gone.
+  op.on_text(R"({"op":"unadvertise","channelIds":[1]})");
+  EXPECT_TRUE(op.on_binary(client_message(1, R"({"v_mps":0,"omega_radps":0})")).teleops.empty());
+  // A viewer: refused (one status per channel), unless the message carries the token.
+  Session viewer(false, token_ok);
+  viewer.on_text(R"({"op":"advertise","channels":[{"id":5,"topic":"/magnav/teleop","encoding":"json","schemaName":"x"}]})");
+  out = viewer.on_binary(client_message(5, R"({"v_mps":0.2,"omega_radps":0})"));
+  EXPECT_TRUE(out.teleops.empty());
+  ASSERT_EQ(out.text.size(), 1u);
+  EXPECT_NE(json::parse(out.text[0])["message"].get<std::string>().find("operator token"), std::string::npos);
+  EXPECT_TRUE(viewer.on_binary(client_message(5, R"({"v_mps":0.2,"omega_radps":0,"token":"wrong"})")).text.empty());
+  EXPECT_EQ(viewer.on_binary(client_message(5, R"({"v_mps":0.2,"omega_radps":0,"token":"secret"})")).teleops.size(), 1u);
 }
 
 TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {

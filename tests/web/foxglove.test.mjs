@@ -55,8 +55,8 @@ const rest = async (method, p, body) => {
 };
 
 // A connected FoxgloveClient and everything it received.
-async function connect(protocols = [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) {
-  const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, protocols);
+async function connect(protocols = [FoxgloveClient.SUPPORTED_SUBPROTOCOL], options = {}) {
+  const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, protocols, options);
   const client = new FoxgloveClient({ ws });
   const got = { ws, client, serverInfo: null, channels: [], services: [], messages: new Map(), times: [], statuses: [],
     responses: [], failures: [], closed: false };
@@ -112,7 +112,7 @@ test('the upgrade echoes the Foxglove subprotocol offered and refuses others', a
   for (const p of ['foxglove.websocket.v1', 'foxglove.sdk.v1']) {
     const got = await connect([p]);
     assert.equal(got.ws.protocol, p);
-    assert.deepEqual(got.serverInfo.capabilities.sort(), ['services', 'time']);
+    assert.deepEqual(got.serverInfo.capabilities.sort(), ['clientPublish', 'services', 'time']);
     got.client.close();
   }
   const refused = await new Promise((resolve) => {
@@ -252,4 +252,34 @@ test('pause, resume and stop need the operator token; the e-stop does not', asyn
     w.on('error', () => {});
   });
   assert.equal(refused, 403);
+});
+
+test('client publish: teleop for the operator (a Twist on /cmd_vel), the deadman stops it; a viewer is refused', async () => {
+  const op = await connect(undefined, { headers: { Authorization: `Bearer ${TOKEN}` } });
+  const state = op.channels.find((c) => c.topic === '/magnav/state');
+  const sub = op.client.subscribe(state.id);
+  const states = () => (op.messages.get(sub) ?? []).map((m) => JSON.parse(m.text));
+  await waitFor('an idle state', () => states().some((v) => v.mission === 'idle'));
+  const channel = op.client.advertise({ topic: '/cmd_vel', encoding: 'json', schemaName: 'geometry_msgs/Twist' });
+  const twist = new TextEncoder().encode(JSON.stringify({ linear: { x: 0.3, y: 0, z: 0 }, angular: { x: 0, y: 0, z: 0.1 } }));
+  // The client's publish rate (10 Hz, like a Teleop panel set to 10 Hz), not a synchronisation.
+  const timer = setInterval(() => op.client.sendMessage(channel, twist), 100);
+  try {
+    await waitFor('the robot commanded by the teleop', () => states().some((v) => v.mission === 'idle' && v.v_mps === 0.3 && v.omega_radps === 0.1));
+  } finally {
+    clearInterval(timer);
+  }
+  const n = states().length;
+  await waitFor('the deadman: the command back to zero', () => states().slice(n).some((v) => v.v_mps === 0 && v.omega_radps === 0));
+  assert.ok(!op.statuses.some((x) => /teleop/.test(x.message)), JSON.stringify(op.statuses));
+  op.client.close();
+  // A viewer (no token) is refused with one status; the e-stop stays everyone's (services).
+  const viewer = await connect();
+  const vc = viewer.client.advertise({ topic: '/magnav/teleop', encoding: 'json', schemaName: 'magnav.Teleop' });
+  viewer.client.sendMessage(vc, new TextEncoder().encode(JSON.stringify({ v_mps: 0.3, omega_radps: 0 })));
+  await waitFor('the refusal', () => viewer.statuses.some((x) => /teleop needs the operator token/.test(x.message)));
+  // Another topic is refused at the advertise.
+  viewer.client.advertise({ topic: '/arm', encoding: 'json', schemaName: 'x' });
+  await waitFor('the refused topic', () => viewer.statuses.some((x) => /publish only teleop/.test(x.message)));
+  viewer.client.close();
 });
