@@ -194,7 +194,8 @@ test('every channel subscribed, every message valid against its schema, time fra
     });
   }
   assert.ok(drawn > 0, 'beams with a return');
-  console.log(`# scans: ${got.messages.get(scanSub).length}, beams drawn ${drawn}, invalid (not drawn) ${hidden}`);
+  const scanBytes = got.messages.get(scanSub).reduce((a, m) => a + m.text.length, 0) / got.messages.get(scanSub).length;
+  console.log(`# scans: ${got.messages.get(scanSub).length}, beams drawn ${drawn}, invalid (not drawn) ${hidden}, ${scanBytes.toFixed(0)} bytes per scan`);
   // The frames: base_link -> laser always; the scene in frame laser.
   const tfSub = [...subs].find(([, s]) => s.channel.topic === '/tf')[0];
   assert.ok(got.messages.get(tfSub).every((m) => JSON.parse(m.text).transforms.some((t) => t.parent_frame_id === 'base_link' && t.child_frame_id === 'laser')));
