@@ -776,18 +776,23 @@ unsigned short Server::start() {
   im.bulk.emplace(static_cast<std::size_t>(bulk_threads));
   {
     // One task per worker, each held at the latch until all have run: every worker lowers its own
-    // priority exactly once before any bulk request reaches it.
-    std::latch reniced(bulk_threads);
-    std::atomic<int> refused{0};
+    // priority exactly once before any bulk request reaches it. The latch is shared: a worker may
+    // still be inside arrive_and_wait() when this thread's wait() returns.
+    struct Renice {
+      explicit Renice(int n) : all(n) {}
+      std::latch all;
+      std::atomic<int> refused{0};
+    };
+    auto renice = std::make_shared<Renice>(bulk_threads);
     for (int i = 0; i < bulk_threads; ++i)
-      net::post(*im.bulk, [&reniced, &refused, inc = im.options.bulk_nice_increment] {
-        if (!lower_thread_priority(inc)) refused.fetch_add(1);
-        reniced.arrive_and_wait();
+      net::post(*im.bulk, [renice, inc = im.options.bulk_nice_increment] {
+        if (!lower_thread_priority(inc)) renice->refused.fetch_add(1);
+        renice->all.arrive_and_wait();
       });
-    reniced.wait();
-    if (refused.load() > 0)
+    renice->all.wait();
+    if (renice->refused.load() > 0)
       std::fprintf(stderr, "magnav: could not lower the priority of %d bulk worker(s); bulk work competes "
-                           "with the control loop at equal priority\n", refused.load());
+                           "with the control loop at equal priority\n", renice->refused.load());
   }
   im.do_accept();
   for (int i = 0; i < std::max(1, im.options.threads); ++i)

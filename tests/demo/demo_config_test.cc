@@ -31,7 +31,8 @@ TEST(DemoConfig, ShippedFileLoadsAndEqualsDefaults) {
   EXPECT_DOUBLE_EQ(c.demo.evaluation.sample_rate_hz, d.demo.evaluation.sample_rate_hz);
   EXPECT_EQ(c.tour.runs, 27);
   EXPECT_EQ(c.tour.scenario, "tour");
-  EXPECT_EQ(c.tour.method, "dcs");
+  EXPECT_EQ(c.tour.method, d.tour.method);
+  EXPECT_EQ(c.tour.method, "dcs_recovery");  // the best on the hold-out suite (issue 19 item 5)
   EXPECT_EQ(c.tour.day, d.tour.day);
 }
 

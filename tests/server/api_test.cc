@@ -548,8 +548,10 @@ TEST(ObstacleStall, PausesWithTheCauseAndOnlyResumeGoesOn) {
   auto mission = [&] { return rt.latest() ? rt.latest()->mission : runtime::Mission::kIdle; };
   ASSERT_TRUE(eventually([&] { auto s = rt.latest(); return s && s->has_telemetry && s->telemetry.d_m > 1.0; }));
   world->obstacle = true;
-  ASSERT_TRUE(eventually([&] { return mission() == runtime::Mission::kObstacleStop; }));
+  // The fake clock runs free: the 5 s in obstacle_stop can pass between two polls on a loaded
+  // machine, so the test waits for the pause and reads the obstacle stop from the run's stats.
   ASSERT_TRUE(eventually([&] { return mission() == runtime::Mission::kPaused; }));
+  EXPECT_GE(rt.latest()->stats.obstacle_stops, 1);
   EXPECT_EQ(rt.latest()->command.v_mps, 0.0);
   auto stall = [&]() -> std::optional<runtime::Event> {
     for (const auto& e : rt.active_events())
