@@ -39,7 +39,8 @@ json yaw_quaternion(double yaw) {
   return {{"x", 0.0}, {"y", 0.0}, {"z", std::sin(yaw / 2)}, {"w", std::cos(yaw / 2)}};
 }
 
-std::string frame_transforms_schema() {
+// The JSON-schema pieces Foxglove's schemas share: Vector3, Quaternion, Time.
+struct SchemaParts {
   const json num = {{"type", "number"}};
   const json vec = {{"type", "object"},
                     {"properties", {{"x", num}, {"y", num}, {"z", num}}},
@@ -51,6 +52,11 @@ std::string frame_transforms_schema() {
                      {"properties", {{"sec", {{"type", "integer"}, {"minimum", 0}}},
                                      {"nsec", {{"type", "integer"}, {"minimum", 0}, {"maximum", 999999999}}}}},
                      {"required", {"sec", "nsec"}}};
+};
+
+std::string frame_transforms_schema() {
+  const SchemaParts p;
+  const json &vec = p.vec, &quat = p.quat, &time = p.time;
   const json transform = {{"type", "object"},
                           {"properties", {{"timestamp", time},
                                           {"parent_frame_id", {{"type", "string"}}},
@@ -65,17 +71,8 @@ std::string frame_transforms_schema() {
 }
 
 std::string laser_scan_schema() {
-  const json num = {{"type", "number"}};
-  const json vec = {{"type", "object"},
-                    {"properties", {{"x", num}, {"y", num}, {"z", num}}},
-                    {"required", {"x", "y", "z"}}};
-  const json quat = {{"type", "object"},
-                     {"properties", {{"x", num}, {"y", num}, {"z", num}, {"w", num}}},
-                     {"required", {"x", "y", "z", "w"}}};
-  const json time = {{"type", "object"},
-                     {"properties", {{"sec", {{"type", "integer"}, {"minimum", 0}}},
-                                     {"nsec", {{"type", "integer"}, {"minimum", 0}, {"maximum", 999999999}}}}},
-                     {"required", {"sec", "nsec"}}};
+  const SchemaParts p;
+  const json &num = p.num, &vec = p.vec, &quat = p.quat, &time = p.time;
   return dump({{"title", "foxglove.LaserScan"},
                {"type", "object"},
                {"properties",
