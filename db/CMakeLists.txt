@@ -8,6 +8,7 @@ add_library(magnav_db STATIC
   run_types.cc
   run_writer.cc
   safety_latch.cc
+  session_marker.cc
   sample_columns.cc
   schema.cc
   sqlite.cc

@@ -38,6 +38,7 @@ add_library(magnav_runtime STATIC
   runtime/mission.cc
   runtime/runtime.cc
   runtime/runtime_loop.cc
+  runtime/runtime_pacing.cc
   runtime/runtime_commands.cc
   runtime/runtime_teach.cc
   runtime/event_code.cc

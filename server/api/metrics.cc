@@ -30,12 +30,13 @@ std::string prometheus_text(const runtime::RuntimeMetrics& r, const ServerMetric
   std::snprintf(line, sizeof line, "magnav_estop_applied_seconds{quantile=\"0.5\"} %.9g\nmagnav_estop_applied_seconds{quantile=\"0.99\"} %.9g\nmagnav_estop_applied_seconds{quantile=\"1\"} %.9g\n",
                 r.estop_applied_p50_s, r.estop_applied_p99_s, r.estop_applied_max_s);
   o += line;
-  o += "# HELP magnav_estop_acknowledged_seconds e-stop request to its latch durable on disk (last 256)\n"
+  o += "# HELP magnav_estop_acknowledged_seconds e-stop request to its latch written, crash-safe (last 256)\n"
        "# TYPE magnav_estop_acknowledged_seconds summary\n";
   std::snprintf(line, sizeof line, "magnav_estop_acknowledged_seconds{quantile=\"0.5\"} %.9g\nmagnav_estop_acknowledged_seconds{quantile=\"0.99\"} %.9g\nmagnav_estop_acknowledged_seconds{quantile=\"1\"} %.9g\n",
                 r.estop_acknowledged_p50_s, r.estop_acknowledged_p99_s, r.estop_acknowledged_max_s);
   o += line;
   metric(o, "magnav_estops_total", "counter", "e-stops acknowledged", static_cast<double>(r.estops));
+  metric(o, "magnav_loop_nice_applied", "gauge", "1 when server.control_loop_nice_increment took effect", r.loop_nice_applied ? 1.0 : 0.0);
   metric(o, "magnav_loop_busy_p99_seconds", "gauge", "p99 wall time spent inside one cycle", r.busy_p99_s);
   metric(o, "magnav_command_queue_depth", "gauge", "commands waiting for the loop", static_cast<double>(r.command_queue_depth));
   metric(o, "magnav_writer_queue_depth", "gauge", "items waiting for the db writer", static_cast<double>(r.writer_queue_depth));

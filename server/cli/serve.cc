@@ -284,7 +284,7 @@ int run_serve(const Args& args) {
     dbo.writer_batch_rows = cfg.storage.writer_batch_rows;
     dbo.busy_timeout_seconds = cfg.storage.busy_timeout_seconds;
     try {
-      store_owner = std::make_unique<storage::DbStore>(so.database_path, dbo);
+      store_owner = std::make_unique<storage::DbStore>(so.database_path, dbo, /*mark_session=*/true);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "magnav serve: database %s: %s\n", so.database_path.c_str(), e.what());
       return 2;
@@ -328,6 +328,9 @@ int run_serve(const Args& args) {
   ro.teleop_deadman_seconds = so.teleop_deadman_seconds;
   ro.teleop_max_rate_hz = so.teleop_max_rate_hz;
   ro.obstacle_stall_alert_seconds = so.obstacle_stall_alert_seconds;
+  ro.paced_timeout_periods = so.paced_timeout_periods;
+  ro.loop_nice_increment = so.control_loop_nice_increment;
+  ro.loop_realtime_priority = so.control_loop_realtime_priority;
   runtime::SteadyClock clock;
   std::unique_ptr<runtime::Runtime> rt;
   try {

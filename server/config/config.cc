@@ -28,6 +28,9 @@ void read_server_options(StrictObject o, ServerOptions& s) {
   o.number("teleop_max_rate_hz", s.teleop_max_rate_hz, 1.0, 1000.0);
   o.number("obstacle_stall_alert_seconds", s.obstacle_stall_alert_seconds, 0.0, 86400.0);
   o.number("control_rate_hz", s.control_rate_hz, 1.0, 1000.0);
+  o.number("paced_timeout_periods", s.paced_timeout_periods, 1.0, 10.0);
+  o.integer("control_loop_nice_increment", s.control_loop_nice_increment, -20, 19);
+  o.integer("control_loop_realtime_priority", s.control_loop_realtime_priority, 0, 99);
   o.string("default_method", s.default_method);
   if (nav::Method m; !nav::parse_method(s.default_method, &m)) {
     o.fail("default_method", "must be dcs, odometry, geometric, magnetic, mnpc, dcs_hysteresis or dcs_recovery");

@@ -35,6 +35,15 @@ struct ServerOptions {
   double teleop_max_rate_hz = 50.0;
   double obstacle_stall_alert_seconds = 30.0;   // obstacle stop this long: paused, alert; 0 never
   double control_rate_hz = 40.0;
+  // A robot paced by its LIDAR (robot file lidar.paces_control_loop): a scan later than this many
+  // control periods gives a cycle without it (one period while it stays late).
+  double paced_timeout_periods = 1.5;
+  // The control loop's nice value relative to the process: -5 puts it ahead of the HTTP and bulk
+  // threads when the machine is loaded (needs CAP_SYS_NICE; /metrics magnav_loop_nice_applied).
+  int control_loop_nice_increment = -5;
+  // > 0: the control loop runs SCHED_FIFO at this priority (a real robot: e.g. 50, as
+  // ros2_control does; needs CAP_SYS_NICE); 0: a normal thread.
+  int control_loop_realtime_priority = 0;
   // The method a run uses when POST /api/v1/runs names none, and the dashboard's preselection:
   // the one that did best on the hold-out suite (docs/experiments.md). A name nav::parse_method
   // accepts.

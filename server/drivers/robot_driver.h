@@ -58,6 +58,22 @@ class RobotDriver {
   virtual std::string name() const = 0;        // "sim", "replay", ...
   // Real robots: the state of each device, as of the last cycle.
   virtual std::vector<DeviceState> devices() const { return {}; }
+
+  // Input-paced drivers (the real robot, paced by its LIDAR). The runtime then waits in
+  // wait_input() for the pacing device's next message instead of sleeping a fixed period, runs the
+  // cycle as soon as it is complete, and hands the command it decided from that frame to
+  // send_command() at once, so the command leaves within the cycle's compute time of the scan's
+  // last byte instead of at the next cycle. cycle() does not send again a command that
+  // send_command() already sent.
+  virtual bool input_paced() const { return false; }
+  // Waits at most timeout_s until the pacing input has a complete message (true) or wake_fd
+  // (the runtime's eventfd: a command arrived) is readable or the time is up (false).
+  virtual bool wait_input(double timeout_s, int wake_fd) {
+    (void)timeout_s;
+    (void)wake_fd;
+    return false;
+  }
+  virtual void send_command(const nav::Command& cmd) { (void)cmd; }
 };
 
 }  // namespace magnav::drivers

@@ -55,6 +55,7 @@ RobotConfig parse_robot_config(const std::string& text, const std::string& sourc
     o.integer("end_step", r.lidar_end_step, -1, 100000);
     o.integer("cluster", r.lidar_cluster, 1, 99);
     o.integer("tm_syncs", r.lidar_tm_syncs, 0, 50);
+    o.boolean("paces_control_loop", r.lidar_paces_loop);
     if (r.lidar_start_step >= 0 && r.lidar_end_step >= 0 && r.lidar_end_step < r.lidar_start_step)
       o.fail("end_step", "must be >= start_step");
     o.finish();
@@ -135,6 +136,9 @@ class RobotView : public drivers::RobotDriver {
   std::string error() const override { return r_->error(); }
   std::string name() const override { return r_->name(); }
   std::vector<drivers::DeviceState> devices() const override { return r_->devices(); }
+  bool input_paced() const override { return r_->input_paced(); }
+  bool wait_input(double timeout_s, int wake_fd) override { return r_->wait_input(timeout_s, wake_fd); }
+  void send_command(const nav::Command& cmd) override { r_->send_command(cmd); }
 
  private:
   std::shared_ptr<drivers::RobotDriver> r_;
@@ -160,6 +164,9 @@ class RecordingRobot : public drivers::RobotDriver {
       for (auto& s : d) s.last_error = s.last_error.empty() ? w_->error() : s.last_error;
     return d;
   }
+  bool input_paced() const override { return r_->input_paced(); }
+  bool wait_input(double timeout_s, int wake_fd) override { return r_->wait_input(timeout_s, wake_fd); }
+  void send_command(const nav::Command& cmd) override { r_->send_command(cmd); }
 
  private:
   std::unique_ptr<drivers::robot::RealRobot> r_;

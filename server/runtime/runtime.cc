@@ -103,7 +103,7 @@ void Runtime::shutdown() {
         stopped.set_value();
       });
     }
-    wake_.notify_all();
+    notify_loop();
     done.wait();
     loop_thread_.join();
   }
@@ -132,7 +132,7 @@ CommandResult Runtime::call(std::function<CommandResult()> fn, bool urgent) {
     if (urgent) commands_.push_front(std::move(job));
     else commands_.push_back(std::move(job));
   }
-  wake_.notify_all();
+  notify_loop();
   if (future.wait_for(std::chrono::duration<double>(options_.command_timeout_seconds)) !=
       std::future_status::ready) {
     int expected = kPending;

@@ -30,6 +30,7 @@
 #include "server/runtime/event_code.h"
 #include "server/runtime/mission.h"
 #include "server/runtime/scan_tap.h"
+#include "server/runtime/wake_fd.h"
 
 namespace magnav::runtime {
 
@@ -65,6 +66,17 @@ struct RuntimeOptions {
   // naming what the stop box sees, where, and who was eligible before; only the operator's
   // resume goes on. 0: never.
   double obstacle_stall_alert_seconds = 30.0;
+  // An input-paced driver (the real robot, paced by its LIDAR): a cycle runs when the pacing
+  // input's next message is complete, or this many periods after the previous cycle if it is
+  // late (one period once it has been late, so a silent LIDAR still gives the nominal rate).
+  double paced_timeout_periods = 1.5;
+  // The loop thread's nice value relative to the process (negative: ahead of the HTTP and bulk
+  // threads on a loaded machine). Needs CAP_SYS_NICE below 0; without it the loop runs at the
+  // process's priority and metrics say so (loop_nice_applied false).
+  int loop_nice_increment = 0;
+  // > 0: the loop thread runs SCHED_FIFO at this priority (1-99; as ros2_control's loops do),
+  // ahead of every normal thread; needs CAP_SYS_NICE (metrics: loop_nice_applied false without).
+  int loop_realtime_priority = 0;
 };
 
 // How the runtime answered a command: a domain outcome, no protocol in it. The router maps it to
@@ -151,10 +163,11 @@ struct RuntimeMetrics {
   std::uint64_t publications = 0;
   // E-stops (last 256): from the request entering the runtime to the loop having applied it
   // (mission estopped, command zeroed, state published), and to the acknowledgement (the latch
-  // durable on disk as well).
+  // written as well: no crash of the process loses it; its fsync follows on the store's thread).
   std::uint64_t estops = 0;
   double estop_applied_p50_s = 0, estop_applied_p99_s = 0, estop_applied_max_s = 0;
   double estop_acknowledged_p50_s = 0, estop_acknowledged_p99_s = 0, estop_acknowledged_max_s = 0;
+  bool loop_nice_applied = true;       // loop_nice_increment took effect (or was 0)
 };
 
 class Runtime {
@@ -203,7 +216,13 @@ class Runtime {
   CommandResult call(std::function<CommandResult()> fn, bool urgent = false);
   CommandResult call_urgent(std::function<CommandResult()> fn) { return call(std::move(fn), true); }
   void loop();
-  void process_commands();
+  void apply_loop_nice();  // on the loop thread, at its start
+  // Waits for the next cycle (the period, or an input-paced driver's input); true when it is due.
+  bool wait_for_cycle(double next, double period_wall, bool paced, bool* input_ready);
+  void timed_cycle(double start, double period_wall, double* last_start);
+  bool process_commands();  // true when it ran at least one
+  void send_paced_command();  // an input-paced driver: the current command out now (guards)
+  void send_cycle_command();  // an input-paced driver: the cycle's command out at its end
   // Events raised off the loop thread (storage jobs, failures): queued, emitted by the loop.
   void post_event(std::string id, std::string severity, EventCode code, std::string text,
                   bool active);
@@ -264,6 +283,7 @@ class Runtime {
   std::string teach_name_, teach_description_;
   nav::SensorFrame frame_;
   bool frame_has_scan_ = false;
+  nav::Command sent_command_;  // to an input-paced driver, the latest send_command()
   std::vector<Event> pending_events_;
   double last_publish_wall_s_ = -1e300;
   std::uint64_t publish_seq_ = 0;
@@ -273,6 +293,11 @@ class Runtime {
   // Shared.
   mutable std::mutex mutex_;        // commands, mailbox, teleop, metrics, events
   std::condition_variable wake_;
+  WakeFd wake_fd_;                  // wakes a loop waiting in an input-paced driver's poll
+  void notify_loop() {
+    wake_.notify_all();
+    wake_fd_.signal();
+  }
   std::deque<std::function<void()>> commands_;
   bool stopping_ = false;
   bool running_ = false;

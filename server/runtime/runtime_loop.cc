@@ -1,5 +1,5 @@
-// The loop thread: pacing, commands drained, one cycle (driver step, NavigationCore::step, the
-// mission, the run's recorder), events and publications.
+// The loop thread's cycle (driver step, NavigationCore::step, the mission, the run's recorder),
+// events and publications. Pacing and the command queue: runtime_pacing.cc.
 #include "server/runtime/runtime.h"
 
 #include <algorithm>
@@ -20,69 +20,6 @@ std::string winner_name(std::uint8_t w) {
 
 }  // namespace
 
-void Runtime::loop() {
-  double next = clock_.now_s();
-  double last_start = -1;
-  for (;;) {
-    {
-      std::lock_guard lock(mutex_);
-      if (stopping_) break;
-    }
-    process_commands();
-    {
-      std::lock_guard lock(mutex_);
-      if (stopping_) break;
-    }
-    const double period = driver_ ? driver_->period_s() : 0.025;
-    const double period_wall = options_.speed_factor > 0 ? period / options_.speed_factor : 0.0;
-    double now = clock_.now_s();
-    if (now >= next) {
-      cycle();
-      const double end = clock_.now_s();
-      {
-        std::lock_guard lock(mutex_);
-        ++metrics_.cycles;
-        metrics_.target_period_s = period_wall;
-        if (last_start >= 0) {
-          const double p = now - last_start;
-          if (periods_.size() < options_.period_window) {
-            periods_.push_back(p);
-            busy_.push_back(end - now);
-          } else {
-            periods_[period_next_] = p;
-            busy_[period_next_] = end - now;
-            period_next_ = (period_next_ + 1) % options_.period_window;
-          }
-          metrics_.period_max_s = std::max(metrics_.period_max_s, p);
-        }
-        if (period_wall > 0 && end - now > period_wall) ++metrics_.overruns;
-      }
-      last_start = now;
-      next += period_wall;
-      // More than one period behind (a stall, a debugger): resynchronise instead of bursting.
-      if (period_wall > 0 && end > next + period_wall) next = end;
-    }
-    if (period_wall > 0) {
-      std::unique_lock lock(mutex_);
-      clock_.wait_until(lock, wake_, next, [this] { return stopping_ || !commands_.empty(); });
-    }
-  }
-}
-
-void Runtime::process_commands() {
-  for (;;) {
-    std::function<void()> fn;
-    {
-      std::lock_guard lock(mutex_);
-      metrics_.command_queue_depth = commands_.size();
-      if (commands_.empty()) return;
-      fn = std::move(commands_.front());
-      commands_.pop_front();
-    }
-    fn();
-  }
-}
-
 void Runtime::post_event(std::string id, std::string severity, EventCode code, std::string text,
                          bool active) {
   PostedEvent e{std::move(id), std::move(severity), code, std::move(text), active};
@@ -90,7 +27,7 @@ void Runtime::post_event(std::string id, std::string severity, EventCode code, s
     std::lock_guard lock(mutex_);
     posted_events_.push_back(std::move(e));
   }
-  wake_.notify_all();
+  notify_loop();
 }
 
 void Runtime::emit_posted_events() {
@@ -256,6 +193,7 @@ void Runtime::cycle() {
       break;
   }
   if (mission_.state() == Mission::kEstopped) command_ = {};
+  send_cycle_command();
   if (before != mission_.state()) on_mission_change(before);
   publish(before != mission_.state());
 }

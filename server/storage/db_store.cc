@@ -72,12 +72,47 @@ RunInfo from_db(const db::RunInfo& r) {
 
 }  // namespace
 
-DbStore::DbStore(const std::string& path, const db::DbOptions& options)
+DbStore::DbStore(const std::string& path, const db::DbOptions& options, bool mark_session)
     : database_(path, options), routes_(database_.routes()), runs_(database_.runs()),
-      writer_(database_.make_writer()), latch_(database_.safety_latch()) {}
+      writer_(database_.make_writer()),
+      session_(mark_session ? std::make_unique<db::SessionMarker>(path) : nullptr),
+      restart_latched_(session_ && session_->restart_reason()), latch_(database_.safety_latch()),
+      syncer_([this] { latch_sync_loop(); }) {}
 
 DbStore::~DbStore() {
   if (writer_) writer_->flush();
+  {
+    std::lock_guard lock(sync_mutex_);
+    sync_stop_ = true;  // after a last sync of what is pending
+  }
+  sync_cv_.notify_all();
+  syncer_.join();
+}
+
+void DbStore::request_latch_sync() {
+  {
+    std::lock_guard lock(sync_mutex_);
+    sync_pending_ = true;
+  }
+  sync_cv_.notify_all();
+}
+
+void DbStore::latch_sync_loop() {
+  std::unique_lock lock(sync_mutex_);
+  for (;;) {
+    sync_cv_.wait(lock, [this] { return sync_pending_ || sync_stop_; });
+    if (!sync_pending_) return;  // stopping, nothing left
+    sync_pending_ = false;
+    lock.unlock();
+    std::string error;
+    try {
+      latch_.sync();  // beside a write of the next state: fdatasync and pwrite may overlap
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    lock.lock();
+    if (!error.empty()) sync_error_ = error;
+  }
 }
 
 std::vector<RouteInfo> DbStore::list_routes() {
@@ -282,18 +317,35 @@ void DbStore::flush() {
 void DbStore::latch_estop(const std::string& reason) {
   std::lock_guard lock(latch_mutex_);
   latch_.latch(reason);
+  request_latch_sync();
+  throw_latch_sync_error();
 }
 
 void DbStore::clear_estop_latch() {
   std::lock_guard lock(latch_mutex_);
   latch_.clear();
+  restart_latched_ = false;
+  request_latch_sync();
+  throw_latch_sync_error();
+}
+
+void DbStore::throw_latch_sync_error() {
+  std::string error;
+  {
+    std::lock_guard lock(sync_mutex_);
+    error.swap(sync_error_);
+  }
+  // Written all the same (a crash does not lose it); the disk refused the previous sync.
+  if (!error.empty()) throw db::DbError(db::DbErrorCode::kIo, "written, but an earlier sync failed: " + error);
 }
 
 std::optional<std::string> DbStore::estop_latch() {
   std::lock_guard lock(latch_mutex_);
   auto l = latch_.load();
-  if (!l) return std::nullopt;
-  return l->reason + " (since " + l->since + ")";
+  if (l) return l->reason + " (since " + l->since + ")";
+  // The latch file may have lost a last write with the machine (session_marker.h).
+  if (restart_latched_) return session_->restart_reason();
+  return std::nullopt;
 }
 
 }  // namespace magnav::storage

@@ -2,18 +2,24 @@
 // RouteStore on the SQLite database of db/: one RouteRepository and one RunRepository, each
 // behind its own mutex (a repository is used by one thread at a time), and the RunWriter: the
 // run sink (its one writer thread commits samples, transitions, events and the posted jobs). True teach trajectories (sim reference for lateral error) are kept in memory only.
+#include <condition_variable>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 
 #include "db/database.h"
+#include "db/session_marker.h"
 #include "server/storage/store.h"
 
 namespace magnav::storage {
 
 class DbStore : public RouteStore {
  public:
-  DbStore(const std::string& path, const db::DbOptions& options);
+  // mark_session: the serving process (the one that drives) also keeps <path>.session, so that a
+  // machine restart under it comes back e-stopped (db/session_marker.h); tools that only read or
+  // export leave it off.
+  DbStore(const std::string& path, const db::DbOptions& options, bool mark_session = false);
   ~DbStore() override;
 
   std::vector<RouteInfo> list_routes() override;
@@ -60,7 +66,21 @@ class DbStore : public RouteStore {
   std::map<std::pair<std::int64_t, int>, std::vector<nav::Pose2>> trajectories_;
   std::uint64_t samples_at_start_ = 0;
   std::mutex latch_mutex_;
+  // serve only (the process that drives): the previous session's end; a machine restart under a
+  // running server latches (session_marker.h) until the release clears it (latch_mutex_).
+  std::unique_ptr<db::SessionMarker> session_;
+  bool restart_latched_ = false;
   db::SafetyLatchRepository latch_;
+  // The latch's fdatasync runs on its own thread right after each write: an e-stop is
+  // acknowledged once written (crash-safe), durable against a power loss one sync later.
+  void request_latch_sync();
+  void throw_latch_sync_error();
+  void latch_sync_loop();
+  std::mutex sync_mutex_;
+  std::condition_variable sync_cv_;
+  bool sync_pending_ = false, sync_stop_ = false;
+  std::string sync_error_;  // a failed sync, reported by the next latch write
+  std::thread syncer_;
 };
 
 }  // namespace magnav::storage

@@ -8,10 +8,12 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <random>
 #include <thread>
 
 #include "db/database.h"
+#include "db/sqlite.h"
 #include "tests/db/test_util.h"
 
 namespace magnav::db {
@@ -104,6 +106,46 @@ TEST(SafetyLatch, SigkillNeverLosesAnAcknowledgedLatch) {
   std::printf("latch crash test: %d SIGKILLs (%d after an acknowledged latch, %d mid-commit), 0 lost\n", kills,
               latched_kills, mid_write_kills);
   EXPECT_GT(latched_kills, 0);
+}
+
+// A block that does not check (a write torn by a power loss, a stray editor) is the fail-safe
+// side: latched, and the reason says why.
+TEST(SafetyLatch, ADamagedLatchFileLoadsAsLatched) {
+  testing::TempDir dir("latch-damaged");
+  Database db(dir.file("m.db"));
+  auto latch = db.safety_latch();
+  latch.clear();
+  EXPECT_FALSE(latch.load());
+  {
+    std::fstream f(SafetyLatchRepository::file_for(dir.file("m.db")), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(23);
+    f.put('x');  // inside the "since" field: the checksum no longer matches
+  }
+  const auto l = db.safety_latch().load();
+  ASSERT_TRUE(l);
+  EXPECT_NE(l->reason.find("does not check"), std::string::npos) << l->reason;
+  latch.clear();  // an operator's release rewrites it whole
+  EXPECT_FALSE(db.safety_latch().load());
+}
+
+// A database from before the latch file: its latched row becomes the file's latch, once.
+TEST(SafetyLatch, ALatchedRowOfAnOlderDatabaseIsMigrated) {
+  testing::TempDir dir("latch-migrate");
+  const std::string path = dir.file("m.db");
+  { Database db(path); }
+  std::remove(SafetyLatchRepository::file_for(path).c_str());
+  {
+    sql::Connection c(path, sql::Durability::kFull, 5.0, false);
+    c.exec("INSERT INTO safety_latch(id, reason) VALUES(1, 'emergency stop (rest)')");
+  }
+  Database db(path);
+  const auto l = db.safety_latch().load();
+  ASSERT_TRUE(l);
+  EXPECT_EQ(l->reason, "emergency stop (rest)");
+  sql::Connection c(path, sql::Durability::kFull, 5.0, false);
+  sql::Statement s(c, "SELECT COUNT(*) FROM safety_latch");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.column_int(0), 0);  // moved, not copied: a release later cannot be undone by it
 }
 
 }  // namespace

@@ -34,6 +34,14 @@ if(TARGET drivers_bench)
   target_include_directories(drivers_bench PRIVATE ${PROJECT_SOURCE_DIR})
 endif()
 
+# Issue 22: the last byte of a scan in to the base command out, through the whole runtime.
+magnav_benchmark(scan_to_command_bench
+  SOURCES scan_to_command_bench.cc
+  LIBS magnav_runtime magnav_storage magnav_robot magnav_base_reference)
+if(TARGET scan_to_command_bench)
+  target_include_directories(scan_to_command_bench PRIVATE ${PROJECT_SOURCE_DIR})
+endif()
+
 # RealRobot (server/drivers/robot) against scripted devices on socketpairs, injected time.
 magnav_gtest(drivers_robot_tests
   SOURCES real_robot_test.cc

@@ -4,6 +4,9 @@
 // commands a stop), a disconnect with reopening by backoff, garbage on every line.
 #include <gtest/gtest.h>
 
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <cmath>
 
 #include "server/drivers/base/base_link.h"
@@ -282,6 +285,54 @@ TEST(RealRobot, AnUnreachableRobotIsAllFaultsAndNoFrames) {
     EXPECT_FALSE(f.state(n).connected);
     EXPECT_NE(f.state(n).fault.find("open: No such file"), std::string::npos) << f.state(n).fault;
   }
+}
+
+// Paced by the LIDAR (issue 22): the runtime waits in wait_input() for a whole scan and sends the
+// command decided from it with send_command() at once.
+TEST(RealRobot, WaitInputReturnsOnceTheScanIsWhole) {
+  Fixture f;
+  for (int i = 0; i < 3; ++i) f.cycle({});
+  ASSERT_TRUE(f.robot->input_paced());
+  const std::string scan = f.urg->produce();
+  f.link(kLidar)->write(scan.substr(0, scan.size() / 2));
+  EXPECT_FALSE(f.robot->wait_input(0.0, -1));  // half a scan: not yet (it stays in the parser)
+  f.link(kLidar)->write(scan.substr(scan.size() / 2));
+  // Whole now: returns at once (a wrong implementation would wait the hour and time out).
+  EXPECT_TRUE(f.robot->wait_input(3600.0, -1));
+  EXPECT_TRUE(f.robot->wait_input(3600.0, -1));  // still pending until a cycle takes it
+  f.cycle({}, /*scan=*/false);
+  ASSERT_NE(f.frame.scan, nullptr);
+  // The fake's third scan (the first cycle opened the links, the next two each had one).
+  EXPECT_NEAR(f.frame.scan->ranges_m[4], FakeUrg::range_mm(1, 2, 4, f.urg->options()) * 1e-3, 1e-6);
+  f.cycle({}, /*scan=*/false);
+  EXPECT_EQ(f.frame.scan, nullptr);  // taken once
+}
+
+TEST(RealRobot, ACommandWakesTheWaitForTheLidar) {
+  Fixture f;
+  for (int i = 0; i < 3; ++i) f.cycle({});
+  const int wake = ::eventfd(1, EFD_NONBLOCK | EFD_CLOEXEC);  // signalled: a command is queued
+  ASSERT_GE(wake, 0);
+  EXPECT_FALSE(f.robot->wait_input(3600.0, wake));  // at once, without a scan
+  ::close(wake);
+}
+
+TEST(RealRobot, ASentCommandIsNotSentAgainByTheNextCycle) {
+  Fixture f;
+  for (int i = 0; i < 5; ++i) f.cycle({0.4, 0.1});
+  f.robot->send_command({0.3, 0.0});
+  const std::string now = f.link(kBase)->read();
+  EXPECT_NE(now.find(",300,0*"), std::string::npos) << now;  // 300 mm/s, 0 mrad/s
+  EXPECT_EQ(now.rfind("V,", 0), 0u) << now;
+  f.base->on_input(now);
+  f.cycle({0.3, 0.0});  // the same command: it went out already
+  EXPECT_EQ(f.base_input.find("V,"), std::string::npos) << f.base_input;
+  f.cycle({0.3, 0.0});  // not sent by send_command this time: the cycle sends it (the base's watchdog)
+  EXPECT_NE(f.base_input.find("V,"), std::string::npos) << f.base_input;
+  f.robot->send_command({0.3, 0.0});
+  f.base->on_input(f.link(kBase)->read());
+  f.cycle({0.0, 0.0});  // another command than the one sent (a shutdown's stop): sent
+  EXPECT_NE(f.base_input.find("V,"), std::string::npos) << f.base_input;
 }
 
 }  // namespace

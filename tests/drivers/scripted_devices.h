@@ -68,6 +68,7 @@ class ScriptedLink {
     dev_ = -1;
   }
   bool plugged() const { return dev_ >= 0; }
+  int device_fd() const { return dev_; }  // the device's end, to poll
 
  private:
   int host_ = -1, dev_ = -1;

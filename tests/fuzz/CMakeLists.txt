@@ -53,9 +53,9 @@ file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/generated/server/api/openapi_embed.h
 add_library(fuzzlib_api STATIC
   ${src}/db/database.cc ${src}/db/route_repository.cc ${src}/db/run_repository.cc
   ${src}/db/run_types.cc ${src}/db/run_writer.cc ${src}/db/schema.cc ${src}/db/sqlite.cc
-  ${src}/db/safety_latch.cc ${src}/db/sample_columns.cc
+  ${src}/db/safety_latch.cc ${src}/db/session_marker.cc ${src}/db/sample_columns.cc
   ${src}/server/runtime/mission.cc ${src}/server/runtime/runtime.cc ${src}/server/runtime/event_code.cc
-  ${src}/server/runtime/runtime_loop.cc ${src}/server/runtime/runtime_commands.cc
+  ${src}/server/runtime/runtime_loop.cc ${src}/server/runtime/runtime_pacing.cc ${src}/server/runtime/runtime_commands.cc
   ${src}/server/runtime/runtime_teach.cc
   ${src}/server/storage/memory_store.cc ${src}/server/api/router.cc ${src}/server/api/request_policy.cc
   ${src}/server/api/state_json.cc

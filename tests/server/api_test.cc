@@ -315,7 +315,7 @@ TEST_F(ApiTest, DeleteRunNeedsTheOperatorToken) {
 
 TEST(DeleteRun, SqliteDeletesAFinishedRunWithItsRecordsAndRefusesARunningOne) {
   const std::string path = ::testing::TempDir() + "delete_run_test_" + std::to_string(::getpid()) + ".db";
-  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
+  for (const char* ext : {"", "-wal", "-shm", ".estop-latch", ".session"}) std::filesystem::remove(path + ext);
   {
     storage::DbStore store(path, {});
     nav::NavOptions nav;
@@ -335,7 +335,7 @@ TEST(DeleteRun, SqliteDeletesAFinishedRunWithItsRecordsAndRefusesARunningOne) {
     EXPECT_EQ(store.delete_run(run), storage::RunDeleteResult::kNotFound);
     EXPECT_EQ(store.list_versions(saved.route_id).size(), 1u);
   }
-  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
+  for (const char* ext : {"", "-wal", "-shm", ".estop-latch", ".session"}) std::filesystem::remove(path + ext);
 }
 
 TEST_F(ApiTest, RunCompletesAtTheRouteEnd) {
@@ -559,7 +559,7 @@ TEST(EstopLatch, SurvivesARestartInMemory) {
 
 TEST(EstopLatch, SurvivesARestartInSqlite) {
   const std::string path = ::testing::TempDir() + "estop_latch_test_" + std::to_string(::getpid()) + ".db";
-  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
+  for (const char* ext : {"", "-wal", "-shm", ".estop-latch", ".session"}) std::filesystem::remove(path + ext);
   {
     storage::DbStore store(path, {});
     expect_latch_survives_restart(store);
@@ -573,7 +573,7 @@ TEST(EstopLatch, SurvivesARestartInSqlite) {
   storage::DbStore reopened(path, {});
   ASSERT_TRUE(reopened.estop_latch());
   EXPECT_NE(reopened.estop_latch()->find("emergency stop (rest)"), std::string::npos);
-  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path + ext);
+  for (const char* ext : {"", "-wal", "-shm", ".estop-latch", ".session"}) std::filesystem::remove(path + ext);
 }
 
 // The e-stop's latency is measured in two parts, both in /metrics: to the loop having stopped

@@ -3,6 +3,11 @@
 // snapshot and the state message, device_fault events when a device falls silent and recovers.
 #include <gtest/gtest.h>
 
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <condition_variable>
 #include <future>
 
 #include "server/storage/memory_store.h"
@@ -183,6 +188,85 @@ TEST(RobotBackend, DevicesInTheStateAndFaultsAsEvents) {
   }
   EXPECT_TRUE(raised);
   EXPECT_TRUE(cleared_after);
+}
+
+// An input-paced driver (issue 22) as the runtime sees it: wait_input() waits on a real eventfd
+// the test signals as a device would deliver a scan; every call is logged in order.
+class PacedDriver : public drivers::RobotDriver {
+ public:
+  PacedDriver() : input_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
+  ~PacedDriver() override { ::close(input_); }
+  void deliver() {
+    const std::uint64_t one = 1;
+    ASSERT_EQ(::write(input_, &one, sizeof one), 8);
+  }
+  bool cycle(const nav::Command& cmd, nav::SensorFrame* frame) override {
+    *frame = nav::SensorFrame{};
+    log("cycle", cmd);
+    return true;
+  }
+  bool input_paced() const override { return true; }
+  bool wait_input(double timeout_s, int wake_fd) override {
+    pollfd fds[2] = {{input_, POLLIN, 0}, {wake_fd, POLLIN, 0}};
+    const int ms = static_cast<int>(std::max(0.0, timeout_s) * 1000.0);
+    if (::poll(fds, 2, ms) <= 0 || !(fds[0].revents & POLLIN)) return false;
+    std::uint64_t v = 0;
+    return ::read(input_, &v, sizeof v) == 8;
+  }
+  void send_command(const nav::Command& cmd) override { log("send", cmd); }
+  double time_s() const override { return 0; }
+  double period_s() const override { return 0.025; }
+  std::string name() const override { return "paced"; }
+  // Waits until the log has an entry `what` with speed v after index `from`; its index.
+  std::size_t await(const std::string& what, double v, std::size_t from = 0) {
+    std::unique_lock lock(m_);
+    std::size_t found = 0;
+    cv_.wait(lock, [&] {
+      for (std::size_t i = from; i < log_.size(); ++i)
+        if (log_[i].first == what && log_[i].second == v) return (found = i), true;
+      return false;
+    });
+    return found;
+  }
+  std::vector<std::pair<std::string, double>> entries() {
+    std::lock_guard lock(m_);
+    return log_;
+  }
+
+ private:
+  void log(const char* what, const nav::Command& c) {
+    std::lock_guard lock(m_);
+    log_.emplace_back(what, c.v_mps);
+    cv_.notify_all();
+  }
+  int input_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::vector<std::pair<std::string, double>> log_;
+};
+
+TEST(RobotBackend, APacedRobotGetsItsCommandRightAfterTheCycleAndAnEstopAtOnce) {
+  storage::MemoryStore store(1024);
+  runtime::FakeClock clock;
+  runtime::RuntimeOptions ro;
+  ro.speed_factor = 1.0;
+  ro.teleop_deadman_seconds = 1e9;  // the teleop stays fresh however the timeout cycles run
+  nav::NavOptions nav;
+  auto robot = std::make_shared<PacedDriver>();
+  runtime::Runtime rt(ro, nav, store, clock, runtime::make_robot_backend(robot, "paced"));
+  rt.start();
+  ASSERT_TRUE(rt.teleop(0.3, 0.0, "t").ok());
+  robot->deliver();  // a scan: the cycle runs on it and its command goes out after it
+  const std::size_t sent = robot->await("send", 0.3);
+  ASSERT_GE(sent, 1u);
+  EXPECT_EQ(robot->entries()[sent - 1].first, "cycle");
+  ASSERT_TRUE(rt.estop("test").ok());
+  // The stop goes out when the e-stop is applied, not after the next cycle.
+  const std::size_t stop = robot->await("send", 0.0, sent);
+  const auto log = robot->entries();
+  EXPECT_EQ(log[stop - 1].first, "send");
+  EXPECT_EQ(log[stop - 1].second, 0.3);
+  rt.shutdown();
 }
 
 }  // namespace

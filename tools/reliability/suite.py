@@ -17,8 +17,9 @@ Cases (each prints a line; the run ends with the plain line `N passed, N failed`
 - stale_sensor: a scenario fault silences the odometry for 6 s of the repeat run; the robot must
   stop with the reason (stop odometry_stale, speed 0) and drive on when it is back.
 - estop_load: e-stop latency (request -> 200, the loop has zeroed the command and the latch is
-  on disk) while import and export loops run; printed p50/p99/max at the client, and from the
-  server's /metrics in two parts: to the robot stopped, and to the latch durable (an fsync).
+  written: no crash of the server loses it; its fsync follows on the store's thread) while
+  import and export loops run; printed p50/p99/max at the client, and from the server's
+  /metrics in two parts: to the robot stopped, and to the latch written.
 
 Only loopback addresses are used; every loop is bounded in count and time.
 """
@@ -389,7 +390,7 @@ def case_estop_load(magnav, source, tmp, estops, imports=2, exports=4):
         print(f"estop_load: e-stop at the client p50 {pct(lat, 0.5):.2f} ms, p99 {pct(lat, 0.99):.2f} ms, max {max(lat):.2f} ms "
               f"(n={len(lat)}) with {imports} import + {exports} export loops ({counts['import']} imports, "
               f"{counts['export']} exports); in the server, to the robot stopped p50/p99/max "
-              f"{applied[0]:.2f}/{applied[1]:.2f}/{applied[2]:.2f} ms, to the latch durable "
+              f"{applied[0]:.2f}/{applied[1]:.2f}/{applied[2]:.2f} ms, to the latch written (crash-safe) "
               f"{acked[0]:.2f}/{acked[1]:.2f}/{acked[2]:.2f} ms; loop period p99 {loop_p99:.2f} ms", flush=True)
         check("estop_load: every e-stop answered", len(lat) == estops)
     finally:

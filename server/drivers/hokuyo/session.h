@@ -70,6 +70,8 @@ class ScipSession {
   const std::string& last_error() const { return last_error_; }
   // After the handshake: 0 makes every read a poll (a partial message stays in the parser).
   void set_read_timeout_ms(int ms) { opt_.read_timeout_ms = ms; }
+  // The stream's descriptor, for a caller that polls it with others (RealRobot::wait_input).
+  int fd() const { return stream_.fd(); }
 
  private:
   SessionStatus read_response(ScipResponse* out);  // the next framed response

@@ -1,6 +1,9 @@
 #include "server/drivers/robot/real_robot.h"
 
+#include <poll.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 
@@ -41,6 +44,7 @@ struct RealRobot::Lidar {
   std::unique_ptr<hokuyo::ScipSession> session;
   hokuyo::Scan scan;
   bool fresh = false;
+  bool pending = false;  // wait_input() took a scan that the next cycle() delivers
 };
 struct RealRobot::Mag {
   std::unique_ptr<microstrain::MipSession> session;
@@ -188,26 +192,70 @@ void RealRobot::open_base() {
   opened(s, id.name + " (protocol " + std::to_string(id.protocol_version) + ")");
 }
 
+int RealRobot::read_lidar_scans(int max_scans) {
+  Slot& s = lidar_slot_;
+  auto& ses = *lidar_->session;
+  int taken = 0;
+  for (; taken < max_scans; ++taken) {
+    const hokuyo::SessionStatus st = ses.read_scan(&lidar_->scan);
+    if (st.code == hokuyo::SessionStatus::Code::kTimeout) break;
+    if (!st.ok()) {
+      failed(s, st.message);
+      return -1;
+    }
+    sampled(s, lidar_->scan.host_arrival_s);
+  }
+  return taken;
+}
+
 void RealRobot::poll_lidar() {
   Slot& s = lidar_slot_;
-  lidar_->fresh = false;
+  lidar_->fresh = lidar_->pending;
+  lidar_->pending = false;
   if (!lidar_->session) {
     if (now_s_ >= s.next_open_s) open_lidar();
     if (!lidar_->session) return;
   }
-  auto& ses = *lidar_->session;
-  for (int i = 0; i < kMaxScansPerCycle; ++i) {
-    const hokuyo::SessionStatus st = ses.read_scan(&lidar_->scan);
-    if (st.code == hokuyo::SessionStatus::Code::kTimeout) break;
-    if (!st.ok()) return failed(s, st.message);
-    lidar_->fresh = true;
-    sampled(s, lidar_->scan.host_arrival_s);
+  const int taken = read_lidar_scans(kMaxScansPerCycle);
+  if (taken < 0) {
+    lidar_->fresh = false;
+    return;
   }
+  if (taken > 0) lidar_->fresh = true;
+  auto& ses = *lidar_->session;
   s.state.bad_messages = ses.bad_blocks() + ses.parser_stats().errors;
   if (!ses.last_error().empty()) s.state.last_error = ses.last_error();
   if (lidar_->fresh) s.state.clock_offset_s = ses.clock().offset_s(lidar_->scan.sensor_stamp_s);
   if (now_s_ - std::max(s.last_sample_s, s.opened_s) > cfg_.lidar.reopen_silence_s)
     failed(s, "silent for more than " + format_s(cfg_.lidar.reopen_silence_s));
+}
+
+bool RealRobot::wait_input(double timeout_s, int wake_fd) {
+  const double deadline = clock_() + std::max(0.0, timeout_s);
+  for (;;) {
+    // A whole scan in the parser already (or one taken before) is ready now.
+    if (lidar_->pending) return true;
+    if (lidar_->session) {
+      now_s_ = clock_();
+      const int taken = read_lidar_scans(1);
+      if (taken > 0) {
+        lidar_->pending = true;
+        return true;
+      }
+    }
+    const double left = deadline - clock_();
+    if (left <= 0) return false;
+    pollfd fds[2];
+    nfds_t n = 0;
+    if (wake_fd >= 0) fds[n++] = {wake_fd, POLLIN, 0};
+    if (lidar_->session) fds[n++] = {lidar_->session->fd(), POLLIN, 0};
+    const timespec ts{static_cast<time_t>(left), static_cast<long>((left - std::floor(left)) * 1e9)};
+    const int r = ::ppoll(fds, n, &ts, nullptr);
+    if (r == 0 || (r < 0 && errno != EINTR)) return false;                 // the time is up
+    if (r > 0 && wake_fd >= 0 && fds[0].revents != 0) return false;  // a command: the caller runs it
+    // Bytes (or a hang-up, which read_scan reports) from the LIDAR: parse them, then wait again
+    // until the scan is whole.
+  }
 }
 
 void RealRobot::poll_mag() {
@@ -276,14 +324,9 @@ void RealRobot::poll_base() {
 
 bool RealRobot::cycle(const nav::Command& cmd, nav::SensorFrame* frame) {
   now_s_ = clock_();
-  // The command first. A base whose telemetry is stale is told to stop whatever was asked: the
-  // supervisor does not drive blind on odometry it cannot see.
-  if (base_->session) {
-    const bool stale = !(now_s_ - base_slot_.last_sample_s <= cfg_.base.stale_timeout_s);
-    const base::SessionStatus st = stale ? base_->session->send_stop()
-                                         : base_->session->send_velocity(cmd.v_mps, cmd.omega_radps);
-    if (!st.ok()) failed(base_slot_, "command: " + st.message);
-  }
+  // The command first, unless send_command() sent this very command after the previous frame.
+  if (!command_sent_ || cmd.v_mps != sent_.v_mps || cmd.omega_radps != sent_.omega_radps) command_base(cmd);
+  command_sent_ = false;
   poll_base();
   poll_lidar();
   poll_mag();
@@ -314,6 +357,22 @@ bool RealRobot::cycle(const nav::Command& cmd, nav::SensorFrame* frame) {
     frame->scan = &scan_;
   }
   return true;
+}
+
+void RealRobot::command_base(const nav::Command& cmd) {
+  // A base whose telemetry is stale is told to stop whatever was asked: the supervisor does not
+  // drive blind on odometry it cannot see.
+  if (!base_->session) return;
+  const bool stale = !(clock_() - base_slot_.last_sample_s <= cfg_.base.stale_timeout_s);
+  const base::SessionStatus st = stale ? base_->session->send_stop()
+                                       : base_->session->send_velocity(cmd.v_mps, cmd.omega_radps);
+  if (!st.ok()) failed(base_slot_, "command: " + st.message);
+}
+
+void RealRobot::send_command(const nav::Command& cmd) {
+  command_base(cmd);
+  sent_ = cmd;
+  command_sent_ = true;
 }
 
 std::vector<DeviceState> RealRobot::devices() const {

@@ -11,6 +11,11 @@
 // backoff; bad bytes are counted by the parsers and skipped. When the base is stale or gone the
 // driver commands a stop (S) whatever the runtime asked, and the device's `fault` says why.
 // Time comes from the injected HostClock; streams come from the injected Opener.
+//
+// Paced by the LIDAR (lidar_paces_loop, the default): the runtime waits in wait_input() until a
+// whole MD scan has arrived, runs its cycle on it at once and sends the command decided from it
+// with send_command() (issue 22: the scan's last byte to the base's V line within the cycle's
+// compute time); the next cycle() then does not send it again.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -49,6 +54,7 @@ struct RobotConfig {
   double lidar_forward_offset_m = 0;
   double lidar_yaw_rad = 0;          // the sensor's forward axis in the robot frame, CCW
   int lidar_start_step = -1, lidar_end_step = -1, lidar_cluster = 1, lidar_tm_syncs = 5;
+  bool lidar_paces_loop = true;      // the control loop runs on each scan's arrival
   // Magnetometer: mounting (x forward; yaw of the device's x in the robot frame, CCW, subtracted
   // from theta_y), stream rate, tilt compensation.
   double magnetometer_forward_offset_m = 0;
@@ -70,6 +76,9 @@ class RealRobot : public RobotDriver {
   double period_s() const override { return 1.0 / cfg_.control_rate_hz; }
   std::string name() const override { return "robot:" + cfg_.name; }
   std::vector<DeviceState> devices() const override;
+  bool input_paced() const override { return cfg_.lidar_paces_loop; }
+  bool wait_input(double timeout_s, int wake_fd) override;
+  void send_command(const nav::Command& cmd) override;
 
   // Stops the wheels (S) when the base is connected; used on shutdown.
   void stop_base();
@@ -98,6 +107,8 @@ class RealRobot : public RobotDriver {
   void opened(Slot& s, const std::string& identity);
   void sampled(Slot& s, double host_s);
   void update_state(Slot& s);
+  void command_base(const nav::Command& cmd);
+  int read_lidar_scans(int max_scans);  // taken into lidar_->scan; -1 when the session failed
 
   RobotConfig cfg_;
   HostClock clock_;
@@ -110,6 +121,8 @@ class RealRobot : public RobotDriver {
   nav::LidarScan scan_;
   nav::MagnetometerSample mag_sample_;
   nav::OdometrySample odo_;
+  bool command_sent_ = false;  // send_command() since the last cycle() ...
+  nav::Command sent_;          // ... with this command
 };
 
 }  // namespace magnav::drivers::robot
