@@ -9,6 +9,7 @@ add_library(magnav_nav STATIC
   navigators.cc
   recovery.cc
   route_map.cc
+  run_counts.cc
   teach_recorder.cc
   telemetry.cc
 )

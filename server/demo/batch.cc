@@ -41,16 +41,16 @@ MethodSummary summarize(nav::Method method, bool extension, const std::vector<co
     s.lateral.merge(r->lateral);
     s.along.merge(r->along);
     for (int i = 0; i < nav::kNavigatorCount; ++i) {
-      time[i] += r->time_by_navigator_s[i];
-      dist[i] += r->distance_by_navigator_m[i];
-      drive_time += r->time_by_navigator_s[i];
-      drive_dist += r->distance_by_navigator_m[i];
+      time[i] += r->counts.time_by_navigator_s[i];
+      dist[i] += r->counts.distance_by_navigator_m[i];
+      drive_time += r->counts.time_by_navigator_s[i];
+      drive_dist += r->counts.distance_by_navigator_m[i];
     }
-    switch_sum += r->switches;
-    s.switches_min = first ? r->switches : std::min(s.switches_min, r->switches);
-    s.switches_max = first ? r->switches : std::max(s.switches_max, r->switches);
+    switch_sum += r->counts.switches;
+    s.switches_min = first ? r->counts.switches : std::min(s.switches_min, r->counts.switches);
+    s.switches_max = first ? r->counts.switches : std::max(s.switches_max, r->counts.switches);
     first = false;
-    s.obstacle_stops += r->obstacle_stops;
+    s.obstacle_stops += r->counts.obstacle_stops;
     if (r->outcome == Outcome::kCollided) ++s.collisions;
     if (std::isfinite(r->min_clearance_m)) {
       s.min_clearance_m = std::isfinite(s.min_clearance_m) ? std::min(s.min_clearance_m, r->min_clearance_m)

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 #include <exception>
+#include <functional>
+#include <optional>
 
 #include "nav/navigation_core.h"
 #include "server/drivers/sim/simulator.h"
@@ -122,6 +124,177 @@ TaughtRoute teach_route(std::shared_ptr<const sim::Scenario> scenario,
   return t;
 }
 
+namespace {
+
+// Ends a repeat run from ground truth: collision, left the path, the core's route end
+// (completed or short), timeout, stall.
+struct RepeatJudge {
+  const EvaluationOptions& eval;
+  double route_length_m = 0.0;
+  double t0 = 0.0;
+  double timeout_s = 0.0;
+  nav::Pose2 stall_anchor{};
+  double stall_anchor_t = 0.0;
+
+  // Whether the run ends after this cycle (r's outcome and detail then say how).
+  bool ended(const nav::Telemetry& tel, const drivers::GroundTruth& truth, double t, RunResult* r) {
+    const double lat = truth.lateral_error_m;
+    const nav::Pose2& pose = truth.pose;
+    if (truth.collided) {
+      r->outcome = Outcome::kCollided;
+      r->detail = "collision at along " + std::to_string(truth.along_m) + " m";
+      return true;
+    }
+    if (std::isfinite(lat) && std::abs(lat) > eval.left_path_limit_meters) {
+      r->outcome = Outcome::kLeftPath;
+      r->detail = "lateral error " + std::to_string(lat) + " m at along " +
+                  std::to_string(truth.along_m) + " m";
+      return true;
+    }
+    if (tel.done) {
+      if (truth.along_m >= route_length_m - eval.completion_tolerance_meters) {
+        r->outcome = Outcome::kCompleted;
+        r->detail = "route end";
+      } else {
+        r->outcome = Outcome::kEndedShort;
+        r->detail = "core reported route end at true along " + std::to_string(truth.along_m) +
+                    " m of " + std::to_string(route_length_m) + " m";
+      }
+      return true;
+    }
+    if (t - t0 > timeout_s) {
+      r->outcome = Outcome::kTimedOut;
+      r->detail = "after " + std::to_string(timeout_s) + " s at along " +
+                  std::to_string(truth.along_m) + " m";
+      return true;
+    }
+    if (std::hypot(pose.x_m - stall_anchor.x_m, pose.y_m - stall_anchor.y_m) >
+            eval.stall_distance_meters || r->cycles == 1) {
+      stall_anchor = pose;
+      stall_anchor_t = t;
+    } else if (t - stall_anchor_t > eval.stall_timeout_seconds) {
+      r->outcome = Outcome::kStalled;
+      r->detail = "no motion for " + std::to_string(eval.stall_timeout_seconds) +
+                  " s at along " + std::to_string(truth.along_m) + " m, stop reason " +
+                  std::string(nav::to_string(tel.stop));
+      const std::string why(tel.detail.data(), strnlen(tel.detail.data(), tel.detail.size()));
+      if (!why.empty()) r->detail += " (" + why + ")";
+      return true;
+    }
+    return false;
+  }
+};
+
+// One row of the run's time series (CSV, database); t_rel_s since the start of the run.
+RunSample make_sample(const nav::Telemetry& tel, const drivers::GroundTruth& truth, double t_rel_s,
+                      const nav::Pose2& teach_to_world) {
+  RunSample s;
+  s.t_s = t_rel_s;
+  s.d_est_m = tel.d_m;
+  s.along_true_m = truth.along_m;
+  s.x_true_m = truth.pose.x_m;
+  s.y_true_m = truth.pose.y_m;
+  s.theta_true_rad = truth.pose.theta_rad;
+  const nav::Pose2 est = compose(teach_to_world, tel.pose_estimate);
+  s.x_est_m = est.x_m;
+  s.y_est_m = est.y_m;
+  s.pose_estimate = tel.pose_estimate;
+  s.node_index = tel.node_index;
+  s.confidence = tel.localization_confidence;
+  s.dgl_m = tel.dgl_m;
+  s.dgr_m = tel.dgr_m;
+  s.lateral_error_m = truth.lateral_error_m;
+  s.bz_t_gauss = tel.bz_t_gauss;
+  s.bz_n_gauss = tel.bz_n_gauss;
+  s.pm = tel.pm;
+  s.theta_y_t_rad = tel.theta_y_t_rad;
+  s.theta_y_n_rad = tel.theta_y_n_rad;
+  s.theta_est_rad = tel.theta_rad;
+  s.gl_t_m = tel.gl_t_m;
+  s.gl_n_m = tel.gl_n_m;
+  s.gr_t_m = tel.gr_t_m;
+  s.gr_n_m = tel.gr_n_m;
+  for (int i = 0; i < nav::kNavigatorCount; ++i) s.priority[i] = tel.navigators[i].priority;
+  s.winner = tel.winner;
+  s.v_mps = tel.command.v_mps;
+  s.omega_radps = tel.command.omega_radps;
+  s.stop = tel.stop;
+  s.min_clearance_m = truth.min_clearance_m;
+  return s;
+}
+
+// The cycles of one repeat run until it ends; r's counts, errors and outcome filled in.
+void drive_repeat(sim::Simulator& sim, nav::NavigationCore& core, const RepeatSpec& spec,
+                  const nav::NavOptions& nav_options, const EvaluationOptions& eval, RunResult& r,
+                  const std::function<void()>& report_progress) {
+  const TaughtRoute& route = *spec.route;
+  // The core's pose estimate lives on the teach run's odometric frame, whose node 0 is where
+  // the true teach trajectory starts.
+  const nav::RouteNode& n0 = (*route.map)[0];
+  const nav::Pose2 teach_to_world =
+      compose(route.true_trajectory.front(), inverse(nav::Pose2{n0.x_m, n0.y_m, n0.theta_rad}));
+  const double speed = std::max(nav_options.control.speed_mps, 0.01);
+  const double t0 = sim.time_s();
+  RepeatJudge judge{eval, route.true_length_m, t0,
+                    eval.timeout_factor * route.true_length_m / speed + eval.timeout_margin_seconds, {}, t0};
+  const double sample_period = eval.sample_rate_hz > 0.0 ? 1.0 / eval.sample_rate_hz : 0.0;
+  double next_sample_t = t0;
+  nav::Command cmd{};
+  nav::SensorFrame frame;
+  std::optional<nav::Pose2> prev_pose;
+  std::uint8_t prev_winner = nav::kNoWinner;  // raw winner of the previous cycle
+  nav::RunCounter counter;
+  bool first = true;
+  for (;;) {
+    if (!sim.cycle(cmd, &frame)) {
+      r.outcome = Outcome::kNotEvaluated;
+      r.detail = "simulator failed: " + sim.error();
+      return;
+    }
+    const nav::Telemetry& tel = core.step(frame);
+    cmd = tel.command;
+    const std::optional<drivers::GroundTruth> truth = sim.truth();
+    if (!truth) {
+      r.outcome = Outcome::kNotEvaluated;
+      r.detail = "simulator gives no ground truth";
+      return;
+    }
+    ++r.cycles;
+    const double t = sim.time_s();
+    r.duration_s = t - t0;
+    const nav::Pose2& pose = truth->pose;
+    const double ds = prev_pose ? std::hypot(pose.x_m - prev_pose->x_m, pose.y_m - prev_pose->y_m) : 0.0;
+    prev_pose = pose;
+    r.distance_m += ds;
+    r.progress_m = truth->along_m;
+    // The motion of this cycle is the previous command's (nav/run_counts.h).
+    counter.add(tel, tel.command, sim.period_s(), ds);
+    r.counts = counter.counts();
+    r.lateral.add(std::abs(truth->lateral_error_m), ds);
+    r.along.add(std::abs(tel.d_m - truth->along_m), ds);
+    if (std::isfinite(truth->min_clearance_m)) {
+      r.min_clearance_m = std::isfinite(r.min_clearance_m)
+                              ? std::min(r.min_clearance_m, truth->min_clearance_m)
+                              : truth->min_clearance_m;
+    }
+    if (first || tel.winner != prev_winner) {
+      r.transitions.push_back({t, tel.d_m, truth->along_m, first ? nav::kNoWinner : prev_winner,
+                               tel.winner});
+    }
+    if (spec.keep_samples && t + 1e-9 >= next_sample_t) {
+      next_sample_t += sample_period;
+      if (next_sample_t < t) next_sample_t = t + sample_period;
+      r.samples.push_back(make_sample(tel, *truth, t - t0, teach_to_world));
+    }
+    prev_winner = tel.winner;
+    first = false;
+    report_progress();
+    if (judge.ended(tel, *truth, t, &r)) return;
+  }
+}
+
+}  // namespace
+
 RunResult run_repeat(const RepeatSpec& spec, const nav::NavOptions& nav_options,
                      const EvaluationOptions& eval, std::atomic<double>* progress_m) {
   RunResult r;
@@ -159,173 +332,7 @@ RunResult run_repeat(const RepeatSpec& spec, const nav::NavOptions& nav_options,
     }
     core.set_method(spec.method);
     core.start(sim.time_s());
-
-    // The core's pose estimate lives on the teach run's odometric frame, whose node 0 is where
-    // the true teach trajectory starts.
-    const nav::RouteNode& n0 = (*route.map)[0];
-    const nav::Pose2 teach_to_world =
-        compose(route.true_trajectory.front(), inverse(nav::Pose2{n0.x_m, n0.y_m, n0.theta_rad}));
-
-    const double speed = std::max(nav_options.control.speed_mps, 0.01);
-    const double timeout_s =
-        eval.timeout_factor * route.true_length_m / speed + eval.timeout_margin_seconds;
-    const double t0 = sim.time_s();
-    const double sample_period = eval.sample_rate_hz > 0.0 ? 1.0 / eval.sample_rate_hz : 0.0;
-    double next_sample_t = t0;
-
-    nav::Command cmd{};
-    nav::SensorFrame frame;
-    std::optional<nav::Pose2> prev_pose;
-    std::uint8_t prev_winner = nav::kNoWinner;  // raw winner of the previous cycle
-    bool prev_driving = false;                  // the previous command moved the robot
-    std::uint8_t last_driving_winner = nav::kNoWinner;
-    nav::StopReason prev_stop = nav::StopReason::kNone;
-    nav::Pose2 stall_anchor{};
-    double stall_anchor_t = t0;
-    bool first = true;
-
-    for (;;) {
-      if (!sim.cycle(cmd, &frame)) {
-        r.outcome = Outcome::kNotEvaluated;
-        r.detail = "simulator failed: " + sim.error();
-        break;
-      }
-      const nav::Telemetry& tel = core.step(frame);
-      cmd = tel.command;
-      const std::optional<drivers::GroundTruth> truth = sim.truth();
-      if (!truth) {
-        r.outcome = Outcome::kNotEvaluated;
-        r.detail = "simulator gives no ground truth";
-        break;
-      }
-      ++r.cycles;
-      const double t = sim.time_s();
-      const double dt = sim.period_s();
-      r.duration_s = t - t0;
-      const nav::Pose2& pose = truth->pose;
-      const double ds = prev_pose ? std::hypot(pose.x_m - prev_pose->x_m, pose.y_m - prev_pose->y_m) : 0.0;
-      prev_pose = pose;
-      r.distance_m += ds;
-      r.progress_m = truth->along_m;
-
-      // The motion of this cycle is the previous command's: credit it to that navigator.
-      if (!first) {
-        if (prev_driving && prev_winner < nav::kNavigatorCount) {
-          r.time_by_navigator_s[prev_winner] += dt;
-          r.distance_by_navigator_m[prev_winner] += ds;
-        } else {
-          r.time_no_winner_s += dt;
-        }
-      }
-      const double lat = truth->lateral_error_m;
-      r.lateral.add(std::abs(lat), ds);
-      r.along.add(std::abs(tel.d_m - truth->along_m), ds);
-      if (std::isfinite(truth->min_clearance_m)) {
-        r.min_clearance_m = std::isfinite(r.min_clearance_m)
-                                ? std::min(r.min_clearance_m, truth->min_clearance_m)
-                                : truth->min_clearance_m;
-      }
-
-      const bool driving = tel.stop == nav::StopReason::kNone && tel.command.v_mps > 0.0;
-      if (first || tel.winner != prev_winner) {
-        r.transitions.push_back({t, tel.d_m, truth->along_m, first ? nav::kNoWinner : prev_winner,
-                                 tel.winner});
-      }
-      if (driving && tel.winner < nav::kNavigatorCount) {
-        if (last_driving_winner != nav::kNoWinner && tel.winner != last_driving_winner) ++r.switches;
-        last_driving_winner = tel.winner;
-      }
-      if (tel.stop == nav::StopReason::kObstacle) {
-        if (prev_stop != nav::StopReason::kObstacle) ++r.obstacle_stops;
-        r.obstacle_stop_time_s += dt;
-      }
-
-      if (spec.keep_samples && t + 1e-9 >= next_sample_t) {
-        next_sample_t += sample_period;
-        if (next_sample_t < t) next_sample_t = t + sample_period;
-        RunSample s;
-        s.t_s = t - t0;
-        s.d_est_m = tel.d_m;
-        s.along_true_m = truth->along_m;
-        s.x_true_m = pose.x_m;
-        s.y_true_m = pose.y_m;
-        s.theta_true_rad = pose.theta_rad;
-        const nav::Pose2 est = compose(teach_to_world, tel.pose_estimate);
-        s.x_est_m = est.x_m;
-        s.y_est_m = est.y_m;
-        s.pose_estimate = tel.pose_estimate;
-        s.node_index = tel.node_index;
-        s.confidence = tel.localization_confidence;
-        s.dgl_m = tel.dgl_m;
-        s.dgr_m = tel.dgr_m;
-        s.lateral_error_m = lat;
-        s.bz_t_gauss = tel.bz_t_gauss;
-        s.bz_n_gauss = tel.bz_n_gauss;
-        s.pm = tel.pm;
-        s.theta_y_t_rad = tel.theta_y_t_rad;
-        s.theta_y_n_rad = tel.theta_y_n_rad;
-        s.theta_est_rad = tel.theta_rad;
-        s.gl_t_m = tel.gl_t_m;
-        s.gl_n_m = tel.gl_n_m;
-        s.gr_t_m = tel.gr_t_m;
-        s.gr_n_m = tel.gr_n_m;
-        for (int i = 0; i < nav::kNavigatorCount; ++i) s.priority[i] = tel.navigators[i].priority;
-        s.winner = tel.winner;
-        s.v_mps = tel.command.v_mps;
-        s.omega_radps = tel.command.omega_radps;
-        s.stop = tel.stop;
-        s.min_clearance_m = truth->min_clearance_m;
-        r.samples.push_back(s);
-      }
-      prev_winner = tel.winner;
-      prev_driving = driving;
-      prev_stop = tel.stop;
-      first = false;
-      report_progress(false);
-
-      // Judge from ground truth.
-      if (truth->collided) {
-        r.outcome = Outcome::kCollided;
-        r.detail = "collision at along " + std::to_string(truth->along_m) + " m";
-        break;
-      }
-      if (std::isfinite(lat) && std::abs(lat) > eval.left_path_limit_meters) {
-        r.outcome = Outcome::kLeftPath;
-        r.detail = "lateral error " + std::to_string(lat) + " m at along " +
-                   std::to_string(truth->along_m) + " m";
-        break;
-      }
-      if (tel.done) {
-        if (truth->along_m >= route.true_length_m - eval.completion_tolerance_meters) {
-          r.outcome = Outcome::kCompleted;
-          r.detail = "route end";
-        } else {
-          r.outcome = Outcome::kEndedShort;
-          r.detail = "core reported route end at true along " + std::to_string(truth->along_m) +
-                     " m of " + std::to_string(route.true_length_m) + " m";
-        }
-        break;
-      }
-      if (t - t0 > timeout_s) {
-        r.outcome = Outcome::kTimedOut;
-        r.detail = "after " + std::to_string(timeout_s) + " s at along " +
-                   std::to_string(truth->along_m) + " m";
-        break;
-      }
-      if (std::hypot(pose.x_m - stall_anchor.x_m, pose.y_m - stall_anchor.y_m) >
-              eval.stall_distance_meters || r.cycles == 1) {
-        stall_anchor = pose;
-        stall_anchor_t = t;
-      } else if (t - stall_anchor_t > eval.stall_timeout_seconds) {
-        r.outcome = Outcome::kStalled;
-        r.detail = "no motion for " + std::to_string(eval.stall_timeout_seconds) +
-                   " s at along " + std::to_string(truth->along_m) + " m, stop reason " +
-                   std::string(nav::to_string(tel.stop));
-        const std::string why(tel.detail.data(), strnlen(tel.detail.data(), tel.detail.size()));
-        if (!why.empty()) r.detail += " (" + why + ")";
-        break;
-      }
-    }
+    drive_repeat(sim, core, spec, nav_options, eval, r, [&] { report_progress(false); });
   } catch (const std::exception& e) {
     r.outcome = Outcome::kNotEvaluated;
     r.detail = std::string("run failed: ") + e.what();

@@ -12,6 +12,7 @@
 
 #include "nav/options.h"
 #include "nav/route_map.h"
+#include "nav/run_counts.h"
 #include "nav/telemetry.h"
 #include "server/demo/demo_options.h"
 
@@ -110,12 +111,9 @@ struct RunResult {
   double progress_m = 0.0;       // true along-track position at the end
   ErrorStats lateral;            // |lateral error| [m]
   ErrorStats along;              // |d_est - true along| [m]
-  std::array<double, nav::kNavigatorCount> time_by_navigator_s{};
-  std::array<double, nav::kNavigatorCount> distance_by_navigator_m{};
-  double time_no_winner_s = 0.0;
-  int switches = 0;              // winner changes between navigators
-  int obstacle_stops = 0;        // entries into an obstacle stop
-  double obstacle_stop_time_s = 0.0;
+  // Time and distance per navigator, switches, obstacle stops: by the rules of
+  // nav/run_counts.h, the same as the server's run statistics.
+  nav::RunCounts counts;
   double min_clearance_m = nav::kNaN;  // to any pedestrian; NaN: none met
   long cycles = 0;
   std::vector<RunSample> samples;        // when requested

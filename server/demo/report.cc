@@ -235,8 +235,8 @@ std::string format_tour_table(const TourReport& rep) {
     const auto& r = rep.runs[i];
     out += fmt("%4zu %6llu %-13s %7.3f %7.3f %6d %9.2f %9.1f %8.1f %8.0f", i + 1,
                static_cast<unsigned long long>(r.seed), std::string(to_string(r.outcome)).c_str(),
-               r.lateral.mean(), r.lateral.max, r.obstacle_stops, r.min_clearance_m,
-               r.distance_by_navigator_m[static_cast<int>(nav::NavigatorId::kOdometry)], r.distance_m,
+               r.lateral.mean(), r.lateral.max, r.counts.obstacle_stops, r.min_clearance_m,
+               r.counts.distance_by_navigator_m[static_cast<int>(nav::NavigatorId::kOdometry)], r.distance_m,
                r.duration_s);
     if (r.outcome != Outcome::kCompleted) out += "  " + r.detail;
     out += "\n";
@@ -258,8 +258,8 @@ json to_json(const RunResult& r) {
   }
   json time = json::object(), dist = json::object();
   for (int i = 0; i < nav::kNavigatorCount; ++i) {
-    time[navigator_name(i)] = r.time_by_navigator_s[i];
-    dist[navigator_name(i)] = r.distance_by_navigator_m[i];
+    time[navigator_name(i)] = r.counts.time_by_navigator_s[i];
+    dist[navigator_name(i)] = r.counts.distance_by_navigator_m[i];
   }
   return {{"kind", r.kind},
           {"method", method_name(r.method)},
@@ -276,10 +276,10 @@ json to_json(const RunResult& r) {
           {"along_error_m", error_json(r.along)},
           {"time_by_navigator_s", time},
           {"distance_by_navigator_m", dist},
-          {"time_not_driving_s", r.time_no_winner_s},
-          {"switches", r.switches},
-          {"obstacle_stops", r.obstacle_stops},
-          {"obstacle_stop_time_s", r.obstacle_stop_time_s},
+          {"time_not_driving_s", r.counts.time_no_winner_s},
+          {"switches", r.counts.switches},
+          {"obstacle_stops", r.counts.obstacle_stops},
+          {"obstacle_stop_time_s", r.counts.obstacle_stop_time_s},
           {"min_clearance_m", r.min_clearance_m},
           {"cycles", r.cycles},
           {"transitions", tr}};

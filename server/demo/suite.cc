@@ -76,6 +76,69 @@ std::vector<std::string> suite_course_files(const std::string& dir, const std::v
   return files;
 }
 
+namespace {
+
+// Per method, the course's runs of the batch d: outcomes and the lateral error of the completed.
+void add_course_methods(const DemoReport& d, const std::vector<std::pair<nav::Method, bool>>& methods,
+                        SuiteCourse* out) {
+  SuiteCourse& course = *out;
+  for (const auto& [m, ext] : methods) {
+    SuiteCourseMethod cm;
+    cm.method = m;
+    cm.extension = ext;
+    for (const RunResult& r : d.runs) {
+      if (r.method != m) continue;
+      ++cm.runs;
+      cm.runs_by_seed.push_back({r.seed, r.outcome, r.detail, r.progress_m, r.route_length_m, r.lateral.mean(),
+                                 r.lateral.quantile(0.95), r.lateral.max, r.lateral.weight});
+      ++cm.outcomes[static_cast<int>(r.outcome)];
+      if (r.outcome != Outcome::kCompleted) continue;
+      ++cm.completed;
+      cm.lateral_completed.merge(r.lateral);
+    }
+    course.methods.push_back(std::move(cm));
+  }
+}
+
+// Method i over the courses: completion, mean of course means, the worst course.
+void summarize_method(const std::vector<SuiteCourse>& courses, std::size_t i, SuiteMethodSummary* out) {
+  SuiteMethodSummary& s = *out;
+  double mean_sum = 0.0;
+  bool have_worst = false;
+  for (const SuiteCourse& course : courses) {
+    const SuiteCourseMethod& cm = course.methods[i];
+    ++s.courses;
+    s.runs += cm.runs;
+    s.completed += cm.completed;
+    s.lateral_completed.merge(cm.lateral_completed);
+    if (cm.runs > 0 && cm.completed == cm.runs) ++s.courses_all_completed;
+    const double mean = cm.lateral_completed.mean();
+    if (cm.completed > 0) {
+      ++s.courses_with_completion;
+      mean_sum += mean;
+      if (mean <= kPaperMeanLateralErrorMeters) ++s.courses_within_paper;
+    }
+    // Worst: the lowest completion fraction, then the highest mean (a course without any
+    // completed run is worse than any with one).
+    const double frac = cm.runs > 0 ? static_cast<double>(cm.completed) / cm.runs : 0.0;
+    const double worst_frac = s.worst_course_runs > 0
+                                  ? static_cast<double>(s.worst_course_completed) / s.worst_course_runs
+                                  : 0.0;
+    const double m = cm.completed > 0 ? mean : INFINITY;
+    const double wm = s.worst_course_completed > 0 ? s.worst_course_mean_m : INFINITY;
+    if (!have_worst || frac < worst_frac || (frac == worst_frac && m > wm)) {
+      have_worst = true;
+      s.worst_course = course.name;
+      s.worst_course_completed = cm.completed;
+      s.worst_course_runs = cm.runs;
+      s.worst_course_mean_m = cm.completed > 0 ? mean : nav::kNaN;
+    }
+  }
+  s.mean_of_course_means_m = s.courses_with_completion > 0 ? mean_sum / s.courses_with_completion : nav::kNaN;
+}
+
+}  // namespace
+
 SuiteReport run_suite(const std::string& dir, const std::vector<std::string>& files,
                       const std::vector<std::shared_ptr<const sim::Scenario>>& scenarios,
                       const nav::NavOptions& nav_options, const DemoOptions& options,
@@ -108,59 +171,12 @@ SuiteReport run_suite(const std::string& dir, const std::vector<std::string>& fi
     course.wall_time_s = d.wall_time_s;
     course.errors = d.errors;
     for (const auto& e : d.errors) rep.errors.push_back(course.name + ": " + e);
-    for (const auto& [m, ext] : methods) {
-      SuiteCourseMethod cm;
-      cm.method = m;
-      cm.extension = ext;
-      for (const RunResult& r : d.runs) {
-        if (r.method != m) continue;
-        ++cm.runs;
-        cm.runs_by_seed.push_back({r.seed, r.outcome, r.detail, r.progress_m, r.route_length_m, r.lateral.mean(),
-                                   r.lateral.quantile(0.95), r.lateral.max, r.lateral.weight});
-        ++cm.outcomes[static_cast<int>(r.outcome)];
-        if (r.outcome != Outcome::kCompleted) continue;
-        ++cm.completed;
-        cm.lateral_completed.merge(r.lateral);
-      }
-      course.methods.push_back(std::move(cm));
-    }
+    add_course_methods(d, methods, &course);
     rep.courses.push_back(std::move(course));
     if (on_course) on_course(rep, rep.courses.back());
   }
   for (std::size_t i = 0; i < rep.methods.size(); ++i) {
-    SuiteMethodSummary& s = rep.methods[i];
-    double mean_sum = 0.0;
-    bool have_worst = false;
-    for (const SuiteCourse& course : rep.courses) {
-      const SuiteCourseMethod& cm = course.methods[i];
-      ++s.courses;
-      s.runs += cm.runs;
-      s.completed += cm.completed;
-      s.lateral_completed.merge(cm.lateral_completed);
-      if (cm.runs > 0 && cm.completed == cm.runs) ++s.courses_all_completed;
-      const double mean = cm.lateral_completed.mean();
-      if (cm.completed > 0) {
-        ++s.courses_with_completion;
-        mean_sum += mean;
-        if (mean <= kPaperMeanLateralErrorMeters) ++s.courses_within_paper;
-      }
-      // Worst: the lowest completion fraction, then the highest mean (a course without any
-      // completed run is worse than any with one).
-      const double frac = cm.runs > 0 ? static_cast<double>(cm.completed) / cm.runs : 0.0;
-      const double worst_frac = s.worst_course_runs > 0
-                                    ? static_cast<double>(s.worst_course_completed) / s.worst_course_runs
-                                    : 0.0;
-      const double m = cm.completed > 0 ? mean : INFINITY;
-      const double wm = s.worst_course_completed > 0 ? s.worst_course_mean_m : INFINITY;
-      if (!have_worst || frac < worst_frac || (frac == worst_frac && m > wm)) {
-        have_worst = true;
-        s.worst_course = course.name;
-        s.worst_course_completed = cm.completed;
-        s.worst_course_runs = cm.runs;
-        s.worst_course_mean_m = cm.completed > 0 ? mean : nav::kNaN;
-      }
-    }
-    s.mean_of_course_means_m = s.courses_with_completion > 0 ? mean_sum / s.courses_with_completion : nav::kNaN;
+    summarize_method(rep.courses, i, &rep.methods[i]);
   }
   rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;

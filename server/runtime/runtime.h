@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "nav/navigation_core.h"
+#include "nav/run_counts.h"
 #include "nav/teach_recorder.h"
 #include "db/run_writer.h"
 #include "server/storage/store.h"
@@ -250,8 +251,7 @@ class Runtime {
   storage::RunStats stats_;
   double lateral_error_sum_ = 0;
   std::uint64_t lateral_error_count_ = 0;
-  std::array<std::uint64_t, 4> drive_cycles_{};
-  std::uint64_t run_cycles_ = 0;
+  nav::RunCounter counter_;  // switches, drive shares, obstacle stops (nav/run_counts.h)
   double run_start_t_s_ = 0;
   std::unique_ptr<db::RunRecorder> recorder_;  // the active run's; loop thread
   std::uint64_t samples_offered_before_ = 0;   // by earlier runs' recorders

@@ -72,8 +72,7 @@ CommandResult Runtime::start_run(const RunRequest& req) {
     stats_ = {};
     lateral_error_sum_ = 0;
     lateral_error_count_ = 0;
-    drive_cycles_ = {};
-    run_cycles_ = 0;
+    counter_ = {};
     run_start_t_s_ = t0;
     last_winner_ = nav::kNoWinner;
     has_telemetry_ = false;

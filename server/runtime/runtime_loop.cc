@@ -262,11 +262,11 @@ void Runtime::cycle() {
 
 void Runtime::record_telemetry(const nav::Telemetry& tel,
                                const std::optional<drivers::GroundTruth>& truth) {
-  ++run_cycles_;
-  if (tel.winner != nav::kNoWinner && tel.winner < 4) ++drive_cycles_[tel.winner];
-  for (int i = 0; i < 4; ++i)
-    stats_.drive_share[static_cast<std::size_t>(i)] =
-        static_cast<double>(drive_cycles_[static_cast<std::size_t>(i)]) / static_cast<double>(run_cycles_);
+  // Switches, drive shares and obstacle stops by the demo's rules (nav/run_counts.h).
+  counter_.add(tel, command_, driver_ ? driver_->period_s() : 0.0, tel.odometry_d_m - stats_.distance_m);
+  stats_.switches = counter_.counts().switches;
+  stats_.obstacle_stops = counter_.counts().obstacle_stops;
+  for (std::size_t i = 0; i < stats_.drive_share.size(); ++i) stats_.drive_share[i] = counter_.counts().time_share(i);
   stats_.distance_m = tel.odometry_d_m;
   stats_.duration_s = tel.stamp_s - run_start_t_s_;
   if (!run_ || !recorder_) return;
@@ -281,11 +281,9 @@ void Runtime::record_telemetry(const nav::Telemetry& tel,
   }
   recorder_->observe(tel, truth ? &g : nullptr, &command_);
   samples_enqueued_.store(samples_offered_before_ + static_cast<std::uint64_t>(recorder_->samples_taken()));
-  // The operator's view of switches (stats, winner_changed events): changes between two
-  // navigators while not paused.
+  // The operator's winner_changed events: changes of the winner while not paused.
   if (tel.winner != last_winner_ && mission_.state() != Mission::kPaused) {
     if (last_winner_ != nav::kNoWinner || tel.winner != nav::kNoWinner) {
-      if (last_winner_ != nav::kNoWinner && tel.winner != nav::kNoWinner) ++stats_.switches;
       emit("navigator", "info", EventCode::kWinnerChanged,
            winner_name(last_winner_) + " -> " + winner_name(tel.winner) + " (" +
                db::transition_reason(last_winner_, tel) + ")",
@@ -353,7 +351,6 @@ void Runtime::on_mission_change(Mission before) {
   }
   emit("mission", "info", EventCode::kMission, std::string(to_string(before)) + " -> " + std::string(to_string(now)), true);
   if (now == Mission::kObstacleStop) {
-    ++stats_.obstacle_stops;
     emit("obstacle", "warning", EventCode::kObstacleStop, "obstacle in the stop box: waiting", true);
   } else if (before == Mission::kObstacleStop) {
     emit("obstacle", "warning", EventCode::kObstacleStop,

@@ -40,9 +40,11 @@ struct RunStats {
   double duration_s = 0;
   double mean_abs_lateral_error_m = nav::kNaN;  // ground truth, sim only
   double max_abs_lateral_error_m = nav::kNaN;
-  int switches = 0;                  // arbitration winner changes
+  // By the rules of nav/run_counts.h (the demo's): changes of the driving navigator, entries
+  // into the core's obstacle stop, each navigator's share of the driving time.
+  int switches = 0;
   int obstacle_stops = 0;
-  std::array<double, 4> drive_share{};  // fraction of cycles each navigator drove
+  std::array<double, 4> drive_share{};
 };
 
 struct RunInfo {

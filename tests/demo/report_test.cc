@@ -33,9 +33,9 @@ RunResult make_run(nav::Method m, Outcome o, double err, int switches) {
   r.method = m;
   r.outcome = o;
   r.lateral.add(err, 10.0);
-  r.time_by_navigator_s = {1.0, 1.0, 2.0, 4.0};
-  r.distance_by_navigator_m = {0.5, 0.5, 1.0, 3.0};
-  r.switches = switches;
+  r.counts.time_by_navigator_s = {1.0, 1.0, 2.0, 4.0};
+  r.counts.distance_by_navigator_m = {0.5, 0.5, 1.0, 3.0};
+  r.counts.switches = switches;
   r.transitions.push_back({0.0, 0.0, 0.0, nav::kNoWinner, 3});
   return r;
 }

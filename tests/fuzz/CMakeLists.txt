@@ -19,7 +19,7 @@ set(src ${PROJECT_SOURCE_DIR})
 add_library(fuzzlib_nav STATIC
   ${src}/nav/arbiter.cc ${src}/nav/compass_check.cc ${src}/nav/lateral_windows.cc
   ${src}/nav/localizer.cc ${src}/nav/navigation_core.cc ${src}/nav/navigation_core_ingest.cc ${src}/nav/navigators.cc ${src}/nav/recovery.cc
-  ${src}/nav/route_map.cc ${src}/nav/teach_recorder.cc ${src}/nav/telemetry.cc)
+  ${src}/nav/route_map.cc ${src}/nav/run_counts.cc ${src}/nav/teach_recorder.cc ${src}/nav/telemetry.cc)
 target_include_directories(fuzzlib_nav PUBLIC ${src})
 target_link_libraries(fuzzlib_nav PUBLIC Eigen3::Eigen PRIVATE magnav_warnings)
 

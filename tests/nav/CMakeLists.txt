@@ -14,6 +14,7 @@ magnav_gtest(nav_tests
     closed_loop_test.cc
     compass_check_test.cc
     recovery_test.cc
+    run_counts_test.cc
   LIBS magnav_nav
   LABELS nav sanitize)
 

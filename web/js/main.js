@@ -181,7 +181,10 @@ function renderNavigators(s) {
   const ages = ev.ages_s || {};
   $('winner').textContent = s && s.winner ? NAVIGATOR_LABELS[s.winner] || s.winner : 'none';
   $('winner').dataset.value = (s && s.winner) || '';
-  $('switches').textContent = String(model.winnerChanges);
+  // The server's count (nav/run_counts.h: changes of the driving navigator, the demo's rule) while
+  // a live state carries it; the model's own count of the states seen only for a stored run.
+  const st = s && s.stats;
+  $('switches').textContent = String(st && isNum(st.switches) && s.run ? st.switches : model.winnerChanges);
   const wn = s && s.winner && (s.navigators || []).find((x) => x.name === s.winner);
   const method = s && ((s.run && s.run.method) || s.method);
   const why = method === 'dcs' ? 'highest eligible priority' : method === 'dcs_hysteresis' ? 'arbiter with dwell time'
