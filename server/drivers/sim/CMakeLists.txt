@@ -6,7 +6,14 @@ add_library(magnav_sim STATIC
   magnetic_field.cc
   ray_caster.cc
   scenario.cc
+  scenario_world.cc
   simulator.cc
+  simulator_drive.cc
+  simulator_lidar.cc
+  simulator_magnetometer.cc
+  simulator_traffic.cc
+  simulator_world.cc
+  teach_driver.cc
   terrain.cc
 )
 target_include_directories(magnav_sim PUBLIC ${PROJECT_SOURCE_DIR})

@@ -60,102 +60,122 @@ class Parser {
     v.column = col_;
     const char c = peek();
     if (c == '{') {
-      v.type = Value::Type::kObject;
-      advance();
-      skip_ws();
-      if (peek() == '}') {
-        advance();
-        return v;
-      }
-      for (;;) {
-        skip_ws();
-        if (peek() != '"') error("expected a string key");
-        const int key_line = line_;
-        std::string key = parse_string();
-        for (const auto& m : v.members) {
-          if (m.first == key) error("duplicate key \"" + key + "\"");
-        }
-        skip_ws();
-        expect(':');
-        skip_ws();
-        Value child = parse_value(depth + 1);
-        v.members.push_back({std::move(key), std::move(child)});
-        v.member_lines.push_back(key_line);
-        skip_ws();
-        if (peek() == ',') {
-          advance();
-          continue;
-        }
-        expect('}');
-        return v;
-      }
-    }
-    if (c == '[') {
-      v.type = Value::Type::kArray;
-      advance();
-      skip_ws();
-      if (peek() == ']') {
-        advance();
-        return v;
-      }
-      for (;;) {
-        skip_ws();
-        v.items.push_back(parse_value(depth + 1));
-        skip_ws();
-        if (peek() == ',') {
-          advance();
-          continue;
-        }
-        expect(']');
-        return v;
-      }
-    }
-    if (c == '"') {
+      parse_object(depth, &v);
+    } else if (c == '[') {
+      parse_array(depth, &v);
+    } else if (c == '"') {
       v.type = Value::Type::kString;
       v.text = parse_string();
-      return v;
+    } else if (c == 't' || c == 'f' || c == 'n') {
+      parse_literal(c, &v);
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      parse_number(&v);
+    } else if (c == '\0') {
+      error("unexpected end of text");
+    } else {
+      error(std::string("unexpected character '") + c + "'");
     }
-    if (c == 't' || c == 'f' || c == 'n') {
-      const char* word = c == 't' ? "true" : (c == 'f' ? "false" : "null");
-      const std::size_t n = std::strlen(word);
-      if (t_.compare(pos_, n, word) != 0) error("invalid literal");
-      for (std::size_t i = 0; i < n; ++i) advance();
-      if (c == 'n') {
-        v.type = Value::Type::kNull;
-      } else {
-        v.type = Value::Type::kBool;
-        v.boolean = c == 't';
+    return v;
+  }
+
+  // '{' at the cursor: the members in order; a duplicate key is an error.
+  void parse_object(int depth, Value* out) {
+    Value& v = *out;
+    v.type = Value::Type::kObject;
+    advance();
+    skip_ws();
+    if (peek() == '}') {
+      advance();
+      return;
+    }
+    for (;;) {
+      skip_ws();
+      if (peek() != '"') error("expected a string key");
+      const int key_line = line_;
+      std::string key = parse_string();
+      for (const auto& m : v.members) {
+        if (m.first == key) error("duplicate key \"" + key + "\"");
       }
-      return v;
+      skip_ws();
+      expect(':');
+      skip_ws();
+      Value child = parse_value(depth + 1);
+      v.members.push_back({std::move(key), std::move(child)});
+      v.member_lines.push_back(key_line);
+      skip_ws();
+      if (peek() == ',') {
+        advance();
+        continue;
+      }
+      expect('}');
+      return;
     }
-    if (c == '-' || (c >= '0' && c <= '9')) {
-      const std::size_t start = pos_;
-      bool integral = true;
-      if (peek() == '-') advance();
+  }
+
+  // '[' at the cursor: the items in order.
+  void parse_array(int depth, Value* out) {
+    Value& v = *out;
+    v.type = Value::Type::kArray;
+    advance();
+    skip_ws();
+    if (peek() == ']') {
+      advance();
+      return;
+    }
+    for (;;) {
+      skip_ws();
+      v.items.push_back(parse_value(depth + 1));
+      skip_ws();
+      if (peek() == ',') {
+        advance();
+        continue;
+      }
+      expect(']');
+      return;
+    }
+  }
+
+  // true, false or null (c is its first character).
+  void parse_literal(char c, Value* out) {
+    Value& v = *out;
+    const char* word = c == 't' ? "true" : (c == 'f' ? "false" : "null");
+    const std::size_t n = std::strlen(word);
+    if (t_.compare(pos_, n, word) != 0) error("invalid literal");
+    for (std::size_t i = 0; i < n; ++i) advance();
+    if (c == 'n') {
+      v.type = Value::Type::kNull;
+    } else {
+      v.type = Value::Type::kBool;
+      v.boolean = c == 't';
+    }
+  }
+
+  // A JSON number; integral when it has neither fraction nor exponent.
+  void parse_number(Value* out) {
+    Value& v = *out;
+    const std::size_t start = pos_;
+    bool integral = true;
+    if (peek() == '-') advance();
+    if (!(peek() >= '0' && peek() <= '9')) error("invalid number");
+    while (peek() >= '0' && peek() <= '9') advance();
+    if (peek() == '.') {
+      integral = false;
+      advance();
       if (!(peek() >= '0' && peek() <= '9')) error("invalid number");
       while (peek() >= '0' && peek() <= '9') advance();
-      if (peek() == '.') {
-        integral = false;
-        advance();
-        if (!(peek() >= '0' && peek() <= '9')) error("invalid number");
-        while (peek() >= '0' && peek() <= '9') advance();
-      }
-      if (peek() == 'e' || peek() == 'E') {
-        integral = false;
-        advance();
-        if (peek() == '+' || peek() == '-') advance();
-        if (!(peek() >= '0' && peek() <= '9')) error("invalid number");
-        while (peek() >= '0' && peek() <= '9') advance();
-      }
-      const std::string num = t_.substr(start, pos_ - start);
-      v.type = Value::Type::kNumber;
-      v.number = std::strtod(num.c_str(), nullptr);
-      v.integral = integral;
-      if (!std::isfinite(v.number)) error("number out of range");
-      return v;
     }
-    if (c == '\0') error("unexpected end of text");
-    error(std::string("unexpected character '") + c + "'");
+    if (peek() == 'e' || peek() == 'E') {
+      integral = false;
+      advance();
+      if (peek() == '+' || peek() == '-') advance();
+      if (!(peek() >= '0' && peek() <= '9')) error("invalid number");
+      while (peek() >= '0' && peek() <= '9') advance();
+    }
+    const std::string num = t_.substr(start, pos_ - start);
+    v.type = Value::Type::kNumber;
+    v.number = std::strtod(num.c_str(), nullptr);
+    v.integral = integral;
+    if (!std::isfinite(v.number)) error("number out of range");
   }
 
   std::string parse_string() {

@@ -9,12 +9,15 @@
 #include "server/drivers/sim/geometry.h"
 #include "server/drivers/sim/json_reader.h"
 #include "server/drivers/sim/rng.h"
+#include "server/drivers/sim/scenario_fields.h"
 
 namespace magnav::sim {
-namespace {
 
 using json::Reader;
+
+namespace {
 constexpr double kBig = 1e6;  // coordinate bound [m]
+}  // namespace
 
 Vec2 to_vec(const std::pair<double, double>& p) { return Vec2(p.first, p.second); }
 
@@ -44,184 +47,7 @@ Vec3 read_vec3(Reader& r, const char* key, double bound) {
   return Vec3(v[0], v[1], v[2]);
 }
 
-BicycleVariant read_variant(Reader r, const BicycleVariant& base) {
-  BicycleVariant v = base;
-  v.occupancy = r.number_or("occupancy", base.occupancy, 0.0, 1.0);
-  v.seed = static_cast<std::uint64_t>(r.integer_or("seed", static_cast<std::int64_t>(base.seed), 0,
-                                                   (std::int64_t{1} << 53)));
-  v.setback_m = r.number_or("setback_m", base.setback_m, -10.0, 10.0);
-  v.position_jitter_m = r.number_or("position_jitter_m", base.position_jitter_m, 0.0, 5.0);
-  v.angle_jitter_rad = r.degrees_or("angle_jitter_degrees", base.angle_jitter_rad * 180 / M_PI, 0.0, 90.0);
-  r.finish();
-  return v;
-}
-
-Surface read_surface(Reader& r) {
-  const std::string v = r.string_or("surface", "solid");
-  if (v == "solid") return Surface::kSolid;
-  if (v == "hedge") return Surface::kHedge;
-  if (v == "glass") return Surface::kGlass;
-  if (v == "dark") return Surface::kDark;
-  r.fail("surface", "\"" + v + "\" is not one of solid, hedge, glass, dark");
-  return Surface::kSolid;
-}
-
-void read_materials(Reader r, Materials& m) {
-  m.hedge_mean_free_path_m =
-      r.number_or("hedge_mean_free_path_meters", m.hedge_mean_free_path_m, 0.01, 10.0);
-  m.hedge_roughness_m = r.number_or("hedge_roughness_meters", m.hedge_roughness_m, 0.0, 2.0);
-  m.hedge_thickness_m = r.number_or("hedge_thickness_meters", m.hedge_thickness_m, 0.05, 20.0);
-  m.glass_transmission = r.number_or("glass_transmission", m.glass_transmission, 0.0, 1.0);
-  m.glass_specular_cone_rad = r.degrees_or("glass_specular_cone_degrees",
-                                           m.glass_specular_cone_rad * 180 / M_PI, 0.0, 90.0);
-  m.dark_reflectivity = r.number_or("dark_reflectivity", m.dark_reflectivity, 0.001, 1.0);
-  r.finish();
-}
-
-void read_terrain(Reader r, TerrainSpec& t) {
-  for (Reader q : r.objects("features", false)) {
-    TerrainFeature f;
-    f.name = q.string_or("name", "");
-    f.from = to_vec(q.point("from"));
-    f.to = to_vec(q.point("to"));
-    f.height_m = q.number("height_meters", -5.0, 5.0);
-    f.ramp_m = q.number_or("ramp_length_meters", 0.0, 0.0, 1000.0);
-    f.half_width_m = q.number("half_width_meters", 0.01, 1000.0);
-    f.side_ramp_m = q.number_or("side_ramp_length_meters", 0.0, 0.0, 1000.0);
-    q.finish();
-    t.features.push_back(f);
-  }
-  if (t.features.size() > 64) r.fail("features", "more than 64 terrain features");
-  t.roughness_sigma_m = r.number_or("roughness_sigma_meters", t.roughness_sigma_m, 0.0, 0.1);
-  t.roughness_cell_m = r.number_or("roughness_cell_meters", t.roughness_cell_m, 0.05, 100.0);
-  t.roughness_seed = static_cast<std::uint64_t>(
-      r.integer_or("roughness_seed", static_cast<std::int64_t>(t.roughness_seed), 0, std::int64_t{1} << 53));
-  r.finish();
-}
-
-void read_world(Reader w, Scenario& s) {
-  for (Reader r : w.objects("walls", false)) {
-    r.string_or("name", "");
-    s.walls.push_back(read_points(r, "points", 2));
-    s.wall_surfaces.push_back(read_surface(r));
-    r.finish();
-  }
-  for (Reader r : w.objects("buildings", false)) {
-    r.string_or("name", "");
-    s.buildings.push_back(read_points(r, "points", 3));
-    s.building_surfaces.push_back(read_surface(r));
-    r.finish();
-  }
-  for (Reader r : w.objects("circles", false)) {
-    r.string_or("name", "");
-    CircleObstacle c;
-    c.center = to_vec(r.point("center"));
-    c.radius_m = r.number("radius_m", 0.01, 50.0);
-    s.circles.push_back(c);
-    s.circle_surfaces.push_back(read_surface(r));
-    r.finish();
-  }
-  Reader mat(w.value(), "", "");
-  if (w.optional_object("materials", &mat)) read_materials(mat, s.materials);
-  Reader ter(w.value(), "", "");
-  if (w.optional_object("terrain", &ter)) read_terrain(ter, s.terrain);
-  Reader fac(w.value(), "", "");
-  if (w.optional_object("facades", &fac)) {
-    FacadeSpec& f = s.facades;
-    f.column_spacing_m = fac.number_or("column_spacing_meters", f.column_spacing_m, 0.0, 1000.0);
-    f.column_depth_m = fac.number_or("column_depth_meters", f.column_depth_m, 0.0, 5.0);
-    f.column_width_m = fac.number_or("column_width_meters", f.column_width_m, 0.01, 10.0);
-    f.seed = static_cast<std::uint64_t>(fac.integer_or("seed", 1, 0, std::int64_t{1} << 53));
-    if (f.column_spacing_m > 0 && f.column_spacing_m < 2 * f.column_width_m)
-      fac.fail("column_spacing_meters", "value " + json::format_number(f.column_spacing_m) +
-                                           " is less than twice column_width_meters (0 = flat facades)");
-    fac.finish();
-  }
-  for (Reader r : w.objects("circle_rows", false)) {
-    r.string_or("name", "");
-    const Vec2 from = to_vec(r.point("from"));
-    const Vec2 to = to_vec(r.point("to"));
-    const double spacing = r.number("spacing_m", 0.2, 1000.0);
-    const double radius = r.number("radius_m", 0.01, 50.0);
-    const double jitter = r.number_or("jitter_m", 0.0, 0.0, 10.0);
-    const double radius_jitter = r.number_or("radius_jitter_m", 0.0, 0.0, 10.0);
-    const Surface surface = read_surface(r);
-    Rng rng(static_cast<std::uint64_t>(r.integer_or("seed", 1, 0, std::int64_t{1} << 53)),
-            stream_id("circle_row"));
-    r.finish();
-    const double len = (to - from).norm();
-    const Vec2 u = len > 0 ? Vec2((to - from) / len) : Vec2(1, 0);
-    const Vec2 n(-u.y(), u.x());
-    for (double d = 0; d <= len + 1e-9; d += spacing) {
-      CircleObstacle c;
-      c.center = from + d * u + jitter * rng.uniform(-1, 1) * n + jitter * rng.uniform(-1, 1) * u;
-      c.radius_m = std::max(0.02, radius + radius_jitter * rng.uniform(-1, 1));
-      s.circles.push_back(c);
-      s.circle_surfaces.push_back(surface);
-    }
-  }
-  for (Reader r : w.objects("bicycle_groups", false)) {
-    BicycleGroup g;
-    g.name = r.string("name");
-    g.from = to_vec(r.point("from"));
-    g.to = to_vec(r.point("to"));
-    g.spacing_m = r.number_or("spacing_m", g.spacing_m, 0.2, 10.0);
-    g.length_m = r.number_or("length_m", g.length_m, 0.3, 5.0);
-    g.width_m = r.number_or("width_m", g.width_m, 0.05, 3.0);
-    g.angle_rad = r.degrees_or("angle_degrees", 90.0, -180.0, 180.0);
-    g.induced_moment_am2 =
-        r.number_or("induced_moment_am2", s.clean ? 0.0 : g.induced_moment_am2, 0.0, 1e4);
-    g.permanent_moment_am2 =
-        r.number_or("permanent_moment_am2", s.clean ? 0.0 : g.permanent_moment_am2, 0.0, 1e4);
-    g.dipole_height_m = r.number_or("dipole_height_m", g.dipole_height_m, 0.0, 5.0);
-    Reader dv(r.value(), "", "");
-    if (r.optional_object("default", &dv)) g.default_variant = read_variant(dv, g.default_variant);
-    for (Reader d : r.objects("days", false)) {
-      const int day = static_cast<int>(d.integer("day", 0, 100000));
-      // read_variant must not see "day": read it through a copy that ignores it.
-      BicycleVariant v = g.default_variant;
-      v.occupancy = d.number_or("occupancy", v.occupancy, 0.0, 1.0);
-      v.seed = static_cast<std::uint64_t>(
-          d.integer_or("seed", static_cast<std::int64_t>(v.seed), 0, std::int64_t{1} << 53));
-      v.setback_m = d.number_or("setback_m", v.setback_m, -10.0, 10.0);
-      v.position_jitter_m = d.number_or("position_jitter_m", v.position_jitter_m, 0.0, 5.0);
-      v.angle_jitter_rad =
-          d.degrees_or("angle_jitter_degrees", v.angle_jitter_rad * 180 / M_PI, 0.0, 90.0);
-      d.finish();
-      if (g.days.count(day)) d.fail("day", "day " + std::to_string(day) + " listed twice");
-      g.days[day] = v;
-    }
-    r.finish();
-    s.bicycle_groups.push_back(g);
-  }
-  for (Reader r : w.objects("vehicles", false)) {
-    Vehicle v;
-    v.name = r.string("name");
-    v.kind = r.string_or("kind", "vehicle");
-    v.pose.length_m = r.number("length_m", 0.5, 30.0);
-    v.pose.width_m = r.number("width_m", 0.3, 5.0);
-    if (r.has("path")) {
-      v.path = read_points(r, "path", 2);
-      v.speed_mps = r.number("speed_mps", 0.1, 30.0);
-      v.start_s = r.number_or("start_s", 0.0, 0.0, 1e6);
-      const Vec2 d = v.path.back() - v.path[v.path.size() - 2];
-      v.pose.center = v.path.back();
-      v.pose.heading_rad = std::atan2(d.y(), d.x());
-    } else {
-      v.pose.center = to_vec(r.point("center"));
-      v.pose.heading_rad = r.degrees_or("heading_degrees", 0.0, -360.0, 360.0);
-    }
-    v.days = read_days(r);
-    v.induced_moment_am2 = r.number_or("induced_moment_am2", 0.0, 0.0, 1e6);
-    v.permanent_moment_am2 =
-        r.has("permanent_moment_am2") ? read_vec3(r, "permanent_moment_am2", 1e6) : Vec3::Zero();
-    v.dipole_count = static_cast<int>(r.integer_or("dipole_count", 3, 1, 100));
-    v.dipole_height_m = r.number_or("dipole_height_m", 0.6, 0.0, 5.0);
-    r.finish();
-    s.vehicles.push_back(v);
-  }
-  w.finish();
-}
+namespace {
 
 void read_magnetics(Reader m, Scenario& s) {
   s.earth_field_gauss = read_vec3(m, "earth_field_gauss", 2.0);
@@ -488,6 +314,86 @@ std::vector<Dipole> bicycle_dipoles(const BicycleGroup& g, int day, const Vec3& 
   return out;
 }
 
+namespace {
+
+// The days (at least the teach day), the teach and the repeat day.
+void read_day_list(Reader& root, Scenario& s) {
+  for (Reader d : root.objects("days", true)) {
+    DaySpec day;
+    day.day = static_cast<int>(d.integer("day", 0, 100000));
+    day.name = d.string_or("name", "");
+    day.earth_field_offset_gauss = d.has("earth_field_offset_gauss")
+                                       ? read_vec3(d, "earth_field_offset_gauss", 0.1)
+                                       : Vec3::Zero();
+    d.finish();
+    if (s.find_day(day.day)) d.fail("day", "day " + std::to_string(day.day) + " listed twice");
+    s.days.push_back(day);
+  }
+  if (s.days.empty()) root.fail("days", "needs at least one day (the teach day)");
+  s.teach_day = static_cast<int>(root.integer_or("teach_day", 0, 0, 100000));
+  s.repeat_day = static_cast<int>(root.integer_or("repeat_day", s.teach_day, 0, 100000));
+  if (!s.find_day(s.teach_day)) root.fail("teach_day", "not listed in days");
+  if (!s.find_day(s.repeat_day)) root.fail("repeat_day", "not listed in days");
+}
+
+// Sensor outages ("faults"): a sensor silent from .. to on some days.
+void read_faults(Reader& root, Scenario& s) {
+  for (Reader f : root.objects("faults", false)) {
+    SensorOutage o;
+    const std::string sensor = f.string("sensor");
+    if (sensor == "odometry") o.sensor = SensorOutage::Sensor::kOdometry;
+    else if (sensor == "magnetometer") o.sensor = SensorOutage::Sensor::kMagnetometer;
+    else if (sensor == "lidar") o.sensor = SensorOutage::Sensor::kLidar;
+    else f.fail("sensor", "\"" + sensor + "\" is not one of odometry, magnetometer, lidar");
+    o.from_s = f.number("from_seconds", 0.0, 1e7);
+    o.to_s = f.number("to_seconds", 0.0, 1e7);
+    if (!(o.to_s > o.from_s)) f.fail("to_seconds", "must be after from_seconds");
+    o.days = read_days(f);
+    f.finish();
+    s.sensor_outages.push_back(o);
+  }
+}
+
+// The desired path: at least two points, no two consecutive ones coinciding.
+void read_desired_path(Reader& root, Scenario& s) {
+  s.desired_path = read_points(root, "desired_path", 2);
+  for (std::size_t i = 1; i < s.desired_path.size(); ++i) {
+    if ((s.desired_path[i] - s.desired_path[i - 1]).norm() < 1e-6) {
+      root.fail("desired_path", "points " + std::to_string(i - 1) + " and " + std::to_string(i) +
+                                    " coincide");
+    }
+  }
+}
+
+// Every day a bicycle group, a vehicle or a group of people lists must be declared.
+void check_declared_days(const Scenario& s) {
+  const std::string& source = s.source;
+  std::set<int> declared;
+  for (const auto& d : s.days) declared.insert(d.day);
+  for (std::size_t i = 0; i < s.bicycle_groups.size(); ++i) {
+    for (const auto& [day, v] : s.bicycle_groups[i].days) {
+      if (!declared.count(day)) {
+        throw ScenarioError(source + ": world.bicycle_groups[" + std::to_string(i) +
+                            "].days: day " + std::to_string(day) + " is not listed in days");
+      }
+    }
+  }
+  // A vehicle or a group of people on a day that is not declared would silently never appear.
+  auto check_days = [&](const std::vector<int>& days, const std::string& path) {
+    for (int day : days) {
+      if (!declared.count(day))
+        throw ScenarioError(source + ": " + path + ".days: day " + std::to_string(day) +
+                            " is not listed in days");
+    }
+  };
+  for (std::size_t i = 0; i < s.vehicles.size(); ++i)
+    check_days(s.vehicles[i].days, "world.vehicles[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < s.pedestrians.size(); ++i)
+    check_days(s.pedestrians[i].days, "pedestrians[" + std::to_string(i) + "]");
+}
+
+}  // namespace
+
 std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
                                                     const std::string& source) {
   const json::Value doc = json::parse(text, source);
@@ -504,74 +410,18 @@ std::shared_ptr<const Scenario> parse_scenario_text(const std::string& text,
   } else if (realism != "full") {
     root.fail("realism", "\"" + realism + "\" is not one of full, clean");
   }
-  for (Reader d : root.objects("days", true)) {
-    DaySpec day;
-    day.day = static_cast<int>(d.integer("day", 0, 100000));
-    day.name = d.string_or("name", "");
-    day.earth_field_offset_gauss = d.has("earth_field_offset_gauss")
-                                       ? read_vec3(d, "earth_field_offset_gauss", 0.1)
-                                       : Vec3::Zero();
-    d.finish();
-    if (s->find_day(day.day)) d.fail("day", "day " + std::to_string(day.day) + " listed twice");
-    s->days.push_back(day);
-  }
-  if (s->days.empty()) root.fail("days", "needs at least one day (the teach day)");
-  s->teach_day = static_cast<int>(root.integer_or("teach_day", 0, 0, 100000));
-  s->repeat_day = static_cast<int>(root.integer_or("repeat_day", s->teach_day, 0, 100000));
-  if (!s->find_day(s->teach_day)) root.fail("teach_day", "not listed in days");
-  if (!s->find_day(s->repeat_day)) root.fail("repeat_day", "not listed in days");
+  read_day_list(root, *s);
   read_world(root.object("world"), *s);
   read_magnetics(root.object("magnetics"), *s);
   read_pedestrians(root, *s);
-  for (Reader f : root.objects("faults", false)) {
-    SensorOutage o;
-    const std::string sensor = f.string("sensor");
-    if (sensor == "odometry") o.sensor = SensorOutage::Sensor::kOdometry;
-    else if (sensor == "magnetometer") o.sensor = SensorOutage::Sensor::kMagnetometer;
-    else if (sensor == "lidar") o.sensor = SensorOutage::Sensor::kLidar;
-    else f.fail("sensor", "\"" + sensor + "\" is not one of odometry, magnetometer, lidar");
-    o.from_s = f.number("from_seconds", 0.0, 1e7);
-    o.to_s = f.number("to_seconds", 0.0, 1e7);
-    if (!(o.to_s > o.from_s)) f.fail("to_seconds", "must be after from_seconds");
-    o.days = read_days(f);
-    f.finish();
-    s->sensor_outages.push_back(o);
-  }
-  s->desired_path = read_points(root, "desired_path", 2);
-  for (std::size_t i = 1; i < s->desired_path.size(); ++i) {
-    if ((s->desired_path[i] - s->desired_path[i - 1]).norm() < 1e-6) {
-      root.fail("desired_path", "points " + std::to_string(i - 1) + " and " + std::to_string(i) +
-                                    " coincide");
-    }
-  }
+  read_faults(root, *s);
+  read_desired_path(root, *s);
   Reader robot(doc, "", source);
   if (root.optional_object("robot", &robot)) read_robot(robot, *s);
   Reader sensors(doc, "", source);
   if (root.optional_object("sensors", &sensors)) read_sensors(sensors, *s);
   root.finish();
-  // Cross-field checks.
-  std::set<int> declared;
-  for (const auto& d : s->days) declared.insert(d.day);
-  for (std::size_t i = 0; i < s->bicycle_groups.size(); ++i) {
-    for (const auto& [day, v] : s->bicycle_groups[i].days) {
-      if (!declared.count(day)) {
-        throw ScenarioError(source + ": world.bicycle_groups[" + std::to_string(i) +
-                            "].days: day " + std::to_string(day) + " is not listed in days");
-      }
-    }
-  }
-  // A vehicle or a group of people on a day that is not declared would silently never appear.
-  auto check_days = [&](const std::vector<int>& days, const std::string& path) {
-    for (int day : days) {
-      if (!declared.count(day))
-        throw ScenarioError(source + ": " + path + ".days: day " + std::to_string(day) +
-                            " is not listed in days");
-    }
-  };
-  for (std::size_t i = 0; i < s->vehicles.size(); ++i)
-    check_days(s->vehicles[i].days, "world.vehicles[" + std::to_string(i) + "]");
-  for (std::size_t i = 0; i < s->pedestrians.size(); ++i)
-    check_days(s->pedestrians[i].days, "pedestrians[" + std::to_string(i) + "]");
+  check_declared_days(*s);
   return s;
 }
 

@@ -1,0 +1,353 @@
+// The LIDAR: moving things and static geometry by angular sweep, the realism sources
+// (footprint, surfaces, motion skew, incidence noise, ground strikes) and the range noise.
+#include <algorithm>
+#include <cmath>
+
+#include "server/drivers/sim/simulator_impl.h"
+
+namespace magnav::sim {
+
+// One scan: the moving things and the static geometry by angular sweep into one z-buffer,
+// the realism sources that act on it, the ground, the range noise.
+void Simulator::Impl::sample_scan() {
+  const LidarSpec& L = sc->lidar;
+  const double c = std::cos(pose.theta_rad), s = std::sin(pose.theta_rad);
+  const Vec2 o(pose.x_m + c * L.forward_offset_m, pose.y_m + s * L.forward_offset_m);
+  const std::size_t n = beam_cos.size();
+  // Moving things first (pedestrians: circles, vehicles: their four sides), then the static
+  // geometry, both by angular sweep into one z-buffer: per beam the nearest hit of any moving
+  // thing (at any distance) or of the static geometry within range_max.
+  collect_moving_things(o);
+  fan_dirs.resize(n);
+  fan_best.resize(n);
+  const ScanEffects fx = scan_effects();
+  const int lo = first_usable, hi = last_usable;
+  if (lo <= hi) {
+    for (int i = lo; i <= hi; ++i) fan_dirs[static_cast<std::size_t>(i)] = beam_direction(static_cast<std::size_t>(i), c, s);
+    cast_solid(o, 0.0, fan_best.data(), hi);
+  }
+  if (fx.any() && lo <= hi) {
+    cast_effect_fans(o, fx, c, s);
+    combine_returns(fx);
+    // Motion skew: beam i is measured (hi - i) beam periods before the scan's stamp (the
+    // last usable beam), from where the robot was then. Applied once to the combined
+    // returns (footprint, surfaces) and their losses: the parts of one footprint are
+    // measured at the same instant.
+    if (fx.skew) {
+      const double beam_dt = L.sweep_period_s * scan.angle_increment_rad / (2.0 * M_PI);
+      skew_buffer(fan_best.data(), beam_dt, fan_lost.data());
+    }
+  }
+  if (L.ground_strikes && !terrain.empty() && lo <= hi) ground_strikes(o, lo, hi);
+  scan.stamp_s = t;
+  add_range_noise(fx.any());
+}
+
+Vec2 Simulator::Impl::beam_direction(std::size_t i, double c, double s) const {
+  return Vec2(c * beam_cos[i] - s * beam_sin[i], s * beam_cos[i] + c * beam_sin[i]);
+}
+
+// The pedestrians (circles) and vehicles (their four sides) within reach of the LIDAR at o.
+void Simulator::Impl::collect_moving_things(const Vec2& o) {
+  const LidarSpec& L = sc->lidar;
+  dyn_circles.clear();
+  dyn_segments.clear();
+  for (const Pedestrian& p : peds) {
+    if (!p.active || p.gone) continue;
+    const double r = sc->pedestrians[static_cast<std::size_t>(p.group)].radius_m;
+    if ((p.pos - o).norm() > L.range_max_m + r) continue;
+    dyn_circles.push_back({p.pos, r});
+  }
+  for (const VehicleState& v : vehicles) {
+    if (!v.present || (v.box.center - o).norm() > L.range_max_m + v.box.length_m) continue;
+    const auto k4 = box_corners(v.box);
+    for (std::size_t e = 0; e < 4; ++e) dyn_segments.push_back({k4[e], k4[(e + 1) % 4]});
+  }
+}
+
+Simulator::Impl::ScanEffects Simulator::Impl::scan_effects() const {
+  const LidarSpec& L = sc->lidar;
+  ScanEffects fx;
+  fx.footprint = L.beam_divergence_rad > 0;
+  fx.incidence = L.incidence_noise;
+  fx.skew = L.sweep_period_s > 0 && (body_v != 0 || body_omega != 0);
+  fx.hedge = has_items(hedge_geometry);
+  fx.glass = has_items(glass_geometry);
+  fx.dark = has_items(dark_geometry);
+  return fx;
+}
+
+// The fans the realism sources need besides the centre one: the footprint's two edges and one
+// per surface class present (hedge, glass, dark); the losses reset.
+void Simulator::Impl::cast_effect_fans(const Vec2& o, const ScanEffects& fx, double c, double s) {
+  const LidarSpec& L = sc->lidar;
+  const std::size_t n = beam_cos.size();
+  const int lo = first_usable, hi = last_usable;
+  if (fan_lost.size() != n) {
+    for (auto* v : {&fan_left, &fan_right, &fan_hedge, &fan_glass, &fan_dark, &fan_geo, &fan_sigma, &skew_tmp})
+      v->assign(n, kInf);
+    fan_lost.assign(n, 0);
+  }
+  std::fill(fan_lost.begin() + lo, fan_lost.begin() + hi + 1, std::uint8_t{0});
+  // The footprint's two edges (a Gaussian beam: 1/4 of the energy each, 1/2 at the centre).
+  // With a divergence of one angular step (the default) the right edge of beam i is the
+  // left edge of beam i + 1: one fan of the half-step rays serves both.
+  const bool shared_edges =
+      fx.footprint && std::abs(L.beam_divergence_rad - scan.angle_increment_rad) < 1e-12 &&
+      hi + 1 < static_cast<int>(n);
+  if (shared_edges) {
+    fan_dirs[static_cast<std::size_t>(hi + 1)] = beam_direction(static_cast<std::size_t>(hi + 1), c, s);
+    cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data(), hi + 1);
+    std::copy(fan_left.begin() + lo + 1, fan_left.begin() + hi + 2, fan_right.begin() + lo);
+  } else if (fx.footprint) {
+    cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data(), hi);
+    cast_solid(o, 0.5 * L.beam_divergence_rad, fan_right.data(), hi);
+  }
+  auto cast_class = [&](const RayCaster& caster, double* z) {
+    std::fill(z + lo, z + hi + 1, kInf);
+    caster.cast_fan(o, pose.theta_rad, scan.angle_min_rad, scan.angle_increment_rad, lo, hi,
+                    fan_dirs.data(), L.range_max_m, z);
+  };
+  if (fx.hedge) cast_class(hedge_geometry, fan_hedge.data());
+  if (fx.glass) cast_class(glass_geometry, fan_glass.data());
+  if (fx.dark) cast_class(dark_geometry, fan_dark.data());
+}
+
+// Per usable beam, the return of the footprint and the surfaces (hedge depth, glass incidence
+// and transmission, dark targets' signal) into fan_best, its losses into fan_lost and its
+// range noise (incidence) into fan_sigma.
+void Simulator::Impl::combine_returns(const ScanEffects& fx) {
+  const LidarSpec& L = sc->lidar;
+  const int lo = first_usable, hi = last_usable;
+  const bool footprint = fx.footprint;
+  const Materials& mat = sc->materials;
+  const double sep = L.mixed_pixel_max_separation_m;
+  const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
+  const double dark_snr_scale = mat.dark_reflectivity / kWhiteKentReflectivity * L.range_max_m * L.range_max_m;
+  Rng rs = rng_surface;
+  if (fx.hedge || fx.glass || fx.dark) {
+    for (int i = lo; i <= hi; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      fan_geo[k] = std::min(std::min(fan_best[k], fan_hedge[k]), std::min(fan_glass[k], fan_dark[k]));
+    }
+  } else {
+    std::copy(fan_best.begin() + lo, fan_best.begin() + hi + 1, fan_geo.begin() + lo);
+  }
+  const double tan_cone = std::tan(mat.glass_specular_cone_rad);
+  for (int i = lo; i <= hi; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    double r = footprint ? footprint_range(fan_left[k], fan_best[k], fan_right[k], sep) : fan_best[k];
+    bool on_dark = false;
+    if (fan_dark[k] < r) {
+      r = fan_dark[k];
+      on_dark = true;
+    }
+    if (fan_hedge[k] < r) {
+      // Free path into the foliage (Beer-Lambert) from an irregular face.
+      const double depth = -mat.hedge_mean_free_path_m * std::log(1.0 - rs.uniform()) -
+                           mat.hedge_roughness_m * rs.uniform();
+      if (depth <= mat.hedge_thickness_m) {
+        const double h = std::max(fan_hedge[k] + depth, 0.0);
+        if (h < r) {
+          r = h;
+          on_dark = false;
+        }
+      }
+    }
+    if (fan_glass[k] < r) {
+      const double tan_inc = tan_incidence(fan_glass.data(), i);
+      if (tan_inc <= tan_cone) {
+        r = fan_glass[k];
+        on_dark = false;
+      } else if (rs.uniform() >= mat.glass_transmission) {
+        fan_lost[k] = 1;  // reflected away
+      }
+    }
+    if (on_dark) {
+      // Received power ~ reflectivity / r^2 (extended Lambertian target); 1 at the range
+      // where the datasheet's white sheet reaches range_max.
+      const double snr = dark_snr_scale / (r * r);
+      const double p_lost = snr <= 1.0 ? 1.0 : std::exp(-3.0 * (snr - 1.0));
+      if (rs.uniform() < p_lost) fan_lost[k] = 1;
+    }
+    const double base = r <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
+    double sigma = base;
+    if (L.incidence_noise && std::isfinite(r)) {
+      // The footprint r * divergence spread in depth by tan(incidence) (uniform: / sqrt 12).
+      const double spread = r * footprint_k * tan_incidence(fan_geo.data(), i);
+      sigma = std::sqrt(base * base + spread * spread);
+    }
+    fan_sigma[k] = sigma;
+    fan_best[k] = r;
+  }
+  rng_surface = rs;
+}
+
+// The scan from fan_best: Gaussian range noise (fan_sigma when the realism sources gave one),
+// dropouts, losses, the range limits; behind the armour the robot's own body.
+void Simulator::Impl::add_range_noise(bool effects) {
+  const LidarSpec& L = sc->lidar;
+  const std::size_t n = beam_cos.size();
+  // The noise loop works on local copies (the stream state, the spec) so that the stores into
+  // the scan, a uint8_t array that may alias anything, do not force them through memory. The
+  // same draws in the same order: one fast_gaussian, then one uniform if dropouts are on.
+  Rng rng = rng_lidar;
+  const double range_min = L.range_min_m, range_max = L.range_max_m, near_limit = L.near_limit_m;
+  const double sigma_near = L.noise_sigma_near_m, sigma_far = L.noise_sigma_far_m;
+  const double p_dropout = L.dropout_probability;
+  const auto armour_range = static_cast<float>(0.5 * range_min);
+  const auto invalid_range = static_cast<float>(range_max);
+  float* const ranges = scan.ranges_m.data();
+  std::uint8_t* const valid = scan.valid.data();
+  const std::uint8_t* const usable = beam_usable.data();
+  const double* const best_of = fan_best.data();
+  const double* const sigma_of = effects ? fan_sigma.data() : nullptr;
+  const std::uint8_t* const lost_of = effects ? fan_lost.data() : nullptr;
+  // Branch-free per beam (hits and misses alternate unpredictably along a scan).
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable[i]) {
+      // Behind the armour: the beam sees the robot's own body.
+      ranges[i] = armour_range;
+      valid[i] = 0;
+      continue;
+    }
+    const double best = best_of[i];
+    const double noise_sigma =
+        sigma_of ? sigma_of[i] : (best <= near_limit ? sigma_near : sigma_far);
+    const double noisy = best + noise_sigma * rng.fast_gaussian();
+    const bool dropout = p_dropout > 0 && rng.uniform() < p_dropout;
+    const bool lost = lost_of && lost_of[i];
+    const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !lost & !(noisy < range_min) &
+                                      !(noisy > range_max));
+    ranges[i] = ok ? static_cast<float>(noisy) : invalid_range;
+    valid[i] = ok ? 1 : 0;
+  }
+  rng_lidar = rng;
+}
+
+// Where the tilted scan plane meets the ground: beam i (bearing a in the robot frame) rises
+// sin(pitch) cos(a) + cos(pitch) sin(roll) sin(a) per metre of its length; the ground is the
+// terrain's features and the level datum. The nearer of that and the geometry's hit.
+void Simulator::Impl::ground_strikes(const Vec2& o, int lo, int hi) {
+  const LidarSpec& L = sc->lidar;
+  const double oz = attitude.ground_m + L.height_m;
+  const double sp = std::sin(attitude.pitch_rad), cp = std::cos(attitude.pitch_rad);
+  const double sr = std::sin(attitude.roll_rad);
+  double max_height = 0;
+  terrain.features_near(o.x(), o.y(), L.range_max_m, &terrain_near, &max_height);
+  // Without features only the level datum: reachable within range only under a steep tilt.
+  const double max_dip = std::abs(sp) + std::abs(cp * sr);
+  if (terrain_near.empty() && (oz <= 0 || max_dip * L.range_max_m < oz)) return;
+  // No beam descends from oz to the highest feature (or the datum below it) within range:
+  // nothing to meet (exact: a beam drops at most max_dip per metre of its length).
+  if (oz - max_height > max_dip * L.range_max_m) return;
+  for (int i = lo; i <= hi; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double dz = sp * beam_cos[k] + cp * sr * beam_sin[k];
+    const double horizontal = std::sqrt(std::max(1.0 - dz * dz, 1e-12));
+    const double rise = dz / horizontal;  // per metre of horizontal travel
+    const double slant = 1.0 / horizontal;
+    const Vec2& d = fan_dirs[k];
+    const double s_max = std::min(fan_best[k], L.range_max_m) / slant;
+    // This beam cannot reach the ground before its hit (exact bounds, as above): rising
+    // beams only meet features higher than the sensor, falling ones only where they have
+    // come down to the highest feature.
+    if (rise >= 0 ? max_height <= oz : oz - max_height > -rise * s_max) continue;
+    const double s = terrain.ground_strike(o.x(), o.y(), oz, d.x(), d.y(), rise, s_max, terrain_near,
+                                           max_height);
+    if (s * slant < fan_best[k]) {
+      fan_best[k] = s * slant;
+      if (!fan_sigma.empty() && fan_sigma.size() == fan_best.size())
+        fan_sigma[k] = fan_best[k] <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
+    }
+  }
+}
+
+// The solid geometry and the moving things into z (reset to +inf) for the fan turned by
+// `offset` (footprint edges).
+void Simulator::Impl::cast_solid(const Vec2& o, double offset, double* z, int hi) {
+  const LidarSpec& L = sc->lidar;
+  const int lo = first_usable;
+  std::fill(z + lo, z + hi + 1, kInf);
+  const Vec2* dirs = fan_dirs.data();
+  if (offset != 0.0) {
+    off_dirs.resize(fan_dirs.size());
+    const double co = std::cos(offset), so = std::sin(offset);
+    for (int i = lo; i <= hi; ++i) {
+      const Vec2& d = fan_dirs[static_cast<std::size_t>(i)];
+      off_dirs[static_cast<std::size_t>(i)] = Vec2(co * d.x() - so * d.y(), so * d.x() + co * d.y());
+    }
+    dirs = off_dirs.data();
+  }
+  cast_fan_items(o, pose.theta_rad, scan.angle_min_rad + offset, scan.angle_increment_rad, lo, hi,
+                 dirs, dyn_segments.data(), dyn_segments.size(), dyn_circles.data(),
+                 dyn_circles.size(), kInf, z);
+  static_geometry.cast_fan(o, pose.theta_rad, scan.angle_min_rad + offset, scan.angle_increment_rad,
+                           lo, hi, dirs, L.range_max_m, z);
+}
+
+// Beam i of the fan z measured dt = (hi - i) beam_dt before the stamp: from the pose then
+// (heading omega dt less, origin v dt behind), to first order: the range at bearing
+// a - omega dt + v dt sin(a) / r, plus v dt cos(a). Interpolated linearly between beams of
+// one surface, nearest across a depth edge.
+void Simulator::Impl::skew_buffer(double* z, double beam_dt, std::uint8_t* lost) {
+  const int lo = first_usable, hi = last_usable;
+  std::copy(z + lo, z + hi + 1, skew_tmp.begin() + lo);
+  lost_tmp.assign(lost + lo, lost + hi + 1);
+  const double inc = scan.angle_increment_rad;
+  for (int i = lo; i <= hi; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double dt = (hi - i) * beam_dt;
+    const double r0 = skew_tmp[k];
+    const double lateral = std::isfinite(r0) ? body_v * dt * beam_sin[k] / r0 : 0.0;
+    const double f = std::clamp(i + (lateral - body_omega * dt) / inc, static_cast<double>(lo),
+                                static_cast<double>(hi));
+    const int j = std::min(static_cast<int>(f), hi);  // f >= lo >= 0: truncation is floor
+    const int j1 = std::min(j + 1, hi);
+    const double w = f - j;
+    const double a = skew_tmp[static_cast<std::size_t>(j)], b = skew_tmp[static_cast<std::size_t>(j1)];
+    double r;
+    if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b)) {
+      r = a + w * (b - a);
+    } else {
+      r = w < 0.5 ? a : b;
+    }
+    z[k] = std::isfinite(r) ? r + body_v * dt * beam_cos[k] : r;
+    lost[k] = lost_tmp[static_cast<std::size_t>((w < 0.5 ? j : j1) - lo)];
+  }
+}
+
+// tan of the incidence angle at beam i from the range profile: |dr/da| / r (central
+// difference over neighbours on the same surface, one-sided at an edge, 0 when alone),
+// capped at 85 deg.
+double Simulator::Impl::tan_incidence(const double* z, int i) const {
+  const double r = z[i];
+  if (!std::isfinite(r)) return 0.0;
+  // (A +inf neighbour fails the comparison.)
+  const double tol = kSlopeRel * r;
+  const double zl = i > first_usable ? z[i - 1] : kInf, zr = i < last_usable ? z[i + 1] : kInf;
+  const bool l = std::abs(zl - r) < tol, rr = std::abs(zr - r) < tol;
+  double diff;
+  if (l && rr) diff = 0.5 * (zr - zl);
+  else if (rr) diff = zr - r;
+  else if (l) diff = r - zl;
+  else return 0.0;
+  return std::min(std::abs(diff) / (r * scan.angle_increment_rad), kMaxTanIncidence);
+}
+
+// The footprint's return from its three parts (edges 1/4 of the energy, centre 1/2): the
+// energy-weighted mean when the parts that return lie within the pulse separation sep (a
+// mixed pixel at a depth edge, the centre on a plane), else the nearest part (the first
+// echo). +inf when no part returns.
+double Simulator::Impl::footprint_range(double left, double centre, double right, double sep) {
+  // Branch-free: a part without a return (+inf) weighs 0 and counts neither as near nor far.
+  const bool fl = std::isfinite(left), fc = std::isfinite(centre), fr = std::isfinite(right);
+  const double near = std::min(std::min(left, centre), right);
+  const double far = std::max(std::max(fl ? left : -kInf, fc ? centre : -kInf), fr ? right : -kInf);
+  const double weight = 0.25 * fl + 0.5 * fc + 0.25 * fr;
+  const double sum = 0.25 * (fl ? left : 0.0) + 0.5 * (fc ? centre : 0.0) + 0.25 * (fr ? right : 0.0);
+  if (weight == 0) return kInf;
+  return far - near <= sep ? sum / weight : near;
+}
+
+}  // namespace magnav::sim
