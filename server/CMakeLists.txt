@@ -79,6 +79,8 @@ target_compile_definitions(magnav_http PUBLIC BOOST_ASIO_NO_DEPRECATED)
 # The CLI: everything above.
 add_library(magnav_server STATIC
   cli/serve.cc
+  cli/serve_args.cc
+  cli/serve_backend.cc
   cli/serve_robot.cc
   cli/demo.cc
   cli/tour.cc

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -195,89 +197,121 @@ int run_suite_command(const std::string& dir, const std::string& courses, const 
 
 }  // namespace
 
-int run_demo(const Args& args) {
+namespace {
+
+// The command line of `magnav demo`.
+struct DemoArgs {
   std::string scenario, json_path, csv_dir, db_path, methods, suite, courses;
   std::string config_path = "config/magnav.json", demo_config_path = demo::kDefaultDemoConfigPath;
   bool config_explicit = false, demo_config_explicit = false, quiet = false;
   long long seeds = -1, first_seed = -1, threads = -1;
+};
+
+// The arguments into *out; the exit status to stop with, or nullopt.
+std::optional<int> parse_demo_args(const Args& args, DemoArgs* out) {
+  DemoArgs& d = *out;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&](std::string* out) {
+    auto value = [&](std::string* into) {
       if (i + 1 >= args.size()) return false;
-      *out = args[++i];
+      *into = args[++i];
       return true;
     };
     std::string v;
     if (a == "--help" || a == "-h") {
       std::printf("%s", kDemoUsage);
       return 0;
-    } else if (a == "--scenario" && value(&scenario)) {
-    } else if (a == "--suite" && value(&suite)) {
-    } else if (a == "--courses" && value(&courses)) {
-    } else if (a == "--json" && value(&json_path)) {
-    } else if (a == "--csv-dir" && value(&csv_dir)) {
-    } else if (a == "--db" && value(&db_path)) {
-    } else if (a == "--methods" && value(&methods)) {
-    } else if (a == "--config" && value(&config_path)) {
-      config_explicit = true;
-    } else if (a == "--demo-config" && value(&demo_config_path)) {
-      demo_config_explicit = true;
+    } else if (a == "--scenario" && value(&d.scenario)) {
+    } else if (a == "--suite" && value(&d.suite)) {
+    } else if (a == "--courses" && value(&d.courses)) {
+    } else if (a == "--json" && value(&d.json_path)) {
+    } else if (a == "--csv-dir" && value(&d.csv_dir)) {
+    } else if (a == "--db" && value(&d.db_path)) {
+    } else if (a == "--methods" && value(&d.methods)) {
+    } else if (a == "--config" && value(&d.config_path)) {
+      d.config_explicit = true;
+    } else if (a == "--demo-config" && value(&d.demo_config_path)) {
+      d.demo_config_explicit = true;
     } else if (a == "--quiet") {
-      quiet = true;
-    } else if (a == "--seeds" && value(&v) && parse_int_argument(v, 1, 100000, &seeds)) {
-    } else if (a == "--first-seed" && value(&v) && parse_int_argument(v, 0, 1000000000, &first_seed)) {
-    } else if (a == "--threads" && value(&v) && parse_int_argument(v, 0, 4096, &threads)) {
+      d.quiet = true;
+    } else if (a == "--seeds" && value(&v) && parse_int_argument(v, 1, 100000, &d.seeds)) {
+    } else if (a == "--first-seed" && value(&v) && parse_int_argument(v, 0, 1000000000, &d.first_seed)) {
+    } else if (a == "--threads" && value(&v) && parse_int_argument(v, 0, 4096, &d.threads)) {
     } else {
       std::fprintf(stderr, "magnav demo: bad or incomplete argument '%s'\n%s", a.c_str(), kDemoUsage);
       return 2;
     }
   }
+  return std::nullopt;
+}
 
+// The configs with the command line's overrides (throws on a bad value or combination).
+demo::DemoOptions demo_options(const DemoArgs& d, demo::LoadedConfigs* cfg) {
+  demo::DemoOptions options = cfg->experiment.demo;
+  if (!d.scenario.empty()) options.scenario = d.scenario;
+  if (d.seeds > 0) options.seeds = static_cast<int>(d.seeds);
+  if (d.first_seed >= 0) options.first_seed = static_cast<std::uint64_t>(d.first_seed);
+  if (!d.methods.empty()) {
+    options.methods.clear();
+    options.extension_methods.clear();
+    for (const auto& m : split_commas(d.methods)) {
+      const bool extension = m == "dcs_hysteresis" || m == "dcs_recovery";
+      (extension ? options.extension_methods : options.methods).push_back(m);
+    }
+  }
+  demo::parse_methods(options.methods);
+  demo::parse_methods(options.extension_methods);
+  if (d.threads >= 0) cfg->experiment.threads = static_cast<int>(d.threads);
+  if (!d.suite.empty() || !d.courses.empty()) {
+    if (d.suite.empty()) throw std::invalid_argument("--courses needs --suite");
+    if (!d.scenario.empty() || !d.csv_dir.empty() || !d.db_path.empty())
+      throw std::invalid_argument("--suite does not combine with --scenario, --csv-dir or --db");
+  }
+  return options;
+}
+
+// The table printed; then the JSON report, the CSV files and the database, each on its own.
+int print_and_write(const DemoArgs& d, const demo::DemoReport& report, demo::RunStore* store) {
+  std::printf("%s", demo::format_demo_table(report).c_str());
+  std::fflush(stdout);
+  std::vector<std::function<void()>> outputs;
+  if (!d.json_path.empty()) outputs.emplace_back([&] { demo::write_text_file(d.json_path, demo::to_json(report).dump(2) + "\n"); });
+  if (!d.csv_dir.empty()) outputs.emplace_back([&] { demo::write_demo_csv(report, d.csv_dir); });
+  if (store) outputs.emplace_back([&] { std::printf("%s\n", store->store_demo(report).c_str()); });
+  const bool written = write_outputs("demo", outputs);
+  return report.errors.empty() && written ? 0 : 1;
+}
+
+}  // namespace
+
+int run_demo(const Args& args) {
+  DemoArgs d;
+  if (auto rc = parse_demo_args(args, &d)) return *rc;
   demo::LoadedConfigs cfg;
   demo::DemoOptions options;
   std::shared_ptr<const sim::Scenario> world;
   std::string scenario_path;
   std::unique_ptr<demo::RunStore> store;
   try {
-    cfg = demo::load_configs(config_path, config_explicit, demo_config_path, demo_config_explicit);
-    options = cfg.experiment.demo;
-    if (!scenario.empty()) options.scenario = scenario;
-    if (seeds > 0) options.seeds = static_cast<int>(seeds);
-    if (first_seed >= 0) options.first_seed = static_cast<std::uint64_t>(first_seed);
-    if (!methods.empty()) {
-      options.methods.clear();
-      options.extension_methods.clear();
-      for (const auto& m : split_commas(methods)) {
-        const bool extension = m == "dcs_hysteresis" || m == "dcs_recovery";
-        (extension ? options.extension_methods : options.methods).push_back(m);
-      }
-    }
-    demo::parse_methods(options.methods);
-    demo::parse_methods(options.extension_methods);
-    if (threads >= 0) cfg.experiment.threads = static_cast<int>(threads);
-    if (!suite.empty() || !courses.empty()) {
-      if (suite.empty()) throw std::invalid_argument("--courses needs --suite");
-      if (!scenario.empty() || !csv_dir.empty() || !db_path.empty())
-        throw std::invalid_argument("--suite does not combine with --scenario, --csv-dir or --db");
-    }
-    if (!suite.empty()) return run_suite_command(suite, courses, json_path, cfg, options, quiet);
+    cfg = demo::load_configs(d.config_path, d.config_explicit, d.demo_config_path, d.demo_config_explicit);
+    options = demo_options(d, &cfg);
+    if (!d.suite.empty()) return run_suite_command(d.suite, d.courses, d.json_path, cfg, options, d.quiet);
     scenario_path = sim::resolve_scenario(options.scenario, cfg.scenarios_dir);
     world = sim::load_scenario_file(scenario_path);
     if (auto err = sim::check_against_nav(sim::scenario_info(*world), cfg.nav))
       throw std::runtime_error(scenario_path + ": " + *err);
-    demo::prepare_output_file(json_path);
-    demo::prepare_output_dir(csv_dir);
-    if (!db_path.empty()) store = demo::open_run_store(db_path);
+    demo::prepare_output_file(d.json_path);
+    demo::prepare_output_dir(d.csv_dir);
+    if (!d.db_path.empty()) store = demo::open_run_store(d.db_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "magnav demo: %s\n", e.what());
     return 2;
   }
-
   demo::BatchControl control;
   control.threads = cfg.experiment.threads;
-  control.keep_samples = !csv_dir.empty() || store != nullptr;
+  control.keep_samples = !d.csv_dir.empty() || store != nullptr;
   control.progress_tty = demo::stdout_is_tty();
-  control.quiet = quiet;
+  control.quiet = d.quiet;
   demo::DemoReport report;
   try {
     report = demo::run_demo_batch(world, options.scenario, scenario_path, cfg.nav, options, control);
@@ -285,15 +319,7 @@ int run_demo(const Args& args) {
     std::fprintf(stderr, "magnav demo: %s\n", e.what());
     return 1;
   }
-  std::printf("%s", demo::format_demo_table(report).c_str());
-  std::fflush(stdout);
-
-  std::vector<std::function<void()>> outputs;
-  if (!json_path.empty()) outputs.emplace_back([&] { demo::write_text_file(json_path, demo::to_json(report).dump(2) + "\n"); });
-  if (!csv_dir.empty()) outputs.emplace_back([&] { demo::write_demo_csv(report, csv_dir); });
-  if (store) outputs.emplace_back([&] { std::printf("%s\n", store->store_demo(report).c_str()); });
-  const bool written = write_outputs("demo", outputs);
-  return report.errors.empty() && written ? 0 : 1;
+  return print_and_write(d, report, store.get());
 }
 
 }  // namespace magnav::cli

@@ -146,6 +146,118 @@ int replay_route_logs(const std::string& teach_path, const std::vector<std::stri
   return 0;
 }
 
+// The summary lines of one CARMEN log's revisits.
+void print_carmen_summary(const std::string& path, const replay::CarmenRevisitReport& rep,
+                          const replay::CarmenRevisitOptions& options) {
+  const nav::LateralFrame frame = options.windows.frame;
+  std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg, %s frame; "
+              "left window present in %d scans, right in %d\n",
+              path.c_str(), rep.scans_used, rep.path_length_m, options.windows.range_meters,
+              options.windows.angle_radians / nav::kDegToRad, nav::to_string(frame).data(),
+              rep.left_present_scans, rep.right_present_scans);
+  std::printf(" %zu revisits (within %.2f m and %.2f rad of a pose >= %.0f m of travel "
+              "earlier): both windows usable %d, one %d, none %d\n",
+              rep.revisits.size(), options.revisit_radius_meters, options.revisit_heading_radians,
+              options.min_travel_between_meters, rep.both_usable, rep.one_usable, rep.none_usable);
+  std::printf(" lateral-offset |error| (estimate - offset from the poses):\n");
+  print_stats("both windows usable", rep.both);
+  print_stats("one window usable", rep.one);
+  print_stats("any window usable", rep.any);
+  print_stats("both, paper's rule", rep.both_paper_usable);
+  std::printf("   (both present and within %.1f m whatever their front-edge gains; a revisit "
+              "without an estimate counts as the whole offset)\n",
+              options.usable_difference_meters);
+  std::printf(" sign check (+ = left of the earlier path): with the sign flipped the median "
+              "error where both are usable would be %.3f m\n",
+              rep.both_sign_flipped.median);
+}
+
+// The frame check (the current scan's g in each frame, both windows usable): printed, and as JSON.
+nlohmann::json frame_check(const replay::CarmenRevisitReport& rep) {
+  std::printf(" frame check (the current scan's g in each frame, both windows usable):");
+  nlohmann::json by_frame = nlohmann::json::object();
+  for (int f = 0; f < nav::kLateralFrameCount; ++f) {
+    const auto name = nav::to_string(static_cast<nav::LateralFrame>(f));
+    const replay::ErrorStats& e = rep.both_by_frame[f];
+    std::printf("%s %s n=%zu median %.3f m p90 %.3f m", f == 0 ? "" : ";", name.data(), e.count,
+                e.median, e.p90);
+    by_frame[std::string(name)] = stats_json(e);
+  }
+  std::printf("\n");
+  return by_frame;
+}
+
+// The front-edge correction off and on, on the same revisits (carmen_revisits.h): printed,
+// and as JSON.
+nlohmann::json front_edge_check(const replay::CarmenRevisitReport& rep, nav::LateralFrame frame) {
+  nlohmann::json by_front_edge = nlohmann::json::object();
+  struct CheckSet {
+    const char* key;
+    const char* what;
+    const std::array<replay::ErrorStats, 2>* stats;
+  };
+  const std::array<CheckSet, 2> sets{
+      {{"paper_rule", "revisits both of whose sides pass the paper's rule", &rep.both_by_front_edge},
+       {"kept", "revisits both usable with it on", &rep.kept_by_front_edge}}};
+  for (const auto& [key, what, stats] : sets) {
+    std::printf(" front-edge check (%s frame), %s:", nav::to_string(frame).data(), what);
+    nlohmann::json pair = nlohmann::json::object();
+    for (int c = 0; c < 2; ++c) {
+      const replay::ErrorStats& e = (*stats)[c];
+      std::printf("%s correction %s n=%zu median %.3f m p90 %.3f m", c == 0 ? "" : ";",
+                  c ? "on" : "off", e.count, e.median, e.p90);
+      pair[c ? "on" : "off"] = stats_json(e);
+    }
+    std::printf("\n");
+    by_front_edge[key] = std::move(pair);
+  }
+  return by_front_edge;
+}
+
+nlohmann::json revisits_json(const replay::CarmenRevisitReport& rep) {
+  nlohmann::json revisits = nlohmann::json::array();
+  for (const auto& v : rep.revisits) {
+    revisits.push_back({{"line", rep.scans[v.current].line}, {"map_line", rep.scans[v.map].line},
+                        {"distance_m", v.distance_m}, {"along_offset_m", v.along_offset_m},
+                        {"heading_difference_rad", v.heading_difference_rad},
+                        {"true_offset_m", v.true_offset_m},
+                        {"left_offset_m", num_or_null(v.left_offset_m)},
+                        {"right_offset_m", num_or_null(v.right_offset_m)},
+                        {"estimate_m", num_or_null(v.estimate_m)},
+                        {"left_gain", num_or_null(v.now_g.left_gain)},
+                        {"right_gain", num_or_null(v.now_g.right_gain)},
+                        {"usable_windows", v.usable_windows},
+                        {"error_m", num_or_null(v.error_m)}});
+  }
+  return revisits;
+}
+
+// One log's result as JSON; the frame and front-edge checks print their lines on the way.
+nlohmann::json carmen_result_json(const std::string& path, const replay::CarmenRevisitReport& rep,
+                                  const replay::CarmenRevisitOptions& options) {
+  const nav::LateralFrame frame = options.windows.frame;
+  nlohmann::json by_frame = frame_check(rep);  // printed first, then the front-edge lines
+  nlohmann::json by_front_edge = front_edge_check(rep, frame);
+  return {{"file", path},
+          {"scans", rep.scans_used},
+          {"path_length_m", rep.path_length_m},
+          {"window_range_m", options.windows.range_meters},
+          {"window_angle_deg", options.windows.angle_radians / nav::kDegToRad},
+          {"window_frame", std::string(nav::to_string(frame))},
+          {"revisit_count", rep.revisits.size()},
+          {"both_usable", rep.both_usable},
+          {"one_usable", rep.one_usable},
+          {"none_usable", rep.none_usable},
+          {"error_both_usable", stats_json(rep.both)},
+          {"error_one_usable", stats_json(rep.one)},
+          {"error_any_usable", stats_json(rep.any)},
+          {"error_both_usable_paper_rule", stats_json(rep.both_paper_usable)},
+          {"error_both_usable_sign_flipped", stats_json(rep.both_sign_flipped)},
+          {"error_both_usable_by_frame", std::move(by_frame)},
+          {"error_both_usable_by_front_edge", std::move(by_front_edge)},
+          {"revisits", revisits_json(rep)}};
+}
+
 int replay_carmen_logs(const std::vector<std::string>& logs,
                        const replay::CarmenRevisitOptions& options, nlohmann::json* out) {
   nlohmann::json results = nlohmann::json::array();
@@ -160,91 +272,8 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
       std::fprintf(stderr, "magnav replay: %s\n", r.error().c_str());
       return 1;
     }
-    const nav::LateralFrame frame = options.windows.frame;
-    std::printf("carmen %s: %zu scans, %.0f m of path; windows R %.1f m, alpha %.0f deg, %s frame; "
-                "left window present in %d scans, right in %d\n",
-                path.c_str(), r->scans_used, r->path_length_m, options.windows.range_meters,
-                options.windows.angle_radians / nav::kDegToRad, nav::to_string(frame).data(),
-                r->left_present_scans, r->right_present_scans);
-    std::printf(" %zu revisits (within %.2f m and %.2f rad of a pose >= %.0f m of travel "
-                "earlier): both windows usable %d, one %d, none %d\n",
-                r->revisits.size(), options.revisit_radius_meters, options.revisit_heading_radians,
-                options.min_travel_between_meters, r->both_usable, r->one_usable, r->none_usable);
-    std::printf(" lateral-offset |error| (estimate - offset from the poses):\n");
-    print_stats("both windows usable", r->both);
-    print_stats("one window usable", r->one);
-    print_stats("any window usable", r->any);
-    print_stats("both, paper's rule", r->both_paper_usable);
-    std::printf("   (both present and within %.1f m whatever their front-edge gains; a revisit "
-                "without an estimate counts as the whole offset)\n",
-                options.usable_difference_meters);
-    std::printf(" sign check (+ = left of the earlier path): with the sign flipped the median "
-                "error where both are usable would be %.3f m\n",
-                r->both_sign_flipped.median);
-    std::printf(" frame check (the current scan's g in each frame, both windows usable):");
-    nlohmann::json by_frame = nlohmann::json::object();
-    for (int f = 0; f < nav::kLateralFrameCount; ++f) {
-      const auto name = nav::to_string(static_cast<nav::LateralFrame>(f));
-      const replay::ErrorStats& e = r->both_by_frame[f];
-      std::printf("%s %s n=%zu median %.3f m p90 %.3f m", f == 0 ? "" : ";", name.data(), e.count,
-                  e.median, e.p90);
-      by_frame[std::string(name)] = stats_json(e);
-    }
-    std::printf("\n");
-    // The correction off and on, on the same revisits (carmen_revisits.h).
-    nlohmann::json by_front_edge = nlohmann::json::object();
-    struct CheckSet {
-      const char* key;
-      const char* what;
-      const std::array<replay::ErrorStats, 2>* stats;
-    };
-    const std::array<CheckSet, 2> sets{
-        {{"paper_rule", "revisits both of whose sides pass the paper's rule", &r->both_by_front_edge},
-         {"kept", "revisits both usable with it on", &r->kept_by_front_edge}}};
-    for (const auto& [key, what, stats] : sets) {
-      std::printf(" front-edge check (%s frame), %s:", nav::to_string(frame).data(), what);
-      nlohmann::json pair = nlohmann::json::object();
-      for (int c = 0; c < 2; ++c) {
-        const replay::ErrorStats& e = (*stats)[c];
-        std::printf("%s correction %s n=%zu median %.3f m p90 %.3f m", c == 0 ? "" : ";",
-                    c ? "on" : "off", e.count, e.median, e.p90);
-        pair[c ? "on" : "off"] = stats_json(e);
-      }
-      std::printf("\n");
-      by_front_edge[key] = std::move(pair);
-    }
-    nlohmann::json revisits = nlohmann::json::array();
-    for (const auto& v : r->revisits) {
-      revisits.push_back({{"line", r->scans[v.current].line}, {"map_line", r->scans[v.map].line},
-                          {"distance_m", v.distance_m}, {"along_offset_m", v.along_offset_m},
-                          {"heading_difference_rad", v.heading_difference_rad},
-                          {"true_offset_m", v.true_offset_m},
-                          {"left_offset_m", num_or_null(v.left_offset_m)},
-                          {"right_offset_m", num_or_null(v.right_offset_m)},
-                          {"estimate_m", num_or_null(v.estimate_m)},
-                          {"left_gain", num_or_null(v.now_g.left_gain)},
-                          {"right_gain", num_or_null(v.now_g.right_gain)},
-                          {"usable_windows", v.usable_windows},
-                          {"error_m", num_or_null(v.error_m)}});
-    }
-    results.push_back({{"file", path},
-                       {"scans", r->scans_used},
-                       {"path_length_m", r->path_length_m},
-                       {"window_range_m", options.windows.range_meters},
-                       {"window_angle_deg", options.windows.angle_radians / nav::kDegToRad},
-                       {"window_frame", std::string(nav::to_string(frame))},
-                       {"revisit_count", r->revisits.size()},
-                       {"both_usable", r->both_usable},
-                       {"one_usable", r->one_usable},
-                       {"none_usable", r->none_usable},
-                       {"error_both_usable", stats_json(r->both)},
-                       {"error_one_usable", stats_json(r->one)},
-                       {"error_any_usable", stats_json(r->any)},
-                       {"error_both_usable_paper_rule", stats_json(r->both_paper_usable)},
-                       {"error_both_usable_sign_flipped", stats_json(r->both_sign_flipped)},
-                       {"error_both_usable_by_frame", std::move(by_frame)},
-                       {"error_both_usable_by_front_edge", std::move(by_front_edge)},
-                       {"revisits", std::move(revisits)}});
+    print_carmen_summary(path, r.value(), options);
+    results.push_back(carmen_result_json(path, r.value(), options));
   }
   (*out)["carmen"] = std::move(results);
   return 0;
@@ -252,13 +281,60 @@ int replay_carmen_logs(const std::vector<std::string>& logs,
 
 }  // namespace
 
-int run_replay(const Args& args) {
+namespace {
+
+// The command line of `magnav replay`.
+struct ReplayArgs {
   std::string teach, json_path, config_path;
   std::vector<std::string> repeats, carmen;
-  replay::CarmenRevisitOptions carmen_options;
   std::optional<double> window_range_m, window_angle_rad;
   std::optional<nav::LateralFrame> window_frame;
   bool azimuth_clockwise = false;
+};
+
+// One option with its value v into d; the exit status to stop with, or nullopt.
+std::optional<int> parse_replay_option(const std::string& a, const std::string& v, ReplayArgs& d) {
+  if (a == "--teach") {
+    d.teach = v;
+  } else if (a == "--repeat") {
+    d.repeats.push_back(v);
+  } else if (a == "--carmen") {
+    d.carmen.push_back(v);
+  } else if (a == "--json") {
+    d.json_path = v;
+  } else if (a == "--config") {
+    d.config_path = v;
+  } else if (a == "--window-frame") {
+    nav::LateralFrame frame{};
+    if (nav::parse_lateral_frame(v, &frame)) {
+      d.window_frame = frame;
+    } else {
+      std::fprintf(stderr, "magnav replay: --window-frame: must be robot, route or node, not '%s'\n",
+                   v.c_str());
+      return 2;
+    }
+  } else if (a == "--window-range-m" || a == "--window-angle-deg") {
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (end == v.c_str() || *end != '\0' || !std::isfinite(x) || x <= 0.0) {
+      std::fprintf(stderr, "magnav replay: %s: not a positive number: '%s'\n", a.c_str(),
+                   v.c_str());
+      return 2;
+    }
+    if (a == "--window-range-m") {
+      d.window_range_m = x;
+    } else {
+      d.window_angle_rad = x * nav::kDegToRad;
+    }
+  } else {
+    std::fprintf(stderr, "magnav replay: unknown option '%s'\n%s", a.c_str(), kUsage);
+    return 2;
+  }
+  return std::nullopt;
+}
+
+std::optional<int> parse_replay_args(const Args& args, ReplayArgs* out) {
+  ReplayArgs& d = *out;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
@@ -266,7 +342,7 @@ int run_replay(const Args& args) {
       return 0;
     }
     if (a == "--azimuth-clockwise") {
-      azimuth_clockwise = true;
+      d.azimuth_clockwise = true;
       continue;
     }
     if (i + 1 >= args.size()) {
@@ -274,79 +350,52 @@ int run_replay(const Args& args) {
                    kUsage);
       return 2;
     }
-    const std::string& v = args[++i];
-    if (a == "--teach") {
-      teach = v;
-    } else if (a == "--repeat") {
-      repeats.push_back(v);
-    } else if (a == "--carmen") {
-      carmen.push_back(v);
-    } else if (a == "--json") {
-      json_path = v;
-    } else if (a == "--config") {
-      config_path = v;
-    } else if (a == "--window-frame") {
-      nav::LateralFrame frame{};
-      if (nav::parse_lateral_frame(v, &frame)) {
-        window_frame = frame;
-      } else {
-        std::fprintf(stderr, "magnav replay: --window-frame: must be robot, route or node, not '%s'\n",
-                     v.c_str());
-        return 2;
-      }
-    } else if (a == "--window-range-m" || a == "--window-angle-deg") {
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !std::isfinite(x) || x <= 0.0) {
-        std::fprintf(stderr, "magnav replay: %s: not a positive number: '%s'\n", a.c_str(),
-                     v.c_str());
-        return 2;
-      }
-      if (a == "--window-range-m") {
-        window_range_m = x;
-      } else {
-        window_angle_rad = x * nav::kDegToRad;
-      }
-    } else {
-      std::fprintf(stderr, "magnav replay: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
-    }
+    if (auto rc = parse_replay_option(a, args[++i], d)) return rc;
   }
-  if (teach.empty() != repeats.empty() || (teach.empty() && carmen.empty())) {
+  if (d.teach.empty() != d.repeats.empty() || (d.teach.empty() && d.carmen.empty())) {
     std::fprintf(stderr, "magnav replay: give --teach with --repeat, or --carmen\n%s", kUsage);
     return 2;
   }
+  return std::nullopt;
+}
+
+}  // namespace
+
+int run_replay(const Args& args) {
+  ReplayArgs d;
+  if (auto rc = parse_replay_args(args, &d)) return *rc;
   try {
-    demo::prepare_output_file(json_path);  // refused now, not after the replay
+    demo::prepare_output_file(d.json_path);  // refused now, not after the replay
   } catch (const std::exception& e) {
     std::fprintf(stderr, "magnav replay: %s\n", e.what());
     return 2;
   }
   nav::NavOptions nav_options;
-  if (!config_path.empty()) {
+  if (!d.config_path.empty()) {
     try {
-      nav_options = config::load_config_file(config_path).nav;
+      nav_options = config::load_config_file(d.config_path).nav;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "magnav replay: %s\n", e.what());
       return 1;
     }
   }
+  replay::CarmenRevisitOptions carmen_options;
   carmen_options.windows = nav_options.lateral;
-  if (window_range_m) carmen_options.windows.range_meters = *window_range_m;
-  if (window_angle_rad) carmen_options.windows.angle_radians = *window_angle_rad;
-  if (window_frame) carmen_options.windows.frame = *window_frame;
+  if (d.window_range_m) carmen_options.windows.range_meters = *d.window_range_m;
+  if (d.window_angle_rad) carmen_options.windows.angle_radians = *d.window_angle_rad;
+  if (d.window_frame) carmen_options.windows.frame = *d.window_frame;
   nlohmann::json out = nlohmann::json::object();
-  if (!teach.empty()) {
-    if (const int rc = replay_route_logs(teach, repeats, nav_options, azimuth_clockwise, &out); rc != 0)
+  if (!d.teach.empty()) {
+    if (const int rc = replay_route_logs(d.teach, d.repeats, nav_options, d.azimuth_clockwise, &out); rc != 0)
       return rc;
   }
-  if (!carmen.empty()) {
-    if (const int rc = replay_carmen_logs(carmen, carmen_options, &out); rc != 0) return rc;
+  if (!d.carmen.empty()) {
+    if (const int rc = replay_carmen_logs(d.carmen, carmen_options, &out); rc != 0) return rc;
   }
-  if (!json_path.empty()) {
+  if (!d.json_path.empty()) {
     std::fflush(stdout);  // the report first, also when --json is /dev/stdout
     try {
-      demo::write_text_file(json_path, out.dump(2) + "\n");
+      demo::write_text_file(d.json_path, out.dump(2) + "\n");
     } catch (const std::exception& e) {
       std::fprintf(stderr, "magnav replay: %s\n", e.what());
       return 1;
