@@ -171,42 +171,34 @@ void Localizer::diffuse() {
   }
 }
 
-void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
-  if (map_ == nullptr || map_->size() < 2 || p_.empty()) return;
-  if (!std::isfinite(bz_gauss) || !std::isfinite(theta_y_rad)) return;
+// Heading: only where the field is stable (bz matches the map, the map azimuth is smooth).
+void Localizer::correct_heading(double bz_gauss, double theta_y_rad) {
   const std::vector<RouteNode>& nodes = map_->nodes();
-
-  // Heading: only where the field is stable (bz matches the map, the map azimuth is smooth).
-  {
-    const std::size_t ni = map_->nearest_index(estimate_.d_m);
-    const RouteNode& node = nodes[ni];
-    estimate_.pm = 1.0 - std::abs(node.bz_gauss - bz_gauss) / bmax_gauss_;
-    const long reach = std::max(1L, std::lround(0.5 / map_->spacing_m()));
-    double variation = 0.0;
-    for (long k = -reach; k <= reach; ++k) {
-      const long j = static_cast<long>(ni) + k;
-      if (j < 0 || j >= static_cast<long>(nodes.size())) continue;
-      variation = std::max(variation,
-                           std::abs(wrap_pi(nodes[static_cast<std::size_t>(j)].theta_y_rad -
-                                               node.theta_y_rad)));
-    }
-    estimate_.heading_corrected = false;
-    if (estimate_.pm >= options_.stable_field_pm_threshold &&
-        variation <= options_.stable_azimuth_variation_radians) {
-      const double theta_mag = node.theta_rad + wrap_pi(theta_y_rad - node.theta_y_rad);
-      theta_rad_ += options_.heading_correction_gain * wrap_pi(theta_mag - theta_rad_);
-      estimate_.theta_rad = theta_rad_;
-      estimate_.heading_corrected = true;
-    }
+  const std::size_t ni = map_->nearest_index(estimate_.d_m);
+  const RouteNode& node = nodes[ni];
+  estimate_.pm = 1.0 - std::abs(node.bz_gauss - bz_gauss) / bmax_gauss_;
+  const long reach = std::max(1L, std::lround(0.5 / map_->spacing_m()));
+  double variation = 0.0;
+  for (long k = -reach; k <= reach; ++k) {
+    const long j = static_cast<long>(ni) + k;
+    if (j < 0 || j >= static_cast<long>(nodes.size())) continue;
+    variation = std::max(variation,
+                         std::abs(wrap_pi(nodes[static_cast<std::size_t>(j)].theta_y_rad -
+                                             node.theta_y_rad)));
   }
+  estimate_.heading_corrected = false;
+  if (estimate_.pm >= options_.stable_field_pm_threshold &&
+      variation <= options_.stable_azimuth_variation_radians) {
+    const double theta_mag = node.theta_rad + wrap_pi(theta_y_rad - node.theta_y_rad);
+    theta_rad_ += options_.heading_correction_gain * wrap_pi(theta_mag - theta_rad_);
+    estimate_.theta_rad = theta_rad_;
+    estimate_.heading_corrected = true;
+  }
+}
 
-  // Along-track: no update while (nearly) stopped.
-  if (std::abs(since_update_m_) < options_.min_motion_for_update_meters) return;
-  since_update_m_ = 0.0;
-  diffuse();
-  const double bz = bz_gauss - bias_gauss_;
-  const double bz_sigma = std::max(options_.bz_sigma_gauss, 1.25 * residual_mean_abs_gauss_);
-  estimate_.bz_sigma_gauss = bz_sigma;
+// The grid's posterior times the robust likelihood of bz (bias removed) at each cell,
+// normalised (restarted around the estimate if numerically dead).
+void Localizer::weigh_bz(double bz, double bz_sigma) {
   const double inv_sigma = 1.0 / bz_sigma;
   const double p_out = options_.bz_outlier_probability;
   double sum = 0.0;
@@ -228,24 +220,42 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
     }
   }
   for (double& v : p_) v /= sum;
+}
+
+// The residual at the grid's estimate feeds the bz noise and the bz bias estimates.
+void Localizer::adapt_bz_noise_and_bias(double bz, double bz_sigma) {
+  const double signed_residual =
+      std::clamp(bz - map_bz(grid_d_m_), -3.0 * bz_sigma, 3.0 * bz_sigma);
+  // Plain running means over the first 1/rate updates, then exponential forgetting.
+  const double first = 1.0 / static_cast<double>(estimate_.magnetic_updates + 1);
+  if (options_.bz_noise_adaptation_rate > 0.0) {
+    const double rate = std::max(options_.bz_noise_adaptation_rate, first);
+    residual_mean_abs_gauss_ += rate * (std::abs(signed_residual) - residual_mean_abs_gauss_);
+  }
+  if (options_.bz_bias_adaptation_rate > 0.0) {
+    const double bias_rate = std::max(options_.bz_bias_adaptation_rate, first);
+    bias_gauss_ = std::clamp(bias_gauss_ + bias_rate * signed_residual,
+                             -options_.bz_bias_max_gauss, options_.bz_bias_max_gauss);
+    estimate_.bz_bias_gauss = bias_gauss_;
+  }
+}
+
+void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
+  if (map_ == nullptr || map_->size() < 2 || p_.empty()) return;
+  if (!std::isfinite(bz_gauss) || !std::isfinite(theta_y_rad)) return;
+  correct_heading(bz_gauss, theta_y_rad);
+
+  // Along-track: no update while (nearly) stopped.
+  if (std::abs(since_update_m_) < options_.min_motion_for_update_meters) return;
+  since_update_m_ = 0.0;
+  diffuse();
+  const double bz = bz_gauss - bias_gauss_;
+  const double bz_sigma = std::max(options_.bz_sigma_gauss, 1.25 * residual_mean_abs_gauss_);
+  estimate_.bz_sigma_gauss = bz_sigma;
+  weigh_bz(bz, bz_sigma);
   ++estimate_.magnetic_updates;
   summarize();
-  {
-    const double signed_residual =
-        std::clamp(bz - map_bz(grid_d_m_), -3.0 * bz_sigma, 3.0 * bz_sigma);
-    // Plain running means over the first 1/rate updates, then exponential forgetting.
-    const double first = 1.0 / static_cast<double>(estimate_.magnetic_updates + 1);
-    if (options_.bz_noise_adaptation_rate > 0.0) {
-      const double rate = std::max(options_.bz_noise_adaptation_rate, first);
-      residual_mean_abs_gauss_ += rate * (std::abs(signed_residual) - residual_mean_abs_gauss_);
-    }
-    if (options_.bz_bias_adaptation_rate > 0.0) {
-      const double bias_rate = std::max(options_.bz_bias_adaptation_rate, first);
-      bias_gauss_ = std::clamp(bias_gauss_ + bias_rate * signed_residual,
-                               -options_.bz_bias_max_gauss, options_.bz_bias_max_gauss);
-      estimate_.bz_bias_gauss = bias_gauss_;
-    }
-  }
+  adapt_bz_noise_and_bias(bz, bz_sigma);
   recenter();
   if (scale_sigma_ > 0.0) equivalent_travel_m_ = estimate_.grid_sigma_m / scale_sigma_;
   gate(gate_travel_m_, bz, bz_sigma);
@@ -255,8 +265,8 @@ void Localizer::update_magnetic(double bz_gauss, double theta_y_rad) {
 }
 
 // Decides whether the reported d takes the grid's estimate (options.h, nav/README.md).
-void Localizer::gate(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss) {
-  gate_travel_m_ = 0.0;
+// The posterior mass within the gate's half width of the grid's mode (estimate_.peak_mass).
+double Localizer::gate_peak_mass() {
   const std::size_t n = p_.size();
   std::size_t mode = 0;
   for (std::size_t i = 1; i < n; ++i) {
@@ -268,41 +278,49 @@ void Localizer::gate(double travel_since_last_m, double bz_gauss, double bz_sigm
   double mass = 0.0;
   for (long i = lo; i <= hi; ++i) mass += p_[static_cast<std::size_t>(i)];
   estimate_.peak_mass = mass;
-  const double c = grid_d_m_ - estimate_.d_m;
-  const double l = out_travel_m_;
-  const double gs = options_.gate_odometry_scale_sigma, gn = options_.gate_odometry_noise_sigma_meters;
-  const double grid_var = grid_variance_m2_ + pending_variance_m2_;
-  const double allowed = std::sqrt(grid_var + out_anchor_var_m2_ + gs * gs * l * l + gn * gn * l);
-  estimate_.innovation_sigmas = allowed > 0.0 ? std::abs(c) / allowed : kNaN;
-  {
-    // Windowed evidence: robust log-likelihood of this bz at the grid's d and at the current d.
-    const double p_out = options_.bz_outlier_probability;
-    auto loglik = [&](double d) {
-      const double z = (bz_gauss - map_bz(d)) / bz_sigma_gauss;
-      return std::log((1.0 - p_out) * std::exp(-0.5 * z * z) + p_out);
-    };
-    const double w = options_.gate_evidence_window_meters;
-    const double forget = w > 0.0 ? std::exp(-travel_since_last_m / w) : 0.0;
-    evidence_log_ratio_ = forget * evidence_log_ratio_ + loglik(grid_d_m_) - loglik(estimate_.d_m);
-    estimate_.evidence_log_ratio = evidence_log_ratio_;
-    // Odometry first: the same, for the grid's track against odometry alone's.
-    const double wo = options_.odometry_first_evidence_window_meters;
-    const double forget_o = wo > 0.0 ? std::exp(-travel_since_last_m / wo) : 0.0;
-    odometry_first_log_ratio_ = forget_o * odometry_first_log_ratio_ + loglik(grid_d_m_) -
-                                loglik(estimate_.odometry_d_m);
-    estimate_.odometry_first_log_ratio = odometry_first_log_ratio_;
-  }
-  LocalizerGate decision = LocalizerGate::kAccepted;
+  return mass;
+}
+
+// Windowed evidence for the grid's d over the current d and over odometry alone's.
+void Localizer::update_gate_evidence(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss) {
+  // Windowed evidence: robust log-likelihood of this bz at the grid's d and at the current d.
+  const double p_out = options_.bz_outlier_probability;
+  auto loglik = [&](double d) {
+    const double z = (bz_gauss - map_bz(d)) / bz_sigma_gauss;
+    return std::log((1.0 - p_out) * std::exp(-0.5 * z * z) + p_out);
+  };
+  const double w = options_.gate_evidence_window_meters;
+  const double forget = w > 0.0 ? std::exp(-travel_since_last_m / w) : 0.0;
+  evidence_log_ratio_ = forget * evidence_log_ratio_ + loglik(grid_d_m_) - loglik(estimate_.d_m);
+  estimate_.evidence_log_ratio = evidence_log_ratio_;
+  // Odometry first: the same, for the grid's track against odometry alone's.
+  const double wo = options_.odometry_first_evidence_window_meters;
+  const double forget_o = wo > 0.0 ? std::exp(-travel_since_last_m / wo) : 0.0;
+  odometry_first_log_ratio_ = forget_o * odometry_first_log_ratio_ + loglik(grid_d_m_) -
+                              loglik(estimate_.odometry_d_m);
+  estimate_.odometry_first_log_ratio = odometry_first_log_ratio_;
+}
+
+// What the gate decides for the grid's fix: the first test it fails, else accepted (before the
+// rate limit).
+LocalizerGate Localizer::gate_decision(double mass, double c, double allowed) const {
   if (!(estimate_.grid_sigma_m <= options_.gate_max_sigma_meters)) {
-    decision = LocalizerGate::kTooWide;
+    return LocalizerGate::kTooWide;
   } else if (!(mass >= options_.gate_min_peak_mass_fraction)) {
-    decision = LocalizerGate::kAmbiguous;
+    return LocalizerGate::kAmbiguous;
   } else if (!(std::abs(c) <= options_.gate_max_innovation_sigmas * allowed)) {
-    decision = LocalizerGate::kInconsistent;
+    return LocalizerGate::kInconsistent;
   } else if (options_.gate_min_evidence_log_ratio > 0.0 &&
              !(evidence_log_ratio_ >= options_.gate_min_evidence_log_ratio)) {
-    decision = LocalizerGate::kUnexplained;
+    return LocalizerGate::kUnexplained;
   }
+  return LocalizerGate::kAccepted;
+}
+
+// Odometry first: the release back to odometry alone, and while not locked the count towards
+// the switch; true when the gate is done for this fix (d stays odometry's, or the switch took it).
+bool Localizer::odometry_first_step(LocalizerGate decision, double c, double travel_since_last_m,
+                                    double grid_var) {
   if (options_.odometry_first && odometry_first_locked_ &&
       odometry_first_log_ratio_ < options_.odometry_first_release_log_ratio) {
     // The field no longer favours the grid's track over odometry alone's: back to odometry.
@@ -329,7 +347,7 @@ void Localizer::gate(double travel_since_last_m, double bz_gauss, double bz_sigm
       ++estimate_.gate_rejections;
       estimate_.gate = LocalizerGate::kOdometryFirst;
       set_output_sigma();
-      return;
+      return true;
     }
     odometry_first_locked_ = true;
     estimate_.odometry_first_locked = true;
@@ -340,9 +358,24 @@ void Localizer::gate(double travel_since_last_m, double bz_gauss, double bz_sigm
       out_travel_m_ = 0.0;
       estimate_.gate = LocalizerGate::kAccepted;
       set_output_sigma();
-      return;
+      return true;
     }
   }
+  return false;
+}
+
+void Localizer::gate(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss) {
+  gate_travel_m_ = 0.0;
+  const double mass = gate_peak_mass();
+  const double c = grid_d_m_ - estimate_.d_m;
+  const double l = out_travel_m_;
+  const double gs = options_.gate_odometry_scale_sigma, gn = options_.gate_odometry_noise_sigma_meters;
+  const double grid_var = grid_variance_m2_ + pending_variance_m2_;
+  const double allowed = std::sqrt(grid_var + out_anchor_var_m2_ + gs * gs * l * l + gn * gn * l);
+  estimate_.innovation_sigmas = allowed > 0.0 ? std::abs(c) / allowed : kNaN;
+  update_gate_evidence(travel_since_last_m, bz_gauss, bz_sigma_gauss);
+  LocalizerGate decision = gate_decision(mass, c, allowed);
+  if (odometry_first_step(decision, c, travel_since_last_m, grid_var)) return;
   if (!options_.gate_enabled) {
     // Off: d is the grid's mean; the decision is recorded as what the gate would have done.
     estimate_.gate = decision;

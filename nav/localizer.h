@@ -69,6 +69,13 @@ class Localizer {
   void set_sigma(double sigma_m);
   void record_fix(bool force);
   void gate(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss);
+  double gate_peak_mass();
+  void update_gate_evidence(double travel_since_last_m, double bz_gauss, double bz_sigma_gauss);
+  LocalizerGate gate_decision(double mass, double c, double allowed) const;
+  bool odometry_first_step(LocalizerGate decision, double c, double travel_since_last_m, double grid_var);
+  void correct_heading(double bz_gauss, double theta_y_rad);
+  void weigh_bz(double bz, double bz_sigma);
+  void adapt_bz_noise_and_bias(double bz, double bz_sigma);
   void set_output_sigma();
 
   LocalizerOptions options_;

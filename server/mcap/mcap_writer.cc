@@ -227,6 +227,76 @@ std::string Writer::take_bytes() {
   return bytes;
 }
 
+// The Statistics record.
+void Writer::write_statistics() {
+  std::string s;
+  put_u64(s, message_count_);
+  put_u16(s, static_cast<std::uint16_t>(schemas_.size()));
+  put_u32(s, static_cast<std::uint32_t>(channels_.size()));
+  put_u32(s, static_cast<std::uint32_t>(attachments_.size()));
+  put_u32(s, static_cast<std::uint32_t>(metadata_.size()));
+  put_u32(s, static_cast<std::uint32_t>(chunks_.size()));
+  put_u64(s, message_count_ ? first_time_ : 0);
+  put_u64(s, message_count_ ? last_time_ : 0);
+  std::string counts;
+  for (std::size_t c = 0; c < channel_counts_.size(); ++c) {
+    put_u16(counts, static_cast<std::uint16_t>(c));
+    put_u64(counts, channel_counts_[c]);
+  }
+  put_u32(s, length32(counts.size(), "channel message counts"));
+  s += counts;
+  put_record(out_, Opcode::kStatistics, s);
+}
+
+// A Chunk Index record per chunk.
+void Writer::write_chunk_indexes() {
+  for (const auto& c : chunks_) {
+    std::string s;
+    put_u64(s, c.start_time);
+    put_u64(s, c.end_time);
+    put_u64(s, c.offset);
+    put_u64(s, c.length);
+    std::string offsets;
+    for (const auto& [channel, offset] : c.message_index_offsets) {
+      put_u16(offsets, channel);
+      put_u64(offsets, offset);
+    }
+    put_u32(s, length32(offsets.size(), "message index offsets"));
+    s += offsets;
+    put_u64(s, c.message_index_length);
+    put_string(s, "");
+    put_u64(s, c.records_size);  // compressed size (no compression)
+    put_u64(s, c.records_size);  // uncompressed size
+    put_record(out_, Opcode::kChunkIndex, s);
+  }
+}
+
+// An Attachment Index record per attachment.
+void Writer::write_attachment_indexes() {
+  for (const auto& a : attachments_) {
+    std::string s;
+    put_u64(s, a.offset);
+    put_u64(s, a.length);
+    put_u64(s, a.log_time);
+    put_u64(s, a.create_time);
+    put_u64(s, a.data_size);
+    put_string(s, a.name);
+    put_string(s, a.content_type);
+    put_record(out_, Opcode::kAttachmentIndex, s);
+  }
+}
+
+// A Metadata Index record per metadata record.
+void Writer::write_metadata_indexes() {
+  for (const auto& m : metadata_) {
+    std::string s;
+    put_u64(s, m.offset);
+    put_u64(s, m.length);
+    put_string(s, m.name);
+    put_record(out_, Opcode::kMetadataIndex, s);
+  }
+}
+
 std::string Writer::finish() {
   check_open();
   close_chunk();
@@ -256,68 +326,10 @@ std::string Writer::finish() {
   group(Opcode::kChannel, [&] {
     for (const auto& r : channels_) out_ += r;
   });
-  group(Opcode::kStatistics, [&] {
-    std::string s;
-    put_u64(s, message_count_);
-    put_u16(s, static_cast<std::uint16_t>(schemas_.size()));
-    put_u32(s, static_cast<std::uint32_t>(channels_.size()));
-    put_u32(s, static_cast<std::uint32_t>(attachments_.size()));
-    put_u32(s, static_cast<std::uint32_t>(metadata_.size()));
-    put_u32(s, static_cast<std::uint32_t>(chunks_.size()));
-    put_u64(s, message_count_ ? first_time_ : 0);
-    put_u64(s, message_count_ ? last_time_ : 0);
-    std::string counts;
-    for (std::size_t c = 0; c < channel_counts_.size(); ++c) {
-      put_u16(counts, static_cast<std::uint16_t>(c));
-      put_u64(counts, channel_counts_[c]);
-    }
-    put_u32(s, length32(counts.size(), "channel message counts"));
-    s += counts;
-    put_record(out_, Opcode::kStatistics, s);
-  });
-  group(Opcode::kChunkIndex, [&] {
-    for (const auto& c : chunks_) {
-      std::string s;
-      put_u64(s, c.start_time);
-      put_u64(s, c.end_time);
-      put_u64(s, c.offset);
-      put_u64(s, c.length);
-      std::string offsets;
-      for (const auto& [channel, offset] : c.message_index_offsets) {
-        put_u16(offsets, channel);
-        put_u64(offsets, offset);
-      }
-      put_u32(s, length32(offsets.size(), "message index offsets"));
-      s += offsets;
-      put_u64(s, c.message_index_length);
-      put_string(s, "");
-      put_u64(s, c.records_size);  // compressed size (no compression)
-      put_u64(s, c.records_size);  // uncompressed size
-      put_record(out_, Opcode::kChunkIndex, s);
-    }
-  });
-  group(Opcode::kAttachmentIndex, [&] {
-    for (const auto& a : attachments_) {
-      std::string s;
-      put_u64(s, a.offset);
-      put_u64(s, a.length);
-      put_u64(s, a.log_time);
-      put_u64(s, a.create_time);
-      put_u64(s, a.data_size);
-      put_string(s, a.name);
-      put_string(s, a.content_type);
-      put_record(out_, Opcode::kAttachmentIndex, s);
-    }
-  });
-  group(Opcode::kMetadataIndex, [&] {
-    for (const auto& m : metadata_) {
-      std::string s;
-      put_u64(s, m.offset);
-      put_u64(s, m.length);
-      put_string(s, m.name);
-      put_record(out_, Opcode::kMetadataIndex, s);
-    }
-  });
+  group(Opcode::kStatistics, [&] { write_statistics(); });
+  group(Opcode::kChunkIndex, [&] { write_chunk_indexes(); });
+  group(Opcode::kAttachmentIndex, [&] { write_attachment_indexes(); });
+  group(Opcode::kMetadataIndex, [&] { write_metadata_indexes(); });
 
   const std::uint64_t summary_offset_start = bytes_written();
   for (const auto& g : groups) {

@@ -100,6 +100,11 @@ class Writer {
 
   void check_open() const;
   void close_chunk();
+  // The summary section's records (finish).
+  void write_statistics();
+  void write_chunk_indexes();
+  void write_attachment_indexes();
+  void write_metadata_indexes();
 
   WriterOptions options_;
   bool finished_ = false;
