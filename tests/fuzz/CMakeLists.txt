@@ -19,7 +19,7 @@ set(src ${PROJECT_SOURCE_DIR})
 add_library(fuzzlib_nav STATIC
   ${src}/nav/arbiter.cc ${src}/nav/compass_check.cc ${src}/nav/lateral_windows.cc
   ${src}/nav/localizer.cc ${src}/nav/navigation_core.cc ${src}/nav/navigation_core_ingest.cc ${src}/nav/navigators.cc ${src}/nav/recovery.cc
-  ${src}/nav/route_map.cc ${src}/nav/teach_recorder.cc ${src}/nav/telemetry.cc)
+  ${src}/nav/route_map.cc ${src}/nav/run_counts.cc ${src}/nav/teach_recorder.cc ${src}/nav/telemetry.cc)
 target_include_directories(fuzzlib_nav PUBLIC ${src})
 target_link_libraries(fuzzlib_nav PUBLIC Eigen3::Eigen PRIVATE magnav_warnings)
 
@@ -35,7 +35,11 @@ target_link_libraries(fuzzlib_replay PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
 add_library(fuzzlib_sim STATIC
   ${src}/server/drivers/sim/geometry.cc ${src}/server/drivers/sim/json_reader.cc
   ${src}/server/drivers/sim/magnetic_field.cc ${src}/server/drivers/sim/ray_caster.cc
-  ${src}/server/drivers/sim/scenario.cc ${src}/server/drivers/sim/simulator.cc)
+  ${src}/server/drivers/sim/scenario.cc ${src}/server/drivers/sim/scenario_world.cc
+  ${src}/server/drivers/sim/simulator.cc ${src}/server/drivers/sim/simulator_drive.cc
+  ${src}/server/drivers/sim/simulator_lidar.cc ${src}/server/drivers/sim/simulator_magnetometer.cc
+  ${src}/server/drivers/sim/simulator_traffic.cc ${src}/server/drivers/sim/simulator_world.cc
+  ${src}/server/drivers/sim/teach_driver.cc)
 target_link_libraries(fuzzlib_sim PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
 
 add_library(fuzzlib_config STATIC
