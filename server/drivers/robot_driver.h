@@ -26,6 +26,12 @@ struct GroundTruth {
   std::vector<TruthObject> objects;    // moving things now
 };
 
+// What a real base reports of its battery (base link `B` line); NaN where it measures nothing.
+struct BatteryState {
+  double voltage_v = nav::kNaN;
+  double charge_percent = nav::kNaN;  // state of charge, 0..100
+};
+
 // One device of a real robot, for the dashboard's device panel (sim and replay have none).
 struct DeviceState {
   std::string name;            // "lidar", "magnetometer", "base"
@@ -39,6 +45,7 @@ struct DeviceState {
   std::uint64_t samples = 0, bad_messages = 0, reconnects = 0;
   std::string last_error;      // the latest problem (kept after recovery)
   std::string fault;           // non-empty while the device cannot deliver: what the operator sees
+  std::optional<BatteryState> battery;  // the base's last report while connected; nullopt: none
 };
 
 class RobotDriver {

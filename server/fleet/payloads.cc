@@ -342,6 +342,8 @@ StateView state_view(const runtime::Snapshot& s) {
   }
   v.v_mps = s.command.v_mps;
   v.omega_radps = s.command.omega_radps;
+  for (const drivers::DeviceState& d : s.devices)
+    if (d.name == "base" && d.battery) v.battery = d.battery;
   return v;
 }
 
@@ -379,7 +381,8 @@ std::string state_json(const Header& h, const StateView& v) {
   j["stopReason"] = v.stop_reason.empty() ? json(nullptr) : json(v.stop_reason);
   j["agvPosition"] = pose_json(v);
   j["velocity"] = {{"vx", num(v.v_mps)}, {"omega", num(v.omega_radps)}};
-  j["batteryState"] = v.battery_charge_percent ? json{{"batteryCharge", *v.battery_charge_percent}} : json(nullptr);
+  j["batteryState"] = v.battery ? json{{"batteryCharge", num(v.battery->charge_percent)}, {"batteryVoltage", num(v.battery->voltage_v)}}
+                              : json(nullptr);
   j["dashboardUrl"] = v.dashboard_url;
   json actions = json::array();
   for (const auto& a : v.action_states) actions.push_back(action_state_json(a));

@@ -10,6 +10,7 @@
 
 #include "nav/telemetry.h"
 #include "server/config/fleet_options.h"
+#include "server/drivers/robot_driver.h"
 #include "server/runtime/runtime.h"
 
 namespace magnav::fleet {
@@ -107,7 +108,7 @@ struct StateView {
   bool position_initialized = false;
   nav::Pose2 pose;
   double v_mps = 0, omega_radps = 0;
-  std::optional<double> battery_charge_percent;  // when a real base reports it (none does yet)
+  std::optional<drivers::BatteryState> battery;  // a real base's report (snapshot.devices); never in simulation
   std::string dashboard_url;
   std::vector<ActionState> action_states;
   std::vector<ErrorItem> errors;

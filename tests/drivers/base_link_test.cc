@@ -76,6 +76,7 @@ struct RefBase {
   magnav_base_hooks hooks{};
   int32_t left = -1, right = -1;
   std::string out;
+  void* user = nullptr;  // a test's own data for its extra hooks
   RefBase() {
     cfg.name = "ref";
     cfg.watchdog_us = 300000;
@@ -127,6 +128,70 @@ TEST(ReferenceBase, CommandsWatchdogAndRefusals) {
   EXPECT_NE(r.out.find(",3*"), std::string::npos) << r.out;  // flags: watchdog | refused
   r.feed(query_line(9));
   EXPECT_NE(r.out.find("I,1,ref,1000,1000,400*"), std::string::npos) << r.out;
+}
+
+TEST(BaseLink, BatteryLinesAreOptionalAndRangeChecked) {
+  auto parse = [](const std::string& payload) {
+    const std::string l = frame_line(payload);
+    return parse_line(std::string_view(l).substr(0, l.size() - 1));
+  };
+  BaseMessage m = parse("B,24150,87");
+  ASSERT_EQ(m.kind, BaseMessage::Kind::kBattery) << m.text;
+  EXPECT_EQ(m.battery.voltage_mv, 24150);
+  EXPECT_EQ(m.battery.charge_pct, 87);
+  m = parse("B,-1,40");  // a base with a battery management system but no voltage reading
+  ASSERT_EQ(m.kind, BaseMessage::Kind::kBattery) << m.text;
+  EXPECT_EQ(m.battery.voltage_mv, -1);
+  EXPECT_EQ(m.battery.charge_pct, 40);
+  EXPECT_NE(parse("B,-1,-1").text.find("neither"), std::string::npos);
+  EXPECT_NE(parse("B,12000,101").text.find("charge_pct must be 0..100"), std::string::npos);
+  EXPECT_NE(parse("B,-5,50").text.find("voltage_mv must be"), std::string::npos);
+  EXPECT_NE(parse("B,12000").text.find("want B,voltage_mv,charge_pct"), std::string::npos);
+  EXPECT_EQ(parse("B,12.5,50").kind, BaseMessage::Kind::kInvalid);
+}
+
+// The reference base sends B only with a read_battery hook and a period; a reading out of range
+// becomes -1 (not measured), and a reading with nothing in it sends no line.
+TEST(ReferenceBase, BatteryLinesEveryPeriodOnlyWhenTheHookSaysSo) {
+  RefBase plain;
+  for (std::uint32_t t = 1000; t <= 3000000; t += 1000) magnav_base_tick(&plain.b, t);
+  EXPECT_EQ(plain.out.find("B,"), std::string::npos);  // no hook: no battery, ever
+
+  struct Reading {
+    int ok = 1;
+    int32_t mv = 24150, pct = 87;
+  } reading;
+  RefBase r;
+  r.cfg.battery_period_us = 1000000;
+  r.hooks.user = &r;
+  r.hooks.read_battery = [](void* u, int32_t* mv, int32_t* pct) {
+    const auto* rd = static_cast<const Reading*>(static_cast<RefBase*>(u)->user);
+    *mv = rd->mv;
+    *pct = rd->pct;
+    return rd->ok;
+  };
+  r.user = &reading;
+  magnav_base_init(&r.b, &r.cfg, &r.hooks, 0);
+  auto run_to = [&](std::uint32_t end_us) {
+    r.out.clear();
+    for (std::uint32_t t = r.b.now_us + 1000; t <= end_us; t += 1000) magnav_base_tick(&r.b, t);
+    std::vector<std::string> lines;
+    for (std::size_t at = r.out.find("B,"); at != std::string::npos; at = r.out.find("B,", at + 1))
+      lines.push_back(r.out.substr(at, r.out.find('*', at) - at));
+    return lines;
+  };
+  EXPECT_EQ(run_to(999000).size(), 0u);  // the first one period after start
+  EXPECT_EQ(run_to(3000000), (std::vector<std::string>{"B,24150,87", "B,24150,87", "B,24150,87"}));
+  reading.pct = 140;  // out of range: sent as not known
+  EXPECT_EQ(run_to(4000000), (std::vector<std::string>{"B,24150,-1"}));
+  reading.mv = -7;  // nothing left to say: no line
+  EXPECT_EQ(run_to(5000000).size(), 0u);
+  reading = Reading{};
+  reading.ok = 0;  // no reading now
+  EXPECT_EQ(run_to(6000000).size(), 0u);
+  // Every line it sends is one the supervisor's parser takes.
+  const std::string l = frame_line("B,24150,-1");
+  EXPECT_EQ(parse_line(std::string_view(l).substr(0, l.size() - 1)).battery.charge_pct, -1);
 }
 
 HostClock ticking_clock() {
@@ -233,6 +298,31 @@ TEST(BaseSession, BaseWatchdogStopsTheWheels) {
   const double after_s = static_cast<double>(stopped_at - accepted) * 1e-6;
   EXPECT_GE(after_s, 0.28);
   EXPECT_LE(after_s, 0.34 + 0.02);
+}
+
+// A base with a battery: its B lines, interleaved with telemetry, are kept by the session; one
+// without never has a battery.
+TEST(BaseSession, KeepsTheBasesBatteryReport) {
+  test::FakeBaseOptions fo;
+  fo.battery_period_us = 100000;  // every fifth telemetry period
+  fo.battery_voltage_mv = 24150;
+  fo.battery_charge_pct = 87;
+  test::FakeBase fake(fo);
+  test::FakeDevice dev(test::FakeDevice::Kind::kTcp, &fake);
+  BaseSession s(connect(dev), ticking_clock(), generous());
+  EXPECT_FALSE(s.battery().has_value());
+  Telemetry t;
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(s.read_telemetry(&t, nullptr).ok());
+  ASSERT_TRUE(s.battery().has_value());
+  EXPECT_EQ(s.battery()->voltage_mv, 24150);
+  EXPECT_EQ(s.battery()->charge_pct, 87);
+  EXPECT_EQ(s.invalid_lines(), 0u);
+
+  test::FakeBase plain;
+  test::FakeDevice dev2(test::FakeDevice::Kind::kTcp, &plain);
+  BaseSession s2(connect(dev2), ticking_clock(), generous());
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(s2.read_telemetry(&t, nullptr).ok());
+  EXPECT_FALSE(s2.battery().has_value());
 }
 
 // The supervisor's side: a base that says nothing is a timeout; an unplugged one a disconnect.

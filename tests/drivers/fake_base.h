@@ -26,6 +26,10 @@ struct FakeBaseOptions {
   // > 0: simulated time runs at most this many periods past the last line from the host (a
   // host that commands every cycle never looks late to the base's watchdog); 0: free-running.
   int lockstep_periods = 0;
+  // A battery for the B line (the reference's read_battery hook): > 0 sends one every period,
+  // 0: the base reports no battery. -1 in a field: not measured.
+  std::uint32_t battery_period_us = 0;
+  std::int32_t battery_voltage_mv = -1, battery_charge_pct = -1;
 };
 
 class FakeBase : public Behaviour {
@@ -51,6 +55,15 @@ class FakeBase : public Behaviour {
     };
     hooks_.write = [](void* u, const char* b, size_t n) { static_cast<FakeBase*>(u)->out_.append(b, n); };
     hooks_.user = this;
+    cfg_.battery_period_us = o.battery_period_us;
+    if (o.battery_period_us > 0) {
+      hooks_.read_battery = [](void* u, int32_t* mv, int32_t* pct) {
+        auto* self = static_cast<FakeBase*>(u);
+        *mv = self->o_.battery_voltage_mv;
+        *pct = self->o_.battery_charge_pct;
+        return 1;
+      };
+    }
     now_us_ = o.start_time_us;
     magnav_base_init(&base_, &cfg_, &hooks_, now_us_);
   }
@@ -72,6 +85,12 @@ class FakeBase : public Behaviour {
       magnav_base_tick(&base_, now_us_);
     }
     return take();
+  }
+
+  // The next B lines report this (only while the test itself calls produce(): scripted links).
+  void set_battery(std::int32_t voltage_mv, std::int32_t charge_pct) {
+    o_.battery_voltage_mv = voltage_mv;
+    o_.battery_charge_pct = charge_pct;
   }
 
   struct Pose {

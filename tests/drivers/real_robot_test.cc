@@ -236,6 +236,41 @@ TEST(RealRobot, ABaseThatRebootsIsReopenedAndOdometryResumesWithoutAJump) {
   EXPECT_NE(f.frame.odometry, nullptr);
 }
 
+// The base's battery (B lines) is the base device's `battery`: none before the first report,
+// volts and percent as reported, NaN for what the base stops measuring, none once the link is lost.
+TEST(RealRobot, TheBasesBatteryIsPassedOnWhileTheBaseIsConnected) {
+  Fixture plain;
+  for (int i = 0; i < 40; ++i) plain.cycle({});
+  EXPECT_FALSE(plain.state("base").battery.has_value());  // a base without B: no battery, never a guess
+
+  Fixture f;
+  FakeBaseOptions bo;
+  bo.track_mm = 500;
+  bo.battery_period_us = 100000;  // one B line per 5 telemetry lines
+  bo.battery_voltage_mv = 24150;
+  bo.battery_charge_pct = 87;
+  f.base = std::make_unique<FakeBase>(bo);
+  f.cycle({});
+  EXPECT_TRUE(f.state("base").connected);
+  EXPECT_FALSE(f.state("base").battery.has_value());  // 20 ms of base time: no report yet
+  for (int i = 0; i < 10; ++i) f.cycle({});
+  auto b = f.state("base").battery;
+  ASSERT_TRUE(b.has_value());
+  EXPECT_DOUBLE_EQ(b->voltage_v, 24.15);
+  EXPECT_DOUBLE_EQ(b->charge_percent, 87.0);
+  f.base->set_battery(-1, 86);
+  for (int i = 0; i < 10; ++i) f.cycle({});
+  b = f.state("base").battery;
+  ASSERT_TRUE(b.has_value());
+  EXPECT_TRUE(std::isnan(b->voltage_v));
+  EXPECT_DOUBLE_EQ(b->charge_percent, 86.0);
+  EXPECT_FALSE(f.state("lidar").battery.has_value());
+  f.link(kBase)->unplug();
+  f.cycle({});
+  EXPECT_FALSE(f.state("base").connected);
+  EXPECT_FALSE(f.state("base").battery.has_value());
+}
+
 TEST(RealRobot, GarbageOnEveryLineIsCountedNeverFatal) {
   Fixture f;
   f.cycle({});

@@ -205,6 +205,32 @@ TEST(FleetState, FromSnapshot) {
   EXPECT_FALSE(k["agvPosition"]["positionInitialized"]);
 }
 
+// batteryState: the real base's report (its device's battery), null without one (simulation).
+TEST(FleetState, BatteryWhenARealBaseReportsIt) {
+  runtime::Snapshot s = repeating_snapshot();
+  Header h{1, 0, "m", "r1"};
+  s.devices.resize(3);
+  s.devices[0].name = "lidar";
+  s.devices[1].name = "magnetometer";
+  s.devices[2].name = "base";
+  EXPECT_TRUE(json::parse(state_json(h, state_view(s)))["batteryState"].is_null());  // connected, no B line
+  s.devices[2].battery = drivers::BatteryState{24.15, 87};
+  json b = json::parse(state_json(h, state_view(s)))["batteryState"];
+  EXPECT_DOUBLE_EQ(b["batteryCharge"].get<double>(), 87);
+  EXPECT_DOUBLE_EQ(b["batteryVoltage"].get<double>(), 24.15);
+  s.devices[2].battery = drivers::BatteryState{nav::kNaN, 40};
+  b = json::parse(state_json(h, state_view(s)))["batteryState"];
+  EXPECT_DOUBLE_EQ(b["batteryCharge"].get<double>(), 40);
+  EXPECT_TRUE(b["batteryVoltage"].is_null());
+  s.devices[2].battery = drivers::BatteryState{12.6, nav::kNaN};
+  b = json::parse(state_json(h, state_view(s)))["batteryState"];
+  EXPECT_TRUE(b["batteryCharge"].is_null());
+  EXPECT_DOUBLE_EQ(b["batteryVoltage"].get<double>(), 12.6);
+  s.devices[0].battery = drivers::BatteryState{5, 5};  // only the base's counts
+  s.devices[2].battery.reset();
+  EXPECT_TRUE(json::parse(state_json(h, state_view(s)))["batteryState"].is_null());
+}
+
 TEST(FleetState, ConnectionEventsRuns) {
   Header h{0, 0, "m", "s"};
   EXPECT_EQ(json::parse(connection_json(h, "CONNECTIONBROKEN"))["connectionState"], "CONNECTIONBROKEN");

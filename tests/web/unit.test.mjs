@@ -293,7 +293,7 @@ test('method labels: every selectable method is named and says what it adds; the
 });
 
 // The fleet view's model (web/js/fleet_model.js): MQTT messages of magnav-fleet/1 -> rows.
-import { FleetModel, estopMessage, parseTopic, robotStatus } from '../../web/js/fleet_model.js';
+import { FleetModel, batteryText, estopMessage, parseTopic, robotStatus } from '../../web/js/fleet_model.js';
 
 test('fleet model: topics, rows, offline and stale marking, the shared map, the e-stop message', () => {
   assert.deepEqual(parseTopic('magnav/v2/acme/r1/state', 'magnav/v2'), { manufacturer: 'acme', serial: 'r1', key: 'acme/r1', kind: 'state' });
@@ -317,6 +317,14 @@ test('fleet model: topics, rows, offline and stale marking, the shared map, the 
   const e = JSON.parse(estopMessage('x1', 0));
   assert.equal(e.actions[0].actionType, 'estop');
   assert.equal(e.actions[0].actionId, 'x1');
+});
+
+test('fleet model: the battery cell shows what a real base reports, nothing when none does', () => {
+  assert.equal(batteryText({ batteryState: null }), '—'); // simulation
+  assert.equal(batteryText({}), '—');
+  assert.equal(batteryText({ batteryState: { batteryCharge: 87.4, batteryVoltage: 24.15 } }), '87 % · 24.1 V');
+  assert.equal(batteryText({ batteryState: { batteryCharge: null, batteryVoltage: 12.6 } }), '12.6 V');
+  assert.equal(batteryText({ batteryState: { batteryCharge: 40, batteryVoltage: null } }), '40 %');
 });
 
 import { PAPER_TABLE2, compareTable, durationText, filterRuns, localTime, routeFormatOf, runDurationS } from '../../web/js/compare.js';

@@ -3,7 +3,7 @@
 // URL parameters: broker (ws:// or wss:// URL; default ws://<this host>:9001), prefix
 // (magnav/v2), user. The password is typed, never put in the URL.
 import mqtt from '../vendor/mqtt/mqtt.esm.js';
-import { FleetModel, estopMessage, robotStatus } from './fleet_model.js';
+import { FleetModel, batteryText, estopMessage, robotStatus } from './fleet_model.js';
 import { Theme } from './theme.js';
 
 const params = new URLSearchParams(location.search);
@@ -94,7 +94,7 @@ function render() {
     tr.append(cell(fmtNum(s.confidence, 2)));
     tr.append(cell(s.winner || '—'));
     tr.append(cell(s.stopReason && s.stopReason !== 'none' ? s.stopReason : '—'));
-    tr.append(cell(s.batteryState && typeof s.batteryState.batteryCharge === 'number' ? `${s.batteryState.batteryCharge.toFixed(0)} %` : '—'));
+    tr.append(cell(batteryText(s)));
     const dash = document.createElement('td');
     if (s.dashboardUrl && /^https?:\/\//.test(s.dashboardUrl)) {
       const a = document.createElement('a');

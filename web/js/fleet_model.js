@@ -17,6 +17,17 @@ export function robotStatus(robot, nowMs, staleS = 3.5) {
   return 'online';
 }
 
+// The battery cell: what a real base reports (percent and/or volts); '—' when none does
+// (always in simulation: batteryState is null).
+export function batteryText(state) {
+  const b = state && state.batteryState;
+  if (!b) return '—';
+  const parts = [];
+  if (typeof b.batteryCharge === 'number') parts.push(`${b.batteryCharge.toFixed(0)} %`);
+  if (typeof b.batteryVoltage === 'number') parts.push(`${b.batteryVoltage.toFixed(1)} V`);
+  return parts.length ? parts.join(' · ') : '—';
+}
+
 export class FleetModel {
   constructor(prefix = 'magnav/v2') {
     this.prefix = prefix;

@@ -89,6 +89,17 @@ BaseMessage parse_line(std::string_view line) {
     m.identity = i;
     return m;
   }
+  if (f[0] == "B") {
+    BatteryReport b;
+    if (f.size() != 3 || !number(f[1], &b.voltage_mv) || !number(f[2], &b.charge_pct))
+      return invalid("B: want B,voltage_mv,charge_pct");
+    if (b.voltage_mv < -1 || b.voltage_mv > 1000000) return invalid("B: voltage_mv must be 0..1000000 or -1");
+    if (b.charge_pct < -1 || b.charge_pct > 100) return invalid("B: charge_pct must be 0..100 or -1");
+    if (b.voltage_mv == -1 && b.charge_pct == -1) return invalid("B: reports neither voltage_mv nor charge_pct");
+    m.kind = BaseMessage::Kind::kBattery;
+    m.battery = b;
+    return m;
+  }
   if (f[0] == "E" && f.size() >= 2) {
     m.kind = BaseMessage::Kind::kError;
     m.text = std::string(payload.substr(2));

@@ -38,11 +38,18 @@ struct Identity {
   long ticks_per_rev_left = 0, ticks_per_rev_right = 0, track_mm = 0;
 };
 
+// The optional B line: what the base measures of its battery; -1 where it measures nothing.
+struct BatteryReport {
+  long voltage_mv = -1;  // 0..1000000, -1: not measured
+  int charge_pct = -1;   // 0..100, -1: not known
+};
+
 struct BaseMessage {
-  enum class Kind { kTelemetry, kIdentity, kError, kInvalid };
+  enum class Kind { kTelemetry, kIdentity, kBattery, kError, kInvalid };
   Kind kind = Kind::kInvalid;
   Telemetry telemetry;
   Identity identity;
+  BatteryReport battery;
   std::string text;  // kError: the base's reason; kInvalid: ours
 };
 

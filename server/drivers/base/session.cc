@@ -28,6 +28,8 @@ SessionStatus BaseSession::read_message(BaseMessage* out) {
         last_error_ = "base: " + out->text;
       } else if (out->kind == BaseMessage::Kind::kInvalid) {
         last_error_ = out->text;
+      } else if (out->kind == BaseMessage::Kind::kBattery) {
+        battery_ = out->battery;
       }
       return {};
     }

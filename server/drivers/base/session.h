@@ -4,6 +4,7 @@
 // base_link.h. Time injected (HostClock). One thread per session.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "server/drivers/base/base_link.h"
@@ -32,8 +33,11 @@ class BaseSession {
   SessionStatus identify(Identity* out);
   SessionStatus send_velocity(double v_mps, double omega_radps);
   SessionStatus send_stop();
-  // The next telemetry line; base errors (E lines) and invalid lines are counted and skipped.
+  // The next telemetry line; base errors (E lines) and invalid lines are counted and skipped,
+  // battery lines (B) kept for battery().
   SessionStatus read_telemetry(Telemetry* out, double* host_arrival_s);
+  // The base's last valid B line on this session; nullopt when it has sent none.
+  const std::optional<BatteryReport>& battery() const { return battery_; }
 
   std::uint32_t last_seq() const { return seq_; }
   std::uint64_t base_errors() const { return base_errors_; }
@@ -53,6 +57,7 @@ class BaseSession {
   std::uint32_t seq_ = 0;
   std::uint64_t base_errors_ = 0;
   std::string last_error_;
+  std::optional<BatteryReport> battery_;
   double last_read_s_ = 0;
 };
 

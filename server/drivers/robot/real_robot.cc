@@ -91,7 +91,10 @@ void RealRobot::failed(Slot& s, const std::string& why) {
   s.state.fault = s.state.name + " " + s.state.url + ": " + why + " (reopening with backoff)";
   if (&s == &lidar_slot_) lidar_->session.reset();
   if (&s == &mag_slot_) mag_->session.reset();
-  if (&s == &base_slot_) base_->session.reset();
+  if (&s == &base_slot_) {
+    base_->session.reset();
+    s.state.battery.reset();  // a lost base reports nothing
+  }
 }
 
 void RealRobot::opened(Slot& s, const std::string& identity) {
@@ -268,6 +271,9 @@ void RealRobot::poll_base() {
     base_->flags = t.flags;
     sampled(s, arrival);
   }
+  if (const auto& b = ses.battery())
+    s.state.battery = BatteryState{b->voltage_mv < 0 ? nav::kNaN : 1e-3 * static_cast<double>(b->voltage_mv),
+                                   b->charge_pct < 0 ? nav::kNaN : static_cast<double>(b->charge_pct)};
   s.state.bad_messages = ses.invalid_lines() + ses.base_errors();
   if (!ses.last_error().empty()) s.state.last_error = ses.last_error();
   if (now_s_ - std::max(s.last_sample_s, s.opened_s) > cfg_.base.reopen_silence_s)

@@ -28,6 +28,7 @@ void magnav_base_init(magnav_base* b, const magnav_base_config* cfg, const magna
   b->now_us = now_us;
   b->last_command_us = now_us;
   b->next_telemetry_us = now_us + cfg->telemetry_period_us;
+  b->next_battery_us = now_us + cfg->battery_period_us;
   b->watchdog_tripped = 1; /* no command yet: stopped */
   stop_wheels(b);
 }
@@ -167,6 +168,21 @@ void magnav_base_feed(magnav_base* b, const char* bytes, size_t n) {
   }
 }
 
+/* The optional B line: only with a read_battery hook, a period and a reading in range. */
+static void battery_tick(magnav_base* b, uint32_t now_us) {
+  int32_t mv = -1, pct = -1;
+  char msg[MAGNAV_BASE_LINE_MAX];
+  if (!b->hooks.read_battery || b->cfg.battery_period_us == 0) return;
+  if ((int32_t)(now_us - b->next_battery_us) < 0) return;
+  b->next_battery_us = now_us + b->cfg.battery_period_us;
+  if (!b->hooks.read_battery(b->hooks.user, &mv, &pct)) return;
+  if (mv < -1 || mv > 1000000) mv = -1;
+  if (pct < -1 || pct > 100) pct = -1;
+  if (mv == -1 && pct == -1) return;
+  snprintf(msg, sizeof msg, "B,%ld,%ld", (long)mv, (long)pct);
+  send_line(b, msg);
+}
+
 void magnav_base_tick(magnav_base* b, uint32_t now_us) {
   b->now_us = now_us;
   if (!b->watchdog_tripped && now_us - b->last_command_us > b->cfg.watchdog_us) {
@@ -188,4 +204,5 @@ void magnav_base_tick(magnav_base* b, uint32_t now_us) {
       b->next_telemetry_us = now_us + b->cfg.telemetry_period_us;
     }
   }
+  battery_tick(b, now_us);
 }

@@ -32,6 +32,7 @@ typedef struct magnav_base_config {
   int32_t max_turn_mrad_s;       /* |omega| limit */
   int32_t track_mm;              /* wheel separation, for (v, omega) -> wheel speeds */
   int32_t ticks_per_rev_left, ticks_per_rev_right;
+  uint32_t battery_period_us;    /* one B line per period when read_battery is set; 0: none */
 } magnav_base_config;
 
 typedef struct magnav_base_hooks {
@@ -42,6 +43,9 @@ typedef struct magnav_base_hooks {
   /* Bytes to the serial line (a whole line per call). */
   void (*write)(void* user, const char* bytes, size_t n);
   void* user;
+  /* Optional (NULL: the base reports no battery). The battery's voltage [mV] and state of charge
+   * [%], each -1 when not measured; return 0 when there is no reading now (no B line is sent). */
+  int (*read_battery)(void* user, int32_t* voltage_mv, int32_t* charge_pct);
 } magnav_base_hooks;
 
 typedef struct magnav_base {
@@ -58,6 +62,7 @@ typedef struct magnav_base {
   int refused;
   uint32_t lines_refused;
   uint32_t now_us;
+  uint32_t next_battery_us;
 } magnav_base;
 
 void magnav_base_init(magnav_base* b, const magnav_base_config* cfg, const magnav_base_hooks* hooks,
