@@ -332,6 +332,62 @@ TEST_F(FleetTest, ThreeSupervisorsStateEstopLastWillBrokerLoss) {
   ASSERT_TRUE(obs.wait(base(2) + "/connection", [](const json& c) { return c["connectionState"] == "OFFLINE"; }, 15));
 }
 
+// The last will on its own: one `magnav serve` with the shortest keep-alive libmosquitto takes
+// (fleet.keepalive_seconds 5). SIGSTOP is a hung supervisor or a dead network (the socket stays
+// open, no pings): the broker publishes the will, CONNECTIONBROKEN, once 1.5 x the keep-alive
+// passed without a packet (Mosquitto 2.0 looks every ~6 s: 8-14 s here). SIGCONT: the link finds the broker dropped it and comes back ONLINE.
+// SIGKILL: the kernel closes the socket and the broker publishes the will at once. Figures are
+// printed (tools/fleet/bench.sh measures them under load), never asserted; the deadlines are
+// failure guards.
+TEST(FleetLastWill, AHungOrKilledSupervisorIsMarkedBroken) {
+  const std::string mosq = find_mosquitto();
+  if (mosq.empty()) GTEST_SKIP() << "mosquitto is not installed (tools/install-deps.sh installs it): fleet test skipped";
+  char tmpl[] = "/tmp/magnav-fleet-will-XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  const int port = free_port();
+  std::ofstream(dir + "/mosquitto.conf") << "listener " << port << " 127.0.0.1\nallow_anonymous true\npersistence false\n";
+  Process broker;
+  broker.start({mosq, "-c", dir + "/mosquitto.conf"}, dir + "/mosquitto.log");
+  std::ifstream in(std::string(MAGNAV_SOURCE_DIR) + "/config/magnav.json");
+  json c = json::parse(in);
+  const int keepalive_s = 5;
+  c["fleet"] = {{"enabled", true}, {"broker_url", "mqtt://127.0.0.1:" + std::to_string(port)}, {"serial_number", "w1"},
+                {"keepalive_seconds", keepalive_s}, {"reconnect_min_seconds", 1}, {"reconnect_max_seconds", 1}};
+  std::ofstream(dir + "/w1.json") << c.dump(1);
+  Process robot;
+  auto start_robot = [&] {
+    robot.start({std::string(MAGNAV_BINARY_DIR) + "/magnav", "serve", "--config", dir + "/w1.json", "--db", "none",
+                 "--listen", "127.0.0.1:0", "--scenario", "small"},
+                dir + "/w1.log");
+  };
+  start_robot();
+  Observer obs(port, "fleet-will-observer");
+  const std::string topic = "magnav/v2/magnav/w1/connection";
+  auto is = [](const char* state) { return [state](const json& j) { return j["connectionState"] == state; }; };
+  ASSERT_TRUE(obs.wait(topic, is("ONLINE"), 30)) << robot.output();
+
+  ::kill(robot.pid, SIGSTOP);
+  auto t0 = Clock::now();
+  ASSERT_TRUE(obs.wait(topic, is("CONNECTIONBROKEN"), 30)) << broker.output();
+  std::printf("fleet last will: SIGSTOP -> CONNECTIONBROKEN after %.2f s (keep-alive %d s: 1.5x, checked every ~6 s)\n",
+              std::chrono::duration<double>(Clock::now() - t0).count(), keepalive_s);
+  ::kill(robot.pid, SIGCONT);
+  ASSERT_TRUE(obs.wait(topic, is("ONLINE"), 30)) << robot.output();
+
+  robot.kill_now();
+  t0 = Clock::now();
+  ASSERT_TRUE(obs.wait(topic, is("CONNECTIONBROKEN"), 30)) << broker.output();
+  std::printf("fleet last will: SIGKILL -> CONNECTIONBROKEN after %.3f s (the socket closed)\n",
+              std::chrono::duration<double>(Clock::now() - t0).count());
+  // Restarted, the same supervisor says ONLINE again over its own retained will.
+  start_robot();
+  ASSERT_TRUE(obs.wait(topic, is("ONLINE"), 30)) << robot.output();
+  robot.terminate();
+  ASSERT_TRUE(obs.wait(topic, is("OFFLINE"), 15));  // a clean stop is not the will
+  broker.kill_now();
+  if (!HasFailure()) std::filesystem::remove_all(dir);
+}
+
 // The shipped ACL (config/mosquitto/acl) on a real Mosquitto: robots write only their own topics
 // and read only their own commands; staff may only e-stop; operators may order. A refused publish
 // is dropped by the broker: each is followed by an allowed one from the same client, and when

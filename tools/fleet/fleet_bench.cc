@@ -1,8 +1,10 @@
 // Fleet benchmark (tools/fleet/README.md; not a test, figures are printed): a real Mosquitto and
 // `magnav fleet-sim --robots N --drive` on one machine; an observer (what the fleet view sees)
 // measures the state rate per robot, the broker's CPU, a 10 s broker outage (robots drive on,
-// reconnect) and the e-stop instant action -> state shows estopped latency, p50/p99/max.
+// reconnect), the e-stop instant action -> state shows estopped latency, p50/p99/max, and the
+// last will of real `magnav serve` processes killed (SIGKILL) or hung (SIGSTOP).
 //   build/bench/fleet_bench --magnav build/magnav --source . [--robots 100] [--outage-seconds 10]
+//     [--window-seconds 30] [--estop-rounds 3] [--will-rounds 3] [--keepalive-seconds 5]
 #include <mosquitto.h>
 
 #include <algorithm>
@@ -44,6 +46,7 @@ double cpu_seconds(pid_t pid) {
 struct RobotSeen {
   std::vector<double> state_times;
   std::string connection;
+  double connection_at = 0;  // when the latest connection message arrived
   bool estopped = false;
   double d_m = -1;
   long run_id = 0;
@@ -97,6 +100,7 @@ class Watcher {
     RobotSeen& r = robots_[serial];
     if (kind == "connection") {
       r.connection = j.value("connectionState", "");
+      r.connection_at = now;
     } else if (kind == "state" && !m->retain) {
       r.state_times.push_back(now);
       r.estopped = j.value("estopped", false);
@@ -133,6 +137,93 @@ double pct(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p / 100.0 * static_cast<double>(v.size())))];
 }
 
+struct WillOptions {
+  std::string magnav, mosq_conf_dir, fleet_json;
+  int rounds = 3;
+  int keepalive_s = 5;
+};
+
+bool wait_connection(Watcher& w, const std::string& serial, const char* state, double after) {
+  return w.wait([&](const auto& m) {
+    auto it = m.find(serial);
+    return it != m.end() && it->second.connection == state && it->second.connection_at > after;
+  }, 60);
+}
+
+// A real `magnav serve` on the broker, serial `serial`, until its connection is ONLINE.
+bool start_serve(Process& p, Watcher& w, const WillOptions& o, const std::string& serial) {
+  std::ifstream in(o.fleet_json);
+  json c = json::parse(in);
+  c["fleet"]["enabled"] = true;
+  c["fleet"]["serial_number"] = serial;
+  const std::string conf = o.mosq_conf_dir + "/" + serial + ".json";
+  std::ofstream(conf) << c.dump(1);
+  const double t0 = secs(Clock::now());
+  p.start({o.magnav, "serve", "--config", conf, "--db", "none", "--listen", "127.0.0.1:0", "--scenario", "small"},
+          o.mosq_conf_dir + "/" + serial + ".log");
+  return wait_connection(w, serial, "ONLINE", t0);
+}
+
+// Seconds from t0 until the watcher saw serial's connection turn CONNECTIONBROKEN; -1: not within 60 s.
+double until_broken(Watcher& w, const std::string& serial, double t0) {
+  if (!wait_connection(w, serial, "CONNECTIONBROKEN", t0)) return -1;
+  return w.snapshot()[serial].connection_at - t0;
+}
+
+std::string figures(const std::vector<double>& v, double scale, int decimals, const char* unit) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "min %.*f / median %.*f / max %.*f %s over %zu", decimals, scale * pct(v, 0), decimals,
+                scale * pct(v, 50), decimals, scale * pct(v, 100), unit, v.size());
+  return buf;
+}
+
+// 4. The last will, with real `magnav serve` processes on the loaded broker (what the fleet view
+//    sees: fleet_model.js marks a robot offline at CONNECTIONBROKEN). SIGKILL: the kernel closes
+//    the socket, the broker publishes the will at once. SIGSTOP (a hung supervisor or a dead
+//    network: no FIN, no pings): the broker waits 1.5 x keep-alive; the fleet view has shown the
+//    robot stale 3.5 s after its last state before that.
+void measure_last_will(Watcher& w, const WillOptions& o) {
+  std::vector<double> killed, hung, stale;
+  int missed = 0;
+  for (int k = 0; k < o.rounds; ++k) {
+    Process p;
+    const std::string serial = "will" + std::to_string(k + 1);
+    if (!start_serve(p, w, o, serial)) {
+      ++missed;
+      continue;
+    }
+    const double t0 = secs(Clock::now());
+    ::kill(p.pid, SIGKILL);
+    const double dt = until_broken(w, serial, t0);
+    p.kill_now();
+    if (dt < 0) ++missed;
+    else killed.push_back(dt);
+  }
+  Process p;
+  if (start_serve(p, w, o, "hung1")) {
+    for (int k = 0; k < o.rounds; ++k) {
+      const double t0 = secs(Clock::now());
+      const auto seen = w.snapshot()["hung1"].state_times;
+      ::kill(p.pid, SIGSTOP);
+      const double dt = until_broken(w, "hung1", t0);
+      ::kill(p.pid, SIGCONT);
+      if (dt < 0) {
+        ++missed;
+        break;
+      }
+      hung.push_back(dt);
+      if (!seen.empty()) stale.push_back(std::max(0.0, seen.back() + 3.5 - t0));
+      if (!wait_connection(w, "hung1", "ONLINE", t0 + dt)) break;  // SIGCONT: the link reconnects
+    }
+  }
+  p.terminate();
+  std::printf("fleet_bench: last will, SIGKILL of a real magnav serve -> connection CONNECTIONBROKEN seen: %s (%d missed)\n",
+              figures(killed, 1e3, 0, "ms").c_str(), missed);
+  std::printf("fleet_bench: last will, SIGSTOP (hung / network gone) -> CONNECTIONBROKEN seen: %s; keep-alive %d s, 1.5x = %.1f s, Mosquitto 2.0 checks every ~6 s; "
+              "the fleet view showed it stale (3.5 s without state) after %s\n",
+              figures(hung, 1, 2, "s").c_str(), o.keepalive_s, 1.5 * o.keepalive_s, figures(stale, 1, 2, "s").c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -140,6 +231,8 @@ int main(int argc, char** argv) {
   int robots = 100;
   double outage_s = 10, window_s = 30;
   int rounds = 3;  // e-stop every robot this many times (an operator releases in between)
+  int keepalive_s = 5;  // fleet.keepalive_seconds of every robot (libmosquitto's minimum)
+  int will_rounds = 3;  // SIGKILL / SIGSTOP a real magnav serve this many times each (0: skip)
   bool broker_nodelay = true;  // set_tcp_nodelay (config/mosquitto/mosquitto.conf ships it on)
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -149,6 +242,8 @@ int main(int argc, char** argv) {
     else if (a == "--outage-seconds") outage_s = std::atof(argv[i + 1]);
     else if (a == "--window-seconds") window_s = std::atof(argv[i + 1]);
     else if (a == "--estop-rounds") rounds = std::atoi(argv[i + 1]);
+    else if (a == "--will-rounds") will_rounds = std::atoi(argv[i + 1]);
+    else if (a == "--keepalive-seconds") keepalive_s = std::atoi(argv[i + 1]);
     else if (a == "--broker-nodelay") broker_nodelay = std::string(argv[i + 1]) == "on";
   }
   const std::string mosq_bin = find_mosquitto();
@@ -165,7 +260,7 @@ int main(int argc, char** argv) {
   broker.start({mosq_bin, "-c", dir + "/mosquitto.conf"}, dir + "/mosquitto.log");
   std::ifstream in(source + "/config/magnav.json");
   json c = json::parse(in);
-  c["fleet"] = {{"broker_url", "mqtt://127.0.0.1:" + std::to_string(port)}, {"keepalive_seconds", 5},
+  c["fleet"] = {{"broker_url", "mqtt://127.0.0.1:" + std::to_string(port)}, {"keepalive_seconds", keepalive_s},
                 {"reconnect_min_seconds", 1}, {"reconnect_max_seconds", 2}};
   std::ofstream(dir + "/fleet.json") << c.dump(1);
   Process sim;
@@ -262,6 +357,7 @@ int main(int argc, char** argv) {
   }
   std::printf("fleet_bench: e-stop instantActions/estop -> state shows estopped (%zu e-stops, %d missed): p50 %.1f ms, p99 %.1f ms, max %.1f ms (target p99 <= 100 ms)\n",
               lat.size(), failed, 1e3 * pct(lat, 50), 1e3 * pct(lat, 99), 1e3 * pct(lat, 100));
+  if (will_rounds > 0) measure_last_will(w, WillOptions{magnav, dir, dir + "/fleet.json", will_rounds, keepalive_s});
   sim.terminate();
   broker.kill_now();
   std::filesystem::remove_all(dir);
