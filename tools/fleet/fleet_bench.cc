@@ -164,6 +164,14 @@ bool start_serve(Process& p, Watcher& w, const WillOptions& o, const std::string
   return wait_connection(w, serial, "ONLINE", t0);
 }
 
+// Until a state of serial newer than `after` has arrived (a steady robot before it is stopped).
+bool wait_state_after(Watcher& w, const std::string& serial, double after) {
+  return w.wait([&](const auto& m) {
+    auto it = m.find(serial);
+    return it != m.end() && !it->second.state_times.empty() && it->second.state_times.back() > after;
+  }, 60);
+}
+
 // Seconds from t0 until the watcher saw serial's connection turn CONNECTIONBROKEN; -1: not within 60 s.
 double until_broken(Watcher& w, const std::string& serial, double t0) {
   if (!wait_connection(w, serial, "CONNECTIONBROKEN", t0)) return -1;
@@ -180,10 +188,10 @@ std::string figures(const std::vector<double>& v, double scale, int decimals, co
 // 4. The last will, with real `magnav serve` processes on the loaded broker (what the fleet view
 //    sees: fleet_model.js marks a robot offline at CONNECTIONBROKEN). SIGKILL: the kernel closes
 //    the socket, the broker publishes the will at once. SIGSTOP (a hung supervisor or a dead
-//    network: no FIN, no pings): the broker waits 1.5 x keep-alive; the fleet view has shown the
-//    robot stale 3.5 s after its last state before that.
+//    network: no FIN, no pings): the broker waits 1.5 x keep-alive (and its check period); the
+//    fleet view has shown the robot stale 3.5 s after its last state before that (by its rule).
 void measure_last_will(Watcher& w, const WillOptions& o) {
-  std::vector<double> killed, hung, stale;
+  std::vector<double> killed, hung;
   int missed = 0;
   for (int k = 0; k < o.rounds; ++k) {
     Process p;
@@ -202,8 +210,8 @@ void measure_last_will(Watcher& w, const WillOptions& o) {
   Process p;
   if (start_serve(p, w, o, "hung1")) {
     for (int k = 0; k < o.rounds; ++k) {
+      if (!wait_state_after(w, "hung1", w.snapshot()["hung1"].connection_at)) break;
       const double t0 = secs(Clock::now());
-      const auto seen = w.snapshot()["hung1"].state_times;
       ::kill(p.pid, SIGSTOP);
       const double dt = until_broken(w, "hung1", t0);
       ::kill(p.pid, SIGCONT);
@@ -212,16 +220,15 @@ void measure_last_will(Watcher& w, const WillOptions& o) {
         break;
       }
       hung.push_back(dt);
-      if (!seen.empty()) stale.push_back(std::max(0.0, seen.back() + 3.5 - t0));
       if (!wait_connection(w, "hung1", "ONLINE", t0 + dt)) break;  // SIGCONT: the link reconnects
     }
   }
   p.terminate();
   std::printf("fleet_bench: last will, SIGKILL of a real magnav serve -> connection CONNECTIONBROKEN seen: %s (%d missed)\n",
               figures(killed, 1e3, 0, "ms").c_str(), missed);
-  std::printf("fleet_bench: last will, SIGSTOP (hung / network gone) -> CONNECTIONBROKEN seen: %s; keep-alive %d s, 1.5x = %.1f s, Mosquitto 2.0 checks every ~6 s; "
-              "the fleet view showed it stale (3.5 s without state) after %s\n",
-              figures(hung, 1, 2, "s").c_str(), o.keepalive_s, 1.5 * o.keepalive_s, figures(stale, 1, 2, "s").c_str());
+  std::printf("fleet_bench: last will, SIGSTOP (hung / network gone) -> CONNECTIONBROKEN seen: %s; keep-alive %d s, 1.5x = %.1f s, "
+              "Mosquitto 2.0 checks every ~6 s (the fleet view marks a robot stale 3.5 s after its last state, before the will)\n",
+              figures(hung, 1, 2, "s").c_str(), o.keepalive_s, 1.5 * o.keepalive_s);
 }
 
 }  // namespace
