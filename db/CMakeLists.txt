@@ -3,6 +3,7 @@ add_library(magnav_db STATIC
   checksum.cc
   database.cc
   route_file.cc
+  route_file_meta.cc
   route_repository.cc
   run_repository.cc
   run_types.cc

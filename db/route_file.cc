@@ -11,6 +11,7 @@
 
 #include "db/checksum.h"
 #include "db/error.h"
+#include "db/route_file_meta.h"
 #include "nav/types.h"
 
 namespace magnav::db {
@@ -108,7 +109,7 @@ json parse_json(std::string_view text) {
         std::to_string(kMaxRouteNodes) + " nodes)");
   }
   // Bounded work: stop once there are more values than a route at the node limit can hold.
-  constexpr std::size_t kMaxValues = kMaxRouteNodes * 12 + 1000;
+  constexpr std::size_t kMaxValues = kMaxRouteNodes * 12 + kMaxTruePathPoses * 4 + 1000;
   std::size_t values = 0;
   json::parser_callback_t cb = [&values](int, json::parse_event_t event, json&) {
     if (event == json::parse_event_t::value && ++values > kMaxValues) {
@@ -195,6 +196,7 @@ std::string export_json(const RouteDocument& doc) {
             {"node_count", ns.size()},
             {"checksum", route_checksum(doc.map)},
             {"nodes", std::move(nodes)}};
+  detail::put_provenance(root, doc);
   return root.dump(1) + "\n";
 }
 
@@ -202,7 +204,7 @@ RouteDocument import_json(std::string_view text) {
   const json root = parse_json(text);
   if (!root.is_object()) bad("the file is not a JSON object");
   static const std::set<std::string> kKeys = {"format", "format_version", "name", "description",
-                                              "spacing_m", "node_count", "checksum", "nodes"};
+      "spacing_m", "node_count", "checksum", "nodes", "scenario", "true_path"};
   for (const auto& [key, value] : root.items()) {
     if (!kKeys.count(key)) bad(key + ": unknown key");
   }
@@ -244,9 +246,10 @@ RouteDocument import_json(std::string_view text) {
     n.y_m = number(member(o, "y_m", p), p + "y_m");
     nodes.push_back(n);
   }
-  return finish(text_field(root, "name", "", false), text_field(root, "description", "", false),
-                std::move(nodes), spacing, declared_checksum(root, ""),
-                [](std::size_t i) { return "nodes[" + std::to_string(i) + "]"; });
+  const auto where = [](std::size_t i) { return "nodes[" + std::to_string(i) + "]"; };
+  return detail::with_provenance(root, "", finish(text_field(root, "name", "", false),
+      text_field(root, "description", "", false), std::move(nodes), spacing,
+      declared_checksum(root, ""), where));
 }
 
 constexpr const char* kArrays[] = {"d_m", "theta_rad", "bz_gauss", "theta_y_rad", "gl_m", "gr_m"};
@@ -273,6 +276,7 @@ std::string export_geojson(const RouteDocument& doc) {
              {"checksum", route_checksum(doc.map)}, {"frame", kGeoJsonFrame},
              {"index", std::move(index)}};
   for (int k = 0; k < 6; ++k) props[kArrays[k]] = std::move(arrays[static_cast<std::size_t>(k)]);
+  detail::put_provenance(props, doc);
   json feature{{"type", "Feature"},
                {"geometry", {{"type", "LineString"}, {"coordinates", std::move(coords)}}},
                {"properties", std::move(props)}};
@@ -351,9 +355,10 @@ RouteDocument import_geojson(std::string_view text) {
     node.gl_m = number_or_null((*arrays[4])[i], at(4));
     node.gr_m = number_or_null((*arrays[5])[i], at(5));
   }
-  return finish(text_field(props, "name", pp, false), text_field(props, "description", pp, false),
-                std::move(nodes), spacing, declared_checksum(props, pp),
-                [pp](std::size_t i) { return pp + "d_m[" + std::to_string(i) + "] (node)"; });
+  const auto where = [pp](std::size_t i) { return pp + "d_m[" + std::to_string(i) + "] (node)"; };
+  return detail::with_provenance(props, pp, finish(text_field(props, "name", pp, false),
+      text_field(props, "description", pp, false), std::move(nodes), spacing,
+      declared_checksum(props, pp), where));
 }
 
 // ---- CSV -------------------------------------------------------------------------------------
@@ -377,6 +382,7 @@ std::string export_csv(const RouteDocument& doc) {
   out += "# spacing_m: " + fmt(doc.map.spacing_m()) + "\n";
   out += "# node_count: " + std::to_string(doc.map.size()) + "\n";
   out += "# checksum: \"" + route_checksum(doc.map) + "\"\n";
+  out += detail::csv_provenance(doc);
   out += kCsvHeader;
   out += '\n';
   const auto& ns = doc.map.nodes();
@@ -402,8 +408,8 @@ RouteDocument import_csv(std::string_view text) {
   double spacing = nav::RouteMap::kDefaultSpacingMeters;
   std::optional<std::string> checksum;
   std::optional<std::int64_t> node_count;
-  bool header_seen = false;
-  bool format_seen = false;
+  bool header_seen = false, format_seen = false;
+  detail::CsvProvenance provenance;
   std::vector<RouteNode> nodes;
   std::vector<std::size_t> lines;  // line number of each node
   std::set<std::int64_t> seen;
@@ -453,7 +459,7 @@ RouteDocument import_csv(std::string_view text) {
           spacing = number(v, at + ", spacing_m");
         } else if (key == "node_count") {
           node_count = integer(v, at + ", node_count");
-        } else {
+        } else if (!provenance.read(key, v, at)) {
           bad(at + ", " + key + ": unknown key");
         }
         continue;
@@ -517,36 +523,11 @@ RouteDocument import_csv(std::string_view text) {
     bad("node_count: the file declares " + std::to_string(*node_count) + " nodes but holds " +
         std::to_string(nodes.size()) + " (truncated file?)");
   }
-  return finish(std::move(name), std::move(description), std::move(nodes), spacing, checksum,
-                [&lines](std::size_t i) { return "line " + std::to_string(lines[i]); });
+  return provenance.apply(finish(std::move(name), std::move(description), std::move(nodes),
+      spacing, checksum, [&lines](std::size_t i) { return "line " + std::to_string(lines[i]); }));
 }
 
 }  // namespace
-
-RouteFormat parse_route_format(std::string_view text) {
-  if (text == "json") return RouteFormat::kJson;
-  if (text == "csv") return RouteFormat::kCsv;
-  if (text == "geojson") return RouteFormat::kGeoJson;
-  bad("format: expected json, csv or geojson, got '" + std::string(text.substr(0, 40)) + "'");
-}
-
-std::string_view to_string(RouteFormat format) {
-  switch (format) {
-    case RouteFormat::kJson: return "json";
-    case RouteFormat::kCsv: return "csv";
-    case RouteFormat::kGeoJson: return "geojson";
-  }
-  return "json";
-}
-
-std::string_view content_type(RouteFormat format) {
-  switch (format) {
-    case RouteFormat::kJson: return "application/json";
-    case RouteFormat::kCsv: return "text/csv; charset=utf-8";
-    case RouteFormat::kGeoJson: return "application/geo+json";
-  }
-  return "application/octet-stream";
-}
 
 std::string export_route(const RouteDocument& doc, RouteFormat format) {
   switch (format) {

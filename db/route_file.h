@@ -8,8 +8,10 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "nav/route_map.h"
+#include "nav/types.h"
 
 namespace magnav::db {
 
@@ -23,6 +25,8 @@ std::string_view content_type(RouteFormat format);
 // Limits of one route version: 100,000 nodes (10 km at 0.1 m), 64 MiB of file.
 inline constexpr std::size_t kMaxRouteNodes = 100000;
 inline constexpr std::size_t kMaxImportBytes = std::size_t{64} << 20;
+// The true taught path of a version: at most 4 poses per node of the largest route.
+inline constexpr std::size_t kMaxTruePathPoses = 4 * kMaxRouteNodes;
 
 struct RouteDocument {
   std::string name;
@@ -30,6 +34,11 @@ struct RouteDocument {
   nav::RouteMap map;
   // In a file: the checksum it declares (verified on import when present). On export: written.
   std::optional<std::string> checksum;
+  // Where it was taught: the scenario's name (empty: unknown) and the true path the robot drove
+  // while teaching, in that scenario's world frame (sim truth; empty: unknown). Neither is part
+  // of the checksum (it covers the nodes).
+  std::string scenario = {};
+  std::vector<nav::Pose2> true_path = {};
 };
 
 std::string export_route(const RouteDocument& doc, RouteFormat format);

@@ -30,6 +30,30 @@ void check_route_map(const nav::RouteMap& map) {
   }
 }
 
+void check_provenance(const Provenance& provenance) {
+  if (provenance.scenario.size() > 200) {
+    throw DbError(DbErrorCode::kInvalidArgument, "scenario name longer than 200 bytes");
+  }
+  for (unsigned char c : provenance.scenario) {
+    if (c < 0x20 || c == 0x7f) {
+      throw DbError(DbErrorCode::kInvalidArgument, "scenario name holds a control character");
+    }
+  }
+  const auto& path = provenance.true_path;
+  if (path.size() == 1 || path.size() > kMaxTruePathPoses) {
+    throw DbError(DbErrorCode::kInvalidArgument,
+                  "true path has " + std::to_string(path.size()) + " poses (0, or 2 to " +
+                      std::to_string(kMaxTruePathPoses) + ")");
+  }
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (!std::isfinite(path[i].x_m) || !std::isfinite(path[i].y_m) ||
+        !std::isfinite(path[i].theta_rad)) {
+      throw DbError(DbErrorCode::kInvalidArgument,
+                    "true path pose " + std::to_string(i) + " is not finite");
+    }
+  }
+}
+
 namespace {
 
 void check_name(std::string_view name) { check_route_name(name); }
@@ -40,7 +64,9 @@ std::string_view source_text(VersionSource s) {
 
 constexpr const char* kVersionColumns =
     "SELECT v.id, v.route_id, r.name, v.version, v.created, v.spacing_m, v.node_count, "
-    "v.length_m, v.checksum, v.source FROM route_versions v JOIN routes r ON r.id = v.route_id ";
+    "v.length_m, v.checksum, v.source, coalesce(v.scenario, ''), "
+    "(SELECT count(*) FROM route_true_path p WHERE p.version_id = v.id) "
+    "FROM route_versions v JOIN routes r ON r.id = v.route_id ";
 
 VersionInfo read_version(const sql::Statement& s) {
   VersionInfo v;
@@ -54,12 +80,15 @@ VersionInfo read_version(const sql::Statement& s) {
   v.length_m = s.column_double(7);
   v.checksum = s.column_text(8);
   v.source = s.column_text(9);
+  v.scenario = s.column_text(10);
+  v.true_path_count = static_cast<std::size_t>(s.column_int(11));
   return v;
 }
 
 constexpr const char* kRouteColumns =
     "SELECT r.id, r.name, r.description, r.created, "
-    "coalesce(v.version, 0), coalesce(v.length_m, 0), coalesce(v.node_count, 0) FROM routes r "
+    "coalesce(v.version, 0), coalesce(v.length_m, 0), coalesce(v.node_count, 0), "
+    "coalesce(v.scenario, '') FROM routes r "
     "LEFT JOIN route_versions v ON v.route_id = r.id AND v.version = "
     "(SELECT max(version) FROM route_versions WHERE route_id = r.id) ";
 
@@ -72,6 +101,7 @@ RouteInfo read_route(const sql::Statement& s) {
   r.latest_version = static_cast<int>(s.column_int(4));
   r.length_m = s.column_double(5);
   r.node_count = static_cast<std::size_t>(s.column_int(6));
+  r.scenario = s.column_text(7);
   return r;
 }
 
@@ -101,8 +131,9 @@ std::int64_t RouteRepository::create_route(std::string_view name, std::string_vi
 }
 
 VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::RouteMap& map,
-                                            VersionSource source) {
+                                            VersionSource source, const Provenance& provenance) {
   check_route_map(map);
+  check_provenance(provenance);
   sql::Statement next(conn_,
                       "SELECT coalesce(max(version), 0) + 1 FROM route_versions WHERE route_id = ?");
   next.bind(1, route_id);
@@ -118,7 +149,7 @@ VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::Ro
   const std::string checksum = route_checksum(map);
   sql::Statement ins(conn_,
                      "INSERT INTO route_versions(route_id, version, spacing_m, node_count, "
-                     "length_m, checksum, source) VALUES(?, ?, ?, ?, ?, ?, ?)");
+                     "length_m, checksum, source, scenario) VALUES(?, ?, ?, ?, ?, ?, ?, ?)");
   ins.bind(1, route_id)
       .bind(2, version)
       .bind(3, map.spacing_m())
@@ -126,6 +157,11 @@ VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::Ro
       .bind(5, map.length_m())
       .bind(6, checksum)
       .bind(7, source_text(source));
+  if (provenance.scenario.empty()) {
+    ins.bind_null(8);
+  } else {
+    ins.bind(8, provenance.scenario);
+  }
   ins.run();
   const std::int64_t version_id = conn_.last_insert_rowid();
   // Multi-row INSERTs: one statement step per kRowsPerInsert nodes is faster than one per node
@@ -170,19 +206,50 @@ VersionInfo RouteRepository::insert_version(std::int64_t route_id, const nav::Ro
     st->run();
     st->reset();
   }
+  insert_true_path(version_id, provenance.true_path);
   return version_where("WHERE v.id = ?", version_id, 0);
 }
 
+void RouteRepository::insert_true_path(std::int64_t version_id,
+                                       const std::vector<nav::Pose2>& path) {
+  sql::Statement ins(conn_,
+                     "INSERT INTO route_true_path(version_id, idx, x_m, y_m, theta_rad) "
+                     "VALUES(?, ?, ?, ?, ?)");
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    ins.bind(1, version_id)
+        .bind(2, static_cast<std::int64_t>(i))
+        .bind(3, path[i].x_m)
+        .bind(4, path[i].y_m)
+        .bind(5, path[i].theta_rad);
+    ins.run();
+    ins.reset();
+  }
+}
+
+std::vector<nav::Pose2> RouteRepository::load_true_path(std::int64_t version_id,
+                                                        std::size_t count) {
+  std::vector<nav::Pose2> out;
+  if (count == 0) return out;
+  out.reserve(count);
+  sql::Statement s(conn_,
+                   "SELECT x_m, y_m, theta_rad FROM route_true_path WHERE version_id = ? "
+                   "ORDER BY idx");
+  s.bind(1, version_id);
+  while (s.step()) out.push_back({s.column_real(0), s.column_real(1), s.column_real(2)});
+  return out;
+}
+
 VersionInfo RouteRepository::save_version(std::int64_t route_id, const nav::RouteMap& map,
-                                          VersionSource source) {
+                                          VersionSource source, const Provenance& provenance) {
   sql::Transaction tx(conn_);
-  VersionInfo info = insert_version(route_id, map, source);
+  VersionInfo info = insert_version(route_id, map, source, provenance);
   tx.commit();
   return info;
 }
 
 VersionInfo RouteRepository::save_by_name(std::string_view name, std::string_view description,
-                                          const nav::RouteMap& map, VersionSource source) {
+                                          const nav::RouteMap& map, VersionSource source,
+                                          const Provenance& provenance) {
   check_name(name);
   sql::Transaction tx(conn_);
   std::int64_t route_id = 0;
@@ -191,7 +258,7 @@ VersionInfo RouteRepository::save_by_name(std::string_view name, std::string_vie
     find.bind(1, name);
     route_id = find.step() ? find.column_int(0) : insert_route(name, description);
   }
-  VersionInfo info = insert_version(route_id, map, source);
+  VersionInfo info = insert_version(route_id, map, source, provenance);
   tx.commit();
   return info;
 }
@@ -320,7 +387,8 @@ StoredRoute RouteRepository::load(const VersionInfo& info) {
                                              " nodes stored, " +
                                              std::to_string(info.node_count) + " expected");
   }
-  StoredRoute out{info, nav::RouteMap(std::move(nodes), info.spacing_m)};
+  StoredRoute out{info, nav::RouteMap(std::move(nodes), info.spacing_m),
+                  load_true_path(info.id, info.true_path_count)};
   const std::string actual = route_checksum(out.map);
   if (actual != info.checksum) {
     throw DbError(DbErrorCode::kCorrupt, name + ": checksum mismatch: stored " + info.checksum +
@@ -355,7 +423,8 @@ std::string RouteRepository::export_version(std::int64_t route_id, int version,
                                             RouteFormat format) {
   StoredRoute r = load_version(route_id, version);
   const RouteInfo route = get_route(route_id);
-  RouteDocument doc{route.name, route.description, std::move(r.map), r.info.checksum};
+  RouteDocument doc{route.name, route.description, std::move(r.map), r.info.checksum,
+                    r.info.scenario, std::move(r.true_path)};
   return export_route(doc, format);
 }
 
@@ -366,7 +435,8 @@ VersionInfo RouteRepository::import_version(std::string_view text, RouteFormat f
   if (chosen.empty()) {
     throw DbError(DbErrorCode::kInvalidArgument, "name: the file has no name; give one");
   }
-  return save_by_name(chosen, doc.description, doc.map, VersionSource::kImport);
+  return save_by_name(chosen, doc.description, doc.map, VersionSource::kImport,
+                      Provenance{doc.scenario, doc.true_path});
 }
 
 }  // namespace magnav::db

@@ -23,6 +23,7 @@ struct RouteInfo {
   int latest_version = 0;       // 0: no version yet
   double length_m = 0.0;        // of the latest version
   std::size_t node_count = 0;   // of the latest version
+  std::string scenario = {};    // of the latest version: taught in it; empty = unknown
 };
 
 struct VersionInfo {
@@ -36,11 +37,21 @@ struct VersionInfo {
   double length_m = 0.0;
   std::string checksum;         // db/checksum.h
   std::string source;           // "teach" or "import"
+  std::string scenario = {};    // the scenario it was taught in; empty = unknown (schema 7)
+  std::size_t true_path_count = 0;  // poses of its stored true path (0: none)
+};
+
+// Where a version comes from besides its nodes (schema 7): the scenario it was taught in and
+// the true path the robot drove while teaching (that scenario's world frame), when known.
+struct Provenance {
+  std::string scenario = {};               // empty: unknown
+  std::vector<nav::Pose2> true_path = {};  // empty: unknown; else 2 .. kMaxTruePathPoses, finite
 };
 
 struct StoredRoute {
   VersionInfo info;
   nav::RouteMap map;
+  std::vector<nav::Pose2> true_path = {};  // empty: none stored
 };
 
 enum class VersionSource { kTeach, kImport };
@@ -49,6 +60,9 @@ enum class VersionSource { kTeach, kImport };
 // 1 to 200 bytes without control characters; a map that validates, of at most kMaxRouteNodes.
 void check_route_name(std::string_view name);
 void check_route_map(const nav::RouteMap& map);
+// A scenario name of at most 200 bytes without control characters; a true path of 0 or 2 to
+// kMaxTruePathPoses finite poses.
+void check_provenance(const Provenance& provenance);
 
 class RouteRepository {
  public:
@@ -59,11 +73,13 @@ class RouteRepository {
   std::int64_t create_route(std::string_view name, std::string_view description = {});
   // Stores `map` as the route's next version (validated; kInvalidArgument names the node).
   VersionInfo save_version(std::int64_t route_id, const nav::RouteMap& map,
-                           VersionSource source = VersionSource::kTeach);
+                           VersionSource source = VersionSource::kTeach,
+                           const Provenance& provenance = {});
   // Teach and import: creates the route when the name is new, else adds a version. The
   // description is set only when the route is created. One transaction.
   VersionInfo save_by_name(std::string_view name, std::string_view description,
-                           const nav::RouteMap& map, VersionSource source = VersionSource::kTeach);
+                           const nav::RouteMap& map, VersionSource source = VersionSource::kTeach,
+                           const Provenance& provenance = {});
 
   std::vector<RouteInfo> list_routes();
   RouteInfo get_route(std::int64_t route_id);  // kNotFound
@@ -83,14 +99,18 @@ class RouteRepository {
   StoredRoute load_latest(std::int64_t route_id);
 
   std::string export_version(std::int64_t route_id, int version, RouteFormat format);
+  // The export carries the version's scenario and true path when stored (route_file.h).
   // Parses, validates and stores as a new version of the route named `name` (or the file's
-  // name when `name` is empty). Nothing is written when the file is bad.
+  // name when `name` is empty), with the file's scenario and true path. Nothing is written
+  // when the file is bad.
   VersionInfo import_version(std::string_view text, RouteFormat format, std::string_view name);
 
  private:
   std::int64_t insert_route(std::string_view name, std::string_view description);
   VersionInfo insert_version(std::int64_t route_id, const nav::RouteMap& map,
-                             VersionSource source);
+                             VersionSource source, const Provenance& provenance);
+  void insert_true_path(std::int64_t version_id, const std::vector<nav::Pose2>& path);
+  std::vector<nav::Pose2> load_true_path(std::int64_t version_id, std::size_t count);
   VersionInfo version_where(const std::string& where, std::int64_t a, std::int64_t b);
   StoredRoute load(const VersionInfo& info);
 

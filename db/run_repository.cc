@@ -13,7 +13,7 @@ namespace {
 
 constexpr const char* kRunColumns =
     "SELECT r.id, v.route_id, v.version, r.route_version_id, r.method, coalesce(r.scenario, ''), "
-    "r.seed, r.started, coalesce(r.ended, ''), r.outcome, r.stats FROM runs r "
+    "r.seed, r.started, coalesce(r.ended, ''), r.outcome, r.stats, r.day FROM runs r "
     "JOIN route_versions v ON v.id = r.route_version_id ";
 
 RunInfo read_run(const sql::Statement& s) {
@@ -29,6 +29,7 @@ RunInfo read_run(const sql::Statement& s) {
   r.ended = s.column_text(8);
   r.outcome = s.column_text(9);
   r.stats_json = s.column_text(10);
+  if (auto day = s.column_optional_int(11)) r.day = static_cast<int>(*day);
   return r;
 }
 
@@ -52,7 +53,8 @@ std::int64_t RunRepository::create_run(const RunSpec& spec) {
     }
   }
   sql::Statement s(conn_,
-                   "INSERT INTO runs(route_version_id, method, scenario, seed) VALUES(?,?,?,?)");
+                   "INSERT INTO runs(route_version_id, method, scenario, seed, day) "
+                   "VALUES(?,?,?,?,?)");
   s.bind(1, spec.route_version_id).bind(2, spec.method);
   if (spec.scenario.empty()) {
     s.bind_null(3);
@@ -63,6 +65,11 @@ std::int64_t RunRepository::create_run(const RunSpec& spec) {
     s.bind(4, std::bit_cast<std::int64_t>(*spec.seed));  // all 64 bits, read back as uint64
   } else {
     s.bind_null(4);
+  }
+  if (spec.day) {
+    s.bind(5, static_cast<std::int64_t>(*spec.day));
+  } else {
+    s.bind_null(5);
   }
   s.run();
   const std::int64_t id = conn_.last_insert_rowid();

@@ -20,6 +20,7 @@ struct RunSpec {
   std::string method;                  // "dcs", "odometry", ... (nav::parse_method names)
   std::string scenario;                // empty: not a simulation
   std::optional<std::uint64_t> seed;   // simulation seed
+  std::optional<int> day = std::nullopt;  // simulation: the scenario's day (schema 7)
 };
 
 struct RunInfo {
@@ -30,6 +31,7 @@ struct RunInfo {
   std::string method;
   std::string scenario;
   std::optional<std::uint64_t> seed;
+  std::optional<int> day = std::nullopt;  // absent: not recorded (runs before schema 7)
   std::string started;                 // ISO-8601 UTC
   std::string ended;                   // empty while running
   std::string outcome;                 // running, done, stopped, failed, estopped, interrupted

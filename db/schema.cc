@@ -157,10 +157,29 @@ ALTER TABLE run_samples ADD COLUMN true_theta_rad REAL;
   return list;
 }
 
+// The migrations after version 6 (build_migrations is long enough).
+std::vector<Migration> with_later_migrations(std::vector<Migration> list) {
+  // Where a route version was taught and where it really ran: the scenario (NULL: unknown, an
+  // import without one or a version stored before version 7), the true taught path in the
+  // scenario's world frame when it is known (route_true_path), and the day a run started with.
+  list.push_back({7, R"(
+ALTER TABLE route_versions ADD COLUMN scenario TEXT;
+CREATE TABLE route_true_path(
+  version_id INTEGER NOT NULL REFERENCES route_versions(id) ON DELETE CASCADE,
+  idx INTEGER NOT NULL,
+  x_m REAL NOT NULL,
+  y_m REAL NOT NULL,
+  theta_rad REAL NOT NULL,
+  PRIMARY KEY(version_id, idx)) WITHOUT ROWID;
+ALTER TABLE runs ADD COLUMN day INTEGER;
+)"});
+  return list;
+}
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
-  static const std::vector<Migration> list = build_migrations();
+  static const std::vector<Migration> list = with_later_migrations(build_migrations());
   return list;
 }
 

@@ -10,7 +10,7 @@
 
 namespace magnav::db {
 
-inline constexpr int kSchemaVersion = 6;
+inline constexpr int kSchemaVersion = 7;
 inline constexpr int kApplicationId = 0x4D4E4156;  // "MNAV"
 
 struct Migration {

@@ -3,7 +3,7 @@
 # (~130 MB of text; a minute under Debug+ASan).
 magnav_gtest(magnav_db_test
   SOURCES schema_test.cc route_repository_test.cc route_file_test.cc run_writer_test.cc
-          run_sink_test.cc
+          run_sink_test.cc provenance_test.cc
   LIBS magnav_db nlohmann_json::nlohmann_json
   LABELS sanitize)  # one label: magnav_gtest passes a list to gtest_discover_tests unescaped
 magnav_gtest(magnav_db_limits_test
