@@ -55,6 +55,7 @@ add_library(magnav_api STATIC
   api/command_args.cc
   api/ws_protocol.cc
   api/handlers.cc
+  api/route_provenance.cc
   api/run_mcap.cc
   api/scan_recording.cc
   api/foxglove_protocol.cc

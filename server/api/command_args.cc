@@ -21,6 +21,13 @@ std::optional<std::string> opt_string(const json& j, const char* key) {
   return it->get<std::string>();
 }
 
+std::optional<bool> opt_bool(const json& j, const char* key) {
+  auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return std::nullopt;
+  if (!it->is_boolean()) throw ApiError(422, std::string(key) + " must be true or false");
+  return it->get<bool>();
+}
+
 std::optional<double> opt_number(const json& j, const char* key, double min, double max) {
   auto it = j.find(key);
   if (it == j.end() || it->is_null()) return std::nullopt;

@@ -20,6 +20,7 @@ void check_fields(const nlohmann::json& object, std::initializer_list<const char
 
 // Optional fields: absent or null -> nullopt; the wrong type or a value outside [min, max] -> 422.
 std::optional<std::string> opt_string(const nlohmann::json& j, const char* key);
+std::optional<bool> opt_bool(const nlohmann::json& j, const char* key);
 std::optional<double> opt_number(const nlohmann::json& j, const char* key, double min, double max);
 std::optional<std::int64_t> opt_integer(const nlohmann::json& j, const char* key, std::int64_t min,
                                         std::int64_t max);

@@ -13,6 +13,7 @@
 #include "server/api/command_args.h"
 #include "db/sample_columns.h"
 #include "nav/compass_check.h"
+#include "server/api/route_provenance.h"
 #include "server/api/run_mcap.h"
 
 namespace magnav::api {
@@ -51,7 +52,8 @@ json route_json(const storage::RouteInfo& r) {
           {"created", r.created.empty() ? iso8601_utc(r.created_unix_s) : r.created},
           {"latest_version", r.latest_version},
           {"length_m", r.length_m},
-          {"node_count", r.node_count}};
+          {"node_count", r.node_count},
+          {"scenario", r.scenario.empty() ? json(nullptr) : json(r.scenario)}};
 }
 
 json run_json(const storage::RunInfo& r) {
@@ -61,6 +63,7 @@ json run_json(const storage::RunInfo& r) {
           {"method", r.method},
           {"scenario", r.scenario},
           {"seed", r.seed},
+          {"day", r.day ? json(*r.day) : json(nullptr)},
           {"started", r.started.empty() ? iso8601_utc(r.started_unix_s) : r.started},
           {"ended", !r.ended.empty() ? json(r.ended) : r.ended_unix_s ? json(iso8601_utc(*r.ended_unix_s)) : json(nullptr)},
           {"outcome", r.outcome},
@@ -235,7 +238,8 @@ void register_handlers(Router& router, const ApiContext& c) {
     json out = json::array();
     for (const auto& v : store.list_versions(id))
       out.push_back({{"version", v.version}, {"created", v.created.empty() ? iso8601_utc(v.created_unix_s) : v.created},
-                     {"node_count", v.node_count}, {"length_m", v.length_m}, {"checksum", v.checksum}});
+                     {"node_count", v.node_count}, {"length_m", v.length_m}, {"checksum", v.checksum},
+                     {"scenario", v.scenario.empty() ? json(nullptr) : json(v.scenario)}, {"true_path_count", v.true_path_count}});
     return json_response(200, dump(out));
   });
   router.add("GET", "/api/v1/routes/{id}/versions/{version}/nodes", [&store](const Request&, const PathParams& p) {
@@ -261,17 +265,12 @@ void register_handlers(Router& router, const ApiContext& c) {
   router.add("GET", "/api/v1/routes/{id}/versions/{version}/export", [&store](const Request& req, const PathParams& p) {
     const auto id = p.id("id");
     const int version = version_param(p);
-    const auto info = need_route(store, id);
-    const auto map = need_version(store, id, version);
     const auto format = db::parse_route_format(format_param(req, "json"));
-    db::RouteDocument doc;
-    doc.name = info.name;
-    doc.description = info.description;
-    doc.map = map;
+    const db::RouteDocument doc = route_document(store, id, version);  // with scenario, true path
     Response r;
     r.content_type = std::string(db::content_type(format));
     r.body = db::export_route(doc, format);
-    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + safe_file_name(info.name) + "_v" +
+    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + safe_file_name(doc.name) + "_v" +
                                                       std::to_string(version) + "." +
                                                       std::string(db::to_string(format)) + "\"");
     return r;
@@ -297,7 +296,7 @@ void register_handlers(Router& router, const ApiContext& c) {
                                         {"checksum", checksum}}));
       }
     }
-    const storage::RouteStore::SavedVersion saved = store.save_route(name, doc.description, doc.map, {});
+    const auto saved = store.save_route(name, doc.description, doc.map, doc.true_path, {doc.scenario, true});
     return json_response(201, dump({{"route_id", saved.route_id}, {"version", saved.version}, {"node_count", doc.map.size()},
                                     {"length_m", doc.map.length_m()}, {"checksum", checksum}, {"unchanged", false}}));
   }).accepting({"application/json", "text/csv", "application/geo+json"});
@@ -322,8 +321,8 @@ void register_handlers(Router& router, const ApiContext& c) {
     for (const auto& r : store.list_runs()) out.push_back(run_json(r));
     return json_response(200, dump(out));
   });
-  router.add("POST", "/api/v1/runs", [&rt, default_method = c.default_method](const Request& req, const PathParams&) {
-    const json b = body_object(req, {"route_id", "version", "method", "speed", "speed_mps", "day", "seed"});
+  router.add("POST", "/api/v1/runs", [&rt, &store, default_method = c.default_method](const Request& req, const PathParams&) {
+    const json b = body_object(req, {"route_id", "version", "method", "speed", "speed_mps", "day", "seed", "confirm_other_scenario"});
     runtime::RunRequest rr;
     const auto route_id = opt_integer(b, "route_id", 1, INT64_MAX);
     if (!route_id) throw ApiError(422, "route_id is required");
@@ -336,6 +335,7 @@ void register_handlers(Router& router, const ApiContext& c) {
     if (!rr.speed_mps) rr.speed_mps = opt_number(b, "speed", 0.05, 2.0);
     rr.day = static_cast<int>(opt_integer(b, "day", 0, 1000).value_or(1));
     if (auto s = opt_integer(b, "seed", 0, INT64_MAX)) rr.seed = static_cast<std::uint64_t>(*s);
+    check_run_scenario(store, rt.scenario(), rr.route_id, rr.version, opt_bool(b, "confirm_other_scenario").value_or(false));
     const auto r = rt.start_run(rr);
     return result_response(r, {{"id", r.id}, {"route_id", rr.route_id}, {"version", r.version},
                                {"method", method}, {"outcome", "running"}});

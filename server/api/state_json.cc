@@ -19,6 +19,12 @@ json pose_json(const nav::Pose2& p) {
   return {{"x_m", num(p.x_m)}, {"y_m", num(p.y_m)}, {"theta_rad", num(p.theta_rad)}};
 }
 
+// While teaching: what was recorded and who drives (the pilot, the operator's teleop, nobody).
+json teach_json(const runtime::Snapshot& s) {
+  return {{"nodes", s.teach_nodes}, {"travel_m", num(s.teach_travel_m)},
+          {"driver", runtime::to_string(s.teach_driver)}};
+}
+
 }  // namespace
 
 json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
@@ -133,8 +139,7 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                          {"angle_rad", o.lateral.angle_radians},
                          {"frame", std::string(nav::to_string(o.lateral.frame))},
                          {"front_edge_correction", o.lateral.front_edge_correction}};
-  if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0)
-    j["teach"] = {{"nodes", s.teach_nodes}, {"travel_m", num(s.teach_travel_m)}};
+  if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0) j["teach"] = teach_json(s);
   if (s.truth) {
     const auto& g = *s.truth;
     json objects = json::array();

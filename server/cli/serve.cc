@@ -307,7 +307,7 @@ int run_serve(const Args& args) {
         }
       }
       if (version == 0) {
-        const auto saved = store.save_route(name, "taught from " + replay_teach, *replay_map, {});
+        const auto saved = store.save_route(name, "taught from " + replay_teach, *replay_map, {}, {scenario_label});
         id = saved.route_id;
         version = saved.version;
       }
@@ -489,7 +489,7 @@ int run_serve(const Args& args) {
       } else {
         try {
           const auto saved = store.save_route(scenario_label, "auto-taught at first start", result.map,
-                                              result.true_trajectory);
+                                              result.true_trajectory, {scenario_label});
           std::printf("magnav serve: auto-taught route '%s' (id %lld, version %d): %zu nodes, %.1f m\n",
                       scenario_label.c_str(), static_cast<long long>(saved.route_id), saved.version,
                       result.map.size(), result.map.length_m());

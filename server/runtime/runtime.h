@@ -98,6 +98,14 @@ struct RunRequest {
   std::optional<std::uint64_t> seed;
 };
 
+// Who drives the robot while teaching: the backend's teach pilot (sim: the simulated operator
+// driving the desired path), the operator by teleop (a fresh teleop command overrides the
+// pilot), or nobody (no pilot and no teleop: the robot stands).
+enum class TeachDriver { kNobody, kPilot, kTeleop };
+inline const char* to_string(TeachDriver d) {
+  return d == TeachDriver::kPilot ? "pilot" : d == TeachDriver::kTeleop ? "teleop" : "none";
+}
+
 struct RouteRef {
   std::int64_t id = 0;
   std::string name;
@@ -132,6 +140,7 @@ struct Snapshot {
   std::size_t teach_nodes = 0;
   double teach_travel_m = 0;
   std::optional<nav::Pose2> teach_pose;
+  TeachDriver teach_driver = TeachDriver::kNobody;  // while teaching; kNobody otherwise
   bool has_scan = false;          // a scan newer than the previous publication
   nav::LidarScan scan;
   std::vector<Event> events;      // new since the previous publication (never skipped)
@@ -261,6 +270,7 @@ class Runtime {
   std::unique_ptr<nav::SensorTeacher> teacher_;
   std::optional<TeachPilot> pilot_;
   std::vector<nav::Pose2> teach_trajectory_;
+  TeachDriver teach_driver_ = TeachDriver::kNobody;  // who drove the last teaching cycle
   std::string teach_name_, teach_description_;
   nav::SensorFrame frame_;
   bool frame_has_scan_ = false;

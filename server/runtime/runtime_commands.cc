@@ -36,10 +36,8 @@ CommandResult Runtime::start_run(const RunRequest& req) {
   run.started_unix_s = detail::unix_now();
   run.outcome = "running";
   run.seed = req.seed ? *req.seed : next_seed();
-  {
-    std::lock_guard lock(mutex_);
-    run.scenario = scenario_name_;
-  }
+  run.day = req.day;  // recorded with the seed: a comparison names both
+  run.scenario = scenario();
   const std::int64_t id = store_.create_run(run);
   struct Handover {
     std::mutex mutex;

@@ -191,14 +191,13 @@ void Runtime::cycle() {
         if (truth && teacher_->recorder().node_count() > teach_trajectory_.size())
           teach_trajectory_.push_back(truth->pose);
       }
+      teach_driver_ = teleop_fresh     ? TeachDriver::kTeleop
+                      : pilot_ && truth ? TeachDriver::kPilot : TeachDriver::kNobody;
       if (teleop_fresh) {
         command_ = teleop_cmd;
       } else if (pilot_ && truth) {
         command_ = pilot_->command(*truth);
-        if (pilot_->done()) {
-          command_ = {};
-          finish_teach(nullptr);
-        }
+        if (pilot_->done()) finish_teach(nullptr);  // stops the robot
       } else {
         command_ = {};
       }
@@ -447,6 +446,7 @@ void Runtime::publish(bool force) {
     s->teach_travel_m = teacher_->recorder().travel_m();
     s->teach_pose = teacher_->pose();
   }
+  if (s->mission == Mission::kTeaching) s->teach_driver = teach_driver_;
   if (frame_has_scan_ && frame_.scan) {
     s->has_scan = true;
     s->scan = *frame_.scan;

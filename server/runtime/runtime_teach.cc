@@ -14,6 +14,7 @@ std::optional<std::string> Runtime::taught_route_unusable(const nav::RouteMap& m
 void Runtime::finish_teach(std::promise<CommandResult>* reply) {
   (void)reply;
   if (!teacher_) return;
+  command_ = {};
   (void)mission_.finish_teach();
   nav::RouteMap map = teacher_->finish();
   teacher_.reset();
@@ -21,6 +22,7 @@ void Runtime::finish_teach(std::promise<CommandResult>* reply) {
   auto traj = std::move(teach_trajectory_);
   teach_trajectory_.clear();
   const std::string name = teach_name_, description = teach_description_;
+  const std::string scenario = backend_.scenario;  // taught in it (the route remembers)
   if (auto err = taught_route_unusable(map)) {
     emit("teach", "error", EventCode::kTeachFailed, "taught route unusable: " + *err, true);
     return;
@@ -29,9 +31,10 @@ void Runtime::finish_teach(std::promise<CommandResult>* reply) {
        "taught '" + name + "': " + std::to_string(map.size()) + " nodes", false);
   // Stored by the writer, not here; the outcome comes back as an event.
   auto taught = std::make_shared<std::pair<nav::RouteMap, std::vector<nav::Pose2>>>(std::move(map), std::move(traj));
-  sink_.post([this, name, description, taught] {
+  sink_.post([this, name, description, scenario, taught] {
     try {
-      const auto saved = store_.save_route(name, description, taught->first, taught->second);
+      const auto saved =
+          store_.save_route(name, description, taught->first, taught->second, {scenario});
       post_event("teach", "info", EventCode::kRouteStored,
                  "route '" + name + "' stored: id " + std::to_string(saved.route_id) + " v" +
                      std::to_string(saved.version),
@@ -70,6 +73,7 @@ CommandResult Runtime::start_teach(const std::string& name, const std::string& d
     teach_trajectory_.clear();
     teach_name_ = name;
     teach_description_ = description;
+    teach_driver_ = pilot_ ? TeachDriver::kPilot : TeachDriver::kNobody;
     has_telemetry_ = false;
     route_.reset();
     command_ = {};
@@ -86,7 +90,7 @@ CommandResult Runtime::stop_teach() {
   struct Taught {
     nav::RouteMap map;
     std::vector<nav::Pose2> traj;
-    std::string name, description;
+    std::string name, description, scenario;
   };
   auto taught = std::make_shared<Taught>();
   CommandResult r = call([this, taught]() -> CommandResult {
@@ -97,6 +101,7 @@ CommandResult Runtime::stop_teach() {
     taught->traj = std::move(teach_trajectory_);
     taught->name = teach_name_;
     taught->description = teach_description_;
+    taught->scenario = backend_.scenario;
     teacher_.reset();
     pilot_.reset();
     command_ = {};
@@ -115,7 +120,8 @@ CommandResult Runtime::stop_teach() {
   // On the requesting thread: the loop has handed the map over and drives on.
   try {
     const storage::RouteStore::SavedVersion saved =
-        store_.save_route(taught->name, taught->description, taught->map, taught->traj);
+        store_.save_route(taught->name, taught->description, taught->map, taught->traj,
+                          {taught->scenario});
     r.id = saved.route_id;
     r.version = saved.version;
   } catch (const std::exception& e) {

@@ -19,6 +19,7 @@ RouteInfo from_db(const db::RouteInfo& r) {
   o.latest_version = r.latest_version;
   o.length_m = r.length_m;
   o.node_count = r.node_count;
+  o.scenario = r.scenario;
   return o;
 }
 
@@ -55,6 +56,11 @@ RunStats stats_from_json(const std::string& text) {
   return s;
 }
 
+// A taught version without a true trajectory is marked an import, as before schema 7.
+db::VersionSource source_of(const RouteOrigin& origin, const std::vector<nav::Pose2>& truth) {
+  return origin.imported || truth.empty() ? db::VersionSource::kImport : db::VersionSource::kTeach;
+}
+
 RunInfo from_db(const db::RunInfo& r) {
   RunInfo o;
   o.id = r.id;
@@ -63,6 +69,7 @@ RunInfo from_db(const db::RunInfo& r) {
   o.method = r.method;
   o.scenario = r.scenario;
   o.seed = r.seed.value_or(0);
+  o.day = r.day;
   o.started = r.started;
   o.ended = r.ended;
   o.outcome = r.outcome;
@@ -143,43 +150,31 @@ std::vector<VersionInfo> DbStore::list_versions(std::int64_t route_id) {
     o.node_count = v.node_count;
     o.length_m = v.length_m;
     o.checksum = v.checksum;
+    o.scenario = v.scenario;
+    o.true_path_count = v.true_path_count;
     out.push_back(std::move(o));
   }
   return out;
 }
 
 int DbStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
-                         const std::vector<nav::Pose2>& true_trajectory) {
-  int version;
-  {
-    std::lock_guard lock(routes_mutex_);
-    version = routes_.save_version(route_id, map, true_trajectory.empty() ? db::VersionSource::kImport
-                                                                         : db::VersionSource::kTeach)
-                  .version;
-  }
-  if (!true_trajectory.empty()) {
-    std::lock_guard lock(local_mutex_);
-    trajectories_[{route_id, version}] = true_trajectory;
-  }
-  return version;
+                         const std::vector<nav::Pose2>& true_trajectory,
+                         const RouteOrigin& origin) {
+  std::lock_guard lock(routes_mutex_);
+  return routes_.save_version(route_id, map, source_of(origin, true_trajectory),
+                              {origin.scenario, true_trajectory})
+      .version;
 }
 
 RouteStore::SavedVersion DbStore::save_route(const std::string& name, const std::string& description,
                                              const nav::RouteMap& map,
-                                             const std::vector<nav::Pose2>& true_trajectory) {
-  SavedVersion saved;
-  {
-    std::lock_guard lock(routes_mutex_);
-    const db::VersionInfo v = routes_.save_by_name(
-        name, description, map, true_trajectory.empty() ? db::VersionSource::kImport : db::VersionSource::kTeach);
-    saved.route_id = v.route_id;
-    saved.version = v.version;
-  }
-  if (!true_trajectory.empty()) {
-    std::lock_guard lock(local_mutex_);
-    trajectories_[{saved.route_id, saved.version}] = true_trajectory;
-  }
-  return saved;
+                                             const std::vector<nav::Pose2>& true_trajectory,
+                                             const RouteOrigin& origin) {
+  std::lock_guard lock(routes_mutex_);
+  const db::VersionInfo v = routes_.save_by_name(name, description, map,
+                                                 source_of(origin, true_trajectory),
+                                                 {origin.scenario, true_trajectory});
+  return {v.route_id, v.version};
 }
 
 std::optional<nav::RouteMap> DbStore::load_version(std::int64_t route_id, int version) {
@@ -193,9 +188,13 @@ std::optional<nav::RouteMap> DbStore::load_version(std::int64_t route_id, int ve
 }
 
 std::vector<nav::Pose2> DbStore::load_trajectory(std::int64_t route_id, int version) {
-  std::lock_guard lock(local_mutex_);
-  auto it = trajectories_.find({route_id, version});
-  return it == trajectories_.end() ? std::vector<nav::Pose2>{} : it->second;
+  std::lock_guard lock(routes_mutex_);
+  try {
+    return routes_.load_version(route_id, version).true_path;
+  } catch (const db::DbError& e) {
+    if (e.code() == db::DbErrorCode::kNotFound) return {};
+    throw;
+  }
 }
 
 std::int64_t DbStore::create_run(const RunInfo& run) {
@@ -207,6 +206,7 @@ std::int64_t DbStore::create_run(const RunInfo& run) {
   spec.method = run.method;
   spec.scenario = run.scenario;
   spec.seed = run.seed;
+  spec.day = run.day;
   std::lock_guard lock(runs_mutex_);
   return runs_.create_run(spec);
 }

@@ -1,7 +1,8 @@
 #pragma once
 // RouteStore on the SQLite database of db/: one RouteRepository and one RunRepository, each
 // behind its own mutex (a repository is used by one thread at a time), and the RunWriter: the
-// run sink (its one writer thread commits samples, transitions, events and the posted jobs). True teach trajectories (sim reference for lateral error) are kept in memory only.
+// run sink (its one writer thread commits samples, transitions, events and the posted jobs). True teach trajectories (sim reference for lateral error) are stored with their
+// version (schema 7, route_true_path).
 #include <map>
 #include <memory>
 #include <mutex>
@@ -24,11 +25,14 @@ class DbStore : public RouteStore {
                     const std::optional<std::string>& description) override;
   DeleteResult delete_route(std::int64_t id, bool force) override;
   std::vector<VersionInfo> list_versions(std::int64_t route_id) override;
+  using RouteStore::add_version;
+  using RouteStore::save_route;
   int add_version(std::int64_t route_id, const nav::RouteMap& map,
-                  const std::vector<nav::Pose2>& true_trajectory) override;
+                  const std::vector<nav::Pose2>& true_trajectory,
+                  const RouteOrigin& origin) override;
   SavedVersion save_route(const std::string& name, const std::string& description,
-                          const nav::RouteMap& map,
-                          const std::vector<nav::Pose2>& true_trajectory) override;
+                          const nav::RouteMap& map, const std::vector<nav::Pose2>& true_trajectory,
+                          const RouteOrigin& origin) override;
   std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) override;
   std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) override;
   std::int64_t create_run(const RunInfo& run) override;
@@ -56,8 +60,6 @@ class DbStore : public RouteStore {
   std::mutex runs_mutex_;
   db::RunRepository runs_;
   std::unique_ptr<db::RunWriter> writer_;
-  std::mutex local_mutex_;
-  std::map<std::pair<std::int64_t, int>, std::vector<nav::Pose2>> trajectories_;
   std::uint64_t samples_at_start_ = 0;
   std::mutex latch_mutex_;
   db::SafetyLatchRepository latch_;

@@ -33,6 +33,7 @@ RouteInfo MemoryStore::summary(const Route& r) const {
     i.latest_version = v.version;
     i.length_m = v.length_m;
     i.node_count = v.node_count;
+    i.scenario = v.scenario;
   }
   return i;
 }
@@ -108,16 +109,19 @@ std::vector<VersionInfo> MemoryStore::list_versions(std::int64_t route_id) {
 }
 
 int MemoryStore::add_version(std::int64_t route_id, const nav::RouteMap& map,
-                             const std::vector<nav::Pose2>& true_trajectory) {
+                             const std::vector<nav::Pose2>& true_trajectory,
+                             const RouteOrigin& origin) {
   db::check_route_map(map);
+  db::check_provenance({origin.scenario, true_trajectory});
   std::lock_guard lock(mutex_);
   auto it = routes_.find(route_id);
   if (it == routes_.end()) return 0;
-  return append_version(it->second, map, true_trajectory);
+  return append_version(it->second, map, true_trajectory, origin.scenario);
 }
 
 int MemoryStore::append_version(Route& r, const nav::RouteMap& map,
-                                const std::vector<nav::Pose2>& true_trajectory) {
+                                const std::vector<nav::Pose2>& true_trajectory,
+                                const std::string& scenario) {
   Version v;
   v.info.version = static_cast<int>(r.versions.size()) + 1;
   v.info.created_unix_s = unix_now();
@@ -126,15 +130,19 @@ int MemoryStore::append_version(Route& r, const nav::RouteMap& map,
   v.info.checksum = route_checksum(map);
   v.map = map;
   v.trajectory = true_trajectory;
+  v.info.scenario = scenario;
+  v.info.true_path_count = true_trajectory.size();
   r.versions.push_back(std::move(v));
   return r.versions.back().info.version;
 }
 
 RouteStore::SavedVersion MemoryStore::save_route(const std::string& name, const std::string& description,
                                                  const nav::RouteMap& map,
-                                                 const std::vector<nav::Pose2>& true_trajectory) {
+                                                 const std::vector<nav::Pose2>& true_trajectory,
+                                                 const RouteOrigin& origin) {
   db::check_route_name(name);  // the same refusals as the database
   db::check_route_map(map);
+  db::check_provenance({origin.scenario, true_trajectory});
   std::lock_guard lock(mutex_);
   Route* route = nullptr;
   for (auto& [id, r] : routes_) {
@@ -151,7 +159,7 @@ RouteStore::SavedVersion MemoryStore::save_route(const std::string& name, const 
     r.info.created_unix_s = unix_now();
     route = &(routes_[r.info.id] = r);
   }
-  return {route->info.id, append_version(*route, map, true_trajectory)};
+  return {route->info.id, append_version(*route, map, true_trajectory, origin.scenario)};
 }
 
 std::optional<nav::RouteMap> MemoryStore::load_version(std::int64_t route_id, int version) {

@@ -22,11 +22,14 @@ class MemoryStore : public RouteStore, private db::RunSink {
                     const std::optional<std::string>& description) override;
   DeleteResult delete_route(std::int64_t id, bool force) override;
   std::vector<VersionInfo> list_versions(std::int64_t route_id) override;
+  using RouteStore::add_version;
+  using RouteStore::save_route;
   int add_version(std::int64_t route_id, const nav::RouteMap& map,
-                  const std::vector<nav::Pose2>& true_trajectory) override;
+                  const std::vector<nav::Pose2>& true_trajectory,
+                  const RouteOrigin& origin) override;
   SavedVersion save_route(const std::string& name, const std::string& description,
-                          const nav::RouteMap& map,
-                          const std::vector<nav::Pose2>& true_trajectory) override;
+                          const nav::RouteMap& map, const std::vector<nav::Pose2>& true_trajectory,
+                          const RouteOrigin& origin) override;
   std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) override;
   std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) override;
   std::int64_t create_run(const RunInfo& run) override;
@@ -69,7 +72,8 @@ class MemoryStore : public RouteStore, private db::RunSink {
   };
   // Appends the next version to r (mutex_ held); returns its number.
   static int append_version(Route& r, const nav::RouteMap& map,
-                            const std::vector<nav::Pose2>& true_trajectory);
+                            const std::vector<nav::Pose2>& true_trajectory,
+                            const std::string& scenario);
   struct Run {
     RunInfo info;
     std::vector<db::Sample> samples;

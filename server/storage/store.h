@@ -24,6 +24,7 @@ struct RouteInfo {
   int latest_version = 0;  // 0: no version yet
   double length_m = 0;     // of the latest version
   std::size_t node_count = 0;
+  std::string scenario = {};  // of the latest version: taught in it; empty = unknown
 };
 
 struct VersionInfo {
@@ -33,6 +34,8 @@ struct VersionInfo {
   std::size_t node_count = 0;
   double length_m = 0;
   std::string checksum;  // FNV-1a 64 of the node values, hex
+  std::string scenario = {};  // the scenario it was taught in; empty = unknown
+  std::size_t true_path_count = 0;  // poses of its true taught path (0: none)
 };
 
 struct RunStats {
@@ -52,6 +55,7 @@ struct RunInfo {
   std::string method;
   std::string scenario;
   std::uint64_t seed = 0;
+  std::optional<int> day = std::nullopt;  // the scenario day it ran with (sim); absent: none
   double started_unix_s = 0;
   std::optional<double> ended_unix_s;
   std::string started, ended;  // ISO-8601 UTC when the store keeps text (db)
@@ -73,6 +77,12 @@ struct EventRow {
   bool active = true;
 };
 
+// Where a version comes from besides its nodes.
+struct RouteOrigin {
+  std::string scenario = {};  // the scenario it was taught in; empty = unknown
+  bool imported = false;  // from a route file (else taught)
+};
+
 enum class DeleteResult { kDeleted, kNotFound, kHasRuns };
 // delete_run: kRunning for a run still recording (the active one, or one not yet closed).
 enum class RunDeleteResult { kDeleted, kNotFound, kRunning };
@@ -90,9 +100,15 @@ class RouteStore {
   virtual DeleteResult delete_route(std::int64_t id, bool force) = 0;
 
   virtual std::vector<VersionInfo> list_versions(std::int64_t route_id) = 0;
-  // Appends a version; returns its number. true_trajectory may be empty (imports).
+  // Appends a version; returns its number. true_trajectory may be empty (imports; for a
+  // route file, the true path it carries); origin: the scenario it was taught in, an import.
   virtual int add_version(std::int64_t route_id, const nav::RouteMap& map,
-                          const std::vector<nav::Pose2>& true_trajectory) = 0;
+                          const std::vector<nav::Pose2>& true_trajectory,
+                          const RouteOrigin& origin) = 0;
+  int add_version(std::int64_t route_id, const nav::RouteMap& map,
+                  const std::vector<nav::Pose2>& true_trajectory) {
+    return add_version(route_id, map, true_trajectory, RouteOrigin{});
+  }
   // Teach and import: creates the route when the name is new (with this description), else
   // appends a version, all or nothing (a failure leaves no route without a version). Returns
   // {route id, version}.
@@ -102,7 +118,12 @@ class RouteStore {
   };
   virtual SavedVersion save_route(const std::string& name, const std::string& description,
                                   const nav::RouteMap& map,
-                                  const std::vector<nav::Pose2>& true_trajectory) = 0;
+                                  const std::vector<nav::Pose2>& true_trajectory,
+                                  const RouteOrigin& origin) = 0;
+  SavedVersion save_route(const std::string& name, const std::string& description,
+                          const nav::RouteMap& map, const std::vector<nav::Pose2>& true_trajectory) {
+    return save_route(name, description, map, true_trajectory, RouteOrigin{});
+  }
   virtual std::optional<nav::RouteMap> load_version(std::int64_t route_id, int version) = 0;
   virtual std::vector<nav::Pose2> load_trajectory(std::int64_t route_id, int version) = 0;
 

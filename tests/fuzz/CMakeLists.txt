@@ -24,7 +24,7 @@ target_include_directories(fuzzlib_nav PUBLIC ${src})
 target_link_libraries(fuzzlib_nav PUBLIC Eigen3::Eigen PRIVATE magnav_warnings)
 
 # Route files need only the checksum and the file code (no SQLite).
-add_library(fuzzlib_route_file STATIC ${src}/db/route_file.cc ${src}/db/checksum.cc)
+add_library(fuzzlib_route_file STATIC ${src}/db/route_file.cc ${src}/db/route_file_meta.cc ${src}/db/checksum.cc)
 target_link_libraries(fuzzlib_route_file PUBLIC fuzzlib_nav PRIVATE nlohmann_json::nlohmann_json magnav_warnings)
 
 add_library(fuzzlib_replay STATIC
@@ -60,7 +60,7 @@ add_library(fuzzlib_api STATIC
   ${src}/server/storage/memory_store.cc ${src}/server/api/router.cc ${src}/server/api/request_policy.cc
   ${src}/server/api/state_json.cc
   ${src}/server/api/command_args.cc ${src}/server/api/ws_protocol.cc
-  ${src}/server/api/handlers.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
+  ${src}/server/api/handlers.cc ${src}/server/api/route_provenance.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
   ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc ${src}/server/api/foxglove_protocol.cc)
 # run_mcap.cc and foxglove_protocol.cc name the version (as the main tree does).
 configure_file(${src}/cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/magnav/version.h @ONLY)

@@ -76,8 +76,7 @@ class ApiTest : public ::testing::Test {
     return s ? std::string(runtime::to_string(s->mission)) : "";
   }
   std::int64_t import_corridor(const std::string& name, double length_m = 30.0) {
-    db::RouteDocument doc;
-    doc.name = name;
+    db::RouteDocument doc{name, "", {}, std::nullopt, "corridor", {}};  // taught in the fake's world
     doc.map = testing::teach_corridor(nav_, length_m);
     const auto j = call_json("POST", "/api/v1/routes/import?format=json", db::export_route(doc, db::RouteFormat::kJson), 201);
     return j["route_id"].get<std::int64_t>();

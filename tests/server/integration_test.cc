@@ -154,6 +154,7 @@ class Fixture : public ::testing::Test {
   std::int64_t import_corridor(double length_m) {
     db::RouteDocument doc;
     doc.name = "corridor";
+    doc.scenario = "corridor";  // taught in the fake robot's scenario: runs need no confirmation
     doc.map = testing::teach_corridor(nav_, length_m);
     return request_json(bhttp::verb::post, "/api/v1/routes/import", db::export_route(doc, db::RouteFormat::kJson), 201)["route_id"];
   }

@@ -35,6 +35,7 @@ template <typename Base>
 class ThreadRecording : public Base {
  public:
   using Base::Base;
+  using Base::save_route;
   std::int64_t create_run(const storage::RunInfo& r) override {
     note("create_run");
     return Base::create_run(r);
@@ -45,9 +46,10 @@ class ThreadRecording : public Base {
     Base::finish_run(id, ended, outcome, s);
   }
   storage::RouteStore::SavedVersion save_route(const std::string& name, const std::string& description,
-                                      const nav::RouteMap& map, const std::vector<nav::Pose2>& traj) override {
+                                      const nav::RouteMap& map, const std::vector<nav::Pose2>& traj,
+                                      const storage::RouteOrigin& origin) override {
     note("save_route");
-    return Base::save_route(name, description, map, traj);
+    return Base::save_route(name, description, map, traj, origin);
   }
   bool discard_run(std::int64_t id) override {
     note("discard_run");
