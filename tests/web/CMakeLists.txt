@@ -50,7 +50,9 @@ add_test(NAME web_fleet
 set_tests_properties(web_fleet PROPERTIES LABELS "web;browser;fleet" TIMEOUT 300 RUN_SERIAL TRUE)
 #  web_data: the dashboard's data panels against a real `magnav serve` (issue 23 items 6-9): seed
 #            and day on start, the runs table and its filters, Compare checked against the stored
-#            samples, downloads that parse, route import (picker, drop, dedupe), run delete.
+#            samples, downloads that parse, route import (picker, drop, dedupe), run delete; who
+#            drives a teach run, the day column, route export with the scenario and true path, a
+#            route from another scenario marked and its run confirmed (409 without).
 add_test(NAME web_data
   COMMAND ${MAGNAV_NODE} --test-reporter=tap ${CMAKE_CURRENT_SOURCE_DIR}/data.test.mjs
           --magnav $<TARGET_FILE:magnav>

@@ -3,7 +3,9 @@
 // delete for operators only), Compare (Table 2 over picked runs checked against the stored
 // samples computed here independently, the overlay and the timelines), downloads that parse,
 // route import by picker and drag-and-drop (identical content adds no version, the server's
-// error shown). Run by CTest (tests/web/CMakeLists.txt, web_data):
+// error shown), who drives while teaching (pilot, teleop), the day with each run and in
+// Compare, route files with the scenario and the true taught path, a route from another
+// scenario marked and its run asked for (REST 409 without the confirmation). Run by CTest (tests/web/CMakeLists.txt, web_data):
 //   node tests/web/data.test.mjs --magnav build/magnav --source . --screenshot build/web/data.png
 // No sleeps for synchronisation: every wait polls a condition with a failure-guard timeout.
 import { test, before, after } from 'node:test';
@@ -72,6 +74,25 @@ test('runs from the page take a seed and a day; a viewer cannot delete', async (
   await page.getByTestId('teach-name').fill('taught-here');
   await page.getByTestId('teach-start').click();
   await waitMission(page, 'teaching', 20000);
+  // Who drives, plainly in the teach panel: the simulated pilot (the state says so too).
+  const driver = page.getByTestId('teach-driver');
+  await page.waitForFunction(() => document.querySelector('[data-testid="teach-driver"]').dataset.driver === 'pilot', null, { timeout: 20000 });
+  assert.equal(await driver.isVisible(), true);
+  assert.match(await driver.textContent(), /simulated pilot/);
+  const teachingState = await getJson('/api/v1/state');
+  if (teachingState.mission === 'teaching') assert.equal(teachingState.teach.driver, 'pilot');
+  console.log(`# teach panel: "${await driver.textContent()}"`);
+  fs.mkdirSync(path.dirname(shotPath), { recursive: true });
+  await driver.locator('xpath=..').screenshot({ path: shotPath.replace(/\.png$/, '-teach.png') });  // artefact
+  // Holding a teleop button (the stop button: the robot stands): the operator drives; let go, the
+  // pilot drives again (after the 0.5 s deadman).
+  const hold = page.locator('[data-teleop="stop"]');
+  await hold.dispatchEvent('pointerdown');
+  await page.waitForFunction(() => document.querySelector('[data-testid="teach-driver"]').dataset.driver === 'teleop', null, { timeout: 10000 });
+  assert.match(await driver.textContent(), /you, by teleop/);
+  console.log(`# teach panel while holding teleop: "${await driver.textContent()}"`);
+  await hold.dispatchEvent('pointerup');
+  await page.waitForFunction(() => document.querySelector('[data-testid="teach-driver"]').dataset.driver === 'pilot', null, { timeout: 10000 });
   await waitFor('teach to end', async () => {
     const st = await getJson('/api/v1/state');
     if (st.mission !== 'teaching') return true;
@@ -85,9 +106,11 @@ test('runs from the page take a seed and a day; a viewer cannot delete', async (
   await page.waitForFunction((id) => [...document.querySelector('[data-testid="route"]').options].some((o) => o.value === id), String(routeId), { timeout: 20000 });
   await page.getByTestId('route').selectOption(String(routeId));
   await page.waitForFunction(() => document.querySelector('[data-testid="version"]').options.length > 0, null, { timeout: 20000 });
-  const run = async (method, seed, stopEarly) => {
+  assert.equal(await driver.isHidden(), true, 'the who-drives label is shown only while teaching');
+  const run = async (method, seed, stopEarly, day = '') => {
     await page.getByTestId('method').selectOption(method);
     await page.getByTestId('seed').fill(String(seed));
+    await page.getByTestId('day').fill(String(day));
     await page.waitForFunction(() => !document.querySelector('[data-testid="start"]').disabled, null, { timeout: 30000 });
     const before = new Set((await getJson('/api/v1/runs')).map((r) => r.id));
     await page.getByTestId('start').click();
@@ -110,8 +133,10 @@ test('runs from the page take a seed and a day; a viewer cannot delete', async (
   const a = await run('dcs', 4242, false);
   assert.equal(a.outcome, 'done', 'the dcs run completes the small route');
   assert.equal(a.seed, 4242, 'the seed typed in the page is the run\'s recorded seed');
-  const b = await run('mnpc', 4242, true);
+  assert.equal(a.day, 1, 'no day typed: the default day is recorded');
+  const b = await run('mnpc', 4242, true, 0);
   assert.equal(b.outcome, 'stopped');
+  assert.equal(b.day, 0, 'the day typed in the page is the run\'s recorded day');
   const c = await run('dcs', 4242, false);
   assert.equal(c.seed, 4242);
   Object.assign(runIds, { a: a.id, b: b.id, c: c.id });
@@ -138,6 +163,9 @@ test('runs table: local time, duration, filters, sticky header; Compare = Table 
   const secs = Math.round(a.stats.duration_s);
   assert.equal(dur, `${Math.floor(secs / 60)}:${String(secs % 60).padStart(2, '0')}`);
   assert.equal(await page.locator('[data-testid="runs"] thead th').first().evaluate((th) => getComputedStyle(th).position), 'sticky');
+  // The day column: what each run was started with.
+  assert.equal(await page.getByTestId(`day-${runIds.a}`).textContent(), '1');
+  assert.equal(await page.getByTestId(`day-${runIds.b}`).textContent(), '0');
   // Filters: method, outcome, route.
   const rowsShown = () => page.locator('[data-testid="runs"] tbody tr[data-run]').evaluateAll((tr) => tr.map((t) => Number(t.dataset.run)));
   await page.getByTestId('filter-method').selectOption('dcs');
@@ -174,6 +202,10 @@ test('runs table: local time, duration, filters, sticky header; Compare = Table 
   });
   assert.ok(painted.red > 30 && painted.blue > 10, `overlay paths drawn: ${JSON.stringify(painted)}`);
   assert.equal(await page.locator('[data-testid="compare-timelines"] canvas').count(), 3);
+  // Compare names each run's day and seed, and says the comparison is not controlled (b ran day 0).
+  assert.match(await page.getByTestId(`compare-run-${runIds.a}`).textContent(), /day 1, seed 4242/);
+  assert.match(await page.getByTestId(`compare-run-${runIds.b}`).textContent(), /day 0, seed 4242/);
+  assert.match(await page.locator('#compare-note').textContent(), /not controlled: days differ \(1, 0\)/);
   const timelineFilled = await page.locator('[data-testid="compare-timelines"] canvas').first().evaluate((cv) => {
     const d = cv.getContext('2d').getImageData(0, 0, cv.width, cv.height).data;
     let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++; return n / (d.length / 4);
@@ -223,6 +255,13 @@ test('downloads parse; route import by picker and drop; identical content adds n
   assert.ok(rc.rows.length >= doc.nodes.length, 'CSV has a row per node');
   const gj = JSON.parse((await download(page, 'route-export-geojson')).text);
   assert.ok(gj.type === 'Feature' || gj.type === 'FeatureCollection', `GeoJSON type ${gj.type}`);
+  // Every format keeps the scenario and the true taught path.
+  const truth = await getJson(`/api/v1/routes/${routeId}/versions/${versions[versions.length - 1].version}/trajectory`);
+  assert.equal(doc.scenario, scenario);
+  assert.ok(doc.true_path.length > 10 && doc.true_path.length === truth.points.length, `true path of ${doc.true_path.length} poses`);
+  assert.equal(gj.features[0].properties.scenario, scenario);
+  assert.equal(gj.features[0].properties.true_path.length, doc.true_path.length);
+  assert.ok([rc.header.join(','), ...rc.rows].some((l) => l.startsWith('# true_path: [[')), 'the CSV carries the true path');
 
   // The same file again (picker): recognised, no version added.
   await page.getByTestId('route-import').setInputFiles(rj.file);
@@ -248,6 +287,13 @@ test('downloads parse; route import by picker and drop; identical content adds n
   const copy = (await getJson('/api/v1/routes')).find((r) => r.name === 'dropped-copy');
   assert.ok(copy, 'the dropped route is stored');
   await page.waitForFunction((id) => document.querySelector('[data-testid="route"]').value === id, String(copy.id), { timeout: 10000 });
+  // The imported copy is drawn along the real taught path, and belongs to this scenario (no mark).
+  const copyVersion = (await getJson(`/api/v1/routes/${copy.id}/versions`))[0];
+  const copyTruth = await getJson(`/api/v1/routes/${copy.id}/versions/${copyVersion.version}/trajectory`);
+  assert.equal(copyTruth.source, 'sim_truth');
+  assert.deepEqual(copyTruth.points, truth.points);
+  assert.equal(copy.scenario, scenario);
+  assert.equal(await page.getByTestId('route-scenario').isHidden(), true);
 
   // Delete the stopped run (operator): gone from the table and the server.
   await page.getByTestId(`delete-run-${runIds.b}`).click();
@@ -256,6 +302,65 @@ test('downloads parse; route import by picker and drop; identical content adds n
   // Locked again, the delete buttons are disabled.
   await page.getByTestId('lock').click();
   assert.equal(await page.getByTestId(`delete-run-${runIds.a}`).isDisabled(), true);
+  assert.deepEqual(pageErrors, []);
+  await page.close();
+});
+
+test('a route from another scenario is marked; its run is asked for, refused by REST without the confirmation', async () => {
+  const page = await newPage();
+  const asked = [];
+  let answer = false;
+  page.on('dialog', (d) => { asked.push(d.message()); if (answer) d.accept(); else d.dismiss(); });
+  await unlock(page);
+  const exported = await (await fetch(`${base}/api/v1/routes/${routeId}/versions/1/export?format=json`)).json();
+  const upload = async (name, fileScenario) => {
+    const file = { ...exported, name };
+    if (fileScenario === null) delete file.scenario; else file.scenario = fileScenario;
+    const res = await fetch(`${base}/api/v1/routes/import?format=json`, { method: 'POST', headers: { Authorization: `Bearer ${TOKEN}`, 'Content-Type': 'application/json' }, body: JSON.stringify(file) });
+    const text = await res.text();
+    assert.equal(res.status, 201, text);
+    return JSON.parse(text).route_id;
+  };
+  const other = await upload('from-campus', 'campus');
+  const unknown = await upload('from-nowhere', null);
+  // REST: 409 naming both scenarios, unless confirmed.
+  const refused = await fetch(`${base}/api/v1/runs`, { method: 'POST', headers: { Authorization: `Bearer ${TOKEN}`, 'Content-Type': 'application/json' }, body: JSON.stringify({ route_id: other }) });
+  assert.equal(refused.status, 409);
+  const detail = (await refused.json()).detail;
+  assert.match(detail, /taught in scenario 'campus'/);
+  assert.match(detail, new RegExp(`loaded scenario is '${scenario}'`));
+  console.log(`# 409: ${detail}`);
+  // The page marks both in the list and beside it.
+  await page.getByTestId('runs-refresh').click();
+  await page.waitForFunction((id) => [...document.querySelector('[data-testid="route"]').options].some((o) => o.value === id), String(unknown), { timeout: 20000 });
+  const label = (id) => page.locator(`[data-testid="route"] option[value="${id}"]`).textContent();
+  assert.match(await label(other), /^⚠ from-campus .*taught in campus\)$/);
+  assert.match(await label(unknown), /^⚠ from-nowhere .*unknown scenario\)$/);
+  assert.doesNotMatch(await label(routeId), /⚠/);
+  await page.getByTestId('route').selectOption(String(other));
+  await page.getByTestId('route-scenario').filter({ hasText: `taught in scenario campus, but ${scenario} is loaded` }).waitFor({ timeout: 10000 });
+  await page.getByTestId('route-scenario').locator('xpath=..').screenshot({ path: shotPath.replace(/\.png$/, '-other-scenario.png') });  // artefact
+  // Start: the operator is asked; declined, nothing starts.
+  await page.waitForFunction(() => !document.querySelector('[data-testid="start"]').disabled, null, { timeout: 30000 });
+  const before = (await getJson('/api/v1/runs')).length;
+  await page.getByTestId('start').click();
+  await waitFor('the question', async () => asked.length === 1, 10000);
+  assert.match(asked[0], /"from-campus" was taught in scenario campus, but .* is loaded/);
+  await waitFor('start enabled again', async () => page.evaluate(() => !document.querySelector('[data-testid="start"]').disabled), 10000);
+  assert.equal((await getJson('/api/v1/runs')).length, before, 'declined: no run');
+  assert.equal((await getJson('/api/v1/state')).mission === 'repeating', false);
+  // Confirmed: the run starts (on the unknown-scenario route this time), then is stopped.
+  answer = true;
+  await page.getByTestId('route').selectOption(String(unknown));
+  await page.getByTestId('route-scenario').filter({ hasText: 'unknown scenario' }).waitFor({ timeout: 10000 });
+  await page.waitForFunction(() => document.querySelector('[data-testid="version"]').options.length > 0, null, { timeout: 20000 });
+  await page.getByTestId('start').click();
+  const created = await waitFor('the confirmed run', async () => (await getJson('/api/v1/runs')).find((r) => r.route_id === unknown), 20000);
+  assert.equal(asked.length, 2);
+  assert.match(asked[1], /unknown scenario/);
+  await waitMission(page, ['repeating', 'obstacle_stop'], 30000);
+  await page.getByTestId('stop').click();
+  await waitFor(`run ${created.id} ends`, async () => (await getJson(`/api/v1/runs/${created.id}`)).outcome !== 'running', GUARD_MS);
   assert.deepEqual(pageErrors, []);
   await page.close();
 });

@@ -180,7 +180,7 @@ const server = http.createServer(async (req, res) => {
     if (req.method === 'POST' && r === 'teach/stop') {
       if (mission !== 'teaching') return problem(res, 409, 'Conflict', 'not teaching');
       const len = Math.max(1, teachD); const nodes = makeNodes(len);
-      const rt = { id: routes.length + 1, name: b.name || 'route', description: '', created: new Date().toISOString(), latest_version: 1, length_m: len, node_count: nodes.length, nodes };
+      const rt = { id: routes.length + 1, name: b.name || 'route', description: '', created: new Date().toISOString(), latest_version: 1, length_m: len, node_count: nodes.length, scenario: 'fake', nodes };
       routes.push(rt); mission = 'idle'; d = 0; event('teach', 'info', 'route_stored', 'Route stored', false);
       return json(res, { route_id: rt.id, version: 1 });
     }

@@ -369,3 +369,31 @@ test('compare: filters, local time, duration, route file formats', () => {
   assert.equal(routeFormatOf('a.json'), 'json');
   assert.equal(routeFormatOf('a.txt'), null);
 });
+
+import { otherScenarioQuestion, scenarioMark, teachDriverText } from '../../web/js/provenance.js';
+import { controlNote } from '../../web/js/compare.js';
+
+test('who drives a teach run: pilot, teleop, nobody; unknown when not reported', () => {
+  assert.equal(teachDriverText({ driver: 'pilot' }).kind, 'pilot');
+  assert.match(teachDriverText({ driver: 'pilot' }).text, /simulated pilot/);
+  assert.match(teachDriverText({ driver: 'teleop' }).text, /you, by teleop/);
+  assert.match(teachDriverText({ driver: 'none' }).text, /Nobody drives/);
+  assert.equal(teachDriverText(undefined).kind, 'unknown');
+});
+
+test('a route from another or an unknown scenario is marked, the loaded one is not', () => {
+  assert.equal(scenarioMark({ name: 'a', scenario: 'small' }, 'small'), null);
+  assert.equal(scenarioMark({ name: 'a', scenario: 'campus' }, null), null, 'nothing loaded: nothing to compare');
+  assert.equal(scenarioMark({ name: 'a', scenario: 'campus' }, 'small').short, 'taught in campus');
+  assert.equal(scenarioMark({ name: 'a', scenario: null }, 'small').short, 'unknown scenario');
+  assert.equal(scenarioMark({ name: 'a' }, 'small').short, 'unknown scenario');
+  assert.match(otherScenarioQuestion({ name: 'r', scenario: 'campus' }, 'small'), /"r" was taught in scenario campus, but small is loaded/);
+  assert.equal(otherScenarioQuestion({ name: 'r', scenario: 'small' }, 'small'), null);
+});
+
+test('compare: a controlled comparison has one scenario, day and seed', () => {
+  const r = (scenario, day, seed) => ({ scenario, day, seed });
+  assert.equal(controlNote([r('small', 1, 7), r('small', 1, 7)]), 'controlled: same scenario, day and seed');
+  assert.equal(controlNote([r('small', 1, 7), r('small', 0, 7), r('small', null, 8)]), 'not controlled: days differ (1, 0, —); seeds differ (7, 8)');
+  assert.equal(controlNote([]), '');
+});

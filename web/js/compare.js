@@ -82,3 +82,15 @@ export function routeFormatOf(fileName) {
   return null;
 }
 export const ROUTE_CONTENT_TYPE = { json: 'application/json', csv: 'text/csv', geojson: 'application/geo+json' };
+
+// Whether the compared runs are a controlled comparison: the same scenario, day and seed. Text
+// naming what differs (a run without a recorded day counts as "—").
+export function controlNote(runs) {
+  if (!runs.length) return '';
+  const differ = [];
+  for (const [key, label] of [['scenario', 'scenarios'], ['day', 'days'], ['seed', 'seeds']]) {
+    const values = [...new Set(runs.map((r) => (r[key] === null || r[key] === undefined || r[key] === '' ? '—' : String(r[key]))))];
+    if (values.length > 1) differ.push(`${label} differ (${values.join(', ')})`);
+  }
+  return differ.length ? `not controlled: ${differ.join('; ')}` : 'controlled: same scenario, day and seed';
+}

@@ -7,8 +7,9 @@ import { refreshesLists, selectsStoredRoute } from './events.js';
 import { ObstacleTimer, clockText, obstacleText, runProgress, summaryHtml } from './progress.js';
 import { Theme } from './theme.js';
 import {
-  ROUTE_CONTENT_TYPE, compareTable, durationText, filterRuns, localTime, overlayStyle, routeFormatOf, runDurationS,
+  ROUTE_CONTENT_TYPE, compareTable, controlNote, durationText, filterRuns, localTime, overlayStyle, routeFormatOf, runDurationS,
 } from './compare.js';
+import { otherScenarioQuestion, scenarioMark, teachDriverText } from './provenance.js';
 import {
   METHODS, MISSION_LABELS, methodInfo, NAVIGATORS, NAVIGATOR_LABELS, NAVIGATOR_COLORS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
   summarize,
@@ -76,6 +77,7 @@ function onLiveState(s) {
     mapView.refit(true);
     $('run-summary').hidden = true;
   }
+  if (s.scenario !== lastScenario) renderRouteOptions();  // the marks depend on it
   lastScenario = s.scenario;
   const runId = s.run ? s.run.id : null;
   const ended = lastRunId !== null && runId !== lastRunId ? lastRunId : null;
@@ -289,6 +291,7 @@ function renderStatus(s) {
   $('st-method').title = shown === null ? '' : `${shown}: ${info.adds}`;
   $('st-method').dataset.value = shown || '';
   const loc = (s && s.localization) || {};
+  renderTeachDriver(s);
   if (s && s.mission === 'teaching' && s.teach) $('st-d').textContent = `teach ${fmt(s.teach.travel_m, 1)} m, ${s.teach.nodes} nodes`;
   else $('st-d').textContent = s && s.run ? `${fmt(loc.d_m, 1)} / ${r ? fmt(r.length_m, 1) : '—'} m` : '—';
   const v = s && s.command ? s.command.v_mps : null;
@@ -416,8 +419,9 @@ async function refreshLists() {
     }),
     api.get('/api/v1/routes').then((list) => {
       routes = list || [];
-      fillSelect($('route'), routes.map((r) => [r.id, `${r.name} (#${r.id}, v${r.latest_version}, ${fmt(r.length_m, 0)} m)`]));
+      renderRouteOptions();
       if (!routes.some((r) => String(r.id) === $('route').value) && routes.length) $('route').value = String(routes[routes.length - 1].id);
+      renderRouteMark();
       return refreshVersions();
     }),
     api.get('/api/v1/runs').then((list) => { runs = list || []; renderRuns(); }),
@@ -476,7 +480,35 @@ async function refreshVersions() {
   fillSelect($('version'), items, false);
   if (items.length) $('version').value = String(items[items.length - 1][0]);
 }
-$('route').addEventListener('change', () => refreshVersions().catch(() => {}).finally(updateRouteExport));
+$('route').addEventListener('change', () => { renderRouteMark(); refreshVersions().catch(() => {}).finally(updateRouteExport); });
+
+// A route taught in another scenario than the loaded one (or in an unknown one) is marked in the
+// list and beside it; a run of it is started only once the operator confirms.
+function renderRouteOptions() {
+  const loaded = liveState ? liveState.scenario : null;
+  fillSelect($('route'), routes.map((r) => {
+    const m = scenarioMark(r, loaded);
+    return [r.id, `${m ? '⚠ ' : ''}${r.name} (#${r.id}, v${r.latest_version}, ${fmt(r.length_m, 0)} m${m ? `, ${m.short}` : ''})`];
+  }));
+  renderRouteMark();
+}
+function renderRouteMark() {
+  const route = routes.find((r) => String(r.id) === $('route').value);
+  const m = scenarioMark(route, liveState ? liveState.scenario : null);
+  const el = $('route-scenario');
+  el.hidden = !m;
+  el.textContent = m ? `⚠ This route was ${m.long}: a run asks you to confirm.` : '';
+  el.dataset.scenario = route && route.scenario ? route.scenario : '';
+}
+function renderTeachDriver(s) {
+  const el = $('teach-driver');
+  const teaching = !!(s && s.mission === 'teaching');
+  el.hidden = !teaching;
+  if (!teaching) { delete el.dataset.driver; return; }
+  const t = teachDriverText(s.teach);
+  if (el.textContent !== t.text) el.textContent = t.text;
+  el.dataset.driver = t.kind;
+}
 $('version').addEventListener('change', () => updateRouteExport());
 
 // ---------------------------------------------------------------- route files in and out
@@ -585,14 +617,28 @@ $('estop-failed-ok').addEventListener('click', () => { $('estop-failed').close()
 
 $('estop').addEventListener('click', estop);
 $('release').addEventListener('click', () => act('Release', () => api.post('/api/v1/robot/release', { to: $('release-to').value })));
-$('start').addEventListener('click', () => act('Start', () => {
+$('start').addEventListener('click', () => act('Start', async () => {
   const body = { route_id: Number($('route').value), method: $('method').value };
   if ($('speed').value) body.speed_mps = Number($('speed').value);
   if ($('version').value) body.version = Number($('version').value);
   // A controlled comparison: the same seed and day give the same world (the seed is recorded).
   if ($('seed').value !== '') body.seed = Number($('seed').value);
   if ($('day').value !== '') body.day = Number($('day').value);
-  return api.post('/api/v1/runs', body);
+  const route = routes.find((r) => r.id === body.route_id);
+  const question = otherScenarioQuestion(route, liveState ? liveState.scenario : null);
+  if (question) {
+    if (!window.confirm(question)) return undefined;
+    body.confirm_other_scenario = true;
+  }
+  try {
+    return await api.post('/api/v1/runs', body);
+  } catch (e) {
+    // The list was older than the server's answer (another scenario loaded meanwhile): ask now.
+    if (e.status !== 409 || body.confirm_other_scenario || !/confirm_other_scenario/.test(e.message)) throw e;
+    if (!window.confirm(`${e.message}\n\nRun it anyway?`)) return undefined;
+    body.confirm_other_scenario = true;
+    return api.post('/api/v1/runs', body);
+  }
 }));
 $('pause').addEventListener('click', () => act('Pause', () => api.post(`/api/v1/runs/${currentRunId()}/pause`)));
 $('resume').addEventListener('click', () => act('Resume', () => api.post(`/api/v1/runs/${currentRunId()}/resume`)));
@@ -755,6 +801,7 @@ function renderRuns() {
       <td><input type="checkbox" data-pick="${r.id}" data-testid="pick-${r.id}" aria-label="Compare run ${r.id}" ${picked.has(r.id) ? 'checked' : ''}></td>
       <td>${r.id}</td><td>${escapeHtml(routeName(r.route_id))} v${escapeHtml(r.version ?? '')}</td>
       <td>${escapeHtml(r.method || '')}</td><td>${escapeHtml(r.scenario || '')}${r.seed !== undefined && r.seed !== null ? ` (seed <button class="linkish" data-seed="${escapeHtml(r.seed)}" title="Use this seed for the next run" data-testid="use-seed-${r.id}">${escapeHtml(r.seed)}</button>)` : ''}</td>
+      <td class="num" data-testid="day-${r.id}">${r.day === null || r.day === undefined ? '—' : escapeHtml(r.day)}</td>
       <td title="${escapeHtml(r.started || '')}" data-testid="started-${r.id}">${escapeHtml(localTime(r.started))}</td><td class="num" data-testid="duration-${r.id}">${durationText(runDurationS(r))}</td>
       <td>${escapeHtml(r.outcome || (r.ended ? '' : 'running'))}</td>
       <td class="num">${meanStd(statOf(r, 'mean_abs_lateral_error_m', 'lateral_error_mean_m'), statOf(r, 'std_lateral_error_m', 'std_abs_lateral_error_m', 'lateral_error_std_m'))}</td>
@@ -766,7 +813,7 @@ function renderRuns() {
         ${dl(r.id, '', 'summary-json', `run${r.id}_summary.json`)}</td>
       <td><button data-replay="${r.id}" data-testid="replay-run-${r.id}" aria-label="Replay run ${r.id}">Replay</button></td>
       <td><button data-delete="${r.id}" data-testid="delete-run-${r.id}" aria-label="Delete run ${r.id}" ${op && r.id !== currentRunId() ? '' : 'disabled'}>Delete</button></td></tr>`).join('')
-    : `<tr><td colspan="17" class="muted">${runs.length ? 'No run matches the filters.' : 'No stored runs yet.'}</td></tr>`;
+    : `<tr><td colspan="18" class="muted">${runs.length ? 'No run matches the filters.' : 'No stored runs yet.'}</td></tr>`;
   $('compare-note').textContent = picked.size ? `${picked.size} picked` : 'pick runs with the cmp boxes';
   // Table 2: per method, the mean (std) over runs of each run's mean lateral error.
   const byMethod = new Map();
@@ -814,7 +861,7 @@ $('compare').addEventListener('click', async () => {
     await Promise.all(chosen.map(async (r) => { samples.set(r.id, (await api.get(`/api/v1/runs/${r.id}/samples?format=json`)) || []); }));
     compared = { runs: chosen, samples };
     renderCompare();
-    $('compare-note').textContent = `${chosen.length} runs compared`;
+    $('compare-note').textContent = `${chosen.length} runs compared; ${controlNote(chosen)}`;
   } catch (e) {
     $('compare-note').textContent = `Compare failed: ${e.message}`;
   }
@@ -829,7 +876,7 @@ function renderCompare() {
     <td>${r.others.map((o) => `#${o.id} ${escapeHtml(o.outcome)}`).join(', ') || '—'}</td></tr>`).join('');
   $('compare-legend').innerHTML = compared.runs.map((r, i) => {
     const st = overlayStyle(i);
-    return `<span><i style="background:${st.color}${st.dash.length ? ';background-image:repeating-linear-gradient(90deg,transparent 0 3px,var(--panel) 3px 5px)' : ''}"></i>#${r.id} ${escapeHtml(r.method)} (${escapeHtml(r.outcome)})</span>`;
+    return `<span><i style="background:${st.color}${st.dash.length ? ';background-image:repeating-linear-gradient(90deg,transparent 0 3px,var(--panel) 3px 5px)' : ''}"></i><span data-testid="compare-run-${r.id}">#${r.id} ${escapeHtml(r.method)} (${escapeHtml(r.outcome)}, day ${r.day === null || r.day === undefined ? '—' : escapeHtml(r.day)}, seed ${escapeHtml(r.seed ?? '—')})</span></span>`;
   }).join('');
   drawCompareMap();
   $('compare-timelines').innerHTML = compared.runs.map((r) => `<div class="timeline"><span class="lbl">#${r.id} ${escapeHtml(r.method)}</span><canvas data-timeline="${r.id}" width="600" height="18" aria-label="Winner along d, run ${r.id}"></canvas></div>`).join('')
