@@ -318,7 +318,7 @@ RouteDocument import_geojson(std::string_view text) {
   const std::size_t n = coords.size();
   if (n > kMaxRouteNodes) {
     bad(gp + "coordinates: " + std::to_string(n) + " nodes, more than the limit of " +
-        std::to_string(kMaxRouteNodes));
+        std::to_string(kMaxRouteNodes) + " nodes");
   }
   if (props.contains("node_count") &&
       integer(props["node_count"], pp + "node_count") != static_cast<std::int64_t>(n)) {

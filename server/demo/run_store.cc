@@ -72,7 +72,7 @@ class DbRunStore : public RunStore {
       const std::string name = kind + " " + scenario + " seed " + std::to_string(t->seed);
       const db::VersionInfo v = routes.save_by_name(
           name, "taught by magnav " + kind + " on scenario " + scenario + ", seed " + std::to_string(t->seed),
-          *t->map);
+          *t->map, db::VersionSource::kTeach, {scenario, t->true_trajectory});
       version_by_seed[t->seed] = v.id;
     }
     auto writer = db_.make_writer();
@@ -90,6 +90,7 @@ class DbRunStore : public RunStore {
       spec.method = std::string(nav::to_string(r.method));
       spec.scenario = scenario;
       spec.seed = r.seed;
+      spec.day = r.day;
       const std::int64_t id = run_repo.create_run(spec);
       std::int64_t seq = 0;
       for (const auto& s : r.samples) {
