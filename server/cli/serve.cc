@@ -167,7 +167,7 @@ std::thread start_auto_teach(const config::Config& cfg, const ServeBackend& b, s
     } else {
       try {
         const auto saved = store.save_route(scenario_label, "auto-taught at first start", result.map,
-                                            result.true_trajectory);
+                                            result.true_trajectory, {scenario_label});
         std::printf("magnav serve: auto-taught route '%s' (id %lld, version %d): %zu nodes, %.1f m\n",
                     scenario_label.c_str(), static_cast<long long>(saved.route_id), saved.version,
                     result.map.size(), result.map.length_m());

@@ -131,7 +131,8 @@ std::optional<int> open_serve_store(const ServeArgs& a, const config::Config& cf
         }
       }
       if (version == 0) {
-        const auto saved = (*store)->save_route(name, "taught from " + a.replay_teach, *b.replay_map, {});
+        const auto saved = (*store)->save_route(name, "taught from " + a.replay_teach, *b.replay_map, {},
+                                                {b.scenario_label});
         id = saved.route_id;
         version = saved.version;
       }
