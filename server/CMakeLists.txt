@@ -56,6 +56,7 @@ add_library(magnav_api STATIC
   api/ws_protocol.cc
   api/handlers.cc
   api/run_mcap.cc
+  api/run_files.cc
   api/scan_recording.cc
   api/foxglove_protocol.cc
   api/openapi.cc

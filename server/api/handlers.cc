@@ -13,7 +13,7 @@
 #include "server/api/command_args.h"
 #include "db/sample_columns.h"
 #include "nav/compass_check.h"
-#include "server/api/run_mcap.h"
+#include "server/api/run_files.h"
 
 namespace magnav::api {
 
@@ -54,7 +54,8 @@ json route_json(const storage::RouteInfo& r) {
           {"node_count", r.node_count}};
 }
 
-json run_json(const storage::RunInfo& r) {
+// scan_dir: storage.scan_recording_dir, for "scan_recording" (run_files.h).
+json run_json(const storage::RunInfo& r, const std::string& scan_dir) {
   return {{"id", r.id},
           {"route_id", r.route_id},
           {"version", r.version},
@@ -64,7 +65,8 @@ json run_json(const storage::RunInfo& r) {
           {"started", r.started.empty() ? iso8601_utc(r.started_unix_s) : r.started},
           {"ended", !r.ended.empty() ? json(r.ended) : r.ended_unix_s ? json(iso8601_utc(*r.ended_unix_s)) : json(nullptr)},
           {"outcome", r.outcome},
-          {"stats", stats_json(r.stats)}};
+          {"stats", stats_json(r.stats)},
+          {"scan_recording", scan_recording_json(scan_dir, r.id)}};
 }
 
 storage::RouteInfo need_route(storage::RouteStore& store, std::int64_t id) {
@@ -317,9 +319,9 @@ void register_handlers(Router& router, const ApiContext& c) {
   });
 
   // Runs.
-  router.add("GET", "/api/v1/runs", [&store](const Request&, const PathParams&) {
+  router.add("GET", "/api/v1/runs", [&store, dir = c.scan_recording_dir](const Request&, const PathParams&) {
     json out = json::array();
-    for (const auto& r : store.list_runs()) out.push_back(run_json(r));
+    for (const auto& r : store.list_runs()) out.push_back(run_json(r, dir));
     return json_response(200, dump(out));
   });
   router.add("POST", "/api/v1/runs", [&rt, default_method = c.default_method](const Request& req, const PathParams&) {
@@ -340,11 +342,11 @@ void register_handlers(Router& router, const ApiContext& c) {
     return result_response(r, {{"id", r.id}, {"route_id", rr.route_id}, {"version", r.version},
                                {"method", method}, {"outcome", "running"}});
   });
-  router.add("GET", "/api/v1/runs/{id}", [&store](const Request&, const PathParams& p) {
+  router.add("GET", "/api/v1/runs/{id}", [&store, dir = c.scan_recording_dir](const Request&, const PathParams& p) {
     const auto id = p.id("id");
     auto r = store.get_run(id);
     if (!r) throw ApiError(404, "no run " + std::to_string(id));
-    json j = run_json(*r);
+    json j = run_json(*r, dir);
     j["sample_count"] = store.samples(id).size();
     j["transition_count"] = store.transitions(id).size();
     return json_response(200, dump(j));
@@ -406,18 +408,7 @@ void register_handlers(Router& router, const ApiContext& c) {
     for (const auto& s : rows) out.push_back(sample_json(s));
     return json_response(200, dump(out));
   });
-  // The whole run as an MCAP file (run_mcap.h): for Foxglove, Lichtblick and the MCAP tools.
-  router.add("GET", "/api/v1/runs/{id}/export", [&store](const Request& req, const PathParams& p) {
-    const auto id = p.id("id");
-    const std::string format = format_param(req, "mcap");
-    if (format != "mcap") throw ApiError(400, "format must be mcap");
-    const RunExport run = gather_run_export(store, id);
-    Response r;
-    r.content_type = "application/octet-stream";
-    r.body = run_to_mcap(run);
-    r.headers.emplace_back("Content-Disposition", "attachment; filename=\"run" + std::to_string(id) + ".mcap\"");
-    return r;
-  });
+  register_run_file_handlers(router, store, c.scan_recording_dir);  // export, scans.mcap (run_files.h)
   router.add("GET", "/api/v1/runs/{id}/transitions", [&store](const Request& req, const PathParams& p) {
     const auto id = p.id("id");
     if (!store.get_run(id)) throw ApiError(404, "no run " + std::to_string(id));

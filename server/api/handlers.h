@@ -19,6 +19,7 @@ struct ApiContext {
   StateCache* state_cache = nullptr;
   std::string config_json = "{}";  // the loaded config, token redacted
   std::string default_method = "dcs_recovery";  // a run's method when the request names none
+  std::string scan_recording_dir;  // storage.scan_recording_dir; empty: scan recording is off
   std::function<std::string()> metrics_text;  // Prometheus text; may be null
   // Builds the backend of a scenario (name or file); throws ApiError (404 unknown, 422 invalid).
   std::function<runtime::RobotBackend(const std::string&)> make_backend;

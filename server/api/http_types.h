@@ -27,6 +27,9 @@ struct Response {
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  // Non-empty: the body is this file, streamed by the network shell in pieces (body is unused);
+  // the handler has checked the path. Content-Length is the file's size when it is opened.
+  std::string file_path;
 };
 
 // Thrown by handlers; the router turns it into application/problem+json (the one place).

@@ -372,6 +372,7 @@ int run_serve(const Args& args) {
   ctx.store = &store;
   ctx.default_method = so.default_method;
   ctx.state_cache = &cache;
+  ctx.scan_recording_dir = cfg.storage.scan_recording_dir;  // GET /api/v1/runs/{id}/scans.mcap
   {
     // The config in effect at start: the file with the command line's overrides (--listen,
     // --db, --scenario, --speed, --no-auto-teach) applied, so the dashboard shows what runs.
@@ -446,9 +447,8 @@ int run_serve(const Args& args) {
     sro.rate_hz = cfg.storage.scan_recording_rate_hz;
     sro.queue_scans = cfg.storage.scan_recording_queue_scans;
     sro.lidar_forward_offset_m = cfg.nav.lidar_forward_offset_meters;
-    runtime::Runtime* runtime_ptr = rt.get();
     scan_recorder = std::make_unique<api::ScanRecorder>(
-        sro, [runtime_ptr](const std::string& what) { runtime_ptr->report_storage_failure(what); });
+        sro, [runtime_ptr = rt.get()](const std::string& what) { runtime_ptr->report_storage_failure(what); });
     rt->set_scan_tap([r = scan_recorder.get()](runtime::ScanTapItem&& item) { r->offer(std::move(item)); });
     std::printf("magnav serve: recording every run's scans to %s (at most %g per second)\n", sro.dir.c_str(),
                 sro.rate_hz);

@@ -115,6 +115,7 @@ void HttpSession::refuse_upgrade(int status, const std::string& detail, unsigned
 }
 
 void HttpSession::write(const api::Response& r, unsigned version, bool keep_alive, bool head) {
+  if (!r.file_path.empty()) return write_file(r, version, keep_alive, head);
   srv_->count(r.status);
   auto res = std::make_shared<bhttp::response<bhttp::string_body>>(static_cast<bhttp::status>(r.status), version);
   res->set(bhttp::field::server, "magnav");
@@ -129,13 +130,60 @@ void HttpSession::write(const api::Response& r, unsigned version, bool keep_aliv
     res->prepare_payload();
   }
   bhttp::async_write(stream_, *res, [self = shared_from_this(), res, keep_alive](beast::error_code ec, std::size_t) {
-    if (ec) return;
-    if (!keep_alive) {
-      beast::error_code ignored;
-      self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-      return;
-    }
-    self->do_read();
+    if (!ec) self->after_write(keep_alive);
+  });
+}
+
+void HttpSession::after_write(bool keep_alive) {
+  if (!keep_alive) {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    return;
+  }
+  do_read();
+}
+
+// A file body (a run's scan recording): opened here, so a file that vanished since the handler
+// looked is a 404; then written piece by piece (Beast's file_body reads 4 kB at a time), the
+// timer re-armed with the idle timeout before each piece: a large download on a slow link goes
+// on as long as it makes progress, a client that stops reading is dropped.
+void HttpSession::write_file(const api::Response& r, unsigned version, bool keep_alive, bool head) {
+  struct Out {
+    bhttp::response<bhttp::file_body> res;
+    std::optional<bhttp::response_serializer<bhttp::file_body>> sr;
+  };
+  auto out = std::make_shared<Out>();
+  beast::error_code ec;
+  out->res.body().open(r.file_path.c_str(), beast::file_mode::scan, ec);
+  if (ec) return write(api::problem(404, "the file is no longer there: " + ec.message()), version, keep_alive, head);
+  srv_->count(r.status);
+  out->res.result(static_cast<bhttp::status>(r.status));
+  out->res.version(version);
+  out->res.set(bhttp::field::server, "magnav");
+  out->res.set(bhttp::field::content_type, r.content_type);
+  out->res.set("X-Content-Type-Options", "nosniff");
+  for (const auto& [k, v] : r.headers) out->res.set(k, v);
+  out->res.keep_alive(keep_alive);
+  out->res.prepare_payload();  // Content-Length: the file's size
+  out->sr.emplace(out->res);
+  if (head) {
+    out->sr->split(true);
+    stream_.expires_after(seconds(srv_->options.idle_timeout_seconds));
+    bhttp::async_write_header(stream_, *out->sr, [self = shared_from_this(), out, keep_alive](beast::error_code e, std::size_t) {
+      if (!e) self->after_write(keep_alive);
+    });
+    return;
+  }
+  write_file_piece(std::move(out), keep_alive);
+}
+
+template <class Out>
+void HttpSession::write_file_piece(std::shared_ptr<Out> out, bool keep_alive) {
+  stream_.expires_after(seconds(srv_->options.idle_timeout_seconds));
+  bhttp::async_write_some(stream_, *out->sr, [self = shared_from_this(), out, keep_alive](beast::error_code ec, std::size_t) {
+    if (ec) return;  // the client went away or stalled: the connection closes
+    if (!out->sr->is_done()) return self->write_file_piece(out, keep_alive);
+    self->after_write(keep_alive);
   });
 }
 

@@ -26,6 +26,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void upgrade(Request req);
   void refuse_upgrade(int status, const std::string& detail, unsigned version);
   void write(const api::Response& r, unsigned version, bool keep_alive, bool head);
+  // Response::file_path: the file streamed in pieces (a run's scan recording can be 350 MB).
+  void write_file(const api::Response& r, unsigned version, bool keep_alive, bool head);
+  template <class Out>
+  void write_file_piece(std::shared_ptr<Out> out, bool keep_alive);
+  void after_write(bool keep_alive);  // keep-alive: read the next request; else shut down
 
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;

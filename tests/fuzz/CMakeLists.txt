@@ -61,7 +61,8 @@ add_library(fuzzlib_api STATIC
   ${src}/server/api/state_json.cc
   ${src}/server/api/command_args.cc ${src}/server/api/ws_protocol.cc
   ${src}/server/api/handlers.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
-  ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc ${src}/server/api/foxglove_protocol.cc)
+  ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc ${src}/server/api/foxglove_protocol.cc
+  ${src}/server/api/run_files.cc ${src}/server/api/scan_recording.cc)
 # run_mcap.cc and foxglove_protocol.cc name the version (as the main tree does).
 configure_file(${src}/cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/magnav/version.h @ONLY)
 target_include_directories(fuzzlib_api PUBLIC ${CMAKE_BINARY_DIR}/generated)

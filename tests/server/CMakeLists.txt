@@ -3,7 +3,7 @@
 magnav_gtest(server_unit_tests
   SOURCES mission_test.cc router_test.cc api_test.cc replay_backend_test.cc event_code_test.cc
           run_sink_test.cc ws_protocol_test.cc request_handler_test.cc run_mcap_test.cc
-          foxglove_protocol_test.cc robot_backend_test.cc scan_recording_test.cc
+          foxglove_protocol_test.cc robot_backend_test.cc scan_recording_test.cc run_files_test.cc
   LIBS magnav_server magnav_base_reference
   LABELS server sanitize)
 

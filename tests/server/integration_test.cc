@@ -1,6 +1,7 @@
 // The server over loopback with a real Beast client: REST, the WebSocket stream, e-stop latency,
 // bad input and a client that never reads. The fake corridor robot runs at 4x real time.
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <boost/asio.hpp>
@@ -8,6 +9,9 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -65,6 +69,7 @@ class Fixture : public ::testing::Test {
     c.runtime = runtime_.get();
     c.store = &store_;
     c.state_cache = cache_.get();
+    c.scan_recording_dir = scan_dir_;
     c.metrics_text = [this] { return api::prometheus_text(runtime_->metrics(), server_->metrics(), store_.stored_sample_count()); };
     router_.set_operator_token(kToken);
     api::register_handlers(router_, c);
@@ -167,6 +172,7 @@ class Fixture : public ::testing::Test {
   api::Router router_;
   std::unique_ptr<http::Server> server_;
   unsigned short port_ = 0;
+  std::string scan_dir_ = ::testing::TempDir() + "integration_scans_" + std::to_string(::getpid());
 };
 
 TEST_F(Fixture, ImportRunStreamPauseEstopStopReadBack) {
@@ -388,6 +394,62 @@ TEST_F(Fixture, AClientThatNeverReadsIsClosedAndOthersKeepReceiving) {
   }));
   EXPECT_EQ(request(bhttp::verb::post, "/api/v1/robot/estop").status, 200);
   EXPECT_EQ(runtime_->latest()->mission, runtime::Mission::kEstopped);
+}
+
+}  // namespace
+}  // namespace magnav
+
+namespace magnav {
+namespace {
+
+// GET /api/v1/runs/{id}/scans.mcap (server/api/run_files.h): the complete file byte for byte,
+// streamed in pieces (8 MB here, far more than one piece), its length announced by HEAD; 409
+// for the .part; the runs JSON names the file.
+TEST_F(Fixture, ScanRecordingIsStreamed) {
+  std::filesystem::create_directories(scan_dir_);
+  storage::RunInfo info;
+  info.route_id = 1;
+  info.method = "dcs";
+  const std::int64_t id = store_.create_run(info);
+  const std::string target = "/api/v1/runs/" + std::to_string(id) + "/scans.mcap";
+  const std::string file = scan_dir_ + "/run-" + std::to_string(id) + "-scans.mcap";
+  EXPECT_EQ(request(bhttp::verb::get, target).status, 404);
+  std::mt19937 rng(24);
+  std::string bytes(8u << 20, '\0');
+  for (auto& b : bytes) b = static_cast<char>(rng());
+  std::ofstream(file + ".part", std::ios::binary) << bytes;
+  const Reply writing = request(bhttp::verb::get, target);
+  EXPECT_EQ(writing.status, 409) << writing.body;
+  EXPECT_EQ(request_json(bhttp::verb::get, "/api/v1/runs", "", 200)[0]["scan_recording"]["state"], "writing");
+  std::filesystem::rename(file + ".part", file);
+  const Reply got = request(bhttp::verb::get, target);
+  EXPECT_EQ(got.status, 200);
+  EXPECT_EQ(got.content_type, "application/octet-stream");
+  EXPECT_EQ(got.body.size(), bytes.size());
+  EXPECT_TRUE(got.body == bytes) << "the streamed body differs from the file";
+  const json runs = request_json(bhttp::verb::get, "/api/v1/runs", "", 200);
+  EXPECT_EQ(runs[0]["scan_recording"]["state"], "complete");
+  EXPECT_EQ(runs[0]["scan_recording"]["bytes"], bytes.size());
+  // HEAD: the length, no body; the connection stays usable (keep-alive) for a GET after it.
+  net::io_context ioc;
+  tcp::socket s(ioc);
+  s.connect({net::ip::make_address("127.0.0.1"), port_});
+  set_receive_timeout(s, 10);
+  beast::flat_buffer buf;
+  for (const auto verb : {bhttp::verb::head, bhttp::verb::get}) {
+    bhttp::request<bhttp::empty_body> req(verb, target, 11);
+    req.set(bhttp::field::host, "127.0.0.1:" + std::to_string(port_));
+    bhttp::write(s, req);
+    bhttp::response_parser<bhttp::string_body> parser;
+    parser.body_limit(64u << 20);
+    parser.skip(verb == bhttp::verb::head);
+    beast::error_code ec;
+    bhttp::read(s, buf, parser, ec);
+    ASSERT_FALSE(ec) << ec.message();
+    EXPECT_EQ(parser.get()[bhttp::field::content_length], std::to_string(bytes.size()));
+    EXPECT_EQ(parser.get().body().size(), verb == bhttp::verb::head ? 0u : bytes.size());
+  }
+  std::filesystem::remove_all(scan_dir_);
 }
 
 }  // namespace

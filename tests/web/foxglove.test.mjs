@@ -163,6 +163,16 @@ test('every channel subscribed, every message valid against its schema, time fra
   const topicsWithData = () => [...subs].filter(([id]) => (got.messages.get(id)?.length ?? 0) >= 3).map(([, s]) => s.channel.topic);
   await waitFor('messages on state, poses and transforms',
     () => ['/magnav/state', '/magnav/pose_estimate', '/magnav/true_pose', '/tf', '/magnav/scan', '/magnav/scene'].every((t) => topicsWithData().includes(t)));
+  // The run's scan recording is being written: its download is refused (409) until the run ends.
+  await waitFor('the .part of the running run', async () => {
+    const r = await fetch(`${base}/api/v1/runs/${recordedRun}/scans.mcap`);
+    const body = await r.json().catch(() => null);
+    if (r.status === 404) return null;  // the writer has not opened the file yet
+    assert.equal(r.status, 409, JSON.stringify(body));
+    assert.match(body.detail, /still being written/);
+    return true;
+  });
+  assert.equal((await rest('GET', `/api/v1/runs/${recordedRun}`)).body.scan_recording.state, 'writing');
   // An event: the e-stop, from a viewer (no token needed), gives a status and a log message.
   call(got, '/magnav/estop', 1, {});
   await waitFor('the e-stop response', () => got.responses.find((r) => r.callId === 1));
@@ -227,12 +237,28 @@ test('every channel subscribed, every message valid against its schema, time fra
   assert.equal((await rest('POST', '/api/v1/robot/release', { to: 'idle' })).status, 200);
 });
 
-test('the live scan recording of the e-stopped run reads back with @mcap/core, every scan valid', async () => {
+test('the live scan recording of the e-stopped run, downloaded from GET /runs/{id}/scans.mcap, reads back with @mcap/core, every scan valid', async () => {
   assert.ok(recordedRun, 'the channel test ran a run');
   const file = path.join(scanDir, `run-${recordedRun}-scans.mcap`);
-  await waitFor(`${file}`, () => fs.existsSync(file));
+  // The runs JSON says when it is complete; then the endpoint serves exactly the file on disk.
+  const listed = await waitFor('the complete recording in the runs JSON', async () => {
+    const r = (await rest('GET', '/api/v1/runs')).body.find((x) => x.id === recordedRun);
+    return r?.scan_recording?.state === 'complete' ? r.scan_recording : null;
+  });
+  assert.equal(listed.href, `/api/v1/runs/${recordedRun}/scans.mcap`);
   assert.ok(!fs.existsSync(`${file}.part`), 'the .part was renamed');
-  const buf = fs.readFileSync(file);
+  const res = await fetch(`${base}${listed.href}`);
+  assert.equal(res.status, 200);
+  assert.equal(res.headers.get('content-type'), 'application/octet-stream');
+  assert.match(res.headers.get('content-disposition'), new RegExp(`filename="run-${recordedRun}-scans.mcap"`));
+  const buf = Buffer.from(await res.arrayBuffer());
+  assert.equal(Number(res.headers.get('content-length')), buf.length);
+  assert.equal(buf.length, listed.bytes);
+  assert.ok(buf.equals(fs.readFileSync(file)), 'the download is the file on the supervisor\'s disk');
+  // No recording: a clear 404.
+  const none = await fetch(`${base}/api/v1/runs/999999/scans.mcap`);
+  assert.equal(none.status, 404);
+  assert.match((await none.json()).detail, /no run 999999/);
   const mcap = await load('@mcap/core');
   const readable = { size: async () => BigInt(buf.length), read: async (o, l) => buf.subarray(Number(o), Number(o + l)) };
   const reader = await mcap.McapIndexedReader.Initialize({ readable });  // checks the summary CRC

@@ -319,7 +319,7 @@ test('fleet model: topics, rows, offline and stale marking, the shared map, the 
   assert.equal(e.actions[0].actionId, 'x1');
 });
 
-import { PAPER_TABLE2, compareTable, durationText, filterRuns, localTime, routeFormatOf, runDurationS } from '../../web/js/compare.js';
+import { PAPER_TABLE2, compareTable, durationText, filterRuns, localTime, routeFormatOf, runDurationS, runFileDownloads } from '../../web/js/compare.js';
 
 test('compare: Table 2 pools |lateral error| of completed runs per method; others listed', () => {
   const runs = [
@@ -368,4 +368,13 @@ test('compare: filters, local time, duration, route file formats', () => {
   assert.equal(routeFormatOf('a.csv'), 'csv');
   assert.equal(routeFormatOf('a.json'), 'json');
   assert.equal(routeFormatOf('a.txt'), null);
+});
+
+test('compare: a run row offers the MCAP export, and the scan recording only once it is complete', () => {
+  const names = (r) => runFileDownloads(r).map(([p, id, file]) => `${p} ${id} ${file}`);
+  assert.deepEqual(names({ id: 4, scan_recording: null }), ['/export?format=mcap run-mcap run4.mcap']);
+  assert.deepEqual(names({ id: 4 }), ['/export?format=mcap run-mcap run4.mcap']);
+  assert.deepEqual(names({ id: 4, scan_recording: { state: 'writing', bytes: 10 } }), ['/export?format=mcap run-mcap run4.mcap']);
+  assert.deepEqual(names({ id: 4, scan_recording: { state: 'complete', bytes: 10, href: '/api/v1/runs/4/scans.mcap' } }),
+    ['/export?format=mcap run-mcap run4.mcap', '/scans.mcap scans-mcap run-4-scans.mcap']);
 });

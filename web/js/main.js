@@ -7,7 +7,7 @@ import { refreshesLists, selectsStoredRoute } from './events.js';
 import { ObstacleTimer, clockText, obstacleText, runProgress, summaryHtml } from './progress.js';
 import { Theme } from './theme.js';
 import {
-  ROUTE_CONTENT_TYPE, compareTable, durationText, filterRuns, localTime, overlayStyle, routeFormatOf, runDurationS,
+  ROUTE_CONTENT_TYPE, compareTable, durationText, filterRuns, localTime, overlayStyle, routeFormatOf, runDurationS, runFileDownloads,
 } from './compare.js';
 import {
   METHODS, MISSION_LABELS, methodInfo, NAVIGATORS, NAVIGATOR_LABELS, NAVIGATOR_COLORS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
@@ -763,7 +763,7 @@ function renderRuns() {
       <td class="num">${fmt(statOf(r, 'obstacle_stops'), 0)}</td><td class="num">${driveShare(r)}</td>
       <td>${dl(r.id, '/samples?format=csv', 'samples-csv', `run${r.id}_samples.csv`)} ${dl(r.id, '/samples?format=json', 'samples-json', `run${r.id}_samples.json`)}
         ${dl(r.id, '/transitions?format=csv', 'transitions-csv', `run${r.id}_transitions.csv`)} ${dl(r.id, '/transitions?format=json', 'transitions-json', `run${r.id}_transitions.json`)}
-        ${dl(r.id, '', 'summary-json', `run${r.id}_summary.json`)}</td>
+        ${dl(r.id, '', 'summary-json', `run${r.id}_summary.json`)} ${runFileDownloads(r).map(([p, f, n]) => dl(r.id, p, f, n)).join(' ')}${r.scan_recording?.state === 'writing' ? ' <span class="muted" data-testid="scans-writing-' + r.id + '">scans: recording…</span>' : ''}</td>
       <td><button data-replay="${r.id}" data-testid="replay-run-${r.id}" aria-label="Replay run ${r.id}">Replay</button></td>
       <td><button data-delete="${r.id}" data-testid="delete-run-${r.id}" aria-label="Delete run ${r.id}" ${op && r.id !== currentRunId() ? '' : 'disabled'}>Delete</button></td></tr>`).join('')
     : `<tr><td colspan="17" class="muted">${runs.length ? 'No run matches the filters.' : 'No stored runs yet.'}</td></tr>`;

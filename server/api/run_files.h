@@ -1,0 +1,41 @@
+#pragma once
+// A run's files for download (server/PROTOCOL.md "Run files"): the MCAP export built from the
+// store (GET /api/v1/runs/{id}/export?format=mcap) and the live scan recording the supervisor
+// wrote to its disk (GET /api/v1/runs/{id}/scans.mcap, api/scan_recording.h). The scan file is
+// never read here: the handler answers with its path (Response::file_path) and the network shell
+// streams it, so a 350 MB recording is never held in memory.
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "server/api/router.h"
+#include "server/storage/store.h"
+
+namespace magnav::api {
+
+// Where a run's scan recording stands. kOff: no storage.scan_recording_dir; kNone: no file (no
+// scan arrived, or the run predates recording); kWriting: only `run-<id>-scans.mcap.part`
+// exists (the run is still going, or its summary is being written; a crash leaves it so);
+// kComplete: `run-<id>-scans.mcap`, summary and CRCs written, a regular file (never a symlink).
+enum class ScanFileState { kOff, kNone, kWriting, kComplete };
+const char* to_string(ScanFileState s);
+
+struct ScanFile {
+  ScanFileState state = ScanFileState::kOff;
+  std::string path;         // the file's path (kComplete) or the .part's (kWriting)
+  std::uintmax_t bytes = 0;  // its size now
+};
+
+// Looks in `dir` (storage.scan_recording_dir) for run `run_id`'s recording. The name is made
+// from the number alone (ScanRecorder::file_name): nothing outside `dir` is ever looked at.
+ScanFile find_scan_file(const std::string& dir, std::int64_t run_id);
+
+// The runs JSON's "scan_recording": null unless a file exists, else {"state": "complete" |
+// "writing", "bytes": N, "href": "/api/v1/runs/<id>/scans.mcap"}.
+nlohmann::json scan_recording_json(const std::string& dir, std::int64_t run_id);
+
+// GET /api/v1/runs/{id}/export (format mcap) and GET /api/v1/runs/{id}/scans.mcap.
+void register_run_file_handlers(Router& router, storage::RouteStore& store, std::string scan_recording_dir);
+
+}  // namespace magnav::api
