@@ -223,32 +223,59 @@ int log_level(db::Severity s) {
 
 json zero_time() { return {{"sec", 0}, {"nsec", 0}}; }
 
-std::string route_message(std::uint64_t ns, const nav::RouteMap& map, const std::string& name) {
-  json points = json::array();
-  for (const auto& node : map.nodes()) points.push_back({{"x", node.x_m}, {"y", node.y_m}, {"z", 0.0}});
+// A SceneUpdate entity in frame "map" holding one LINE_STRIP through `points` ({x, y, z}).
+json line_entity(std::uint64_t ns, const std::string& id, json points, json color, json metadata) {
   json line = {{"type", 0},  // LINE_STRIP
                {"pose", {{"position", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}}}, {"orientation", quaternion_yaw(0)}}},
                {"thickness", 0.1},
                {"scale_invariant", false},
                {"points", std::move(points)},
-               {"color", {{"r", 0.2}, {"g", 0.5}, {"b", 1.0}, {"a", 1.0}}},
+               {"color", std::move(color)},
                {"colors", json::array()},
                {"indices", json::array()}};
-  json entity = {{"timestamp", stamp(ns)},
-                 {"frame_id", "map"},
-                 {"id", "route"},
-                 {"lifetime", zero_time()},  // forever
-                 {"frame_locked", false},
-                 {"metadata", json::array({{{"key", "route"}, {"value", name}}})},
-                 {"arrows", json::array()},
-                 {"cubes", json::array()},
-                 {"spheres", json::array()},
-                 {"cylinders", json::array()},
-                 {"lines", json::array({std::move(line)})},
-                 {"triangles", json::array()},
-                 {"texts", json::array()},
-                 {"models", json::array()}};
+  return {{"timestamp", stamp(ns)},
+          {"frame_id", "map"},
+          {"id", id},
+          {"lifetime", zero_time()},  // forever
+          {"frame_locked", false},
+          {"metadata", std::move(metadata)},
+          {"arrows", json::array()},
+          {"cubes", json::array()},
+          {"spheres", json::array()},
+          {"cylinders", json::array()},
+          {"lines", json::array({std::move(line)})},
+          {"triangles", json::array()},
+          {"texts", json::array()},
+          {"models", json::array()}};
+}
+
+std::string route_message(std::uint64_t ns, const nav::RouteMap& map, const std::string& name) {
+  json points = json::array();
+  for (const auto& node : map.nodes()) points.push_back({{"x", node.x_m}, {"y", node.y_m}, {"z", 0.0}});
+  json entity = line_entity(ns, "route", std::move(points), {{"r", 0.2}, {"g", 0.5}, {"b", 1.0}, {"a", 1.0}},
+                            json::array({{{"key", "route"}, {"value", name}}}));
   return dump({{"deletions", json::array()}, {"entities", json::array({std::move(entity)})}});
+}
+
+// The run's trails for the Fig. 7 view (a 3D panel shows a PoseInFrame topic's latest pose
+// only): the estimate's path and, with truth, the true path, each a line through every stored
+// sample with a finite position; nullopt when there is none.
+std::optional<std::string> trails_message(std::uint64_t ns, const std::vector<db::Sample>& samples, bool truth) {
+  json estimate = json::array(), true_path = json::array();
+  for (const auto& s : samples) {
+    if (std::isfinite(s.x_m) && std::isfinite(s.y_m)) estimate.push_back({{"x", s.x_m}, {"y", s.y_m}, {"z", 0.0}});
+    if (truth && std::isfinite(s.true_x_m) && std::isfinite(s.true_y_m))
+      true_path.push_back({{"x", s.true_x_m}, {"y", s.true_y_m}, {"z", 0.0}});
+  }
+  json entities = json::array();
+  if (estimate.size() >= 2)
+    entities.push_back(line_entity(ns, "trail_estimate", std::move(estimate),
+                                   {{"r", 0.08}, {"g", 0.4}, {"b", 0.75}, {"a", 1.0}}, json::array()));
+  if (true_path.size() >= 2)
+    entities.push_back(line_entity(ns, "trail_true", std::move(true_path),
+                                   {{"r", 0.18}, {"g", 0.49}, {"b", 0.2}, {"a", 1.0}}, json::array()));
+  if (entities.empty()) return std::nullopt;
+  return dump({{"deletions", json::array()}, {"entities", std::move(entities)}});
 }
 
 struct Pending {
@@ -256,6 +283,13 @@ struct Pending {
   std::uint16_t channel;
   std::string data;
 };
+
+// The run's-start scenes: the route (when the version is still stored) and the trails.
+void add_scenes(std::vector<Pending>& messages, std::uint64_t start, const RunExport& in, bool truth,
+                std::uint16_t route, std::uint16_t trails) {
+  if (in.route) messages.push_back({start, route, route_message(start, *in.route, in.route_name)});
+  if (auto t = trails_message(start, in.samples, truth)) messages.push_back({start, trails, std::move(*t)});
+}
 
 std::string seed_text(const storage::RunInfo& r) { return r.scenario.empty() && r.seed == 0 ? "" : std::to_string(r.seed); }
 
@@ -293,7 +327,7 @@ std::string run_to_mcap(const RunExport& in) {
   const std::uint16_t true_pose = truth ? channel("/magnav/true_pose", "foxglove.PoseInFrame") : 0;
   const auto transitions = channel("/magnav/transitions", "magnav.Transition");
   const auto events = channel("/magnav/events", "foxglove.Log");
-  const auto route = channel("/magnav/route", "foxglove.SceneUpdate");
+  const auto route = channel("/magnav/route", "foxglove.SceneUpdate"), trails = channel("/magnav/trails", "foxglove.SceneUpdate");
 
   // The run's first time: where the route is published and where events without a time go.
   std::uint64_t start = 0;
@@ -334,7 +368,7 @@ std::string run_to_mcap(const RunExport& in) {
                                           {"file", ""},
                                           {"line", 0}})});
   }
-  if (in.route) messages.push_back({start, route, route_message(start, *in.route, in.route_name)});
+  add_scenes(messages, start, in, truth, route, trails);
 
   // In time order (a stream reader sees every channel in time order); equal times keep the
   // order above (a sample before its poses).

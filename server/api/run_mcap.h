@@ -9,6 +9,7 @@
 //   /magnav/transitions    magnav.Transition   changes of the driving navigator, with the reason
 //   /magnav/events         foxglove.Log        the run's events
 //   /magnav/route          foxglove.SceneUpdate  the taught route as a line (one message)
+//   /magnav/trails         foxglove.SceneUpdate  the estimate's and the true path as lines (one)
 // plus a Metadata record "magnav_run" (route, version, method, seed, outcome, stats, ...) and
 // the route file (db/ route JSON) as an Attachment. Any thread; no I/O.
 #include <cstdint>

@@ -137,7 +137,7 @@ Read read(const std::string& file) {
 TEST(RunMcap, ChannelsCarryTheStoredRun) {
   const RunExport run = sample_run(true);
   const Read f = read(run_to_mcap(run));
-  ASSERT_EQ(f.channel.size(), 6u);
+  ASSERT_EQ(f.channel.size(), 7u);  // the trails: TrailsAreLinesThroughTheStoredPoses
   const auto state = f.channel.at("/magnav/state");
   EXPECT_EQ(f.schema_of.at(state), "magnav.Sample");
   EXPECT_EQ(f.schema_of.at(f.channel.at("/magnav/pose_estimate")), "foxglove.PoseInFrame");
@@ -248,12 +248,31 @@ TEST(RunMcap, SampleTextEqualsSampleJson) {
   }
 }
 
+// The trails (Fig. 7): the estimate's path without the unlocalized sample, the true path whole.
+TEST(RunMcap, TrailsAreLinesThroughTheStoredPoses) {
+  const Read f = read(run_to_mcap(sample_run(true)));
+  const auto& trails = f.messages.at(f.channel.at("/magnav/trails"));
+  ASSERT_EQ(trails.size(), 1u);
+  EXPECT_EQ(f.schema_of.at(f.channel.at("/magnav/trails")), "foxglove.SceneUpdate");
+  const json trail = json::parse(trails[0].data);
+  ASSERT_EQ(trail["entities"].size(), 2u);
+  EXPECT_EQ(trail["entities"][0]["id"], "trail_estimate");
+  EXPECT_EQ(trail["entities"][0]["frame_id"], "map");
+  EXPECT_EQ(trail["entities"][0]["lines"][0]["points"].size(), 49u);
+  EXPECT_EQ(trail["entities"][1]["id"], "trail_true");
+  EXPECT_EQ(trail["entities"][1]["lines"][0]["points"].size(), 50u);
+  EXPECT_DOUBLE_EQ(trail["entities"][1]["lines"][0]["points"][2]["x"].get<double>(), 0.04 * 2 + 0.01);
+}
+
 TEST(RunMcap, WithoutTruthOrRouteThoseChannelsAreAbsent) {
   RunExport run = sample_run(false);
   run.route.reset();
   const Read f = read(run_to_mcap(run));
   EXPECT_EQ(f.channel.count("/magnav/true_pose"), 0u);
   EXPECT_EQ(f.messages.count(f.channel.at("/magnav/route")), 0u);
+  const json trail = json::parse(f.messages.at(f.channel.at("/magnav/trails")).at(0).data);
+  ASSERT_EQ(trail["entities"].size(), 1u);  // no truth: the estimate's path only
+  EXPECT_EQ(trail["entities"][0]["id"], "trail_estimate");
   EXPECT_TRUE(f.attachment.empty());
   EXPECT_EQ(f.messages.at(f.channel.at("/magnav/state")).size(), 50u);
 }

@@ -120,7 +120,7 @@ test('the channels a viewer needs, every message valid against its schema', asyn
   const indexed = await mcap.McapIndexedReader.Initialize({ readable: readable(file) });
   const topics = new Map([...indexed.channelsById.values()].map((c) => [c.topic, c]));
   for (const t of ['/magnav/state', '/magnav/pose_estimate', '/magnav/true_pose', '/magnav/transitions',
-                   '/magnav/events', '/magnav/route'])
+                   '/magnav/events', '/magnav/route', '/magnav/trails'])
     assert.ok(topics.has(t), `channel ${t}`);
   const ours = new Ajv({ allErrors: true, strict: true });
   const theirs = new Ajv({ allErrors: true, strict: false });
@@ -138,9 +138,11 @@ test('the channels a viewer needs, every message valid against its schema', asyn
     });
   }
   const counts = new Map();
+  const trails = [];
   for await (const m of indexed.readMessages()) {
     const v = validators.get(m.channelId);
     const value = JSON.parse(Buffer.from(m.data).toString('utf8'));
+    if (m.channelId === topics.get('/magnav/trails').id) trails.push(value);
     assert.ok(v.ours(value), `${v.name}: ${JSON.stringify(v.ours.errors)}`);
     if (v.theirs) assert.ok(v.theirs(value), `${v.name} (@foxglove/schemas): ${JSON.stringify(v.theirs.errors)}`);
     counts.set(v.name, (counts.get(v.name) ?? 0) + 1);
@@ -157,7 +159,12 @@ test('the channels a viewer needs, every message valid against its schema', asyn
   assert.ok(samples > 100, `a real run has samples (${samples})`);
   assert.equal(indexed.statistics.channelMessageCounts.get(topics.get('/magnav/state').id), BigInt(samples));
   assert.ok(JSON.parse(run.get('stats')).distance_m > 10);
-  assert.equal(counts.get('foxglove.SceneUpdate'), 1);
+  assert.equal(counts.get('foxglove.SceneUpdate'), 2);  // the route and the trails, one each
+  // Fig. 7's trails: the estimate's and the true path, a point per stored sample with a pose.
+  assert.equal(trails.length, 1);
+  assert.deepEqual(trails[0].entities.map((e) => e.id), ['trail_estimate', 'trail_true']);
+  const posed = counts.get('foxglove.PoseInFrame');  // estimate and truth messages, one per posed sample
+  assert.equal(trails[0].entities[0].lines[0].points.length + trails[0].entities[1].lines[0].points.length, posed);
   let route;
   for await (const a of indexed.readAttachments()) route = JSON.parse(Buffer.from(a.data).toString('utf8'));
   assert.equal(route.format, 'magnav-route');
