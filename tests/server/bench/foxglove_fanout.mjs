@@ -1,7 +1,8 @@
 // Benchmark (prints, never asserts; not a test): the control-loop period of a real `magnav serve`
 // during a run, without Foxglove clients and with N of them (default 20) subscribed to every
 // channel of /foxglove (issue 24 target: period unchanged within 10 %). Uses the pinned
-// @foxglove/ws-protocol client from web/node_modules.
+// @foxglove/ws-protocol client from web/node_modules. Prints the payload bytes/s the clients
+// receive and, for one client, each channel's schema, message rate and size.
 //   node tests/server/bench/foxglove_fanout.mjs --magnav build/magnav [--clients 20] [--seconds 105] [--scenario campus]
 import { spawn } from 'node:child_process';
 import net from 'node:net';
@@ -40,21 +41,40 @@ try {
   const quiet = await metric();
   const conns = [];
   let received = 0;
+  let bytes = 0;
+  // Per channel, as the first client sees it: topic, schema, messages and payload bytes.
+  const perChannel = new Map();
   for (let i = 0; i < clients; i += 1) {
     const ws = new WebSocket(`ws://127.0.0.1:${port}/foxglove`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
     const c = new FoxgloveClient({ ws });
-    c.on('advertise', (chs) => { for (const ch of chs) c.subscribe(ch.id); });
-    c.on('message', () => { received += 1; });
+    const bySub = new Map();
+    c.on('advertise', (chs) => {
+      for (const ch of chs) {
+        const sub = c.subscribe(ch.id);
+        if (i === 0) { const e = { topic: ch.topic, schema: ch.schemaName, n: 0, bytes: 0 }; bySub.set(sub, e); perChannel.set(ch.id, e); }
+      }
+    });
+    c.on('message', (m) => {
+      received += 1;
+      bytes += m.data.byteLength;
+      const e = bySub.get(m.subscriptionId);
+      if (e) { e.n += 1; e.bytes += m.data.byteLength; }
+    });
     conns.push(c);
   }
   const t0 = Date.now();
   await sleep(seconds);
   const loaded = await metric();
-  const rate = received / ((Date.now() - t0) / 1000);
+  const elapsed = (Date.now() - t0) / 1000;
+  const rate = received / elapsed;
   console.log(`loop target period ${(quiet.target * 1e3).toFixed(2)} ms`);
   console.log(`without clients: period p50 ${(quiet.p50 * 1e3).toFixed(3)} ms, p99 ${(quiet.p99 * 1e3).toFixed(3)} ms`);
   console.log(`with ${clients} Foxglove clients (every channel): period p50 ${(loaded.p50 * 1e3).toFixed(3)} ms, p99 ${(loaded.p99 * 1e3).toFixed(3)} ms; ${rate.toFixed(0)} messages/s received in all`);
   console.log(`p50 change ${(100 * (loaded.p50 / quiet.p50 - 1)).toFixed(1)} %, p99 change ${(100 * (loaded.p99 / quiet.p99 - 1)).toFixed(1)} %`);
+  console.log(`payload bytes received by the ${clients} clients: ${(bytes / elapsed / 1e6).toFixed(2)} MB/s (${(bytes / elapsed / clients / 1e3).toFixed(1)} kB/s each)`);
+  console.log('per channel, one client (every channel subscribed):');
+  for (const e of [...perChannel.values()].sort((a, b) => a.topic.localeCompare(b.topic)))
+    console.log(`  ${e.topic.padEnd(24)} ${e.schema.padEnd(26)} ${(e.n / elapsed).toFixed(2).padStart(7)} msg/s ${(e.n ? e.bytes / e.n : 0).toFixed(0).padStart(7)} B/msg`);
   for (const c of conns) c.close();
 } finally {
   server.kill('SIGTERM');
