@@ -66,7 +66,7 @@ json run_json(const storage::RunInfo& r, const std::string& scan_dir) {
           {"ended", !r.ended.empty() ? json(r.ended) : r.ended_unix_s ? json(iso8601_utc(*r.ended_unix_s)) : json(nullptr)},
           {"outcome", r.outcome},
           {"stats", stats_json(r.stats)},
-          {"scan_recording", scan_recording_json(scan_dir, r.id)}};
+          {"scan_recording", scan_recording_json(scan_dir, r)}};
 }
 
 storage::RouteInfo need_route(storage::RouteStore& store, std::int64_t id) {

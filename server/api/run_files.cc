@@ -1,5 +1,8 @@
 #include "server/api/run_files.h"
 
+#include <chrono>
+#include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <system_error>
 
@@ -20,7 +23,32 @@ const char* to_string(ScanFileState s) {
   return "none";
 }
 
-ScanFile find_scan_file(const std::string& dir, std::int64_t run_id) {
+double run_start_unix_s(const storage::RunInfo& run) {
+  if (run.started_unix_s > 0) return run.started_unix_s;
+  std::tm tm{};
+  double seconds = 0;
+  if (std::sscanf(run.started.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour,
+                  &tm.tm_min, &seconds) != 6)
+    return 0;
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  return static_cast<double>(timegm(&tm)) + seconds;
+}
+
+namespace {
+// Last written before `not_before_unix_s` - 1 s: an earlier run's file.
+bool stale(const fs::path& p, double not_before_unix_s) {
+  if (not_before_unix_s <= 0) return false;
+  std::error_code ec;
+  const auto t = fs::last_write_time(p, ec);
+  if (ec) return false;
+  const double unix_s =
+      std::chrono::duration<double>(std::chrono::file_clock::to_sys(t).time_since_epoch()).count();
+  return unix_s < not_before_unix_s - 1.0;
+}
+}  // namespace
+
+ScanFile find_scan_file(const std::string& dir, std::int64_t run_id, double not_before_unix_s) {
   ScanFile out;
   if (dir.empty()) return out;
   out.state = ScanFileState::kNone;
@@ -38,13 +66,18 @@ ScanFile find_scan_file(const std::string& dir, std::int64_t run_id) {
   } else {
     return out;
   }
+  if (stale(out.path, not_before_unix_s)) {
+    out = ScanFile{ScanFileState::kNone, "", 0};
+    return out;
+  }
   out.bytes = fs::file_size(out.path, ec);
   if (ec) out.bytes = 0;
   return out;
 }
 
-nlohmann::json scan_recording_json(const std::string& dir, std::int64_t run_id) {
-  const ScanFile f = find_scan_file(dir, run_id);
+nlohmann::json scan_recording_json(const std::string& dir, const storage::RunInfo& run) {
+  const std::int64_t run_id = run.id;
+  const ScanFile f = find_scan_file(dir, run_id, run_start_unix_s(run));
   if (f.state != ScanFileState::kComplete && f.state != ScanFileState::kWriting) return nullptr;
   return {{"state", to_string(f.state)},
           {"bytes", f.bytes},
@@ -54,16 +87,18 @@ nlohmann::json scan_recording_json(const std::string& dir, std::int64_t run_id) 
 namespace {
 
 Response scans_response(storage::RouteStore& store, const std::string& dir, std::int64_t id) {
-  if (!store.get_run(id)) throw ApiError(404, "no run " + std::to_string(id));
-  const ScanFile f = find_scan_file(dir, id);
+  const auto run = store.get_run(id);
+  if (!run) throw ApiError(404, "no run " + std::to_string(id));
+  const ScanFile f = find_scan_file(dir, id, run_start_unix_s(*run));
   switch (f.state) {
     case ScanFileState::kOff:
       throw ApiError(404, "scan recording is off on this server (config storage.scan_recording_dir is empty): run " +
                               std::to_string(id) + " has no scan recording");
     case ScanFileState::kNone:
       throw ApiError(404, "run " + std::to_string(id) +
-                              " has no scan recording (no scan was recorded while it ran, or it ran before "
-                              "recording was on, or the file was removed)");
+                              " has no scan recording (no scan was recorded while it ran, it ran before "
+                              "recording was on, or the file was removed; a file of an earlier run with "
+                              "the same number is not served)");
     case ScanFileState::kWriting:
       throw ApiError(409, "the scan recording of run " + std::to_string(id) +
                               " is still being written (" + ScanRecorder::file_name(id) +

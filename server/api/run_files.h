@@ -29,11 +29,17 @@ struct ScanFile {
 
 // Looks in `dir` (storage.scan_recording_dir) for run `run_id`'s recording. The name is made
 // from the number alone (ScanRecorder::file_name): nothing outside `dir` is ever looked at.
-ScanFile find_scan_file(const std::string& dir, std::int64_t run_id);
+// A file last written more than 1 s before `not_before_unix_s` (the run's start; 0: no check)
+// belongs to an earlier run that had the same number (a deleted last run's id is reused by
+// SQLite; `--db none` counts from 1 at every start) and counts as absent.
+ScanFile find_scan_file(const std::string& dir, std::int64_t run_id, double not_before_unix_s = 0);
 
-// The runs JSON's "scan_recording": null unless a file exists, else {"state": "complete" |
+// The run's start in Unix seconds: started_unix_s, else its ISO-8601 UTC text; 0 when unknown.
+double run_start_unix_s(const storage::RunInfo& run);
+
+// The runs JSON's "scan_recording": null unless the run has a file, else {"state": "complete" |
 // "writing", "bytes": N, "href": "/api/v1/runs/<id>/scans.mcap"}.
-nlohmann::json scan_recording_json(const std::string& dir, std::int64_t run_id);
+nlohmann::json scan_recording_json(const std::string& dir, const storage::RunInfo& run);
 
 // GET /api/v1/runs/{id}/export (format mcap) and GET /api/v1/runs/{id}/scans.mcap.
 void register_run_file_handlers(Router& router, storage::RouteStore& store, std::string scan_recording_dir);

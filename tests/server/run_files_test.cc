@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -75,12 +76,13 @@ TEST_F(RunFilesTest, StatesFollowTheFiles) {
 }
 
 TEST_F(RunFilesTest, RunsJsonSaysWhetherARecordingExists) {
-  EXPECT_TRUE(scan_recording_json("", run_).is_null());
-  EXPECT_TRUE(scan_recording_json(dir_.string(), run_).is_null());
+  const storage::RunInfo run = store_.get_run(run_).value();
+  EXPECT_TRUE(scan_recording_json("", run).is_null());
+  EXPECT_TRUE(scan_recording_json(dir_.string(), run).is_null());
   write("run-" + std::to_string(run_) + "-scans.mcap.part", "ab");
-  EXPECT_EQ(scan_recording_json(dir_.string(), run_)["state"], "writing");
+  EXPECT_EQ(scan_recording_json(dir_.string(), run)["state"], "writing");
   write("run-" + std::to_string(run_) + "-scans.mcap", "abcd");
-  const json j = scan_recording_json(dir_.string(), run_);
+  const json j = scan_recording_json(dir_.string(), run);
   EXPECT_EQ(j["state"], "complete");
   EXPECT_EQ(j["bytes"], 4);
   EXPECT_EQ(j["href"], "/api/v1/runs/" + std::to_string(run_) + "/scans.mcap");
@@ -112,6 +114,39 @@ TEST_F(RunFilesTest, ScansEndpointAnswers) {
   EXPECT_TRUE(r.body.empty()) << "the handler never reads the file: the network shell streams it";
   ASSERT_EQ(r.headers.size(), 1u);
   EXPECT_EQ(r.headers[0].second, "attachment; filename=\"run-" + id + "-scans.mcap\"");
+}
+
+// A reused run number (SQLite after deleting the last run; --db none after a restart): the
+// earlier run's file, last written before this run started, is not this run's.
+TEST_F(RunFilesTest, AnEarlierRunsFileWithTheSameNumberIsNotServed) {
+  storage::RunInfo now;
+  now.route_id = 1;
+  now.started_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const std::int64_t id = store_.create_run(now);
+  const fs::path file = dir_ / ("run-" + std::to_string(id) + "-scans.mcap");
+  write(file.filename().string(), "old");
+  fs::last_write_time(file, fs::file_time_type::clock::now() - std::chrono::hours(1));
+  EXPECT_EQ(find_scan_file(dir_.string(), id, now.started_unix_s).state, ScanFileState::kNone);
+  EXPECT_EQ(find_scan_file(dir_.string(), id).state, ScanFileState::kComplete);  // no start: no check
+  EXPECT_TRUE(scan_recording_json(dir_.string(), store_.get_run(id).value()).is_null());
+  const Response r = get(dir_.string(), std::to_string(id));
+  EXPECT_EQ(r.status, 404);
+  EXPECT_NE(detail(r).find("earlier run with the same number"), std::string::npos) << r.body;
+  // Written during the run: this run's.
+  fs::last_write_time(file, fs::file_time_type::clock::now());
+  EXPECT_EQ(get(dir_.string(), std::to_string(id)).status, 200);
+}
+
+TEST(RunStart, FromUnixSecondsOrTheStoredText) {
+  storage::RunInfo r;
+  EXPECT_EQ(run_start_unix_s(r), 0.0);
+  r.started = "2001-09-09T01:46:40.250Z";
+  EXPECT_DOUBLE_EQ(run_start_unix_s(r), 1.0e9 + 0.25);
+  r.started = "not a time";
+  EXPECT_EQ(run_start_unix_s(r), 0.0);
+  r.started_unix_s = 42.5;
+  EXPECT_EQ(run_start_unix_s(r), 42.5);
 }
 
 TEST_F(RunFilesTest, NothingOutsideTheRecordingDirectory) {
