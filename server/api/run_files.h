@@ -1,5 +1,5 @@
 #pragma once
-// A run's files for download (server/PROTOCOL.md "Run files"): the MCAP export built from the
+// A run's files for download (server/PROTOCOL.md "MCAP export", "Scan recording"): the MCAP export built from the
 // store (GET /api/v1/runs/{id}/export?format=mcap) and the live scan recording the supervisor
 // wrote to its disk (GET /api/v1/runs/{id}/scans.mcap, api/scan_recording.h). The scan file is
 // never read here: the handler answers with its path (Response::file_path) and the network shell

@@ -85,7 +85,7 @@ export const ROUTE_CONTENT_TYPE = { json: 'application/json', csv: 'text/csv', g
 
 // A stored run's MCAP files for the runs table: [path under /api/v1/runs/{id}, test id name,
 // download file name]. The run's export always; its live scan recording (GET .../scans.mcap,
-// server/PROTOCOL.md "Run files") when the runs JSON says the file is complete.
+// server/PROTOCOL.md "Scan recording") when the runs JSON says the file is complete.
 export function runFileDownloads(r) {
   const out = [['/export?format=mcap', 'run-mcap', `run${r.id}.mcap`]];
   if (r.scan_recording && r.scan_recording.state === 'complete') out.push(['/scans.mcap', 'scans-mcap', `run-${r.id}-scans.mcap`]);
