@@ -58,6 +58,7 @@ add_library(magnav_api STATIC
   api/handlers.cc
   api/route_provenance.cc
   api/run_mcap.cc
+  api/run_files.cc
   api/scan_recording.cc
   api/foxglove_protocol.cc
   api/openapi.cc

@@ -222,6 +222,7 @@ int serve(const ServeArgs& a, config::Config& cfg, ServeBackend& b, storage::Rou
   ctx.store = &store;
   ctx.default_method = so.default_method;
   ctx.state_cache = &cache;
+  ctx.scan_recording_dir = cfg.storage.scan_recording_dir;  // GET /api/v1/runs/{id}/scans.mcap
   ctx.config_json = config_in_effect(a.config_path, cfg, b.scenario_label);
   std::unique_ptr<api::ScanRecorder> scan_recorder;  // set below when storage.scan_recording_dir is
   ctx.metrics_text = [&] {

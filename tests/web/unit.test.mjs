@@ -327,7 +327,7 @@ test('fleet model: the battery cell shows what a real base reports, nothing when
   assert.equal(batteryText({ batteryState: { batteryCharge: 40, batteryVoltage: null } }), '40 %');
 });
 
-import { PAPER_TABLE2, compareTable, durationText, filterRuns, localTime, routeFormatOf, runDurationS } from '../../web/js/compare.js';
+import { PAPER_TABLE2, compareTable, durationText, filterRuns, localTime, routeFormatOf, runDurationS, runFileDownloads } from '../../web/js/compare.js';
 
 test('compare: Table 2 pools |lateral error| of completed runs per method; others listed', () => {
   const runs = [
@@ -404,4 +404,13 @@ test('compare: a controlled comparison has one scenario, day and seed', () => {
   assert.equal(controlNote([r('small', 1, 7), r('small', 1, 7)]), 'controlled: same scenario, day and seed');
   assert.equal(controlNote([r('small', 1, 7), r('small', 0, 7), r('small', null, 8)]), 'not controlled: days differ (1, 0, —); seeds differ (7, 8)');
   assert.equal(controlNote([]), '');
+});
+
+test('compare: a run row offers the MCAP export, and the scan recording only once it is complete', () => {
+  const names = (r) => runFileDownloads(r).map(([p, id, file]) => `${p} ${id} ${file}`);
+  assert.deepEqual(names({ id: 4, scan_recording: null }), ['/export?format=mcap run-mcap run4.mcap']);
+  assert.deepEqual(names({ id: 4 }), ['/export?format=mcap run-mcap run4.mcap']);
+  assert.deepEqual(names({ id: 4, scan_recording: { state: 'writing', bytes: 10 } }), ['/export?format=mcap run-mcap run4.mcap']);
+  assert.deepEqual(names({ id: 4, scan_recording: { state: 'complete', bytes: 10, href: '/api/v1/runs/4/scans.mcap' } }),
+    ['/export?format=mcap run-mcap run4.mcap', '/scans.mcap scans-mcap run-4-scans.mcap']);
 });

@@ -94,3 +94,12 @@ export function controlNote(runs) {
   }
   return differ.length ? `not controlled: ${differ.join('; ')}` : 'controlled: same scenario, day and seed';
 }
+
+// A stored run's MCAP files for the runs table: [path under /api/v1/runs/{id}, test id name,
+// download file name]. The run's export always; its live scan recording (GET .../scans.mcap,
+// server/PROTOCOL.md "Scan recording") when the runs JSON says the file is complete.
+export function runFileDownloads(r) {
+  const out = [['/export?format=mcap', 'run-mcap', `run${r.id}.mcap`]];
+  if (r.scan_recording && r.scan_recording.state === 'complete') out.push(['/scans.mcap', 'scans-mcap', `run-${r.id}-scans.mcap`]);
+  return out;
+}
