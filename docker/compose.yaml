@@ -15,6 +15,12 @@ services:
       MAGNAV_ALLOWED_HOSTS: "${MAGNAV_ALLOWED_HOSTS:-}"
     volumes:
       - magnav-data:/var/lib/magnav
+    # The control loop runs SCHED_FIFO (server.control_loop_realtime_priority); without these
+    # it stays a normal thread (/metrics magnav_loop_nice_applied 0).
+    cap_add:
+      - SYS_NICE
+    ulimits:
+      rtprio: 99
     stop_signal: SIGTERM
     stop_grace_period: 10s
 

@@ -41,9 +41,12 @@ struct ServerOptions {
   // The control loop's nice value relative to the process: -5 puts it ahead of the HTTP and bulk
   // threads when the machine is loaded (needs CAP_SYS_NICE; /metrics magnav_loop_nice_applied).
   int control_loop_nice_increment = -5;
-  // > 0: the control loop runs SCHED_FIFO at this priority (a real robot: e.g. 50, as
-  // ros2_control does; needs CAP_SYS_NICE); 0: a normal thread.
-  int control_loop_realtime_priority = 0;
+  // > 0: the control loop runs SCHED_FIFO at this priority while it runs at real time or slower
+  // (a real robot, the live demo; as ros2_control does), so that neither the HTTP threads nor
+  // other processes delay a cycle (docs/experiments.md: loop period p99 25.0 ms under the safety
+  // suite's load, against 31.5 ms at nice -5). Needs CAP_SYS_NICE, else a normal thread
+  // (/metrics magnav_loop_nice_applied 0). 0: a normal thread.
+  int control_loop_realtime_priority = 50;
   // The method a run uses when POST /api/v1/runs names none, and the dashboard's preselection:
   // the one that did best on the hold-out suite (docs/experiments.md). A name nav::parse_method
   // accepts.

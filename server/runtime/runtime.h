@@ -76,7 +76,8 @@ struct RuntimeOptions {
   // process's priority and metrics say so (loop_nice_applied false).
   int loop_nice_increment = 0;
   // > 0: the loop thread runs SCHED_FIFO at this priority (1-99; as ros2_control's loops do),
-  // ahead of every normal thread; needs CAP_SYS_NICE (metrics: loop_nice_applied false without).
+  // ahead of every normal thread, when speed_factor is in (0, 1] (faster than real time it stays
+  // a normal thread); needs CAP_SYS_NICE (metrics: loop_nice_applied false without).
   int loop_realtime_priority = 0;
 };
 

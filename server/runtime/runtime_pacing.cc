@@ -54,7 +54,9 @@ void Runtime::apply_loop_nice() {
     const int now = ::getpriority(PRIO_PROCESS, tid);
     ok = errno == 0 && ::setpriority(PRIO_PROCESS, tid, std::clamp(now + options_.loop_nice_increment, -20, 19)) == 0;
   }
-  if (options_.loop_realtime_priority > 0) {
+  // Real time or slower only (a real robot, the live demo): faster than real time the loop may
+  // run back to back, and a SCHED_FIFO thread doing that would starve a core.
+  if (options_.loop_realtime_priority > 0 && options_.speed_factor > 0 && options_.speed_factor <= 1.0) {
     sched_param p{};
     p.sched_priority = std::clamp(options_.loop_realtime_priority, 1, 99);
     ok = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p) == 0 && ok;

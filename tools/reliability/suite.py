@@ -354,9 +354,17 @@ def case_estop_load(magnav, source, tmp, estops, imports=2, exports=4):
         stop = threading.Event()
         counts = {"import": 0, "export": 0}
 
-        def importer():
+        # Each import a new version (an identical re-import of the latest is answered 200
+        # unchanged and writes nothing): each loop cycles through its own contents, made before
+        # the clock starts (generating them in the loop would hold the client's GIL).
+        variants = [[route_csv(10000, 1000 * (k + 1) + j) for j in range(3)] for k in range(imports)]
+
+        def importer(k):
+            i = 0
             while not stop.is_set():
-                if srv.request("POST", "/api/v1/routes/import?format=csv&name=load", csv, {"Content-Type": "text/csv"},
+                i += 1
+                body = variants[k][i % len(variants[k])]
+                if srv.request("POST", "/api/v1/routes/import?format=csv&name=load", body, {"Content-Type": "text/csv"},
                                timeout=60)[0] == 201:
                     counts["import"] += 1
 
@@ -365,7 +373,7 @@ def case_estop_load(magnav, source, tmp, estops, imports=2, exports=4):
                 if srv.request("GET", f"/api/v1/routes/{rid}/versions/1/export?format=json", timeout=60)[0] == 200:
                     counts["export"] += 1
 
-        threads = [threading.Thread(target=importer) for _ in range(imports)] + \
+        threads = [threading.Thread(target=importer, args=(k,)) for k in range(imports)] + \
                   [threading.Thread(target=exporter) for _ in range(exports)]
         for t in threads:
             t.start()
@@ -385,13 +393,15 @@ def case_estop_load(magnav, source, tmp, estops, imports=2, exports=4):
             line = [l for l in metrics.decode().splitlines() if l.startswith(name + " ")]
             return float(line[0].split()[-1]) * 1e3 if line else float("nan")
         loop_p99 = gauge('magnav_loop_period_seconds{quantile="0.99"}')
+        nice_applied = gauge('magnav_loop_nice_applied') / 1e3
         applied = [gauge(f'magnav_estop_applied_seconds{{quantile="{q}"}}') for q in ("0.5", "0.99", "1")]
         acked = [gauge(f'magnav_estop_acknowledged_seconds{{quantile="{q}"}}') for q in ("0.5", "0.99", "1")]
         print(f"estop_load: e-stop at the client p50 {pct(lat, 0.5):.2f} ms, p99 {pct(lat, 0.99):.2f} ms, max {max(lat):.2f} ms "
               f"(n={len(lat)}) with {imports} import + {exports} export loops ({counts['import']} imports, "
               f"{counts['export']} exports); in the server, to the robot stopped p50/p99/max "
               f"{applied[0]:.2f}/{applied[1]:.2f}/{applied[2]:.2f} ms, to the latch written (crash-safe) "
-              f"{acked[0]:.2f}/{acked[1]:.2f}/{acked[2]:.2f} ms; loop period p99 {loop_p99:.2f} ms", flush=True)
+              f"{acked[0]:.2f}/{acked[1]:.2f}/{acked[2]:.2f} ms; loop period p99 {loop_p99:.2f} ms "
+              f"(loop nice applied: {nice_applied:.0f})", flush=True)
         check("estop_load: every e-stop answered", len(lat) == estops)
     finally:
         srv.stop()
