@@ -47,6 +47,16 @@ add_library(fuzzlib_config STATIC
   ${src}/server/config/nav_config.cc)
 target_link_libraries(fuzzlib_config PUBLIC fuzzlib_nav nlohmann_json::nlohmann_json PRIVATE magnav_warnings)
 
+# The device parsers (pure parts only: no session, no device_io). nav_scan.h and nav_sample.h are
+# header-only bridges to nav/types.h.
+add_library(fuzzlib_devices STATIC
+  ${src}/server/drivers/hokuyo/scip_parser.cc ${src}/server/drivers/hokuyo/scip_messages.cc
+  ${src}/server/drivers/hokuyo/scip_encoder.cc ${src}/server/drivers/hokuyo/sensor_clock.cc
+  ${src}/server/drivers/hokuyo/scan.cc
+  ${src}/server/drivers/microstrain/mip_parser.cc ${src}/server/drivers/microstrain/mip_messages.cc
+  ${src}/server/drivers/microstrain/mag_heading.cc)
+target_link_libraries(fuzzlib_devices PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
+
 # The REST side: router, handlers, the runtime and the in-memory store (the db library is
 # whole: the runtime and the store use its repository helpers). The OpenAPI text is embedded as
 # in server/CMakeLists.txt.
@@ -96,6 +106,8 @@ fuzz_target(http_target http_target.cc fuzzlib_api)
 fuzz_target(rest_dispatch rest_dispatch.cc fuzzlib_api)
 fuzz_target(ws_message ws_message.cc fuzzlib_api)
 fuzz_target(foxglove_message foxglove_message.cc fuzzlib_api)
+fuzz_target(scip_stream scip_stream.cc fuzzlib_devices)
+fuzz_target(mip_stream mip_stream.cc fuzzlib_devices)
 
 # The list the scripts run (tools/test.sh, tools/fuzz.sh read it from the build tree).
 string(REPLACE ";" "\n" targets_text "${MAGNAV_FUZZ_TARGETS}")
