@@ -61,6 +61,20 @@ TEST(BaseLink, OdometryAcrossTheCounterAndClockWraps) {
   EXPECT_LT(b.left_ticks, 0);  // the counter did wrap
 }
 
+// Found by the base_line fuzz target: a tick difference past 2^30 (a jump that a corrupt line
+// with a valid checksum can carry) overflowed int in "dl * 2" (UBSan: undefined behaviour, in
+// practice a delta of the wrong sign); the delta is now computed in double and is exact.
+TEST(BaseLink, OdometryTickJumpPastTwoToTheThirtyDoesNotOverflow) {
+  OdometryTracker o(WheelGeometry{0.1, 0.1, 4096, 4096});
+  OdometryDelta d;
+  EXPECT_FALSE(o.update(Telemetry{0, 0, 0, 1, 0}, &d));
+  ASSERT_TRUE(o.update(Telemetry{20000, 1500000000, -1500000000, 2, 0}, &d));
+  EXPECT_DOUBLE_EQ(d.delta_left_m, 1500000000.0 * 2 * M_PI * 0.1 / 4096);
+  EXPECT_DOUBLE_EQ(d.delta_right_m, -1500000000.0 * 2 * M_PI * 0.1 / 4096);
+  EXPECT_GT(d.delta_left_m, 0);
+  EXPECT_LT(d.delta_right_m, 0);
+}
+
 TEST(BaseLink, SupervisorWatchdog) {
   TelemetryWatchdog w(0.25);
   EXPECT_TRUE(w.stale(0.0));  // nothing heard yet

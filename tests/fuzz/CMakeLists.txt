@@ -54,7 +54,7 @@ add_library(fuzzlib_devices STATIC
   ${src}/server/drivers/hokuyo/scip_encoder.cc ${src}/server/drivers/hokuyo/sensor_clock.cc
   ${src}/server/drivers/hokuyo/scan.cc
   ${src}/server/drivers/microstrain/mip_parser.cc ${src}/server/drivers/microstrain/mip_messages.cc
-  ${src}/server/drivers/microstrain/mag_heading.cc)
+  ${src}/server/drivers/microstrain/mag_heading.cc ${src}/server/drivers/base/base_link.cc)
 target_link_libraries(fuzzlib_devices PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
 
 # The REST side: router, handlers, the runtime and the in-memory store (the db library is
@@ -108,6 +108,7 @@ fuzz_target(ws_message ws_message.cc fuzzlib_api)
 fuzz_target(foxglove_message foxglove_message.cc fuzzlib_api)
 fuzz_target(scip_stream scip_stream.cc fuzzlib_devices)
 fuzz_target(mip_stream mip_stream.cc fuzzlib_devices)
+fuzz_target(base_line base_line.cc fuzzlib_devices)
 
 # The list the scripts run (tools/test.sh, tools/fuzz.sh read it from the build tree).
 string(REPLACE ";" "\n" targets_text "${MAGNAV_FUZZ_TARGETS}")

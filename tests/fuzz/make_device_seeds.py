@@ -150,3 +150,23 @@ bad[-1] ^= 0xFF
 write("mip_stream", "stream_resync", b"\x00\x75\x75\x65\x80" + bytes(bad) + level[:7] + b"\x65" + tilted +
       b"\x75\x65\x80\x02\x02\x06" + level + b"\x75")
 write("mip_stream", "stream_many", b"".join(level if i % 3 else tilted for i in range(12)))
+
+# --- base link (server/drivers/base/PROTOCOL.md) -------------------------------------------
+def frame(payload):
+    x = 0
+    for c in payload.encode():
+        x ^= c
+    return "%s*%02X\n" % (payload, x)
+
+
+write("base_line", "identity", frame("I,1,magnav-ref,1024,1000,420"))
+write("base_line", "telemetry_run", "".join(frame("T,%d,%d,%d,%d,0" % (20000 * i, 37 * i, 35 * i, i)) for i in range(8)))
+write("base_line", "telemetry_wrap", frame("T,4294960000,2147483600,-2147483600,7,0") + frame("T,12704,-2147483596,2147483596,8,1"))
+write("base_line", "battery", frame("B,24150,87") + frame("B,-1,40") + frame("B,12000,-1") + frame("B,-1,-1"))
+write("base_line", "errors", "".join(frame("E," + r) for r in ["checksum", "no checksum", "malformed V", "bad seq",
+                                                                  "stale seq", "out of range", "unknown", "line too long"]))
+write("base_line", "bad_lines", "T,1,2,3,4,0*00\nT,1,2,3\r\n" + frame("T,1,2,3,4")[:-1] + "\r\n" + "X" * 120 + "\n" +
+      frame("Q,5") + frame("T,1,x,3,4,0") + "\n\nI,1,n*ZZ\n")
+write("base_line", "session", frame("I,1,base,2048,2048,380") + "".join(
+    frame("T,%d,%d,%d,%d,%d" % (1000 + 20000 * i, 10 * i, -10 * i, i, 1 if i == 5 else 0)) for i in range(6)) +
+    frame("B,23800,-1") + frame("E,stale seq") + frame("T,1200000,60,-60,6,2")[:9])

@@ -155,8 +155,10 @@ bool OdometryTracker::update(const Telemetry& t, OdometryDelta* out) {
   const auto dr = static_cast<std::int32_t>(static_cast<std::uint32_t>(t.right_ticks) -
                                             static_cast<std::uint32_t>(last_.right_ticks));
   out->base_dt_s = static_cast<double>(t.base_time_us - last_.base_time_us) * 1e-6;
-  out->delta_left_m = dl * 2 * M_PI * g_.wheel_radius_left_m / g_.ticks_per_rev_left;
-  out->delta_right_m = dr * 2 * M_PI * g_.wheel_radius_right_m / g_.ticks_per_rev_right;
+  // In double before the factor 2: a difference past 2^30 ticks (a corrupt line with a valid
+  // checksum) must not overflow int (found by the base_line fuzz target).
+  out->delta_left_m = static_cast<double>(dl) * 2 * M_PI * g_.wheel_radius_left_m / g_.ticks_per_rev_left;
+  out->delta_right_m = static_cast<double>(dr) * 2 * M_PI * g_.wheel_radius_right_m / g_.ticks_per_rev_right;
   last_ = t;
   return true;
 }
