@@ -217,8 +217,23 @@ test('runs table: local time, duration, filters, sticky header; Compare = Table 
   // No sideways scroll with the tables filled, phone to wall screen.
   for (const [w, h] of [[400, 800], [1280, 720], [1600, 900], [1920, 1080]]) {
     await page.setViewportSize({ width: w, height: h });
-    const o = await page.evaluate(() => ({ doc: document.documentElement.scrollWidth, win: window.innerWidth }));
-    assert.ok(o.doc <= o.win, `at ${w} px the page is ${o.doc} px wide`);
+    // Two frames: the charts' ResizeObservers run after the first frame's layout.
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const charts = await page.locator('.chart').evaluateAll((els) => els.map((e) => {
+      const u = e.querySelector('.uplot');
+      return { id: e.id, box: e.clientWidth, chart: u ? u.offsetWidth : 0 };
+    }));
+    for (const c of charts) assert.ok(c.chart <= c.box + 5, `at ${w} px chart ${c.id} is ${c.chart} px in a ${c.box} px box`);
+    const o = await page.evaluate(() => {
+      // The outermost elements that stick out name the culprit when this fails.
+      const clipped = (e) => { for (let a = e.parentElement; a && a !== document.body; a = a.parentElement) if (getComputedStyle(a).overflowX !== 'visible') return true; return false; };
+      const out = (e) => e.getBoundingClientRect().right > window.innerWidth + 0.5;
+      const over = [...document.querySelectorAll('body *')].filter((e) => out(e) && !clipped(e) && !(e.parentElement && out(e.parentElement)));
+      const one = (e) => `${e.tagName.toLowerCase()}${e.id ? '#' + e.id : ''}${e.className && typeof e.className === 'string' ? '.' + e.className.split(' ').join('.') : ''}${e.dataset.testid ? '[' + e.dataset.testid + ']' : ''}`;
+      const name = (e) => `${one(e.parentElement)} > ${one(e)} "${(e.textContent || '').slice(0, 30)}" right ${Math.round(e.getBoundingClientRect().right)}`;
+      return { doc: document.documentElement.scrollWidth, win: window.innerWidth, over: over.slice(0, 5).map(name) };
+    });
+    assert.ok(o.doc <= o.win, `at ${w} px the page is ${o.doc} px wide; sticking out: ${o.over.join(', ')}`);
   }
   await page.close();
 });
