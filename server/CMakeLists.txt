@@ -56,6 +56,8 @@ add_library(magnav_api STATIC
   api/command_args.cc
   api/ws_protocol.cc
   api/handlers.cc
+  api/route_handlers.cc
+  api/run_handlers.cc
   api/route_provenance.cc
   api/run_mcap.cc
   api/run_files.cc

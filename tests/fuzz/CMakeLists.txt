@@ -74,7 +74,8 @@ add_library(fuzzlib_api STATIC
   ${src}/server/storage/memory_store.cc ${src}/server/api/router.cc ${src}/server/api/request_policy.cc
   ${src}/server/api/state_json.cc
   ${src}/server/api/command_args.cc ${src}/server/api/ws_protocol.cc
-  ${src}/server/api/handlers.cc ${src}/server/api/route_provenance.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
+  ${src}/server/api/handlers.cc ${src}/server/api/route_handlers.cc ${src}/server/api/run_handlers.cc
+  ${src}/server/api/route_provenance.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
   ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc ${src}/server/api/foxglove_protocol.cc
   ${src}/server/api/run_files.cc ${src}/server/api/scan_recording.cc)
 # run_mcap.cc and foxglove_protocol.cc name the version (as the main tree does).
