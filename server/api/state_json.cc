@@ -25,70 +25,65 @@ json teach_json(const runtime::Snapshot& s) {
           {"driver", runtime::to_string(s.teach_driver)}};
 }
 
-}  // namespace
+// The sections of the state message, one function each, in the order state_json sets them
+// (the keys come out sorted: nlohmann::json is a std::map).
+json route_section(const runtime::Snapshot& s) {
+  if (!s.route) return nullptr;
+  return {{"id", s.route->id}, {"name", s.route->name}, {"version", s.route->version},
+          {"length_m", s.route->length_m}};
+}
 
-json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
+json run_section(const runtime::Snapshot& s) {
+  if (!s.run) return nullptr;
+  return {{"id", s.run->id}, {"method", s.run->method}};
+}
+
+json localization_section(const runtime::Snapshot& s) {
   const nav::Telemetry& t = s.telemetry;
-  json j;
-  j["type"] = "state";
-  j["t_s"] = num(s.t_s);
-  j["seq"] = s.seq;
-  j["published_unix_s"] = s.published_unix_s;
-  j["mission"] = std::string(runtime::to_string(s.mission));
-  j["driver"] = s.driver;
-  j["scenario"] = s.scenario;
-  if (s.route)
-    j["route"] = {{"id", s.route->id}, {"name", s.route->name}, {"version", s.route->version},
-                  {"length_m", s.route->length_m}};
-  else
-    j["route"] = nullptr;
-  if (s.run)
-    j["run"] = {{"id", s.run->id}, {"method", s.run->method}};
-  else
-    j["run"] = nullptr;
-  j["command"] = {{"v_mps", num(s.command.v_mps)}, {"omega_radps", num(s.command.omega_radps)}};
-  j["telemetry_live"] = s.has_telemetry;
-  j["method"] = std::string(nav::to_string(t.method));
-  j["stop"] = std::string(nav::to_string(t.stop));
-  j["detail"] = std::string(t.detail.data(), strnlen(t.detail.data(), t.detail.size()));
-  j["localization"] = {{"node_index", t.node_index},
-                       {"d_m", num(t.d_m)},
-                       {"d_sigma_m", num(t.d_sigma_m)},
-                       {"theta_rad", num(t.theta_rad)},
-                       {"confidence", num(t.localization_confidence)},
-                       {"odometry_d_m", num(t.odometry_d_m)},
-                       {"gate", std::string(nav::to_string(t.localizer_gate))},
-                       {"grid_d_m", num(t.grid_d_m)},
-                       {"grid_sigma_m", num(t.grid_sigma_m)},
-                       {"peak_mass", num(t.peak_mass)},
-                       {"innovation_sigmas", num(t.innovation_sigmas)},
-                       {"odometry_first_log_ratio", num(t.odometry_first_log_ratio)},
-                       {"pose_estimate", pose_json(s.teach_pose ? *s.teach_pose : t.pose_estimate)}};
-  j["evidence"] = {{"bz_t_gauss", num(t.bz_t_gauss)},
-                   {"bz_n_gauss", num(t.bz_n_gauss)},
-                   {"pm", num(t.pm)},
-                   {"pm_threshold", o.arbiter.pm_threshold},
-                   {"theta_y_t_rad", num(t.theta_y_t_rad)},
-                   {"theta_y_n_rad", num(t.theta_y_n_rad)},
-                   {"gl_t_m", num(t.gl_t_m)},
-                   {"gl_n_m", num(t.gl_n_m)},
-                   {"gr_t_m", num(t.gr_t_m)},
-                   {"gr_n_m", num(t.gr_n_m)},
-                   {"gl_rotation_rad", num(t.gl_rotation_rad)},
-                   {"gr_rotation_rad", num(t.gr_rotation_rad)},
-                   {"gl_shift_m", num(t.gl_shift_m)},
-                   {"gr_shift_m", num(t.gr_shift_m)},
-                   {"gl_gain", num(t.gl_gain)},
-                   {"gr_gain", num(t.gr_gain)},
-                   {"dgl_m", num(t.dgl_m)},
-                   {"dgr_m", num(t.dgr_m)},
-                   {"lidar_threshold_m", o.arbiter.lidar_difference_threshold_meters},
-                   {"ages_s",
-                    {{"odometry", num(t.odometry_age_s)},
-                     {"magnetometer", num(t.magnetometer_age_s)},
-                     {"lidar", num(t.lidar_age_s)}}},
-                   {"lidar_reliable", t.lidar_reliable},
-                   {"magnetometer_reliable", t.magnetometer_reliable}};
+  return {{"node_index", t.node_index},
+          {"d_m", num(t.d_m)},
+          {"d_sigma_m", num(t.d_sigma_m)},
+          {"theta_rad", num(t.theta_rad)},
+          {"confidence", num(t.localization_confidence)},
+          {"odometry_d_m", num(t.odometry_d_m)},
+          {"gate", std::string(nav::to_string(t.localizer_gate))},
+          {"grid_d_m", num(t.grid_d_m)},
+          {"grid_sigma_m", num(t.grid_sigma_m)},
+          {"peak_mass", num(t.peak_mass)},
+          {"innovation_sigmas", num(t.innovation_sigmas)},
+          {"odometry_first_log_ratio", num(t.odometry_first_log_ratio)},
+          {"pose_estimate", pose_json(s.teach_pose ? *s.teach_pose : t.pose_estimate)}};
+}
+
+json evidence_section(const nav::Telemetry& t, const nav::NavOptions& o) {
+  return {{"bz_t_gauss", num(t.bz_t_gauss)},
+          {"bz_n_gauss", num(t.bz_n_gauss)},
+          {"pm", num(t.pm)},
+          {"pm_threshold", o.arbiter.pm_threshold},
+          {"theta_y_t_rad", num(t.theta_y_t_rad)},
+          {"theta_y_n_rad", num(t.theta_y_n_rad)},
+          {"gl_t_m", num(t.gl_t_m)},
+          {"gl_n_m", num(t.gl_n_m)},
+          {"gr_t_m", num(t.gr_t_m)},
+          {"gr_n_m", num(t.gr_n_m)},
+          {"gl_rotation_rad", num(t.gl_rotation_rad)},
+          {"gr_rotation_rad", num(t.gr_rotation_rad)},
+          {"gl_shift_m", num(t.gl_shift_m)},
+          {"gr_shift_m", num(t.gr_shift_m)},
+          {"gl_gain", num(t.gl_gain)},
+          {"gr_gain", num(t.gr_gain)},
+          {"dgl_m", num(t.dgl_m)},
+          {"dgr_m", num(t.dgr_m)},
+          {"lidar_threshold_m", o.arbiter.lidar_difference_threshold_meters},
+          {"ages_s",
+           {{"odometry", num(t.odometry_age_s)},
+            {"magnetometer", num(t.magnetometer_age_s)},
+            {"lidar", num(t.lidar_age_s)}}},
+          {"lidar_reliable", t.lidar_reliable},
+          {"magnetometer_reliable", t.magnetometer_reliable}};
+}
+
+json navigators_section(const nav::Telemetry& t) {
   json navs = json::array();
   for (int i = 0; i < nav::kNavigatorCount; ++i) {
     const auto& n = t.navigators[static_cast<std::size_t>(i)];
@@ -104,69 +99,109 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
                     {"lateral_offset_m", num(n.lateral_offset_m)},
                     {"integral_correction_rad", num(n.integral_correction_rad)}});
   }
-  j["navigators"] = std::move(navs);
-  {
-    const nav::RecoveryTelemetry& r = t.recovery;
-    json recovered = json::array();
-    for (int i = 0; i < nav::kNavigatorCount; ++i) {
-      if (t.navigators[static_cast<std::size_t>(i)].recovered)
-        recovered.push_back(std::string(nav::to_string(static_cast<nav::NavigatorId>(i))));
-    }
-    j["recovery"] = {{"state", std::string(nav::to_string(r.state))},
-                     {"offset_m", num(r.offset_m)},
-                     {"left_m", num(r.left_m)},
-                     {"right_m", num(r.right_m)},
-                     {"left_spread_m", num(r.left_spread_m)},
-                     {"right_spread_m", num(r.right_spread_m)},
-                     {"left_samples", r.left_samples},
-                     {"right_samples", r.right_samples},
-                     {"window_samples", r.window_samples},
-                     {"expected_m", num(r.expected_m)},
-                     {"allowed_m", num(r.allowed_m)},
-                     {"lateral_motion_m", num(r.lateral_motion_m)},
-                     {"recovered", std::move(recovered)}};
+  return navs;
+}
+
+json recovery_section(const nav::Telemetry& t) {
+  const nav::RecoveryTelemetry& r = t.recovery;
+  json recovered = json::array();
+  for (int i = 0; i < nav::kNavigatorCount; ++i) {
+    if (t.navigators[static_cast<std::size_t>(i)].recovered)
+      recovered.push_back(std::string(nav::to_string(static_cast<nav::NavigatorId>(i))));
   }
-  if (t.winner == nav::kNoWinner || t.winner >= nav::kNavigatorCount)
-    j["winner"] = nullptr;
-  else
-    j["winner"] = std::string(nav::to_string(static_cast<nav::NavigatorId>(t.winner)));
-  j["obstacle"] = {{"inside", t.obstacle},
-                   {"distance_m", num(t.obstacle_distance_m)},
-                   {"points", t.obstacle_points},
-                   {"box_length_m", o.obstacle.box_length_meters},
-                   {"box_width_m", o.obstacle.box_width_meters}};
-  j["lateral_window"] = {{"range_m", o.lateral.range_meters},
-                         {"angle_rad", o.lateral.angle_radians},
-                         {"frame", std::string(nav::to_string(o.lateral.frame))},
-                         {"front_edge_correction", o.lateral.front_edge_correction}};
+  return {{"state", std::string(nav::to_string(r.state))},
+          {"offset_m", num(r.offset_m)},
+          {"left_m", num(r.left_m)},
+          {"right_m", num(r.right_m)},
+          {"left_spread_m", num(r.left_spread_m)},
+          {"right_spread_m", num(r.right_spread_m)},
+          {"left_samples", r.left_samples},
+          {"right_samples", r.right_samples},
+          {"window_samples", r.window_samples},
+          {"expected_m", num(r.expected_m)},
+          {"allowed_m", num(r.allowed_m)},
+          {"lateral_motion_m", num(r.lateral_motion_m)},
+          {"recovered", std::move(recovered)}};
+}
+
+json winner_section(const nav::Telemetry& t) {
+  if (t.winner == nav::kNoWinner || t.winner >= nav::kNavigatorCount) return nullptr;
+  return std::string(nav::to_string(static_cast<nav::NavigatorId>(t.winner)));
+}
+
+json obstacle_section(const nav::Telemetry& t, const nav::NavOptions& o) {
+  return {{"inside", t.obstacle},
+          {"distance_m", num(t.obstacle_distance_m)},
+          {"points", t.obstacle_points},
+          {"box_length_m", o.obstacle.box_length_meters},
+          {"box_width_m", o.obstacle.box_width_meters}};
+}
+
+json lateral_window_section(const nav::NavOptions& o) {
+  return {{"range_m", o.lateral.range_meters},
+          {"angle_rad", o.lateral.angle_radians},
+          {"frame", std::string(nav::to_string(o.lateral.frame))},
+          {"front_edge_correction", o.lateral.front_edge_correction}};
+}
+
+// Simulation only: what the robot cannot know.
+json truth_section(const drivers::GroundTruth& g) {
+  json objects = json::array();
+  for (const auto& obj : g.objects)
+    objects.push_back({{"kind", obj.kind}, {"x_m", num(obj.x_m)}, {"y_m", num(obj.y_m)},
+                       {"radius_m", num(obj.radius_m)}, {"heading_rad", num(obj.heading_rad)},
+                       {"length_m", num(obj.length_m)}, {"width_m", num(obj.width_m)}});
+  return {{"ground_truth", true},
+          {"t_s", num(g.stamp_s)},
+          {"pose", pose_json(g.pose)},
+          {"lateral_error_m", num(g.lateral_error_m)},
+          {"along_m", num(g.along_m)},
+          {"min_clearance_m", num(g.min_clearance_m)},
+          {"collided", g.collided},
+          {"objects", std::move(objects)}};
+}
+
+json devices_section(const std::vector<drivers::DeviceState>& list) {
+  json devices = json::array();
+  for (const auto& d : list)
+    devices.push_back({{"name", d.name}, {"url", d.url}, {"identity", d.identity},
+                       {"connected", d.connected}, {"stale", d.stale}, {"rate_hz", num(d.rate_hz)},
+                       {"age_s", num(d.age_s)}, {"clock_offset_s", num(d.clock_offset_s)},
+                       {"samples", d.samples}, {"bad_messages", d.bad_messages},
+                       {"reconnects", d.reconnects}, {"last_error", d.last_error},
+                       {"fault", d.fault.empty() ? json(nullptr) : json(d.fault)}});
+  return devices;
+}
+
+}  // namespace
+
+json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
+  const nav::Telemetry& t = s.telemetry;
+  json j;
+  j["type"] = "state";
+  j["t_s"] = num(s.t_s);
+  j["seq"] = s.seq;
+  j["published_unix_s"] = s.published_unix_s;
+  j["mission"] = std::string(runtime::to_string(s.mission));
+  j["driver"] = s.driver;
+  j["scenario"] = s.scenario;
+  j["route"] = route_section(s);
+  j["run"] = run_section(s);
+  j["command"] = {{"v_mps", num(s.command.v_mps)}, {"omega_radps", num(s.command.omega_radps)}};
+  j["telemetry_live"] = s.has_telemetry;
+  j["method"] = std::string(nav::to_string(t.method));
+  j["stop"] = std::string(nav::to_string(t.stop));
+  j["detail"] = std::string(t.detail.data(), strnlen(t.detail.data(), t.detail.size()));
+  j["localization"] = localization_section(s);
+  j["evidence"] = evidence_section(t, o);
+  j["navigators"] = navigators_section(t);
+  j["recovery"] = recovery_section(t);
+  j["winner"] = winner_section(t);
+  j["obstacle"] = obstacle_section(t, o);
+  j["lateral_window"] = lateral_window_section(o);
   if (s.mission == runtime::Mission::kTeaching || s.teach_nodes > 0) j["teach"] = teach_json(s);
-  if (s.truth) {
-    const auto& g = *s.truth;
-    json objects = json::array();
-    for (const auto& obj : g.objects)
-      objects.push_back({{"kind", obj.kind}, {"x_m", num(obj.x_m)}, {"y_m", num(obj.y_m)},
-                         {"radius_m", num(obj.radius_m)}, {"heading_rad", num(obj.heading_rad)},
-                         {"length_m", num(obj.length_m)}, {"width_m", num(obj.width_m)}});
-    j["truth"] = {{"ground_truth", true},
-                  {"t_s", num(g.stamp_s)},
-                  {"pose", pose_json(g.pose)},
-                  {"lateral_error_m", num(g.lateral_error_m)},
-                  {"along_m", num(g.along_m)},
-                  {"min_clearance_m", num(g.min_clearance_m)},
-                  {"collided", g.collided},
-                  {"objects", std::move(objects)}};
-  }
-  if (!s.devices.empty()) {
-    json devices = json::array();
-    for (const auto& d : s.devices)
-      devices.push_back({{"name", d.name}, {"url", d.url}, {"identity", d.identity},
-                         {"connected", d.connected}, {"stale", d.stale}, {"rate_hz", num(d.rate_hz)},
-                         {"age_s", num(d.age_s)}, {"clock_offset_s", num(d.clock_offset_s)},
-                         {"samples", d.samples}, {"bad_messages", d.bad_messages},
-                         {"reconnects", d.reconnects}, {"last_error", d.last_error},
-                         {"fault", d.fault.empty() ? json(nullptr) : json(d.fault)}});
-    j["devices"] = std::move(devices);
-  }
+  if (s.truth) j["truth"] = truth_section(*s.truth);
+  if (!s.devices.empty()) j["devices"] = devices_section(s.devices);
   j["stats"] = stats_json(s.stats);
   return j;
 }
