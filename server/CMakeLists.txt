@@ -63,6 +63,10 @@ add_library(magnav_api STATIC
   api/run_files.cc
   api/scan_recording.cc
   api/foxglove_protocol.cc
+  api/foxglove_messages.cc
+  api/foxglove_subscriptions.cc
+  api/foxglove_client_publish.cc
+  api/foxglove_services.cc
   api/openapi.cc
   api/metrics.cc
 )

@@ -17,6 +17,9 @@
 // connection when no token is configured (the same rule as /ws and REST).
 //
 // Thread rule: a Session belongs to one connection (its strand); the free functions are pure.
+// Files: foxglove_protocol.cc (channels, frames), foxglove_messages.cc (channel messages,
+// publication), foxglove_subscriptions.cc (on_text, subscribe), foxglove_client_publish.cc
+// (client channels, teleop), foxglove_services.cc (services, service calls).
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -25,6 +28,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "nav/options.h"
 #include "server/runtime/runtime.h"
@@ -145,6 +150,11 @@ class Session {
   static std::string service_response(const ServiceCall& call, const runtime::CommandResult& result);
 
  private:
+  // The handlers of on_text's ops (foxglove_subscriptions.cc, foxglove_client_publish.cc).
+  void on_subscribe(const nlohmann::json& msg, Output& out);
+  void on_unsubscribe(const nlohmann::json& msg, Output& out);
+  void on_client_advertise(const nlohmann::json& msg, Output& out);
+  void on_client_unadvertise(const nlohmann::json& msg, Output& out);
   Output on_client_message(std::string_view frame);
 
   bool operator_connection_;

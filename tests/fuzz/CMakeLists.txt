@@ -77,7 +77,9 @@ add_library(fuzzlib_api STATIC
   ${src}/server/api/handlers.cc ${src}/server/api/route_handlers.cc ${src}/server/api/run_handlers.cc
   ${src}/server/api/route_provenance.cc ${src}/server/api/openapi.cc ${src}/server/api/metrics.cc
   ${src}/server/api/run_mcap.cc ${src}/server/mcap/mcap_writer.cc ${src}/server/api/foxglove_protocol.cc
-  ${src}/server/api/run_files.cc ${src}/server/api/scan_recording.cc)
+  ${src}/server/api/run_files.cc ${src}/server/api/scan_recording.cc
+  ${src}/server/api/foxglove_messages.cc ${src}/server/api/foxglove_subscriptions.cc
+  ${src}/server/api/foxglove_client_publish.cc ${src}/server/api/foxglove_services.cc)
 # run_mcap.cc and foxglove_protocol.cc name the version (as the main tree does).
 configure_file(${src}/cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/magnav/version.h @ONLY)
 target_include_directories(fuzzlib_api PUBLIC ${CMAKE_BINARY_DIR}/generated)
