@@ -313,93 +313,122 @@ RunExport gather_run_export(storage::RouteStore& store, std::int64_t run_id) {
   return out;
 }
 
-std::string run_to_mcap(const RunExport& in) {
-  mcap::Writer writer({"", std::string("magnav ") + kVersion, 1 << 20});
+namespace {
+
+// The file's channels, added in this order (their ids follow it).
+struct Channels {
+  std::uint16_t state, estimate, true_pose, transitions, events, route, trails;
+};
+
+Channels add_channels(mcap::Writer& writer, bool truth) {
   std::map<std::string, std::uint16_t> schema_ids;
   for (const auto& [name, schema] : schemas()) schema_ids[name] = writer.add_schema(name, "jsonschema", dump(schema));
   auto channel = [&](const char* topic, const char* schema) {
     return writer.add_channel(schema_ids.at(schema), topic, "json");
   };
-  const auto state = channel("/magnav/state", "magnav.Sample");
-  const auto estimate = channel("/magnav/pose_estimate", "foxglove.PoseInFrame");
-  const bool truth = std::any_of(in.samples.begin(), in.samples.end(),
-                                 [](const db::Sample& s) { return std::isfinite(s.true_x_m); });
-  const std::uint16_t true_pose = truth ? channel("/magnav/true_pose", "foxglove.PoseInFrame") : 0;
-  const auto transitions = channel("/magnav/transitions", "magnav.Transition");
-  const auto events = channel("/magnav/events", "foxglove.Log");
-  const auto route = channel("/magnav/route", "foxglove.SceneUpdate"), trails = channel("/magnav/trails", "foxglove.SceneUpdate");
+  Channels c{};
+  c.state = channel("/magnav/state", "magnav.Sample");
+  c.estimate = channel("/magnav/pose_estimate", "foxglove.PoseInFrame");
+  c.true_pose = truth ? channel("/magnav/true_pose", "foxglove.PoseInFrame") : 0;
+  c.transitions = channel("/magnav/transitions", "magnav.Transition");
+  c.events = channel("/magnav/events", "foxglove.Log");
+  c.route = channel("/magnav/route", "foxglove.SceneUpdate");
+  c.trails = channel("/magnav/trails", "foxglove.SceneUpdate");
+  return c;
+}
 
-  // The run's first time: where the route is published and where events without a time go.
-  std::uint64_t start = 0;
-  for (const auto& s : in.samples) {
-    if (std::isfinite(s.t_s) && s.t_s >= 0) {
-      start = to_ns(s.t_s, 0);
-      break;
-    }
+// The run's first time: where the route is published and where events without a time go.
+std::uint64_t first_time(const std::vector<db::Sample>& samples) {
+  for (const auto& s : samples) {
+    if (std::isfinite(s.t_s) && s.t_s >= 0) return to_ns(s.t_s, 0);
   }
+  return 0;
+}
 
-  std::vector<Pending> messages;
-  messages.reserve(in.samples.size() * 3 + in.transitions.size() + in.events.size() + 1);
+// Every sample on /magnav/state with its poses; a sample without a time takes the one before.
+void add_samples(std::vector<Pending>& messages, const RunExport& in, const Channels& ch, bool truth,
+                 std::uint64_t start) {
   std::uint64_t last = start;
   for (const auto& s : in.samples) {
     const std::uint64_t ns = to_ns(s.t_s, last);
     last = ns;
-    messages.push_back({ns, state, sample_json_text(s)});
-    if (auto m = pose_message(ns, s.x_m, s.y_m, s.theta_rad)) messages.push_back({ns, estimate, std::move(*m)});
+    messages.push_back({ns, ch.state, sample_json_text(s)});
+    if (auto m = pose_message(ns, s.x_m, s.y_m, s.theta_rad)) messages.push_back({ns, ch.estimate, std::move(*m)});
     if (truth) {
       if (auto m = pose_message(ns, s.true_x_m, s.true_y_m, s.true_theta_rad))
-        messages.push_back({ns, true_pose, std::move(*m)});
+        messages.push_back({ns, ch.true_pose, std::move(*m)});
     }
   }
+}
+
+// The transitions and the events; those without a time at the run's start.
+void add_records(std::vector<Pending>& messages, const RunExport& in, const Channels& ch, std::uint64_t start) {
   for (const auto& t : in.transitions) {
     json j = {{"t_s", std::isfinite(t.t_s) ? json(t.t_s) : json(nullptr)},
               {"d_m", std::isfinite(t.d_m) ? json(t.d_m) : json(nullptr)},
               {"from", t.from},
               {"to", t.to},
               {"reason", t.reason}};
-    messages.push_back({to_ns(t.t_s, start), transitions, dump(j)});
+    messages.push_back({to_ns(t.t_s, start), ch.transitions, dump(j)});
   }
   for (const auto& e : in.events) {
     const std::uint64_t ns = to_ns(e.t_s, start);
-    messages.push_back({ns, events, dump({{"timestamp", stamp(ns)},
-                                          {"level", log_level(e.severity)},
-                                          {"message", e.text},
-                                          {"name", e.code},
-                                          {"file", ""},
-                                          {"line", 0}})});
+    messages.push_back({ns, ch.events, dump({{"timestamp", stamp(ns)},
+                                             {"level", log_level(e.severity)},
+                                             {"message", e.text},
+                                             {"name", e.code},
+                                             {"file", ""},
+                                             {"line", 0}})});
   }
-  add_scenes(messages, start, in, truth, route, trails);
+}
 
+// The Metadata record "magnav_run".
+mcap::StringMap run_metadata(const RunExport& in) {
+  const storage::RunInfo& r = in.run;
+  return {{"run_id", std::to_string(r.id)},
+          {"route", in.route_name},
+          {"route_id", std::to_string(r.route_id)},
+          {"route_version", std::to_string(r.version)},
+          {"method", r.method},
+          {"scenario", r.scenario},
+          {"seed", seed_text(r)},
+          {"outcome", r.outcome},
+          {"started", r.started.empty() ? iso8601_utc(r.started_unix_s) : r.started},
+          {"ended", !r.ended.empty() ? r.ended : r.ended_unix_s ? iso8601_utc(*r.ended_unix_s) : ""},
+          {"stats", dump(stats_json(r.stats))},
+          {"magnav_version", kVersion},
+          {"sample_count", std::to_string(in.samples.size())},
+          {"transition_count", std::to_string(in.transitions.size())},
+          {"event_count", std::to_string(in.events.size())},
+          {"time", "log_time = the run's driver clock t_s (simulated or real) in ns"}};
+}
+
+}  // namespace
+
+std::string run_to_mcap(const RunExport& in) {
+  mcap::Writer writer({"", std::string("magnav ") + kVersion, 1 << 20});
+  const bool truth = std::any_of(in.samples.begin(), in.samples.end(),
+                                 [](const db::Sample& s) { return std::isfinite(s.true_x_m); });
+  const Channels ch = add_channels(writer, truth);
+  const std::uint64_t start = first_time(in.samples);
+
+  std::vector<Pending> messages;
+  messages.reserve(in.samples.size() * 3 + in.transitions.size() + in.events.size() + 1);
+  add_samples(messages, in, ch, truth, start);
+  add_records(messages, in, ch, start);
+  add_scenes(messages, start, in, truth, ch.route, ch.trails);
   // In time order (a stream reader sees every channel in time order); equal times keep the
   // order above (a sample before its poses).
   std::stable_sort(messages.begin(), messages.end(),
                    [](const Pending& a, const Pending& b) { return a.ns < b.ns; });
   for (const auto& m : messages) writer.add_message(m.channel, m.ns, m.ns, m.data);
 
-  const storage::RunInfo& r = in.run;
-  writer.add_metadata(
-      "magnav_run",
-      {{"run_id", std::to_string(r.id)},
-       {"route", in.route_name},
-       {"route_id", std::to_string(r.route_id)},
-       {"route_version", std::to_string(r.version)},
-       {"method", r.method},
-       {"scenario", r.scenario},
-       {"seed", seed_text(r)},
-       {"outcome", r.outcome},
-       {"started", r.started.empty() ? iso8601_utc(r.started_unix_s) : r.started},
-       {"ended", !r.ended.empty() ? r.ended : r.ended_unix_s ? iso8601_utc(*r.ended_unix_s) : ""},
-       {"stats", dump(stats_json(r.stats))},
-       {"magnav_version", kVersion},
-       {"sample_count", std::to_string(in.samples.size())},
-       {"transition_count", std::to_string(in.transitions.size())},
-       {"event_count", std::to_string(in.events.size())},
-       {"time", "log_time = the run's driver clock t_s (simulated or real) in ns"}});
+  writer.add_metadata("magnav_run", run_metadata(in));
   if (in.route) {
     db::RouteDocument doc;
     doc.name = in.route_name;
     doc.map = *in.route;
-    writer.add_attachment(start, 0, "route_v" + std::to_string(r.version) + ".json", "application/json",
+    writer.add_attachment(start, 0, "route_v" + std::to_string(in.run.version) + ".json", "application/json",
                           db::export_route(doc, db::RouteFormat::kJson));
   }
   return writer.finish();
