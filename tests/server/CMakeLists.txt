@@ -1,7 +1,7 @@
 # Server tests. Unit tests (router, mission, handlers on a FakeClock) run without sockets; the
 # integration test starts the server on an ephemeral loopback port with a real Beast client.
 magnav_gtest(server_unit_tests
-  SOURCES mission_test.cc router_test.cc api_test.cc replay_backend_test.cc event_code_test.cc
+  SOURCES mission_test.cc router_test.cc api_test.cc api_runs_test.cc api_runtime_test.cc replay_backend_test.cc event_code_test.cc
           run_sink_test.cc ws_protocol_test.cc request_handler_test.cc run_mcap_test.cc
           foxglove_protocol_test.cc robot_backend_test.cc scan_recording_test.cc estop_latch_test.cc
           provenance_api_test.cc run_files_test.cc
