@@ -192,7 +192,8 @@ TEST(FoxgloveProtocol, ClientPublishIsTeleopForTheOperatorOnly) {
   EXPECT_EQ(viewer.on_binary(client_message(5, R"({"v_mps":0.2,"omega_radps":0,"token":"secret"})")).teleops.size(), 1u);
 }
 
-TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
+// A snapshot of a run with every channel's data: telemetry, truth, a scan, an event.
+runtime::Snapshot busy_snapshot() {
   runtime::Snapshot snap;
   snap.t_s = 12.5;
   snap.has_telemetry = true;
@@ -218,14 +219,27 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   snap.telemetry.obstacle = true;
   snap.telemetry.gl_rotation_rad = 0.2;
   snap.telemetry.gl_shift_m = 0.5;
+  return snap;
+}
+
+nav::NavOptions scene_options() {
   nav::NavOptions nav;
   nav.lidar_forward_offset_meters = 0.25;
   nav.obstacle.box_length_meters = 1.2;
   nav.obstacle.box_width_meters = 0.6;
-  const auto p = publication(snap, nav);
-  EXPECT_EQ(p.timestamp_ns, 12500000000ULL);
+  return nav;
+}
+
+std::map<ChannelId, json> by_channel(const Publication& p) {
   std::map<ChannelId, json> by;
   for (const auto& [ch, text] : p.messages) by[ch] = json::parse(*text);
+  return by;
+}
+
+TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
+  const auto p = publication(busy_snapshot(), scene_options());
+  EXPECT_EQ(p.timestamp_ns, 12500000000ULL);
+  std::map<ChannelId, json> by = by_channel(p);
   ASSERT_EQ(by.size(), 7u);
   // The scan in frame laser: valid beams in mm, every unusable one (flagged, NaN, below
   // range_min, beyond range_max) the out-of-float32 marker; evenly spaced bearings.
@@ -235,6 +249,25 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_DOUBLE_EQ(scan["end_angle"].get<double>(), 1.0);
   EXPECT_EQ(scan["ranges"], json({1.234, kInvalidRange, kInvalidRange, kInvalidRange, kInvalidRange}));
   EXPECT_GT(kInvalidRange, static_cast<double>(std::numeric_limits<float>::max()));
+  // The state channel carries the stored-sample form (magnav.Sample).
+  EXPECT_EQ(by[ChannelId::kState]["x_m"], 1.0);
+  EXPECT_EQ(by[ChannelId::kState]["truth_x_m"], 1.1);
+  EXPECT_EQ(by[ChannelId::kState]["navigators"].size(), 4u);
+  EXPECT_EQ(by[ChannelId::kState]["mission"], "repeating");
+  EXPECT_EQ(by[ChannelId::kState]["run_id"], 3);
+  EXPECT_EQ(by[ChannelId::kPoseEstimate]["pose"]["position"]["x"], 1.0);
+  EXPECT_EQ(by[ChannelId::kPoseEstimate]["timestamp"], json({{"sec", 12}, {"nsec", 500000000}}));
+  EXPECT_EQ(by[ChannelId::kTruePose]["pose"]["position"]["y"], 2.1);
+  EXPECT_EQ(by[ChannelId::kTransforms]["transforms"][0]["child_frame_id"], "base_link");
+  EXPECT_EQ(by[ChannelId::kEvents]["level"], 3);
+  EXPECT_EQ(by[ChannelId::kEvents]["timestamp"]["sec"], 12);
+  ASSERT_EQ(p.statuses.size(), 1u);
+  EXPECT_EQ(json::parse(p.statuses[0]), json({{"op", "status"}, {"level", 1}, {"message", "obstacle_stop: obstacle ahead"}}));
+}
+
+TEST(FoxgloveProtocol, APublicationPlacesTheLaserAndDrawsTheBoxAndTheWindows) {
+  const nav::NavOptions nav = scene_options();
+  std::map<ChannelId, json> by = by_channel(publication(busy_snapshot(), nav));
   // The transforms: map -> base_link (estimate), base_link -> laser (the nav offset).
   const json tf = by[ChannelId::kTransforms]["transforms"];
   ASSERT_EQ(tf.size(), 2u);
@@ -258,20 +291,10 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_NEAR(lp["orientation"]["z"].get<double>(), std::sin(-0.1), 1e-12);
   const json lpts = ents[1]["lines"][0]["points"];
   EXPECT_NEAR(lpts[lpts.size() - 2]["y"].get<double>(), nav.lateral.range_meters, 1e-12);  // the 90 deg edge
-  // The state channel carries the stored-sample form (magnav.Sample).
-  EXPECT_EQ(by[ChannelId::kState]["x_m"], 1.0);
-  EXPECT_EQ(by[ChannelId::kState]["truth_x_m"], 1.1);
-  EXPECT_EQ(by[ChannelId::kState]["navigators"].size(), 4u);
-  EXPECT_EQ(by[ChannelId::kState]["mission"], "repeating");
-  EXPECT_EQ(by[ChannelId::kState]["run_id"], 3);
-  EXPECT_EQ(by[ChannelId::kPoseEstimate]["pose"]["position"]["x"], 1.0);
-  EXPECT_EQ(by[ChannelId::kPoseEstimate]["timestamp"], json({{"sec", 12}, {"nsec", 500000000}}));
-  EXPECT_EQ(by[ChannelId::kTruePose]["pose"]["position"]["y"], 2.1);
-  EXPECT_EQ(by[ChannelId::kTransforms]["transforms"][0]["child_frame_id"], "base_link");
-  EXPECT_EQ(by[ChannelId::kEvents]["level"], 3);
-  EXPECT_EQ(by[ChannelId::kEvents]["timestamp"]["sec"], 12);
-  ASSERT_EQ(p.statuses.size(), 1u);
-  EXPECT_EQ(json::parse(p.statuses[0]), json({{"op", "status"}, {"level", 1}, {"message", "obstacle_stop: obstacle ahead"}}));
+}
+
+TEST(FoxgloveProtocol, AnIdlePublicationHasTheStateTheLaserTransformAndTheScene) {
+  const nav::NavOptions nav = scene_options();
   // No telemetry (idle, teaching), no truth, no scan, no events: the state, the laser's
   // transform and the scene.
   runtime::Snapshot idle;
@@ -283,6 +306,12 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_TRUE(idle_by[ChannelId::kState]["run_id"].is_null());
   EXPECT_TRUE(idle_by[ChannelId::kState]["d_m"].is_null());
   EXPECT_EQ(idle_by[ChannelId::kState]["teach_nodes"], 0);
+  EXPECT_EQ(idle_by[ChannelId::kTransforms]["transforms"].size(), 1u);
+  EXPECT_EQ(idle_by[ChannelId::kScene]["entities"][0]["cubes"][0]["color"]["a"], 0.25);
+}
+
+TEST(FoxgloveProtocol, ATeachingPublicationCarriesTheTeachPose) {
+  const nav::NavOptions nav = scene_options();
   // Teaching: the teach pose and progress.
   runtime::Snapshot teach;
   teach.mission = runtime::Mission::kTeaching;
@@ -296,8 +325,6 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   EXPECT_EQ(taught["x_m"], 3.0);
   EXPECT_EQ(taught["teach_nodes"], 17);
   EXPECT_EQ(taught["teach_travel_m"], 8.5);
-  EXPECT_EQ(idle_by[ChannelId::kTransforms]["transforms"].size(), 1u);
-  EXPECT_EQ(idle_by[ChannelId::kScene]["entities"][0]["cubes"][0]["color"]["a"], 0.25);
 }
 
 }  // namespace

@@ -156,6 +156,57 @@ class Fixture : public ::testing::Test {
     return {{"type", "not_found"}};
   }
 
+  // A repeating run on the stream: at least 10 states with every navigator and the truth, and a
+  // scan frame of the expected size.
+  void expect_states_and_scans(websocket::stream<tcp::socket>& ws) {
+    int states = 0;
+    bool scan_ok = false;
+    for (int i = 0; i < 400 && (states < 10 || !scan_ok); ++i) {
+      std::string bin;
+      const json m = read_ws(ws, &bin);
+      ASSERT_NE(m["type"], "read_error") << m.dump();
+      if (m["type"] == "state" && m["mission"] == "repeating") {
+        ++states;
+        EXPECT_EQ(m["navigators"].size(), 4u);
+        EXPECT_TRUE(m["truth"]["ground_truth"].get<bool>());
+      }
+      if (m["type"] == "binary") {
+        ASSERT_GE(bin.size(), 36u);
+        EXPECT_EQ(bin.substr(0, 4), "MNSC");
+        std::uint32_t n = 0;
+        std::memcpy(&n, bin.data() + 32, 4);
+        EXPECT_EQ(n, 1081u);
+        EXPECT_EQ(bin.size(), 36u + 4u * n);
+        scan_ok = true;
+      }
+    }
+    EXPECT_GE(states, 10);
+    EXPECT_TRUE(scan_ok);
+  }
+
+  // WebSocket commands of a viewer (no token) are refused; a malformed message is a bad message.
+  void expect_viewer_commands_refused() {
+    net::io_context ioc2;
+    auto viewer = open_ws(ioc2);
+    read_ws(*viewer);
+    viewer->write(net::buffer(std::string(R"({"type":"command","command":"release","args":{"to":"paused"}})")));
+    EXPECT_EQ(read_until(*viewer, [](const json& m) { return m["type"] == "error"; })["code"], "forbidden");
+    viewer->write(net::buffer(std::string("{oops")));
+    EXPECT_EQ(read_until(*viewer, [](const json& m) { return m["type"] == "error"; })["code"], "bad_message");
+  }
+
+  // A stopped run reads back with samples and a CSV export; /metrics has the loop and e-stop figures.
+  void expect_run_read_back(const std::string& run_id) {
+    const json back = request_json(bhttp::verb::get, "/api/v1/runs/" + run_id, "", 200);
+    EXPECT_GT(back["sample_count"].get<int>(), 0);
+    EXPECT_EQ(request(bhttp::verb::get, "/api/v1/runs/" + run_id + "/samples?format=csv").content_type.substr(0, 8), "text/csv");
+    const Reply metrics = request(bhttp::verb::get, "/metrics");
+    EXPECT_NE(metrics.body.find("magnav_ws_clients"), std::string::npos);
+    EXPECT_NE(metrics.body.find("magnav_loop_period_seconds{quantile=\"0.99\"}"), std::string::npos);
+    EXPECT_NE(metrics.body.find("magnav_estop_applied_seconds{quantile=\"0.99\"}"), std::string::npos);
+    EXPECT_NE(metrics.body.find("magnav_estop_acknowledged_seconds{quantile=\"0.99\"}"), std::string::npos);
+  }
+
   std::int64_t import_corridor(double length_m) {
     db::RouteDocument doc;
     doc.name = "corridor";
@@ -190,29 +241,8 @@ TEST_F(Fixture, ImportRunStreamPauseEstopStopReadBack) {
 
   const json run = request_json(bhttp::verb::post, "/api/v1/runs", R"({"route_id":)" + std::to_string(route) + R"(,"method":"dcs"})", 201);
   const std::string run_id = std::to_string(run["id"].get<std::int64_t>());
-  int states = 0;
-  bool scan_ok = false;
-  for (int i = 0; i < 400 && (states < 10 || !scan_ok); ++i) {
-    std::string bin;
-    const json m = read_ws(*ws, &bin);
-    ASSERT_NE(m["type"], "read_error") << m.dump();
-    if (m["type"] == "state" && m["mission"] == "repeating") {
-      ++states;
-      EXPECT_EQ(m["navigators"].size(), 4u);
-      EXPECT_TRUE(m["truth"]["ground_truth"].get<bool>());
-    }
-    if (m["type"] == "binary") {
-      ASSERT_GE(bin.size(), 36u);
-      EXPECT_EQ(bin.substr(0, 4), "MNSC");
-      std::uint32_t n = 0;
-      std::memcpy(&n, bin.data() + 32, 4);
-      EXPECT_EQ(n, 1081u);
-      EXPECT_EQ(bin.size(), 36u + 4u * n);
-      scan_ok = true;
-    }
-  }
-  EXPECT_GE(states, 10);
-  EXPECT_TRUE(scan_ok);
+  expect_states_and_scans(*ws);
+  if (HasFatalFailure()) return;
 
   EXPECT_EQ(request(bhttp::verb::post, "/api/v1/runs/" + run_id + "/pause").status, 200);
   EXPECT_EQ(read_until(*ws, [](const json& m) { return m["type"] == "state" && m["mission"] == "paused"; })["command"]["v_mps"], 0.0);
@@ -234,15 +264,7 @@ TEST_F(Fixture, ImportRunStreamPauseEstopStopReadBack) {
   EXPECT_EQ(runtime_->latest()->mission, runtime::Mission::kEstopped);
 
   // WebSocket commands: viewer refused, operator accepted.
-  {
-    net::io_context ioc2;
-    auto viewer = open_ws(ioc2);
-    read_ws(*viewer);
-    viewer->write(net::buffer(std::string(R"({"type":"command","command":"release","args":{"to":"paused"}})")));
-    EXPECT_EQ(read_until(*viewer, [](const json& m) { return m["type"] == "error"; })["code"], "forbidden");
-    viewer->write(net::buffer(std::string("{oops")));
-    EXPECT_EQ(read_until(*viewer, [](const json& m) { return m["type"] == "error"; })["code"], "bad_message");
-  }
+  expect_viewer_commands_refused();
   EXPECT_EQ(runtime_->latest()->mission, runtime::Mission::kEstopped);
   ws->write(net::buffer(std::string(R"({"type":"command","command":"release","args":{"to":"paused"},"id":7})")));
   EXPECT_EQ(read_until(*ws, [](const json& m) { return m["type"] == "ack" || m["type"] == "error"; })["type"], "ack");
@@ -250,14 +272,7 @@ TEST_F(Fixture, ImportRunStreamPauseEstopStopReadBack) {
   EXPECT_TRUE(eventually([&] {
     return request_json(bhttp::verb::get, "/api/v1/runs/" + run_id, "", 200)["outcome"] == "stopped";
   }));
-  const json back = request_json(bhttp::verb::get, "/api/v1/runs/" + run_id, "", 200);
-  EXPECT_GT(back["sample_count"].get<int>(), 0);
-  EXPECT_EQ(request(bhttp::verb::get, "/api/v1/runs/" + run_id + "/samples?format=csv").content_type.substr(0, 8), "text/csv");
-  const Reply metrics = request(bhttp::verb::get, "/metrics");
-  EXPECT_NE(metrics.body.find("magnav_ws_clients"), std::string::npos);
-  EXPECT_NE(metrics.body.find("magnav_loop_period_seconds{quantile=\"0.99\"}"), std::string::npos);
-  EXPECT_NE(metrics.body.find("magnav_estop_applied_seconds{quantile=\"0.99\"}"), std::string::npos);
-  EXPECT_NE(metrics.body.find("magnav_estop_acknowledged_seconds{quantile=\"0.99\"}"), std::string::npos);
+  expect_run_read_back(run_id);
 }
 
 TEST_F(Fixture, BadInputIsRefusedAndTheServerStaysUp) {

@@ -100,35 +100,47 @@ struct Checked {
   std::vector<std::string> attachment_data;
 };
 
-Checked check_file(const std::string& file) {
-  Checked out;
-  const auto records = testing::file_records(file);
+// A file's records, where each starts, and what its footer says.
+struct FileView {
+  const std::string& file;
+  std::vector<Record> records;
+  std::map<std::uint64_t, const Record*> at;  // offset -> record
+  std::uint64_t summary_start = 0, summary_offset_start = 0;
+  const Record* data_end = nullptr;
+  std::map<std::uint64_t, std::uint64_t> chunk_at;  // chunk offset -> length
+};
+
+// Header first, footer last, the summary CRC, Data End's place and CRC; false without Data End.
+bool check_frame(FileView& v) {
+  const auto& records = v.records;
   EXPECT_EQ(records.front().op, 0x01);
   EXPECT_EQ(records.back().op, 0x02);
-  // Footer.
   Cursor f(records.back().content);
-  const auto summary_start = f.u64();
-  const auto summary_offset_start = f.u64();
+  v.summary_start = f.u64();
+  v.summary_offset_start = f.u64();
   const auto summary_crc = f.u32();
-  EXPECT_EQ(summary_crc, crc32(std::string_view(file).substr(
-                             summary_start, records.back().offset + 1 + 8 + 16 - summary_start)));
-  std::map<std::uint64_t, const Record*> at;
-  for (const auto& r : records) at[r.offset] = &r;
-  const Record* data_end = nullptr;
+  EXPECT_EQ(summary_crc, crc32(std::string_view(v.file).substr(
+                             v.summary_start, records.back().offset + 1 + 8 + 16 - v.summary_start)));
+  for (const auto& r : records) v.at[r.offset] = &r;
   for (const auto& r : records) {
     if (r.op == 0x0F) {
-      data_end = &r;
+      v.data_end = &r;
       break;
     }
   }
-  EXPECT_NE(data_end, nullptr);
-  if (!data_end) return out;
-  EXPECT_EQ(data_end->offset + data_end->length, summary_start);
-  Cursor de(data_end->content);
-  EXPECT_EQ(de.u32(), crc32(std::string_view(file).substr(0, data_end->offset)));
+  EXPECT_NE(v.data_end, nullptr);
+  if (!v.data_end) return false;
+  EXPECT_EQ(v.data_end->offset + v.data_end->length, v.summary_start);
+  Cursor de(v.data_end->content);
+  EXPECT_EQ(de.u32(), crc32(std::string_view(v.file).substr(0, v.data_end->offset)));
+  return true;
+}
 
-  // Data section: chunks with their message indexes, attachments, metadata.
-  std::map<std::uint64_t, std::uint64_t> chunk_at;  // offset -> length
+// Data section: chunks with their message indexes, attachments, metadata.
+void check_data_section(FileView& v, Checked& out) {
+  const Record* data_end = v.data_end;
+  auto& chunk_at = v.chunk_at;
+  const auto& records = v.records;
   for (const auto& r : records) {
     if (r.offset >= data_end->offset) break;
     if (r.op == 0x06) {
@@ -166,8 +178,13 @@ Checked check_file(const std::string& file) {
       out.topics[id] = c.str();
     }
   }
+}
 
-  // Summary offsets point at groups of records of one opcode that tile the summary.
+// Summary offsets point at groups of records of one opcode that tile the summary.
+void check_summary_offsets(const FileView& v) {
+  const auto& records = v.records;
+  const auto& at = v.at;
+  const auto summary_start = v.summary_start, summary_offset_start = v.summary_offset_start;
   std::uint64_t expect_start = summary_start;
   for (const auto& r : records) {
     if (r.offset < summary_offset_start || r.op != 0x0E) continue;
@@ -186,72 +203,96 @@ Checked check_file(const std::string& file) {
     }
   }
   EXPECT_EQ(expect_start, summary_offset_start);
+}
 
-  // Summary records.
+// The statistics record: its counts match the data section's.
+void read_statistics(Cursor& c, Checked& out) {
+  out.message_count = c.u64();
+  c.u16();
+  c.u32();
+  EXPECT_EQ(c.u32(), out.attachment_count);
+  EXPECT_EQ(c.u32(), out.metadata_count);
+  EXPECT_EQ(c.u32(), out.chunk_count);
+  c.u64();
+  c.u64();
+  Cursor m(c.take(c.u32()));
+  while (!m.done()) {
+    const auto ch = m.u16();
+    out.channel_counts[ch] = m.u64();
+  }
+}
+
+// A chunk index: the chunk it names, its time range, and every message index entry pointing at
+// a message of that channel and time.
+void check_chunk_index(FileView& v, Cursor& c) {
+  auto& chunk_at = v.chunk_at;
+  const auto& at = v.at;
+  const auto start = c.u64();
+  const auto end = c.u64();
+  const auto offset = c.u64();
+  const auto length = c.u64();
+  EXPECT_EQ(chunk_at.count(offset), 1U);
+  EXPECT_EQ(chunk_at[offset], length);
+  const auto k = testing::parse_chunk(at.at(offset)->content);
+  EXPECT_EQ(k.start, start);
+  EXPECT_EQ(k.end, end);
+  Cursor offsets(c.take(c.u32()));
+  const auto index_length = c.u64();
+  EXPECT_EQ(c.str(), "");
+  EXPECT_EQ(c.u64(), k.records.size());
+  EXPECT_EQ(c.u64(), k.records.size());
+  std::uint64_t index_bytes = 0;
+  std::uint64_t first_index = UINT64_MAX;
+  while (!offsets.done()) {
+    const auto ch = offsets.u16();
+    const auto index_offset = offsets.u64();
+    first_index = std::min(first_index, index_offset);
+    const Record* mi = at.at(index_offset);
+    EXPECT_EQ(mi->op, 0x07);
+    index_bytes += mi->length;
+    Cursor ix(mi->content);
+    EXPECT_EQ(ix.u16(), ch);
+    Cursor entries(ix.take(ix.u32()));
+    while (!entries.done()) {
+      const auto t = entries.u64();
+      const auto in_chunk = entries.u64();
+      // The offset points at a message record of this channel and time in the chunk.
+      Cursor rec(k.records.substr(in_chunk));
+      EXPECT_EQ(rec.u8(), 0x05);
+      const auto n = rec.u64();
+      const auto msg = testing::parse_message(rec.take(n));
+      EXPECT_EQ(msg.channel, ch);
+      EXPECT_EQ(msg.log_time, t);
+    }
+  }
+  EXPECT_EQ(index_bytes, index_length);
+  // The message indexes follow the chunk directly.
+  EXPECT_EQ(first_index, offset + length);
+}
+
+// Summary records: statistics and chunk indexes (one per chunk).
+void check_summary_records(FileView& v, Checked& out) {
   std::uint32_t chunk_indexes = 0;
-  for (const auto& r : records) {
-    if (r.offset < summary_start || r.offset >= summary_offset_start) continue;
+  for (const auto& r : v.records) {
+    if (r.offset < v.summary_start || r.offset >= v.summary_offset_start) continue;
     Cursor c(r.content);
     if (r.op == 0x0B) {
-      out.message_count = c.u64();
-      c.u16();
-      c.u32();
-      EXPECT_EQ(c.u32(), out.attachment_count);
-      EXPECT_EQ(c.u32(), out.metadata_count);
-      EXPECT_EQ(c.u32(), out.chunk_count);
-      c.u64();
-      c.u64();
-      Cursor m(c.take(c.u32()));
-      while (!m.done()) {
-        const auto ch = m.u16();
-        out.channel_counts[ch] = m.u64();
-      }
+      read_statistics(c, out);
     } else if (r.op == 0x08) {
       ++chunk_indexes;
-      const auto start = c.u64();
-      const auto end = c.u64();
-      const auto offset = c.u64();
-      const auto length = c.u64();
-      EXPECT_EQ(chunk_at.count(offset), 1U);
-      EXPECT_EQ(chunk_at[offset], length);
-      const auto k = testing::parse_chunk(at.at(offset)->content);
-      EXPECT_EQ(k.start, start);
-      EXPECT_EQ(k.end, end);
-      Cursor offsets(c.take(c.u32()));
-      const auto index_length = c.u64();
-      EXPECT_EQ(c.str(), "");
-      EXPECT_EQ(c.u64(), k.records.size());
-      EXPECT_EQ(c.u64(), k.records.size());
-      std::uint64_t index_bytes = 0;
-      std::uint64_t first_index = UINT64_MAX;
-      while (!offsets.done()) {
-        const auto ch = offsets.u16();
-        const auto index_offset = offsets.u64();
-        first_index = std::min(first_index, index_offset);
-        const Record* mi = at.at(index_offset);
-        EXPECT_EQ(mi->op, 0x07);
-        index_bytes += mi->length;
-        Cursor ix(mi->content);
-        EXPECT_EQ(ix.u16(), ch);
-        Cursor entries(ix.take(ix.u32()));
-        while (!entries.done()) {
-          const auto t = entries.u64();
-          const auto in_chunk = entries.u64();
-          // The offset points at a message record of this channel and time in the chunk.
-          Cursor rec(k.records.substr(in_chunk));
-          EXPECT_EQ(rec.u8(), 0x05);
-          const auto n = rec.u64();
-          const auto msg = testing::parse_message(rec.take(n));
-          EXPECT_EQ(msg.channel, ch);
-          EXPECT_EQ(msg.log_time, t);
-        }
-      }
-      EXPECT_EQ(index_bytes, index_length);
-      // The message indexes follow the chunk directly.
-      EXPECT_EQ(first_index, offset + length);
+      check_chunk_index(v, c);
     }
   }
   EXPECT_EQ(chunk_indexes, out.chunk_count);
+}
+
+Checked check_file(const std::string& file) {
+  Checked out;
+  FileView v{file, testing::file_records(file), {}, 0, 0, nullptr, {}};
+  if (!check_frame(v)) return out;
+  check_data_section(v, out);
+  check_summary_offsets(v);
+  check_summary_records(v, out);
   return out;
 }
 

@@ -180,50 +180,45 @@ double metric(const std::string& text, const std::string& name) {
   return std::strtod(text.c_str() + p + name.size() + 2, nullptr);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct Options {
   std::string host = "127.0.0.1", token;
   int port = 8080, clients = 100, estops = 50, import_loops = 2, export_loops = 4;
   std::size_t route_nodes = 10000;
   double seconds = 10;
+};
+
+Options parse_options(int argc, char** argv) {
+  Options o;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--host") host = v;
-    else if (a == "--port") port = std::stoi(v);
-    else if (a == "--clients") clients = std::stoi(v);
-    else if (a == "--seconds") seconds = std::stod(v);
-    else if (a == "--token") token = v;
-    else if (a == "--estops") estops = std::stoi(v);
-    else if (a == "--import-loops") import_loops = std::stoi(v);
-    else if (a == "--export-loops") export_loops = std::stoi(v);
-    else if (a == "--route-nodes") route_nodes = static_cast<std::size_t>(std::stoul(v));
+    if (a == "--host") o.host = v;
+    else if (a == "--port") o.port = std::stoi(v);
+    else if (a == "--clients") o.clients = std::stoi(v);
+    else if (a == "--seconds") o.seconds = std::stod(v);
+    else if (a == "--token") o.token = v;
+    else if (a == "--estops") o.estops = std::stoi(v);
+    else if (a == "--import-loops") o.import_loops = std::stoi(v);
+    else if (a == "--export-loops") o.export_loops = std::stoi(v);
+    else if (a == "--route-nodes") o.route_nodes = static_cast<std::size_t>(std::stoul(v));
   }
-  const tcp::endpoint ep(net::ip::make_address(host), static_cast<unsigned short>(port));
-  const std::string hostport = host + ":" + std::to_string(port);
+  return o;
+}
 
-  const std::string m0 = http_get(ep, hostport, "/metrics");
-  const double p99_idle = metric(m0, "magnav_loop_period_seconds{quantile=\"0.99\"}");
+struct Target {
+  tcp::endpoint ep;
+  std::string hostport, token;
+};
 
-  net::io_context ioc;
-  Shared shared;
-  std::vector<std::shared_ptr<Client>> all;
-  for (int i = 0; i < clients; ++i) {
-    all.push_back(std::make_shared<Client>(ioc, shared));
-    all.back()->start(ep, hostport);
-  }
-  std::vector<std::thread> threads;
-  for (int i = 0; i < 2; ++i) threads.emplace_back([&] { ioc.run(); });
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // connect and settle (benchmark, not a test)
-  shared.recording = true;
-  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
-  shared.recording = false;
-  const std::string m1 = http_get(ep, hostport, "/metrics");
+// The fan-out figures of the recorded window: states per client, latency, loop period.
+void report_fanout(Shared& shared, const Target& t, const Options& o, double p99_idle) {
+  const std::string m1 = http_get(t.ep, t.hostport, "/metrics");
   std::vector<double> lat;
   {
     std::lock_guard lock(shared.mutex);
     lat = shared.latencies_ms;
   }
+  const int clients = o.clients;
+  const double seconds = o.seconds;
   std::printf("fan-out: %d clients, %.0f s, %zu states (%.1f per client per s)\n", clients, seconds, lat.size(),
               static_cast<double>(lat.size()) / clients / seconds);
   std::printf("publish-to-receive latency: p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", pct(lat, 0.5), pct(lat, 0.99),
@@ -234,45 +229,75 @@ int main(int argc, char** argv) {
   std::printf("ws clients %.0f, states replaced %.0f, slow closed %.0f, loop overruns %.0f\n",
               metric(m1, "magnav_ws_clients"), metric(m1, "magnav_ws_states_replaced_total"),
               metric(m1, "magnav_ws_slow_closed_total"), metric(m1, "magnav_loop_overruns_total"));
+}
 
-  // E-stop latency: request -> response (the loop has applied it: the next command is zero, and
-  // the latch is on disk). Quiet, then under the import/export load.
-  auto measure = [&](const char* label) {
-    std::vector<double> estop_ms;
-    for (int i = 0; i < estops; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const int st = http_post(ep, hostport, "/api/v1/robot/estop", "", token);
-      const auto t1 = std::chrono::steady_clock::now();
-      if (st != 200) {
-        std::fprintf(stderr, "estop: HTTP %d\n", st);
-        break;
-      }
-      estop_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      const int rs = http_post(ep, hostport, "/api/v1/robot/release", R"({"to":"idle"})", token);
-      if (rs != 200) std::fprintf(stderr, "release: HTTP %d (token?)\n", rs);
+// E-stop latency: request -> response (the loop has applied it: the next command is zero, and
+// the latch is on disk), each followed by a release to idle.
+void measure_estops(const Target& t, int estops, const char* label) {
+  std::vector<double> estop_ms;
+  for (int i = 0; i < estops; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int st = http_post(t.ep, t.hostport, "/api/v1/robot/estop", "", t.token);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (st != 200) {
+      std::fprintf(stderr, "estop: HTTP %d\n", st);
+      break;
     }
-    if (!estop_ms.empty())
-      std::printf("e-stop request->stopped %s: p50 %.3f ms, p99 %.3f ms, max %.3f ms (n=%zu)\n", label,
-                  pct(estop_ms, 0.5), pct(estop_ms, 0.99), pct(estop_ms, 1.0), estop_ms.size());
-  };
-  measure("(quiet)");
-  if (import_loops + export_loops > 0) {
-    Load load;
-    start_load(load, ep, hostport, token, import_loops, export_loops, route_nodes);
-    std::this_thread::sleep_for(std::chrono::seconds(1));  // let the load build up (benchmark, not a test)
-    const std::string before = http_get(ep, hostport, "/metrics");
-    char label[128];
-    std::snprintf(label, sizeof label, "(%d import + %d export loops, %zu-node route)", import_loops, export_loops,
-                  route_nodes);
-    measure(label);
-    const std::string after = http_get(ep, hostport, "/metrics");
-    stop_load(load);
-    std::printf("load: %ld imports, %ld exports, %ld errors; control-loop period p99 under load %.3f ms (before %.3f ms)\n",
-                load.imports.load(), load.exports.load(), load.errors.load(),
-                metric(after, "magnav_loop_period_seconds{quantile=\"0.99\"}") * 1e3,
-                metric(before, "magnav_loop_period_seconds{quantile=\"0.99\"}") * 1e3);
+    estop_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    const int rs = http_post(t.ep, t.hostport, "/api/v1/robot/release", R"({"to":"idle"})", t.token);
+    if (rs != 200) std::fprintf(stderr, "release: HTTP %d (token?)\n", rs);
   }
+  if (!estop_ms.empty())
+    std::printf("e-stop request->stopped %s: p50 %.3f ms, p99 %.3f ms, max %.3f ms (n=%zu)\n", label,
+                pct(estop_ms, 0.5), pct(estop_ms, 0.99), pct(estop_ms, 1.0), estop_ms.size());
+}
+
+// The same e-stops while route imports and exports load the server.
+void measure_estops_under_load(const Target& t, const Options& o) {
+  Load load;
+  start_load(load, t.ep, t.hostport, t.token, o.import_loops, o.export_loops, o.route_nodes);
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // let the load build up (benchmark, not a test)
+  const std::string before = http_get(t.ep, t.hostport, "/metrics");
+  char label[128];
+  std::snprintf(label, sizeof label, "(%d import + %d export loops, %zu-node route)", o.import_loops, o.export_loops,
+                o.route_nodes);
+  measure_estops(t, o.estops, label);
+  const std::string after = http_get(t.ep, t.hostport, "/metrics");
+  stop_load(load);
+  std::printf("load: %ld imports, %ld exports, %ld errors; control-loop period p99 under load %.3f ms (before %.3f ms)\n",
+              load.imports.load(), load.exports.load(), load.errors.load(),
+              metric(after, "magnav_loop_period_seconds{quantile=\"0.99\"}") * 1e3,
+              metric(before, "magnav_loop_period_seconds{quantile=\"0.99\"}") * 1e3);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
+  const Target t{tcp::endpoint(net::ip::make_address(o.host), static_cast<unsigned short>(o.port)),
+                 o.host + ":" + std::to_string(o.port), o.token};
+  const std::string m0 = http_get(t.ep, t.hostport, "/metrics");
+  const double p99_idle = metric(m0, "magnav_loop_period_seconds{quantile=\"0.99\"}");
+
+  // The clients stay connected through the e-stop measurements below.
+  net::io_context ioc;
+  Shared shared;
+  std::vector<std::shared_ptr<Client>> all;
+  for (int i = 0; i < o.clients; ++i) {
+    all.push_back(std::make_shared<Client>(ioc, shared));
+    all.back()->start(t.ep, t.hostport);
+  }
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 2; ++i) threads.emplace_back([&] { ioc.run(); });
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // connect and settle (benchmark, not a test)
+  shared.recording = true;
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.seconds));
+  shared.recording = false;
+  report_fanout(shared, t, o, p99_idle);
+
+  measure_estops(t, o.estops, "(quiet)");
+  if (o.import_loops + o.export_loops > 0) measure_estops_under_load(t, o);
   ioc.stop();
-  for (auto& t : threads) t.join();
+  for (auto& th : threads) th.join();
   return 0;
 }
