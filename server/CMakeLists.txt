@@ -56,11 +56,17 @@ add_library(magnav_api STATIC
   api/command_args.cc
   api/ws_protocol.cc
   api/handlers.cc
+  api/route_handlers.cc
+  api/run_handlers.cc
   api/route_provenance.cc
   api/run_mcap.cc
   api/run_files.cc
   api/scan_recording.cc
   api/foxglove_protocol.cc
+  api/foxglove_messages.cc
+  api/foxglove_subscriptions.cc
+  api/foxglove_client_publish.cc
+  api/foxglove_services.cc
   api/openapi.cc
   api/metrics.cc
 )
