@@ -75,6 +75,21 @@ ScanFile find_scan_file(const std::string& dir, std::int64_t run_id, double not_
   return out;
 }
 
+std::string remove_scan_files(const std::string& dir, std::int64_t run_id) {
+  if (dir.empty()) return "";
+  const fs::path complete = fs::path(dir) / ScanRecorder::file_name(run_id);
+  fs::path part = complete;
+  part += ".part";
+  std::string failed;
+  for (const fs::path& p : {complete, part}) {
+    std::error_code ec;
+    if (!fs::is_regular_file(fs::symlink_status(p, ec))) continue;
+    if (!fs::remove(p, ec) || ec)
+      failed += (failed.empty() ? "" : "; ") + p.string() + ": " + (ec ? ec.message() : "not removed");
+  }
+  return failed;
+}
+
 nlohmann::json scan_recording_json(const std::string& dir, const storage::RunInfo& run) {
   const std::int64_t run_id = run.id;
   const ScanFile f = find_scan_file(dir, run_id, run_start_unix_s(run));

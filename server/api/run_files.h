@@ -34,6 +34,12 @@ struct ScanFile {
 // SQLite; `--db none` counts from 1 at every start) and counts as absent.
 ScanFile find_scan_file(const std::string& dir, std::int64_t run_id, double not_before_unix_s = 0);
 
+// DELETE /api/v1/runs/{id}: removes run `run_id`'s recording from `dir`, the complete file and a
+// `.part` left by a supervisor that died while writing it (regular files only: a link planted
+// under the name is left alone, and nothing outside `dir` is named). Returns what could not be
+// removed, "" when nothing is left (or `dir` is empty: recording off).
+std::string remove_scan_files(const std::string& dir, std::int64_t run_id);
+
 // The run's start in Unix seconds: started_unix_s, else its ISO-8601 UTC text; 0 when unknown.
 double run_start_unix_s(const storage::RunInfo& run);
 

@@ -149,7 +149,8 @@ void register_run_collection(Router& router, const ApiContext& c) {
     return json_response(200, dump(j));
   });
   // An operator's act (the operator token, as every change): the active run is refused.
-  router.add("DELETE", "/api/v1/runs/{id}", [&rt, &store](const Request&, const PathParams& p) {
+  // Its scan recording goes with it; one that cannot be removed is named in a 200 answer.
+  router.add("DELETE", "/api/v1/runs/{id}", [&rt, &store, dir = c.scan_recording_dir](const Request&, const PathParams& p) {
     const auto id = p.id("id");
     if (const auto snap = rt.latest(); snap && snap->run && snap->run->id == id)
       throw ApiError(409, "run " + std::to_string(id) + " is the active run: stop it first");
@@ -159,6 +160,9 @@ void register_run_collection(Router& router, const ApiContext& c) {
         throw ApiError(409, "run " + std::to_string(id) + " is still running: stop it first");
       case storage::RunDeleteResult::kDeleted: break;
     }
+    if (const std::string left = remove_scan_files(dir, id); !left.empty())
+      return json_response(200, dump(json{{"id", id}, {"deleted", true},
+                                          {"warning", "the run is deleted, but its scan recording could not be removed: " + left}}));
     Response r;
     r.status = 204;
     return r;

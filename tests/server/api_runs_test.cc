@@ -72,7 +72,18 @@ TEST_F(ApiTest, DeleteRunRefusesTheActiveRunAndRemovesAFinishedOne) {
   EXPECT_EQ(call("POST", "/api/v1/runs/" + run_id + "/stop").status, 200);
   ASSERT_TRUE(eventually([&] { return call_json("GET", "/api/v1/runs/" + run_id, "", 200)["outcome"] == "stopped"; }));
   EXPECT_GT(store_.samples(run["id"].get<std::int64_t>()).size(), 0u);
+  // Its scan recording goes with it (and a .part a dead supervisor left); other runs' stay.
+  const auto scans = [&](const std::string& which, const char* suffix = "") {
+    return scan_dir_ / ("run-" + which + "-scans.mcap" + suffix);
+  };
+  std::ofstream(scans(run_id)) << "mcap";
+  std::ofstream(scans(run_id, ".part")) << "mc";
+  std::ofstream(scans("999")) << "other";
+  EXPECT_EQ(call_json("GET", "/api/v1/runs/" + run_id, "", 200)["scan_recording"]["state"], "complete");
   EXPECT_EQ(call("DELETE", "/api/v1/runs/" + run_id).status, 204);
+  EXPECT_FALSE(std::filesystem::exists(scans(run_id)));
+  EXPECT_FALSE(std::filesystem::exists(scans(run_id, ".part")));
+  EXPECT_TRUE(std::filesystem::exists(scans("999")));
   EXPECT_EQ(call("GET", "/api/v1/runs/" + run_id).status, 404);
   EXPECT_EQ(call("GET", "/api/v1/runs/" + run_id + "/samples").status, 404);
   EXPECT_EQ(call_json("GET", "/api/v1/runs", "", 200).size(), 0u);

@@ -38,6 +38,13 @@ class ApiTest : public ::testing::Test {
     c.store = &store_;
     c.state_cache = cache_.get();
     c.metrics_text = [] { return std::string("magnav_test 1\n"); };
+    // Scan recordings are looked for here (the runtime records none: tests plant files).
+    scan_dir_ = std::filesystem::path(::testing::TempDir()) /
+                ("api_test_scans_" + std::to_string(::getpid()) + "_" +
+                 ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(scan_dir_);
+    std::filesystem::create_directories(scan_dir_);
+    c.scan_recording_dir = scan_dir_.string();
     c.list_scenarios = [] {
       return std::vector<runtime::ScenarioInfo>{{"corridor", "x/corridor.json", "test", true, ""},
                                        {"wide", "x/wide.json", "", false, "wheel base 0.7 m"}};
@@ -45,7 +52,10 @@ class ApiTest : public ::testing::Test {
     register_handlers(router_, c);
     runtime_->start();
   }
-  void TearDown() override { runtime_->shutdown(); }
+  void TearDown() override {
+    runtime_->shutdown();
+    std::filesystem::remove_all(scan_dir_);
+  }
 
   Response call(const std::string& method, const std::string& target, const std::string& body = "",
                 const std::string& auth = "") {
@@ -85,6 +95,7 @@ class ApiTest : public ::testing::Test {
   std::shared_ptr<testing::FakeWorld> world_;
   std::unique_ptr<runtime::Runtime> runtime_;
   std::unique_ptr<StateCache> cache_;
+  std::filesystem::path scan_dir_;
   Router router_;
 };
 
