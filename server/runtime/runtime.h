@@ -240,6 +240,22 @@ class Runtime {
   void emit_posted_events();
   void report_dropped_samples();
   void cycle();
+  // The cycle's phases (loop thread; runtime_loop.cc), in the order cycle() calls them.
+  struct TeleopInput {
+    nav::Command command;
+    bool fresh = false;  // received within teleop_deadman_seconds
+  };
+  void guard_command();  // nothing moves unless the mission allows it
+  bool read_input();     // the driver's cycle (last command out, frame in); false: it ended
+  void on_driver_ended(Mission before);
+  TeleopInput read_teleop() const;
+  void step_mission(const std::optional<drivers::GroundTruth>& truth, const TeleopInput& teleop);
+  void teach_step(const std::optional<drivers::GroundTruth>& truth, const TeleopInput& teleop);
+  void abort_teach_on_collision(const drivers::GroundTruth& truth);
+  void repeat_step(const std::optional<drivers::GroundTruth>& truth);  // the core step
+  void tap_scan(const nav::Telemetry& tel);
+  void account_truth(const drivers::GroundTruth& truth);  // lateral error figures, collisions
+  void end_run_at_route_end(const nav::Telemetry& tel);
   void publish(bool force);
   // Loop thread only.
   void emit(const std::string& id, const std::string& severity, EventCode code,
@@ -257,6 +273,13 @@ class Runtime {
   void record_estop_latency(double applied_s, double acknowledged_s);
   void record_telemetry(const nav::Telemetry& tel, const std::optional<drivers::GroundTruth>& truth);
   std::uint64_t next_seed();
+  // start_run's steps: the route and core made ready and the run's row (the requesting thread),
+  // the run begun (the loop thread).
+  struct PreparedRun;
+  std::optional<CommandResult> prepare_run(const RunRequest& req, PreparedRun& out);
+  storage::RunInfo new_run_row(const RunRequest& req, const RouteRef& ref);
+  CommandResult begin_run(const RunRequest& req, PreparedRun& prepared, std::int64_t id,
+                          const storage::RunInfo& run);
 
   RuntimeOptions options_;
   nav::NavOptions nav_options_;

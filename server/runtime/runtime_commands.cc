@@ -10,80 +10,32 @@
 
 namespace magnav::runtime {
 
+// What a run needs, made ready on the requesting thread before the loop takes it.
+struct Runtime::PreparedRun {
+  std::shared_ptr<nav::NavigationCore> core;  // the route set, the method chosen
+  RouteRef ref;
+  std::vector<nav::Pose2> reference;  // the true taught path, or else the route's nodes
+};
+
 CommandResult Runtime::start_run(const RunRequest& req) {
-  auto info = store_.get_route(req.route_id);
-  if (!info) return {CommandStatus::kNotFound, "no route " + std::to_string(req.route_id)};
-  const int version = req.version > 0 ? req.version : info->latest_version;
-  if (version <= 0) return {CommandStatus::kConflict, "route " + std::to_string(req.route_id) + " has no version"};
-  auto map = store_.load_version(req.route_id, version);
-  if (!map) return {CommandStatus::kNotFound, "route " + std::to_string(req.route_id) + " has no version " + std::to_string(version)};
-  auto shared_map = std::make_shared<const nav::RouteMap>(std::move(*map));
-  auto reference = store_.load_trajectory(req.route_id, version);
-  if (reference.empty())
-    for (const auto& n : shared_map->nodes()) reference.push_back({n.x_m, n.y_m, n.theta_rad});
-  nav::NavOptions opts = nav_options_;
-  if (req.speed_mps) opts.control.speed_mps = *req.speed_mps;
-  auto core = std::make_shared<nav::NavigationCore>(opts);
-  if (auto err = core->set_route(shared_map)) return {CommandStatus::kUnprocessable, "route unusable: " + *err};
-  core->set_method(req.method);
-  RouteRef ref{info->id, info->name, version, shared_map->length_m()};
+  PreparedRun prepared;
+  if (auto refused = prepare_run(req, prepared)) return *refused;
   // The run's row is created here, on the requesting thread, before the command reaches the
   // loop; a run the loop refuses (or never takes) is discarded again.
-  storage::RunInfo run;
-  run.route_id = ref.id;
-  run.version = ref.version;
-  run.method = std::string(nav::to_string(req.method));
-  run.started_unix_s = detail::unix_now();
-  run.outcome = "running";
-  run.seed = req.seed ? *req.seed : next_seed();
-  run.day = req.day;  // recorded with the seed: a comparison names both
-  run.scenario = scenario();
+  const storage::RunInfo run = new_run_row(req, prepared.ref);
   const std::int64_t id = store_.create_run(run);
   struct Handover {
     std::mutex mutex;
     bool taken = false, cancelled = false;
   };
   auto handover = std::make_shared<Handover>();
-  CommandResult result = call([this, req, core, ref, reference, id, run, handover]() mutable -> CommandResult {
+  CommandResult result = call([this, req, prepared, id, run, handover]() mutable -> CommandResult {
     {
       std::lock_guard lock(handover->mutex);
       if (handover->cancelled) return {CommandStatus::kUnavailable, "the control loop did not answer in time"};
       handover->taken = true;
     }
-    if (mission_.state() == Mission::kEstopped) return {CommandStatus::kConflict, "e-stopped: release first"};
-    if (auto err = mission_.start_run()) return {CommandStatus::kConflict, *err};
-    const Mission before = Mission::kIdle;
-    const std::uint64_t seed = run.seed;
-    if (backend_.make_driver) {
-      driver_ = backend_.make_driver(req.day, seed);
-      driver_ok_ = driver_ != nullptr;
-      frame_ = {};  // its pointers belonged to the old driver
-      frame_has_scan_ = false;
-    }
-    if (driver_ && backend_.prepare_repeat) backend_.prepare_repeat(*driver_, reference);
-    core_ = std::move(core);
-    const double t0 = driver_ ? driver_->time_s() : 0.0;
-    core_->start(t0);
-    run_ = RunRef{id, run.method};
-    recorder_ = std::make_unique<db::RunRecorder>(sink_, id, options_.sample_rate_hz);
-    route_ = ref;
-    stats_ = {};
-    lateral_error_sum_ = 0;
-    lateral_error_count_ = 0;
-    counter_ = {};
-    run_start_t_s_ = t0;
-    last_winner_ = nav::kNoWinner;
-    has_telemetry_ = false;
-    command_ = {};
-    on_mission_change(before);
-    emit("run", "info", EventCode::kRunStarted,
-         "run " + std::to_string(id) + ": " + ref.name + " v" + std::to_string(ref.version) + ", " + run.method,
-         true);
-    publish(true);
-    CommandResult r{CommandStatus::kCreated, ""};
-    r.id = id;
-    r.version = ref.version;
-    return r;
+    return begin_run(req, prepared, id, run);
   });
   if (!result.ok()) {
     bool discard = true;
@@ -96,6 +48,78 @@ CommandResult Runtime::start_run(const RunRequest& req) {
     if (discard) store_.discard_run(id);
   }
   return result;
+}
+
+std::optional<CommandResult> Runtime::prepare_run(const RunRequest& req, PreparedRun& out) {
+  auto info = store_.get_route(req.route_id);
+  if (!info) return CommandResult{CommandStatus::kNotFound, "no route " + std::to_string(req.route_id)};
+  const int version = req.version > 0 ? req.version : info->latest_version;
+  if (version <= 0) return CommandResult{CommandStatus::kConflict, "route " + std::to_string(req.route_id) + " has no version"};
+  auto map = store_.load_version(req.route_id, version);
+  if (!map) return CommandResult{CommandStatus::kNotFound, "route " + std::to_string(req.route_id) + " has no version " + std::to_string(version)};
+  auto shared_map = std::make_shared<const nav::RouteMap>(std::move(*map));
+  out.reference = store_.load_trajectory(req.route_id, version);
+  if (out.reference.empty())
+    for (const auto& n : shared_map->nodes()) out.reference.push_back({n.x_m, n.y_m, n.theta_rad});
+  nav::NavOptions opts = nav_options_;
+  if (req.speed_mps) opts.control.speed_mps = *req.speed_mps;
+  out.core = std::make_shared<nav::NavigationCore>(opts);
+  if (auto err = out.core->set_route(shared_map)) return CommandResult{CommandStatus::kUnprocessable, "route unusable: " + *err};
+  out.core->set_method(req.method);
+  out.ref = RouteRef{info->id, info->name, version, shared_map->length_m()};
+  return std::nullopt;
+}
+
+storage::RunInfo Runtime::new_run_row(const RunRequest& req, const RouteRef& ref) {
+  storage::RunInfo run;
+  run.route_id = ref.id;
+  run.version = ref.version;
+  run.method = std::string(nav::to_string(req.method));
+  run.started_unix_s = detail::unix_now();
+  run.outcome = "running";
+  run.seed = req.seed ? *req.seed : next_seed();
+  run.day = req.day;  // recorded with the seed: a comparison names both
+  run.scenario = scenario();
+  return run;
+}
+
+CommandResult Runtime::begin_run(const RunRequest& req, PreparedRun& prepared, std::int64_t id,
+                                 const storage::RunInfo& run) {
+  if (mission_.state() == Mission::kEstopped) return {CommandStatus::kConflict, "e-stopped: release first"};
+  if (auto err = mission_.start_run()) return {CommandStatus::kConflict, *err};
+  const Mission before = Mission::kIdle;
+  const std::uint64_t seed = run.seed;
+  if (backend_.make_driver) {
+    driver_ = backend_.make_driver(req.day, seed);
+    driver_ok_ = driver_ != nullptr;
+    frame_ = {};  // its pointers belonged to the old driver
+    frame_has_scan_ = false;
+  }
+  if (driver_ && backend_.prepare_repeat) backend_.prepare_repeat(*driver_, prepared.reference);
+  core_ = std::move(prepared.core);
+  const double t0 = driver_ ? driver_->time_s() : 0.0;
+  core_->start(t0);
+  run_ = RunRef{id, run.method};
+  recorder_ = std::make_unique<db::RunRecorder>(sink_, id, options_.sample_rate_hz);
+  route_ = prepared.ref;
+  stats_ = {};
+  lateral_error_sum_ = 0;
+  lateral_error_count_ = 0;
+  counter_ = {};
+  run_start_t_s_ = t0;
+  last_winner_ = nav::kNoWinner;
+  has_telemetry_ = false;
+  command_ = {};
+  on_mission_change(before);
+  const RouteRef& ref = prepared.ref;
+  emit("run", "info", EventCode::kRunStarted,
+       "run " + std::to_string(id) + ": " + ref.name + " v" + std::to_string(ref.version) + ", " + run.method,
+       true);
+  publish(true);
+  CommandResult r{CommandStatus::kCreated, ""};
+  r.id = id;
+  r.version = ref.version;
+  return r;
 }
 
 namespace {

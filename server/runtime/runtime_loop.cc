@@ -53,148 +53,186 @@ void Runtime::report_dropped_samples() {
   drops_reported_wall_s_ = wall;
 }
 
+// The cycle as named phases: the guards, reading the input (the driver's cycle sends the
+// previous command and fills the frame), the mission's step (the core step of a repeat run, the
+// teacher, teleop), the command out, the mission's change announced, the publication. Nothing
+// here allocates beyond what the phases did before they were split out (RT path).
 void Runtime::cycle() {
   emit_posted_events();
   report_dropped_samples();
   const Mission before = mission_.state();
-  // Final guard: whatever was decided last cycle, nothing moves unless the mission allows it.
-  if (!mission_.robot_may_move() && mission_.state() != Mission::kIdle) command_ = {};
-  if (mission_.state() == Mission::kEstopped) command_ = {};
+  guard_command();
   if (!driver_ || !driver_ok_) {
     publish(false);
     return;
   }
-  driver_ok_ = driver_->cycle(command_, &frame_);
-  if (!driver_ok_) {
-    command_ = {};
-    const std::string why = driver_->error().empty() ? "driver ended" : driver_->error();
-    // A recording played to its end is no failure of the robot: the run is cut off before the
-    // route end (outcome interrupted, an info event recording_ended, the mission back to idle);
-    // a new run plays it again.
-    const bool finished = driver_->finished();
-    if (finished) {
-      emit("driver", "info", EventCode::kRecordingEnded, why, false);
-    } else {
-      emit("driver", "error", EventCode::kDriverFailed, why, true);
-    }
-    if (run_ && finished) {
-      (void)mission_.stop();
-      end_run("interrupted");
-    } else if (run_) {
-      mission_.finish_run(false);
-      end_run("failed");
-    } else if (mission_.teach_active()) {
-      (void)mission_.stop();
-      teacher_.reset();
-    }
-    if (before != mission_.state()) on_mission_change(before);
-    publish(true);
+  if (!read_input()) {
+    on_driver_ended(before);
     return;
   }
+  step_mission(driver_->truth(), read_teleop());
+  if (mission_.state() == Mission::kEstopped) command_ = {};
+  send_cycle_command();
+  if (before != mission_.state()) on_mission_change(before);
+  publish(before != mission_.state());
+}
+
+void Runtime::guard_command() {
+  // Final guard: whatever was decided last cycle, nothing moves unless the mission allows it.
+  if (!mission_.robot_may_move() && mission_.state() != Mission::kIdle) command_ = {};
+  if (mission_.state() == Mission::kEstopped) command_ = {};
+}
+
+bool Runtime::read_input() {
+  driver_ok_ = driver_->cycle(command_, &frame_);
+  if (!driver_ok_) return false;
   if (frame_.scan) frame_has_scan_ = true;
   check_device_faults();
-  const auto truth = driver_->truth();
-  const double wall = clock_.now_s();
-  nav::Command teleop_cmd;
-  bool teleop_fresh = false;
-  {
-    std::lock_guard lock(mutex_);
-    teleop_fresh = wall - teleop_wall_s_ <= options_.teleop_deadman_seconds;
-    teleop_cmd = teleop_;
-  }
+  return true;
+}
 
+void Runtime::on_driver_ended(Mission before) {
+  command_ = {};
+  const std::string why = driver_->error().empty() ? "driver ended" : driver_->error();
+  // A recording played to its end is no failure of the robot: the run is cut off before the
+  // route end (outcome interrupted, an info event recording_ended, the mission back to idle);
+  // a new run plays it again.
+  const bool finished = driver_->finished();
+  if (finished) {
+    emit("driver", "info", EventCode::kRecordingEnded, why, false);
+  } else {
+    emit("driver", "error", EventCode::kDriverFailed, why, true);
+  }
+  if (run_ && finished) {
+    (void)mission_.stop();
+    end_run("interrupted");
+  } else if (run_) {
+    mission_.finish_run(false);
+    end_run("failed");
+  } else if (mission_.teach_active()) {
+    (void)mission_.stop();
+    teacher_.reset();
+  }
+  if (before != mission_.state()) on_mission_change(before);
+  publish(true);
+}
+
+Runtime::TeleopInput Runtime::read_teleop() const {
+  const double wall = clock_.now_s();
+  std::lock_guard lock(mutex_);
+  return {teleop_, wall - teleop_wall_s_ <= options_.teleop_deadman_seconds};
+}
+
+void Runtime::step_mission(const std::optional<drivers::GroundTruth>& truth,
+                           const TeleopInput& teleop) {
   switch (mission_.state()) {
-    case Mission::kTeaching: {
-      if (truth && truth->collided) {
-        // Driven into something (pilot or teleop): the wheels slip on and the recording would
-        // count travel that never happened. Nothing is stored; the robot stops.
-        // (The mission change is announced at the end of the cycle, as for any other.)
-        (void)mission_.finish_teach();
-        teacher_.reset();
-        pilot_.reset();
-        teach_trajectory_.clear();
-        command_ = {};
-        char where[96];
-        std::snprintf(where, sizeof where, "(%.2f, %.2f)", truth->pose.x_m, truth->pose.y_m);
-        emit("teach", "error", EventCode::kTeachFailed,
-             std::string("teach stopped: the robot drove into something at ") + where +
-                 "; nothing stored",
-             true);
-        break;
-      }
-      if (teacher_) {
-        if (auto err = teacher_->step(frame_))
-          emit("teach", "warning", EventCode::kTeachSampleRejected, *err, true);
-        if (truth && teacher_->recorder().node_count() > teach_trajectory_.size())
-          teach_trajectory_.push_back(truth->pose);
-      }
-      teach_driver_ = teleop_fresh     ? TeachDriver::kTeleop
-                      : pilot_ && truth ? TeachDriver::kPilot : TeachDriver::kNobody;
-      if (teleop_fresh) {
-        command_ = teleop_cmd;
-      } else if (pilot_ && truth) {
-        command_ = pilot_->command(*truth);
-        if (pilot_->done()) finish_teach(nullptr);  // stops the robot
-      } else {
-        command_ = {};
-      }
+    case Mission::kTeaching:
+      teach_step(truth, teleop);
       break;
-    }
     case Mission::kRepeating:
     case Mission::kPaused:
-    case Mission::kObstacleStop: {
-      if (!core_) break;
-      const nav::Telemetry& tel = core_->step(frame_);
-      telemetry_ = tel;
-      has_telemetry_ = true;
-      mission_.obstacle(tel.stop == nav::StopReason::kObstacle);
-      check_obstacle_stall(tel);
-      command_ = mission_.state() == Mission::kRepeating ? tel.command : nav::Command{};
-      record_telemetry(tel, truth);
-      if (scan_tap_ && run_ && frame_.scan) {
-        ScanTapItem item;
-        item.run_id = run_->id;
-        item.t_s = driver_->time_s();
-        item.scan = *frame_.scan;
-        item.estimate = tel.pose_estimate;
-        scan_tap_(std::move(item));
-      }
-      if (truth) {
-        if (std::isfinite(truth->lateral_error_m)) {
-          lateral_error_sum_ += std::abs(truth->lateral_error_m);
-          ++lateral_error_count_;
-          stats_.mean_abs_lateral_error_m = lateral_error_sum_ / static_cast<double>(lateral_error_count_);
-          stats_.max_abs_lateral_error_m =
-              std::isfinite(stats_.max_abs_lateral_error_m)
-                  ? std::max(stats_.max_abs_lateral_error_m, std::abs(truth->lateral_error_m))
-                  : std::abs(truth->lateral_error_m);
-        }
-        if (truth->collided) emit("collision", "critical", EventCode::kCollision, "the robot touched an object", true);
-      }
-      if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
-        command_ = {};
-        mission_.finish_run(true);
-        end_run("done");
-      } else if (tel.stop == nav::StopReason::kInvalidRoute) {
-        command_ = {};
-        mission_.finish_run(false);
-        end_run("failed");
-      }
+    case Mission::kObstacleStop:
+      repeat_step(truth);
       break;
-    }
     case Mission::kIdle:
     case Mission::kDone:
     case Mission::kFailed:
-      command_ = teleop_fresh && mission_.state() == Mission::kIdle ? teleop_cmd : nav::Command{};
+      command_ = teleop.fresh && mission_.state() == Mission::kIdle ? teleop.command : nav::Command{};
       break;
     case Mission::kEstopped:
       command_ = {};
       break;
   }
-  if (mission_.state() == Mission::kEstopped) command_ = {};
-  send_cycle_command();
-  if (before != mission_.state()) on_mission_change(before);
-  publish(before != mission_.state());
+}
+
+void Runtime::teach_step(const std::optional<drivers::GroundTruth>& truth,
+                         const TeleopInput& teleop) {
+  if (truth && truth->collided) {
+    abort_teach_on_collision(*truth);
+    return;
+  }
+  if (teacher_) {
+    if (auto err = teacher_->step(frame_))
+      emit("teach", "warning", EventCode::kTeachSampleRejected, *err, true);
+    if (truth && teacher_->recorder().node_count() > teach_trajectory_.size())
+      teach_trajectory_.push_back(truth->pose);
+  }
+  teach_driver_ = teleop.fresh     ? TeachDriver::kTeleop
+                  : pilot_ && truth ? TeachDriver::kPilot : TeachDriver::kNobody;
+  if (teleop.fresh) {
+    command_ = teleop.command;
+  } else if (pilot_ && truth) {
+    command_ = pilot_->command(*truth);
+    if (pilot_->done()) finish_teach(nullptr);  // stops the robot
+  } else {
+    command_ = {};
+  }
+}
+
+void Runtime::abort_teach_on_collision(const drivers::GroundTruth& truth) {
+  // Driven into something (pilot or teleop): the wheels slip on and the recording would
+  // count travel that never happened. Nothing is stored; the robot stops.
+  // (The mission change is announced at the end of the cycle, as for any other.)
+  (void)mission_.finish_teach();
+  teacher_.reset();
+  pilot_.reset();
+  teach_trajectory_.clear();
+  command_ = {};
+  char where[96];
+  std::snprintf(where, sizeof where, "(%.2f, %.2f)", truth.pose.x_m, truth.pose.y_m);
+  emit("teach", "error", EventCode::kTeachFailed,
+       std::string("teach stopped: the robot drove into something at ") + where +
+           "; nothing stored",
+       true);
+}
+
+void Runtime::repeat_step(const std::optional<drivers::GroundTruth>& truth) {
+  if (!core_) return;
+  const nav::Telemetry& tel = core_->step(frame_);
+  telemetry_ = tel;
+  has_telemetry_ = true;
+  mission_.obstacle(tel.stop == nav::StopReason::kObstacle);
+  check_obstacle_stall(tel);
+  command_ = mission_.state() == Mission::kRepeating ? tel.command : nav::Command{};
+  record_telemetry(tel, truth);
+  tap_scan(tel);
+  if (truth) account_truth(*truth);
+  end_run_at_route_end(tel);
+}
+
+void Runtime::tap_scan(const nav::Telemetry& tel) {
+  if (!scan_tap_ || !run_ || !frame_.scan) return;
+  ScanTapItem item;
+  item.run_id = run_->id;
+  item.t_s = driver_->time_s();
+  item.scan = *frame_.scan;
+  item.estimate = tel.pose_estimate;
+  scan_tap_(std::move(item));
+}
+
+void Runtime::account_truth(const drivers::GroundTruth& truth) {
+  if (std::isfinite(truth.lateral_error_m)) {
+    lateral_error_sum_ += std::abs(truth.lateral_error_m);
+    ++lateral_error_count_;
+    stats_.mean_abs_lateral_error_m = lateral_error_sum_ / static_cast<double>(lateral_error_count_);
+    stats_.max_abs_lateral_error_m =
+        std::isfinite(stats_.max_abs_lateral_error_m)
+            ? std::max(stats_.max_abs_lateral_error_m, std::abs(truth.lateral_error_m))
+            : std::abs(truth.lateral_error_m);
+  }
+  if (truth.collided) emit("collision", "critical", EventCode::kCollision, "the robot touched an object", true);
+}
+
+void Runtime::end_run_at_route_end(const nav::Telemetry& tel) {
+  if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
+    command_ = {};
+    mission_.finish_run(true);
+    end_run("done");
+  } else if (tel.stop == nav::StopReason::kInvalidRoute) {
+    command_ = {};
+    mission_.finish_run(false);
+    end_run("failed");
+  }
 }
 
 void Runtime::record_telemetry(const nav::Telemetry& tel,
