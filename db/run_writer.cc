@@ -193,29 +193,19 @@ void RunWriter::write_record(const Record& r) {
   }
 }
 
+// What one round's transaction wrote, and what failed.
+struct RunWriter::Round {
+  std::uint64_t transitions = 0, events = 0, samples = 0, failed = 0;
+  std::string error;
+  void count(const std::vector<Record>& records) {
+    for (const Record& r : records) (std::holds_alternative<Transition>(r) ? transitions : events)++;
+  }
+};
+
 void RunWriter::drain(std::vector<Record>& records) {
   const double cpu0 = thread_cpu_seconds();
-  // The drop report rides with the records so that it is never lost either.
-  const std::uint64_t dropped = dropped_.load(std::memory_order_relaxed);
-  if (dropped > dropped_reported_) {
-    Event e;
-    const std::int64_t run = last_run_id_.load(std::memory_order_relaxed);
-    if (run > 0) e.run_id = run;
-    e.severity = Severity::kWarning;
-    e.code = "samples_dropped";
-    e.text = std::to_string(dropped - dropped_reported_) +
-             " telemetry samples dropped: the writer queue (capacity " +
-             std::to_string(ring_.size()) + ") was full; " + std::to_string(dropped) +
-             " in total";
-    records.emplace_back(std::move(e));
-    dropped_reported_ = dropped;
-  }
-  // Jobs run after this round's rows are committed (outside a transaction), in their order.
-  std::vector<Job> jobs;
-  for (Record& r : records) {
-    if (auto* j = std::get_if<Job>(&r)) jobs.push_back(std::move(*j));
-  }
-  std::erase_if(records, [](const Record& r) { return std::holds_alternative<Job>(r); });
+  add_drop_report(records);
+  std::vector<Job> jobs = take_jobs(records);
   const std::uint64_t end = tail_.load(std::memory_order_acquire);
   std::uint64_t head = head_.load(std::memory_order_relaxed);
   std::vector<Sample> batch;
@@ -227,75 +217,120 @@ void RunWriter::drain(std::vector<Record>& records) {
     for (std::uint64_t i = 0; i < n; ++i) batch.push_back(ring_[(head + i) % ring_.size()]);
     head += n;
     head_.store(head, std::memory_order_release);  // room for the producer before the commit
-    std::uint64_t transitions = 0, events = 0, samples = 0, failed = 0;
-    std::string error;
+    write_round(records_pending ? &records : nullptr, batch, retry);
+    records_pending = false;
+  }
+  run_jobs(jobs);
+  const double cpu = thread_cpu_seconds() - cpu0;
+  std::lock_guard lk(mu_);
+  stats_.writer_cpu_seconds += cpu;
+  // Back to the front of the queue, in their order, for the next round.
+  records_.insert(records_.begin(), std::make_move_iterator(retry.begin()),
+                  std::make_move_iterator(retry.end()));
+}
+
+void RunWriter::add_drop_report(std::vector<Record>& records) {
+  // The drop report rides with the records so that it is never lost either.
+  const std::uint64_t dropped = dropped_.load(std::memory_order_relaxed);
+  if (dropped <= dropped_reported_) return;
+  Event e;
+  const std::int64_t run = last_run_id_.load(std::memory_order_relaxed);
+  if (run > 0) e.run_id = run;
+  e.severity = Severity::kWarning;
+  e.code = "samples_dropped";
+  e.text = std::to_string(dropped - dropped_reported_) +
+           " telemetry samples dropped: the writer queue (capacity " +
+           std::to_string(ring_.size()) + ") was full; " + std::to_string(dropped) +
+           " in total";
+  records.emplace_back(std::move(e));
+  dropped_reported_ = dropped;
+}
+
+std::vector<RunWriter::Job> RunWriter::take_jobs(std::vector<Record>& records) {
+  // Jobs run after this round's rows are committed (outside a transaction), in their order.
+  std::vector<Job> jobs;
+  for (Record& r : records) {
+    if (auto* j = std::get_if<Job>(&r)) jobs.push_back(std::move(*j));
+  }
+  std::erase_if(records, [](const Record& r) { return std::holds_alternative<Job>(r); });
+  return jobs;
+}
+
+void RunWriter::write_round(std::vector<Record>* records, const std::vector<Sample>& batch,
+                            std::vector<Record>& retry) {
+  Round round;
+  try {
+    sql::Transaction tx(conn_);
+    if (records) {
+      for (const Record& r : *records) write_record(r);
+    }
+    write_samples(batch.data(), batch.size());
+    tx.commit();
+    round.samples = batch.size();
+    if (records) round.count(*records);
+  } catch (const DbError& e) {
+    reset_statements();
+    round.error = e.what();
+    write_one_by_one(records, batch, retry, round);
+  }
+  if (round.failed > 0) {
+    fail(std::to_string(round.failed) + " telemetry record(s) of run " +
+         std::to_string(last_run_id_.load(std::memory_order_relaxed)) + " not stored: " + round.error);
+  }
+  std::lock_guard lk(mu_);
+  stats_.samples_written += round.samples;
+  stats_.transitions_written += round.transitions;
+  stats_.events_written += round.events;
+  stats_.failed_records += round.failed;
+  ++stats_.batches;
+  if (!round.error.empty()) stats_.last_error = round.error;
+}
+
+void RunWriter::write_one_by_one(std::vector<Record>* records, const std::vector<Sample>& batch,
+                                 std::vector<Record>& retry, Round& round) {
+  // Retry one by one so that one bad item cannot take the others with it. A record that
+  // fails because the file stayed locked (kBusy) goes back to the queue for the next round.
+  bool busy = false;
+  auto alone = [&](auto&& write) {
+    busy = false;
     try {
       sql::Transaction tx(conn_);
-      if (records_pending) {
-        for (const Record& r : records) write_record(r);
-      }
-      write_samples(batch.data(), batch.size());
+      write();
       tx.commit();
-      samples = batch.size();
-      if (records_pending) {
-        for (const Record& r : records) (std::holds_alternative<Transition>(r) ? transitions : events)++;
-      }
-    } catch (const DbError& e) {
-      insert_sample_->reset();
-      insert_samples_->reset();
-      insert_transition_->reset();
-      insert_event_->reset();
-      error = e.what();
-      // Retry one by one so that one bad item cannot take the others with it. A record that
-      // fails because the file stayed locked (kBusy) goes back to the queue for the next round.
-      bool busy = false;
-      auto alone = [&](auto&& write) {
-        busy = false;
-        try {
-          sql::Transaction tx(conn_);
-          write();
-          tx.commit();
-          return true;
-        } catch (const DbError& again) {
-          insert_sample_->reset();
-          insert_samples_->reset();
-          insert_transition_->reset();
-          insert_event_->reset();
-          error = again.what();
-          busy = again.code() == DbErrorCode::kBusy;
-          return false;
-        }
-      };
-      if (records_pending) {
-        for (Record& r : records) {
-          if (alone([&] { write_record(r); })) {
-            (std::holds_alternative<Transition>(r) ? transitions : events)++;
-          } else if (busy) {
-            retry.push_back(std::move(r));
-          } else {
-            ++failed;
-          }
-        }
-      }
-      if (!batch.empty() && alone([&] { write_samples(batch.data(), batch.size()); })) {
-        samples = batch.size();
-      } else if (!batch.empty()) {
-        failed += batch.size();  // samples may be lost; they are counted
+      return true;
+    } catch (const DbError& again) {
+      reset_statements();
+      round.error = again.what();
+      busy = again.code() == DbErrorCode::kBusy;
+      return false;
+    }
+  };
+  if (records) {
+    for (Record& r : *records) {
+      if (alone([&] { write_record(r); })) {
+        (std::holds_alternative<Transition>(r) ? round.transitions : round.events)++;
+      } else if (busy) {
+        retry.push_back(std::move(r));
+      } else {
+        ++round.failed;
       }
     }
-    records_pending = false;
-    if (failed > 0) {
-      fail(std::to_string(failed) + " telemetry record(s) of run " +
-           std::to_string(last_run_id_.load(std::memory_order_relaxed)) + " not stored: " + error);
-    }
-    std::lock_guard lk(mu_);
-    stats_.samples_written += samples;
-    stats_.transitions_written += transitions;
-    stats_.events_written += events;
-    stats_.failed_records += failed;
-    ++stats_.batches;
-    if (!error.empty()) stats_.last_error = error;
   }
+  if (!batch.empty() && alone([&] { write_samples(batch.data(), batch.size()); })) {
+    round.samples = batch.size();
+  } else if (!batch.empty()) {
+    round.failed += batch.size();  // samples may be lost; they are counted
+  }
+}
+
+void RunWriter::reset_statements() {
+  insert_sample_->reset();
+  insert_samples_->reset();
+  insert_transition_->reset();
+  insert_event_->reset();
+}
+
+void RunWriter::run_jobs(std::vector<Job>& jobs) {
   for (Job& job : jobs) {
     try {
       job();
@@ -308,12 +343,6 @@ void RunWriter::drain(std::vector<Record>& records) {
       fail(e.what());
     }
   }
-  const double cpu = thread_cpu_seconds() - cpu0;
-  std::lock_guard lk(mu_);
-  stats_.writer_cpu_seconds += cpu;
-  // Back to the front of the queue, in their order, for the next round.
-  records_.insert(records_.begin(), std::make_move_iterator(retry.begin()),
-                  std::make_move_iterator(retry.end()));
 }
 
 // ---- RunRecorder ---------------------------------------------------------------------------

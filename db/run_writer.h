@@ -79,7 +79,19 @@ class RunWriter final : public RunSink {
   using Record = std::variant<Transition, Event, Job>;
   void fail(const std::string& what);
   void run();
+  // One round of the writer: the drop report added, the jobs taken out, the records and the
+  // ring's samples written in batches (write_round), then the jobs run.
+  struct Round;
   void drain(std::vector<Record>& records);
+  void add_drop_report(std::vector<Record>& records);
+  std::vector<Job> take_jobs(std::vector<Record>& records);
+  // One transaction of records (null: none this time) and samples; on failure each alone.
+  void write_round(std::vector<Record>* records, const std::vector<Sample>& batch,
+                   std::vector<Record>& retry);
+  void write_one_by_one(std::vector<Record>* records, const std::vector<Sample>& batch,
+                        std::vector<Record>& retry, Round& round);
+  void reset_statements();
+  void run_jobs(std::vector<Job>& jobs);
   void write_record(const Record& r);
   void write_samples(const Sample* s, std::size_t n);
   std::size_t ring_size() const;

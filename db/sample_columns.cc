@@ -48,8 +48,9 @@ SampleColumn flag(std::string name, std::function<std::uint8_t&(Sample&)> ref) {
           }};
 }
 
-std::vector<SampleColumn> build() {
-  std::vector<SampleColumn> c;
+// Schema 2 and 4: the sample as first stored (run, time, pose, truth, winner, priorities, g, the
+// command, the stop), then the true along-track position.
+void add_first_columns(std::vector<SampleColumn>& c) {
   c.push_back({"run_id", [](sql::Statement& st, int i, const Sample& s) { st.bind(i, s.run_id); },
                [](const sql::Statement& st, int k, Sample& s) { s.run_id = st.column_int(k); },
                [](const Sample& s) { return std::to_string(s.run_id); }});
@@ -94,7 +95,10 @@ std::vector<SampleColumn> build() {
                [](const Sample& s) { return std::string(nav::to_string(s.stop)); }});
   c.push_back(real("confidence", &Sample::confidence));
   c.push_back(real("true_along_m", &Sample::true_along_m));  // schema 4
-  // Schema 5.
+}
+
+// Schema 5 (migration 6): per navigator its alpha, eligibility, why-not, proposal and terms.
+void add_navigator_columns(std::vector<SampleColumn>& c) {
   for (std::size_t n = 0; n < nav::kNavigatorCount; ++n) {
     const std::string name(nav::to_string(static_cast<nav::NavigatorId>(n)));
     auto nav_real = [&](const std::string& col, double NavigatorSample::*m) {
@@ -117,6 +121,11 @@ std::vector<SampleColumn> build() {
     nav_real("offset_" + name + "_m", &NavigatorSample::lateral_offset_m);
     nav_real("integral_" + name + "_rad", &NavigatorSample::integral_correction_rad);
   }
+}
+
+// Schema 5 (migration 6), after the navigators: the filter, the evidence, the sensors' state,
+// the obstacle box, the true heading.
+void add_evidence_columns(std::vector<SampleColumn>& c) {
   c.push_back(real("loc_theta_rad", &Sample::loc_theta_rad));
   c.push_back(real("d_sigma_m", &Sample::d_sigma_m));
   c.push_back(real("odometry_d_m", &Sample::odometry_d_m));
@@ -144,6 +153,13 @@ std::vector<SampleColumn> build() {
                },
                [](const Sample& s) { return s.obstacle_points < 0 ? std::string() : std::to_string(s.obstacle_points); }});
   c.push_back(real("true_theta_rad", &Sample::true_theta_rad));
+}
+
+std::vector<SampleColumn> build() {
+  std::vector<SampleColumn> c;
+  add_first_columns(c);
+  add_navigator_columns(c);
+  add_evidence_columns(c);
   return c;
 }
 
