@@ -3,6 +3,8 @@ add_library(magnav_db STATIC
   checksum.cc
   database.cc
   route_file.cc
+  route_file_csv.cc
+  route_file_json.cc
   route_file_meta.cc
   route_repository.cc
   run_repository.cc

@@ -24,7 +24,8 @@ target_include_directories(fuzzlib_nav PUBLIC ${src})
 target_link_libraries(fuzzlib_nav PUBLIC Eigen3::Eigen PRIVATE magnav_warnings)
 
 # Route files need only the checksum and the file code (no SQLite).
-add_library(fuzzlib_route_file STATIC ${src}/db/route_file.cc ${src}/db/route_file_meta.cc ${src}/db/checksum.cc)
+add_library(fuzzlib_route_file STATIC ${src}/db/route_file.cc ${src}/db/route_file_csv.cc
+  ${src}/db/route_file_json.cc ${src}/db/route_file_meta.cc ${src}/db/checksum.cc)
 target_link_libraries(fuzzlib_route_file PUBLIC fuzzlib_nav PRIVATE nlohmann_json::nlohmann_json magnav_warnings)
 
 add_library(fuzzlib_replay STATIC
