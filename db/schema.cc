@@ -6,10 +6,10 @@ namespace {
 
 constexpr const char* kNow = "(strftime('%Y-%m-%dT%H:%M:%fZ','now'))";
 
-std::vector<Migration> build_migrations() {
+// Routes, their versions and nodes.
+Migration routes_v1() {
   const std::string now = kNow;
-  std::vector<Migration> list;
-  list.push_back({1, R"(
+  return {1, R"(
 CREATE TABLE routes(
   id INTEGER PRIMARY KEY,
   name TEXT NOT NULL UNIQUE CHECK(length(name) BETWEEN 1 AND 200),
@@ -37,8 +37,13 @@ CREATE TABLE route_nodes(
   x_m REAL NOT NULL,
   y_m REAL NOT NULL,
   PRIMARY KEY(version_id, idx)) WITHOUT ROWID;
-)"});
-  list.push_back({2, R"(
+)"};
+}
+
+// Runs, their samples, transitions and events.
+Migration runs_v2() {
+  const std::string now = kNow;
+  return {2, R"(
 CREATE TABLE runs(
   id INTEGER PRIMARY KEY,
   route_version_id INTEGER NOT NULL REFERENCES route_versions(id) ON DELETE RESTRICT,
@@ -79,28 +84,42 @@ CREATE TABLE events(
   severity TEXT NOT NULL CHECK(severity IN ('info','warning','error','critical')),
   code TEXT NOT NULL,
   text TEXT NOT NULL);
-)"});
-  list.push_back({3, R"(
+)"};
+}
+
+// Where a version came from; the indexes of runs and events.
+Migration route_source_and_indexes_v3() {
+  return {3, R"(
 ALTER TABLE route_versions ADD COLUMN source TEXT NOT NULL DEFAULT 'teach'
   CHECK(source IN ('teach','import'));
 CREATE INDEX runs_by_version ON runs(route_version_id);
 CREATE INDEX events_by_run ON events(run_id);
-)"});
-  // The true along-track position (simulator, or a replayed log with truth_along_m).
-  list.push_back({4, R"(
+)"};
+}
+
+// The true along-track position (simulator, or a replayed log with truth_along_m).
+Migration true_along_v4() {
+  return {4, R"(
 ALTER TABLE run_samples ADD COLUMN true_along_m REAL;
-)"});
-  // The e-stop latch: at most one row; present while the robot is e-stopped (db/safety_latch.h).
-  list.push_back({5, R"(
+)"};
+}
+
+// The e-stop latch: at most one row; present while the robot is e-stopped (db/safety_latch.h).
+Migration safety_latch_v5() {
+  const std::string now = kNow;
+  return {5, R"(
 CREATE TABLE safety_latch(
   id INTEGER PRIMARY KEY CHECK(id = 1),
   reason TEXT NOT NULL,
   since TEXT NOT NULL DEFAULT )" + now + R"();
-)"});
-  // Everything else the dashboard shows of a cycle (db/README.md "Samples"): each navigator's
-  // alpha, eligibility, why-not, proposal and terms; the evidence; the filter; the obstacle box;
-  // the true heading. Rows written before stay readable: their new columns are NULL.
-  list.push_back({6, R"(
+)"};
+}
+
+// Everything else the dashboard shows of a cycle (db/README.md "Samples"): each navigator's
+// alpha, eligibility, why-not, proposal and terms; the evidence; the filter; the obstacle box;
+// the true heading. Rows written before stay readable: their new columns are NULL.
+Migration sample_evidence_v6() {
+  return {6, R"(
 ALTER TABLE run_samples ADD COLUMN alpha_odometry REAL;
 ALTER TABLE run_samples ADD COLUMN eligible_odometry INTEGER;
 ALTER TABLE run_samples ADD COLUMN why_not_odometry TEXT;
@@ -153,16 +172,14 @@ ALTER TABLE run_samples ADD COLUMN obstacle INTEGER;
 ALTER TABLE run_samples ADD COLUMN obstacle_distance_m REAL;
 ALTER TABLE run_samples ADD COLUMN obstacle_points INTEGER;
 ALTER TABLE run_samples ADD COLUMN true_theta_rad REAL;
-)"});
-  return list;
+)"};
 }
 
-// The migrations after version 6 (build_migrations is long enough).
-std::vector<Migration> with_later_migrations(std::vector<Migration> list) {
-  // Where a route version was taught and where it really ran: the scenario (NULL: unknown, an
-  // import without one or a version stored before version 7), the true taught path in the
-  // scenario's world frame when it is known (route_true_path), and the day a run started with.
-  list.push_back({7, R"(
+// Where a route version was taught and where it really ran: the scenario (NULL: unknown, an
+// import without one or a version stored before version 7), the true taught path in the
+// scenario's world frame when it is known (route_true_path), and the day a run started with.
+Migration provenance_v7() {
+  return {7, R"(
 ALTER TABLE route_versions ADD COLUMN scenario TEXT;
 CREATE TABLE route_true_path(
   version_id INTEGER NOT NULL REFERENCES route_versions(id) ON DELETE CASCADE,
@@ -172,14 +189,19 @@ CREATE TABLE route_true_path(
   theta_rad REAL NOT NULL,
   PRIMARY KEY(version_id, idx)) WITHOUT ROWID;
 ALTER TABLE runs ADD COLUMN day INTEGER;
-)"});
-  return list;
+)"};
+}
+
+// The steps in order: one function each.
+std::vector<Migration> build_migrations() {
+  return {routes_v1(), runs_v2(), route_source_and_indexes_v3(), true_along_v4(),
+          safety_latch_v5(), sample_evidence_v6(), provenance_v7()};
 }
 
 }  // namespace
 
 const std::vector<Migration>& migrations() {
-  static const std::vector<Migration> list = with_later_migrations(build_migrations());
+  static const std::vector<Migration> list = build_migrations();
   return list;
 }
 
