@@ -161,6 +161,73 @@ std::optional<ActionType> parse_action_type(std::string_view s) {
   return std::nullopt;
 }
 
+namespace {
+
+// An action's actionParameters (when present): releaseEstop's `to`, nothing else. False with
+// refusal.description set when they cannot be obeyed.
+bool read_action_parameters(const json& a, ActionType type, Action& act, ActionState& refusal) {
+  if (!a.contains("actionParameters")) return true;
+  const json& params = a["actionParameters"];
+  bool bad = !params.is_array();
+  if (!bad) {
+    for (const json& p : params) {
+      if (!p.is_object() || !p.contains("key") || !p["key"].is_string() || !p.contains("value")) {
+        bad = true;
+        break;
+      }
+      const std::string key = p["key"];
+      if (type == ActionType::kReleaseEstop && key == "to" && p["value"].is_string()) {
+        const std::string to = p["value"];
+        if (to == "idle") act.release_to = runtime::Mission::kIdle;
+        else if (to == "paused") act.release_to = runtime::Mission::kPaused;
+        else {
+          refusal.description = "releaseEstop: to must be \"idle\" or \"paused\"";
+          bad = true;
+          break;
+        }
+      } else {
+        refusal.description = std::string(to_string(type)) + ": unknown parameter '" + key + "'";
+        bad = true;
+        break;
+      }
+    }
+  }
+  if (bad && refusal.description.empty()) refusal.description = "actionParameters must be an array of {key, value}";
+  return !bad;
+}
+
+// One action at the operator door: accepted (an estop first) or refused with why.
+void read_operator_action(const json& a, ActionState refusal, std::optional<ActionType> type,
+                          ParsedActions& out) {
+  if (refusal.id.empty()) {
+    refusal.description = "actionId (a non-empty string) is required";
+    out.refused.push_back(refusal);
+    return;
+  }
+  if (!type) {
+    refusal.description = "unknown actionType '" + refusal.type +
+                          "' (estop, releaseEstop, startPause, stopPause, cancelOrder, stateRequest)";
+    out.refused.push_back(refusal);
+    return;
+  }
+  Action act{refusal.id, *type, runtime::Mission::kIdle};
+  if (!read_action_parameters(a, *type, act, refusal)) {
+    out.refused.push_back(refusal);
+    return;
+  }
+  if (*type == ActionType::kEstop) {
+    out.accepted.insert(out.accepted.begin(), act);  // the e-stop goes first
+  } else {
+    out.accepted.push_back(act);
+  }
+}
+
+std::string string_member(const json& a, const char* key) {
+  return a.is_object() && a.contains(key) && a[key].is_string() ? a[key].get<std::string>() : "";
+}
+
+}  // namespace
+
 ParsedActions parse_instant_actions(std::string_view payload, Door door) {
   ParsedActions out;
   json root = json::parse(payload.begin(), payload.end(), nullptr, false);
@@ -181,69 +248,21 @@ ParsedActions parse_instant_actions(std::string_view payload, Door door) {
   for (const json& a : *actions) {
     ActionState refusal;
     refusal.status = "FAILED";
-    refusal.id = a.is_object() && a.contains("actionId") && a["actionId"].is_string() ? a["actionId"].get<std::string>() : "";
-    refusal.type = a.is_object() && a.contains("actionType") && a["actionType"].is_string() ? a["actionType"].get<std::string>() : "";
+    refusal.id = string_member(a, "actionId");
+    refusal.type = string_member(a, "actionType");
     const auto type = parse_action_type(refusal.type);
-    if (door == Door::kStopOnly) {
-      // Whatever else the message holds, at this door it is an e-stop.
-      if (type != ActionType::kEstop && !refusal.type.empty()) {
-        refusal.description = "only estop is accepted on instantActions/estop (operators use instantActions)";
-        out.refused.push_back(refusal);
-      }
-      if (!estop_seen) {
-        out.accepted.insert(out.accepted.begin(), {refusal.id.empty() ? "unreadable" : refusal.id, ActionType::kEstop, runtime::Mission::kIdle});
-        estop_seen = true;
-      }
+    if (door != Door::kStopOnly) {
+      read_operator_action(a, refusal, type, out);
       continue;
     }
-    if (refusal.id.empty()) {
-      refusal.description = "actionId (a non-empty string) is required";
+    // Whatever else the message holds, at this door it is an e-stop.
+    if (type != ActionType::kEstop && !refusal.type.empty()) {
+      refusal.description = "only estop is accepted on instantActions/estop (operators use instantActions)";
       out.refused.push_back(refusal);
-      continue;
     }
-    if (!type) {
-      refusal.description = "unknown actionType '" + refusal.type +
-                            "' (estop, releaseEstop, startPause, stopPause, cancelOrder, stateRequest)";
-      out.refused.push_back(refusal);
-      continue;
-    }
-    Action act{refusal.id, *type, runtime::Mission::kIdle};
-    if (a.contains("actionParameters")) {
-      const json& params = a["actionParameters"];
-      bool bad = !params.is_array();
-      if (!bad) {
-        for (const json& p : params) {
-          if (!p.is_object() || !p.contains("key") || !p["key"].is_string() || !p.contains("value")) {
-            bad = true;
-            break;
-          }
-          const std::string key = p["key"];
-          if (*type == ActionType::kReleaseEstop && key == "to" && p["value"].is_string()) {
-            const std::string to = p["value"];
-            if (to == "idle") act.release_to = runtime::Mission::kIdle;
-            else if (to == "paused") act.release_to = runtime::Mission::kPaused;
-            else {
-              refusal.description = "releaseEstop: to must be \"idle\" or \"paused\"";
-              bad = true;
-              break;
-            }
-          } else {
-            refusal.description = std::string(to_string(*type)) + ": unknown parameter '" + key + "'";
-            bad = true;
-            break;
-          }
-        }
-      }
-      if (bad) {
-        if (refusal.description.empty()) refusal.description = "actionParameters must be an array of {key, value}";
-        out.refused.push_back(refusal);
-        continue;
-      }
-    }
-    if (*type == ActionType::kEstop) {
-      out.accepted.insert(out.accepted.begin(), act);  // the e-stop goes first
-    } else {
-      out.accepted.push_back(act);
+    if (!estop_seen) {
+      out.accepted.insert(out.accepted.begin(), {refusal.id.empty() ? "unreadable" : refusal.id, ActionType::kEstop, runtime::Mission::kIdle});
+      estop_seen = true;
     }
   }
   if (door == Door::kStopOnly && !estop_seen) out.accepted.push_back({"unnamed", ActionType::kEstop, runtime::Mission::kIdle});
