@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
 #include <unordered_map>
 
 #include "nav/navigators.h"
@@ -66,6 +69,150 @@ void estimate_offset(const nav::LateralDistances& map, const nav::LateralDistanc
   r.now_g = now;
 }
 
+// The |errors| gathered over the revisits, summarized into the report at the end.
+struct RevisitErrors {
+  std::vector<double> both, one, any, both_present, flipped;
+  std::array<std::vector<double>, nav::kLateralFrameCount> by_frame;
+  std::array<std::vector<double>, 2> by_front_edge, kept_by_front_edge;
+};
+
+// The scan an earlier pass left nearest (by options.map_choice) within the radius and heading.
+struct MapMatch {
+  std::size_t index = 0;
+  double distance_m = 0.0, heading_rad = 0.0;
+};
+
+std::optional<MapMatch> find_map_scan(const SpatialGrid& grid, const std::vector<CarmenScanG>& scans,
+                                      std::size_t i, const CarmenRevisitOptions& options) {
+  const CarmenScanG& now = scans[i];
+  std::size_t best = i;
+  double best_key = 0.0, best_distance = 0.0, best_heading = 0.0;
+  const bool by_along = options.map_choice == CarmenRevisitOptions::MapChoice::kNearestAlongTrack;
+  grid.for_each_near(now.pose.x_m, now.pose.y_m, [&](std::size_t j) {
+    const nav::Pose2& p = scans[j].pose;
+    const double dx = now.pose.x_m - p.x_m, dy = now.pose.y_m - p.y_m;
+    const double d = std::hypot(dx, dy);
+    const double h = wrap(now.pose.theta_rad - p.theta_rad);
+    if (d > options.revisit_radius_meters || std::fabs(h) > options.revisit_heading_radians) return;
+    const double along = std::fabs(std::cos(p.theta_rad) * dx + std::sin(p.theta_rad) * dy);
+    const double key = by_along ? along : d;
+    // Ties go to the earliest.
+    if (best == i || key < best_key || (key == best_key && j < best)) {
+      best = j;
+      best_key = key;
+      best_distance = d;
+      best_heading = h;
+    }
+  });
+  if (best == i) return std::nullopt;
+  return MapMatch{best, best_distance, best_heading};
+}
+
+// The chosen frame with the front-edge correction off [0] and on [1], compared on the same
+// revisits: those both of whose sides pass the paper's rule (which does not depend on the
+// gains; a revisit left without an estimate counts as its whole offset), and those both
+// usable with the correction on (a subset: the sides it keeps).
+void compare_front_edge(const CarmenRevisit& r, const CarmenRevisit& other, bool on,
+                        RevisitErrors& errors) {
+  const CarmenRevisit& off_r = on ? other : r;
+  const CarmenRevisit& on_r = on ? r : other;
+  auto missed = [](const CarmenRevisit& v) {
+    return std::isnan(v.estimate_m) ? -v.true_offset_m : v.error_m;
+  };
+  if (off_r.paper_usable_windows == 2) {
+    errors.by_front_edge[0].push_back(missed(off_r));
+    errors.by_front_edge[1].push_back(missed(on_r));
+  }
+  if (on_r.usable_windows == 2) {
+    errors.kept_by_front_edge[0].push_back(off_r.error_m);
+    errors.kept_by_front_edge[1].push_back(on_r.error_m);
+  }
+}
+
+// Revisit i of map scan m: the true offset, the estimate in every frame (the revisit keeps the
+// one in windows.frame) and with the front-edge correction toggled.
+CarmenRevisit evaluate_revisit(const CarmenScanG& now, const CarmenScanG& map, const CarmenScan& source,
+                               std::size_t i, const MapMatch& m, const CarmenRevisitOptions& options,
+                               RevisitErrors& errors) {
+  CarmenRevisit r;
+  r.current = i;
+  r.map = m.index;
+  r.distance_m = m.distance_m;
+  r.heading_difference_rad = m.heading_rad;
+  const double dx = now.pose.x_m - map.pose.x_m, dy = now.pose.y_m - map.pose.y_m;
+  r.true_offset_m = -std::sin(map.pose.theta_rad) * dx + std::cos(map.pose.theta_rad) * dy;
+  r.along_offset_m = std::cos(map.pose.theta_rad) * dx + std::sin(map.pose.theta_rad) * dy;
+  // The current scan's g in each frame: as stored (robot), turned into the map scan's heading
+  // (route: the heading difference plays the navigator's theta_t - theta_n), and also laid back
+  // by the along-track displacement (node: it plays d_t - d_n).
+  const nav::LidarScan now_scan = to_lidar_scan(source);
+  auto g_in = [&](nav::LateralFrame frame, const nav::LateralWindowOptions& windows) {
+    return nav::compute_lateral_distances(
+        now_scan, windows, frame == nav::LateralFrame::kRobot ? 0.0 : m.heading_rad,
+        frame == nav::LateralFrame::kNode ? r.along_offset_m : 0.0);
+  };
+  std::array<nav::LateralDistances, nav::kLateralFrameCount> now_g{};
+  now_g[static_cast<int>(nav::LateralFrame::kRobot)] = now.g;
+  now_g[static_cast<int>(nav::LateralFrame::kRoute)] =
+      g_in(nav::LateralFrame::kRoute, options.windows);
+  now_g[static_cast<int>(nav::LateralFrame::kNode)] =
+      g_in(nav::LateralFrame::kNode, options.windows);
+  // Estimated in every frame; the revisit keeps the one in windows.frame.
+  const CarmenRevisit poses = r;
+  for (int f = 0; f < nav::kLateralFrameCount; ++f) {
+    CarmenRevisit in_frame = poses;
+    estimate_offset(map.g, now_g[f], options.usable_difference_meters, in_frame);
+    if (in_frame.usable_windows == 2) errors.by_frame[f].push_back(in_frame.error_m);
+    if (f == static_cast<int>(options.windows.frame)) r = in_frame;
+  }
+  nav::LateralWindowOptions toggled = options.windows;
+  toggled.front_edge_correction = !toggled.front_edge_correction;
+  CarmenRevisit other = poses;
+  estimate_offset(map.g, g_in(options.windows.frame, toggled), options.usable_difference_meters,
+                  other);
+  compare_front_edge(r, other, options.windows.front_edge_correction, errors);
+  return r;
+}
+
+// Counts the revisit by its usable windows and gathers its errors.
+void count_revisit(const CarmenRevisit& r, const CarmenScanG& map, CarmenRevisitReport& report,
+                   RevisitErrors& errors) {
+  switch (r.usable_windows) {
+    case 2:
+      ++report.both_usable;
+      errors.both.push_back(r.error_m);
+      errors.flipped.push_back(-r.estimate_m - r.true_offset_m);
+      break;
+    case 1:
+      ++report.one_usable;
+      errors.one.push_back(r.error_m);
+      break;
+    default:
+      ++report.none_usable;
+      break;
+  }
+  if (r.usable_windows > 0) errors.any.push_back(r.error_m);
+  if (r.present_windows == 2) {
+    const double e = 0.5 * ((map.g.gl_m - r.now_g.gl_m) + (r.now_g.gr_m - map.g.gr_m));
+    errors.both_present.push_back(e - r.true_offset_m);
+  }
+}
+
+void summarize(const RevisitErrors& errors, const CarmenRevisitOptions& options,
+               CarmenRevisitReport& report) {
+  report.both = summarize_abs(errors.both);
+  report.one = summarize_abs(errors.one);
+  report.any = summarize_abs(errors.any);
+  report.both_present = summarize_abs(errors.both_present);
+  report.both_sign_flipped = summarize_abs(errors.flipped);
+  for (int f = 0; f < nav::kLateralFrameCount; ++f) report.both_by_frame[f] = summarize_abs(errors.by_frame[f]);
+  for (int c = 0; c < 2; ++c) {
+    report.both_by_front_edge[c] = summarize_abs(errors.by_front_edge[c]);
+    report.kept_by_front_edge[c] = summarize_abs(errors.kept_by_front_edge[c]);
+  }
+  report.both_paper_usable = report.both_by_front_edge[options.windows.front_edge_correction ? 1 : 0];
+}
+
 }  // namespace
 
 std::optional<std::string> check_window_geometry(const nav::LidarScan& scan,
@@ -87,20 +234,19 @@ std::optional<std::string> check_window_geometry(const nav::LidarScan& scan,
   return std::nullopt;
 }
 
-ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
-                                                          const CarmenRevisitOptions& options) {
-  using Result = ParseResult<CarmenRevisitReport>;
-  CarmenRevisitReport report;
-  report.source = log.source;
-  std::vector<const CarmenScan*> source_scans;  // parallel to report.scans
+namespace {
+
+// The scans of options.laser_id with their pose, travel and g (source_scans: the log's scan of
+// each); an error naming the line when one has no pose or does not hold the windows.
+std::optional<std::string> collect_scans(const CarmenLog& log, const CarmenRevisitOptions& options,
+                                         CarmenRevisitReport& report,
+                                         std::vector<const CarmenScan*>& source_scans) {
   for (const CarmenScan& s : log.scans) {
     if (s.laser_id != options.laser_id) continue;
     const std::string where = log.source + ":" + std::to_string(s.line) + ": ";
-    if (!s.has_pose) return Result::fail(where + s.message + " has no pose (no ODOM line before it)");
+    if (!s.has_pose) return where + s.message + " has no pose (no ODOM line before it)";
     const nav::LidarScan scan = to_lidar_scan(s);
-    if (const auto bad = check_window_geometry(scan, options.windows)) {
-      return Result::fail(where + *bad);
-    }
+    if (const auto bad = check_window_geometry(scan, options.windows)) return where + *bad;
     CarmenScanG g;
     g.line = s.line;
     g.pose = s.pose;
@@ -117,14 +263,22 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
   }
   report.scans_used = report.scans.size();
   report.path_length_m = report.scans.empty() ? 0.0 : report.scans.back().travel_m;
+  return std::nullopt;
+}
 
+}  // namespace
+
+ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
+                                                          const CarmenRevisitOptions& options) {
+  using Result = ParseResult<CarmenRevisitReport>;
+  CarmenRevisitReport report;
+  report.source = log.source;
+  std::vector<const CarmenScan*> source_scans;  // parallel to report.scans
+  if (auto err = collect_scans(log, options, report, source_scans)) return Result::fail(*err);
   // Scans enter the grid once they are min_travel_between behind the current one.
-  const double radius = options.revisit_radius_meters;
-  SpatialGrid grid(std::max(radius, 1e-3));
+  SpatialGrid grid(std::max(options.revisit_radius_meters, 1e-3));
   std::size_t next_to_insert = 0;
-  std::vector<double> err_both, err_one, err_any, err_both_present, err_flipped;
-  std::array<std::vector<double>, nav::kLateralFrameCount> err_by_frame;
-  std::array<std::vector<double>, 2> err_by_front_edge, err_kept_by_front_edge;
+  RevisitErrors errors;
   for (std::size_t i = 0; i < report.scans.size(); ++i) {
     const CarmenScanG& now = report.scans[i];
     while (next_to_insert < i &&
@@ -133,115 +287,14 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
                   next_to_insert);
       ++next_to_insert;
     }
-    std::size_t best = i;
-    double best_key = 0.0, best_distance = 0.0, best_heading = 0.0;
-    const bool by_along = options.map_choice == CarmenRevisitOptions::MapChoice::kNearestAlongTrack;
-    grid.for_each_near(now.pose.x_m, now.pose.y_m, [&](std::size_t j) {
-      const nav::Pose2& p = report.scans[j].pose;
-      const double dx = now.pose.x_m - p.x_m, dy = now.pose.y_m - p.y_m;
-      const double d = std::hypot(dx, dy);
-      const double h = wrap(now.pose.theta_rad - p.theta_rad);
-      if (d > radius || std::fabs(h) > options.revisit_heading_radians) return;
-      const double along = std::fabs(std::cos(p.theta_rad) * dx + std::sin(p.theta_rad) * dy);
-      const double key = by_along ? along : d;
-      // Ties go to the earliest.
-      if (best == i || key < best_key || (key == best_key && j < best)) {
-        best = j;
-        best_key = key;
-        best_distance = d;
-        best_heading = h;
-      }
-    });
-    if (best == i) continue;
-    const CarmenScanG& map = report.scans[best];
-    CarmenRevisit r;
-    r.current = i;
-    r.map = best;
-    r.distance_m = best_distance;
-    r.heading_difference_rad = best_heading;
-    const double dx = now.pose.x_m - map.pose.x_m, dy = now.pose.y_m - map.pose.y_m;
-    r.true_offset_m = -std::sin(map.pose.theta_rad) * dx + std::cos(map.pose.theta_rad) * dy;
-    r.along_offset_m = std::cos(map.pose.theta_rad) * dx + std::sin(map.pose.theta_rad) * dy;
-    // The current scan's g in each frame: as stored (robot), turned into the map scan's heading
-    // (route: the heading difference plays the navigator's theta_t - theta_n), and also laid back
-    // by the along-track displacement (node: it plays d_t - d_n).
-    const nav::LidarScan now_scan = to_lidar_scan(*source_scans[i]);
-    auto g_in = [&](nav::LateralFrame frame, const nav::LateralWindowOptions& windows) {
-      return nav::compute_lateral_distances(
-          now_scan, windows, frame == nav::LateralFrame::kRobot ? 0.0 : best_heading,
-          frame == nav::LateralFrame::kNode ? r.along_offset_m : 0.0);
-    };
-    std::array<nav::LateralDistances, nav::kLateralFrameCount> now_g{};
-    now_g[static_cast<int>(nav::LateralFrame::kRobot)] = now.g;
-    now_g[static_cast<int>(nav::LateralFrame::kRoute)] =
-        g_in(nav::LateralFrame::kRoute, options.windows);
-    now_g[static_cast<int>(nav::LateralFrame::kNode)] =
-        g_in(nav::LateralFrame::kNode, options.windows);
-    // Estimated in every frame; the revisit keeps the one in windows.frame.
-    const CarmenRevisit poses = r;
-    for (int f = 0; f < nav::kLateralFrameCount; ++f) {
-      CarmenRevisit in_frame = poses;
-      estimate_offset(map.g, now_g[f], options.usable_difference_meters, in_frame);
-      if (in_frame.usable_windows == 2) err_by_frame[f].push_back(in_frame.error_m);
-      if (f == static_cast<int>(options.windows.frame)) r = in_frame;
-    }
-    // The chosen frame with the front-edge correction off [0] and on [1], compared on the same
-    // revisits: those both of whose sides pass the paper's rule (which does not depend on the
-    // gains; a revisit left without an estimate counts as its whole offset), and those both
-    // usable with the correction on (a subset: the sides it keeps).
-    {
-      nav::LateralWindowOptions toggled = options.windows;
-      toggled.front_edge_correction = !toggled.front_edge_correction;
-      CarmenRevisit other = poses;
-      estimate_offset(map.g, g_in(options.windows.frame, toggled), options.usable_difference_meters,
-                      other);
-      const bool on = options.windows.front_edge_correction;
-      const CarmenRevisit& off_r = on ? other : r;
-      const CarmenRevisit& on_r = on ? r : other;
-      auto missed = [](const CarmenRevisit& v) {
-        return std::isnan(v.estimate_m) ? -v.true_offset_m : v.error_m;
-      };
-      if (off_r.paper_usable_windows == 2) {
-        err_by_front_edge[0].push_back(missed(off_r));
-        err_by_front_edge[1].push_back(missed(on_r));
-      }
-      if (on_r.usable_windows == 2) {
-        err_kept_by_front_edge[0].push_back(off_r.error_m);
-        err_kept_by_front_edge[1].push_back(on_r.error_m);
-      }
-    }
-    switch (r.usable_windows) {
-      case 2:
-        ++report.both_usable;
-        err_both.push_back(r.error_m);
-        err_flipped.push_back(-r.estimate_m - r.true_offset_m);
-        break;
-      case 1:
-        ++report.one_usable;
-        err_one.push_back(r.error_m);
-        break;
-      default:
-        ++report.none_usable;
-        break;
-    }
-    if (r.usable_windows > 0) err_any.push_back(r.error_m);
-    if (r.present_windows == 2) {
-      const double e = 0.5 * ((map.g.gl_m - r.now_g.gl_m) + (r.now_g.gr_m - map.g.gr_m));
-      err_both_present.push_back(e - r.true_offset_m);
-    }
+    const auto match = find_map_scan(grid, report.scans, i, options);
+    if (!match) continue;
+    const CarmenScanG& map = report.scans[match->index];
+    const CarmenRevisit r = evaluate_revisit(now, map, *source_scans[i], i, *match, options, errors);
+    count_revisit(r, map, report, errors);
     report.revisits.push_back(r);
   }
-  report.both = summarize_abs(err_both);
-  report.one = summarize_abs(err_one);
-  report.any = summarize_abs(err_any);
-  report.both_present = summarize_abs(err_both_present);
-  report.both_sign_flipped = summarize_abs(err_flipped);
-  for (int f = 0; f < nav::kLateralFrameCount; ++f) report.both_by_frame[f] = summarize_abs(err_by_frame[f]);
-  for (int c = 0; c < 2; ++c) {
-    report.both_by_front_edge[c] = summarize_abs(err_by_front_edge[c]);
-    report.kept_by_front_edge[c] = summarize_abs(err_kept_by_front_edge[c]);
-  }
-  report.both_paper_usable = report.both_by_front_edge[options.windows.front_edge_correction ? 1 : 0];
+  summarize(errors, options, report);
   return Result::ok(std::move(report));
 }
 
