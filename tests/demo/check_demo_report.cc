@@ -83,6 +83,81 @@ double num(const nlohmann::json& v) { return v.is_number() ? v.get<double>() : N
 
 bool near(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(b)); }
 
+// One method of one course of a suite report: its runs, outcomes and the course's figures.
+void check_course_method(const nlohmann::json& m, const std::string& what, const std::string& name,
+                         int seeds, double paper) {
+  expect(m.at("method") == name, what + ": methods in order");
+  const int runs = m.at("runs").get<int>(), done = m.at("completed").get<int>();
+  expect(runs == seeds, what + ": one run per seed");
+  expect(done >= 0 && done <= runs, what + ": completed within 0..runs");
+  int sum = 0;
+  for (const auto& [k, v] : m.at("outcomes").items()) sum += v.get<int>();
+  expect(sum == runs, what + ": outcomes add up to the runs");
+  expect(m.at("outcomes").at("completed").get<int>() == done, what + ": completed outcome count");
+  expect(m.at("runs_by_seed").size() == static_cast<std::size_t>(runs), what + ": a record per run");
+  double w = 0, ws = 0;
+  int counted = 0;
+  for (const auto& r : m.at("runs_by_seed")) {
+    const double mean = num(r.at("lateral_mean_m")), p95 = num(r.at("lateral_p95_m")), mx = num(r.at("lateral_max_m"));
+    if (r.at("lateral_weight_m").get<double>() > 0) {
+      expect(mean >= 0 && mean <= mx + 1e-12, what + ": run mean within 0..max");
+      expect(p95 >= 0 && p95 <= mx + 1e-12, what + ": run p95 within 0..max");
+    }
+    if (r.at("outcome") != "completed") continue;
+    ++counted;
+    expect(r.at("progress_m").get<double>() > 0.5 * r.at("route_length_m").get<double>(),
+           what + ": a completed run got to the end");
+    w += r.at("lateral_weight_m").get<double>();
+    ws += r.at("lateral_weight_m").get<double>() * mean;
+  }
+  expect(counted == done, what + ": completed runs listed");
+  const auto& e = m.at("lateral_error_completed");
+  if (done > 0) {
+    expect(near(num(e.at("mean_m")), ws / w), what + ": course mean = the completed runs' weighted mean");
+    expect(num(e.at("p95_m")) >= num(e.at("p50_m")), what + ": p95 >= p50");
+    expect(num(e.at("p95_m")) <= num(e.at("max_m")) + 1e-12, what + ": p95 <= max");
+    expect(m.at("within_paper").get<bool>() == (num(e.at("mean_m")) <= paper), what + ": within_paper");
+  } else {
+    expect(e.at("mean_m").is_null(), what + ": no mean without a completed run");
+  }
+}
+
+// The set's summary of method i: its figures from the courses'.
+void check_method_summary(const nlohmann::json& j, std::size_t i, const std::string& name, int courses,
+                          int seeds, double paper) {
+  const auto& s = j.at("methods")[i];
+  const std::string what = "summary " + name;
+  int runs = 0, done = 0, with = 0, within = 0;
+  double mean_sum = 0, p95_lo = INFINITY, p95_hi = -INFINITY;
+  bool worst_found = false;
+  for (const auto& c : j.at("courses")) {
+    const auto& m = c.at("methods")[i];
+    runs += m.at("runs").get<int>();
+    done += m.at("completed").get<int>();
+    if (c.at("name") == s.at("worst_course").at("name")) worst_found = true;
+    if (m.at("completed").get<int>() == 0) continue;
+    const auto& e = m.at("lateral_error_completed");
+    ++with;
+    mean_sum += num(e.at("mean_m"));
+    within += num(e.at("mean_m")) <= paper;
+    p95_lo = std::min(p95_lo, num(e.at("p95_m")));
+    p95_hi = std::max(p95_hi, num(e.at("p95_m")));
+  }
+  expect(s.at("method") == name, what + ": method");
+  expect(s.at("runs").get<int>() == runs && runs == courses * seeds, what + ": runs = courses x seeds");
+  expect(s.at("completed").get<int>() == done, what + ": completed = sum over courses");
+  expect(s.at("courses_with_completion").get<int>() == with, what + ": courses with a completion");
+  expect(s.at("courses_within_paper").get<int>() == within, what + ": courses within the paper's mean");
+  expect(worst_found, what + ": the worst course is one of the set");
+  if (with > 0) {
+    expect(near(num(s.at("mean_of_course_means_m")), mean_sum / with), what + ": mean of the course means");
+    const double p95 = num(s.at("lateral_error_completed").at("p95_m"));
+    expect(p95 >= p95_lo - 1e-12 && p95 <= p95_hi + 1e-12,
+           what + ": pooled p95 within the courses' p95 range");
+    expect(p95 >= num(s.at("lateral_error_completed").at("p50_m")), what + ": pooled p95 >= p50");
+  }
+}
+
 // --suite REPORT COURSES SEEDS METHODS: a `magnav demo --suite --json` report of COURSES courses,
 // SEEDS seeds, the comma-separated METHODS in that order.
 int suite(const char* path, int courses, int seeds, const std::string& method_list) {
@@ -104,78 +179,11 @@ int suite(const char* path, int courses, int seeds, const std::string& method_li
       expect(c.at("length_m").get<double>() >= 500 && c.at("length_m").get<double>() <= 900,
              cn + ": 500-900 m long");
       expect(c.at("methods").size() == names.size(), cn + ": every method");
-      for (std::size_t i = 0; i < names.size() && i < c.at("methods").size(); ++i) {
-        const auto& m = c.at("methods")[i];
-        const std::string what = cn + " " + names[i];
-        expect(m.at("method") == names[i], what + ": methods in order");
-        const int runs = m.at("runs").get<int>(), done = m.at("completed").get<int>();
-        expect(runs == seeds, what + ": one run per seed");
-        expect(done >= 0 && done <= runs, what + ": completed within 0..runs");
-        int sum = 0;
-        for (const auto& [k, v] : m.at("outcomes").items()) sum += v.get<int>();
-        expect(sum == runs, what + ": outcomes add up to the runs");
-        expect(m.at("outcomes").at("completed").get<int>() == done, what + ": completed outcome count");
-        expect(m.at("runs_by_seed").size() == static_cast<std::size_t>(runs), what + ": a record per run");
-        double w = 0, ws = 0;
-        int counted = 0;
-        for (const auto& r : m.at("runs_by_seed")) {
-          const double mean = num(r.at("lateral_mean_m")), p95 = num(r.at("lateral_p95_m")), mx = num(r.at("lateral_max_m"));
-          if (r.at("lateral_weight_m").get<double>() > 0) {
-            expect(mean >= 0 && mean <= mx + 1e-12, what + ": run mean within 0..max");
-            expect(p95 >= 0 && p95 <= mx + 1e-12, what + ": run p95 within 0..max");
-          }
-          if (r.at("outcome") != "completed") continue;
-          ++counted;
-          expect(r.at("progress_m").get<double>() > 0.5 * r.at("route_length_m").get<double>(),
-                 what + ": a completed run got to the end");
-          w += r.at("lateral_weight_m").get<double>();
-          ws += r.at("lateral_weight_m").get<double>() * mean;
-        }
-        expect(counted == done, what + ": completed runs listed");
-        const auto& e = m.at("lateral_error_completed");
-        if (done > 0) {
-          expect(near(num(e.at("mean_m")), ws / w), what + ": course mean = the completed runs' weighted mean");
-          expect(num(e.at("p95_m")) >= num(e.at("p50_m")), what + ": p95 >= p50");
-          expect(num(e.at("p95_m")) <= num(e.at("max_m")) + 1e-12, what + ": p95 <= max");
-          expect(m.at("within_paper").get<bool>() == (num(e.at("mean_m")) <= paper), what + ": within_paper");
-        } else {
-          expect(e.at("mean_m").is_null(), what + ": no mean without a completed run");
-        }
-      }
+      for (std::size_t i = 0; i < names.size() && i < c.at("methods").size(); ++i)
+        check_course_method(c.at("methods")[i], cn + " " + names[i], names[i], seeds, paper);
     }
-    for (std::size_t i = 0; i < names.size() && i < j.at("methods").size(); ++i) {
-      const auto& s = j.at("methods")[i];
-      const std::string what = "summary " + names[i];
-      int runs = 0, done = 0, with = 0, within = 0;
-      double mean_sum = 0, p95_lo = INFINITY, p95_hi = -INFINITY;
-      bool worst_found = false;
-      for (const auto& c : j.at("courses")) {
-        const auto& m = c.at("methods")[i];
-        runs += m.at("runs").get<int>();
-        done += m.at("completed").get<int>();
-        if (c.at("name") == s.at("worst_course").at("name")) worst_found = true;
-        if (m.at("completed").get<int>() == 0) continue;
-        const auto& e = m.at("lateral_error_completed");
-        ++with;
-        mean_sum += num(e.at("mean_m"));
-        within += num(e.at("mean_m")) <= paper;
-        p95_lo = std::min(p95_lo, num(e.at("p95_m")));
-        p95_hi = std::max(p95_hi, num(e.at("p95_m")));
-      }
-      expect(s.at("method") == names[i], what + ": method");
-      expect(s.at("runs").get<int>() == runs && runs == courses * seeds, what + ": runs = courses x seeds");
-      expect(s.at("completed").get<int>() == done, what + ": completed = sum over courses");
-      expect(s.at("courses_with_completion").get<int>() == with, what + ": courses with a completion");
-      expect(s.at("courses_within_paper").get<int>() == within, what + ": courses within the paper's mean");
-      expect(worst_found, what + ": the worst course is one of the set");
-      if (with > 0) {
-        expect(near(num(s.at("mean_of_course_means_m")), mean_sum / with), what + ": mean of the course means");
-        const double p95 = num(s.at("lateral_error_completed").at("p95_m"));
-        expect(p95 >= p95_lo - 1e-12 && p95 <= p95_hi + 1e-12,
-               what + ": pooled p95 within the courses' p95 range");
-        expect(p95 >= num(s.at("lateral_error_completed").at("p50_m")), what + ": pooled p95 >= p50");
-      }
-    }
+    for (std::size_t i = 0; i < names.size() && i < j.at("methods").size(); ++i)
+      check_method_summary(j, i, names[i], courses, seeds, paper);
   } catch (const std::exception& e) {
     std::printf("FAIL: %s\n", e.what());
     return 1;
@@ -184,43 +192,10 @@ int suite(const char* path, int courses, int seeds, const std::string& method_li
   return failures == 0 ? 0 : 1;
 }
 
-int main(int argc, char** argv) {
-  if (argc == 6 && std::string(argv[1]) == "--suite")
-    return suite(argv[2], std::atoi(argv[3]), std::atoi(argv[4]), argv[5]);
-  if (argc == 4 && std::string(argv[1]) == "--same") return same(argv[2], argv[3]);
-  if (argc == 3 && std::string(argv[1]) == "--tour") return tour(argv[2]);
-  // --known-mean-gap: a dcs mean above a single method's is printed as a known gap instead of
-  // failing; every other check (structure, evaluation, completions) still fails the test.
-  bool mean_gap_is_known = false;
-  // --paper: also the paper's Table 2 claim for the proposed method: dcs completes every run
-  // and its mean lateral error is at most 0.171 m.
-  bool paper = false;
-  if (argc == 3 && std::string(argv[1]) == "--known-mean-gap") {
-    mean_gap_is_known = true;
-    argv[1] = argv[2];
-    argc = 2;
-  } else if (argc == 3 && std::string(argv[1]) == "--paper") {
-    paper = true;
-    argv[1] = argv[2];
-    argc = 2;
-  }
-  if (argc != 2) {
-    std::printf("usage: check_demo_report [--known-mean-gap | --paper] REPORT.json | --same A.json B.json |\n"
-                "       check_demo_report --tour TOUR.json\n");
-    return 2;
-  }
-  std::ifstream f(argv[1]);
-  if (!f) {
-    std::printf("FAIL: cannot read %s\n", argv[1]);
-    return 1;
-  }
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(f);
-  } catch (const std::exception& e) {
-    std::printf("FAIL: %s is not JSON: %s\n", argv[1], e.what());
-    return 1;
-  }
+// A `magnav demo --json` report: its structure, every run evaluated, dcs against the single
+// methods (a mean gap printed instead of failing when mean_gap_is_known), with `paper` also the
+// paper's claim.
+int demo(nlohmann::json& j, bool mean_gap_is_known, bool paper) {
   for (const char* key : {"command", "scenario", "seeds", "options", "teach", "methods", "runs", "errors", "ok",
                           "repeat_day", "wall_time_s"}) {
     expect(j.contains(key), std::string("report has '") + key + "'");
@@ -272,4 +247,44 @@ int main(int argc, char** argv) {
     }
   }
   return failures == 0 ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+  if (argc == 6 && std::string(argv[1]) == "--suite")
+    return suite(argv[2], std::atoi(argv[3]), std::atoi(argv[4]), argv[5]);
+  if (argc == 4 && std::string(argv[1]) == "--same") return same(argv[2], argv[3]);
+  if (argc == 3 && std::string(argv[1]) == "--tour") return tour(argv[2]);
+  // --known-mean-gap: a dcs mean above a single method's is printed as a known gap instead of
+  // failing; every other check (structure, evaluation, completions) still fails the test.
+  bool mean_gap_is_known = false;
+  // --paper: also the paper's Table 2 claim for the proposed method: dcs completes every run
+  // and its mean lateral error is at most 0.171 m.
+  bool paper = false;
+  if (argc == 3 && std::string(argv[1]) == "--known-mean-gap") {
+    mean_gap_is_known = true;
+    argv[1] = argv[2];
+    argc = 2;
+  } else if (argc == 3 && std::string(argv[1]) == "--paper") {
+    paper = true;
+    argv[1] = argv[2];
+    argc = 2;
+  }
+  if (argc != 2) {
+    std::printf("usage: check_demo_report [--known-mean-gap | --paper] REPORT.json | --same A.json B.json |\n"
+                "       check_demo_report --tour TOUR.json\n");
+    return 2;
+  }
+  std::ifstream f(argv[1]);
+  if (!f) {
+    std::printf("FAIL: cannot read %s\n", argv[1]);
+    return 1;
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f);
+  } catch (const std::exception& e) {
+    std::printf("FAIL: %s is not JSON: %s\n", argv[1], e.what());
+    return 1;
+  }
+  return demo(j, mean_gap_is_known, paper);
 }

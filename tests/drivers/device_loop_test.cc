@@ -157,81 +157,95 @@ struct Stretch {
   std::array<int, nav::kNavigatorCount> winner_cycles{};
 };
 
+// A scenario taught on the direct path, and how to repeat it.
+struct Taught {
+  std::string scenario;
+  nav::NavOptions nav;
+  std::shared_ptr<const sim::Scenario> sc;
+  sim::TeachResult taught;
+  std::shared_ptr<const nav::RouteMap> map;
+  sim::SimOptions so;
+};
+
+// Repeats the taught route for at most `cycles` (to the route end when it comes first), on the
+// direct path or through the devices (then recorded to `record` when it is not empty).
+Stretch repeat(const Taught& t, int cycles, bool devices, const std::string& record) {
+  Stretch st;
+  std::unique_ptr<SimDevices> dev;
+  std::unique_ptr<sim::Simulator> direct;
+  if (devices) dev = std::make_unique<SimDevices>(t.sc, t.so, t.nav);
+  else direct = std::make_unique<sim::Simulator>(t.sc, t.so);
+  sim::Simulator& sim = devices ? dev->sim() : *direct;
+  sim.set_reference_trajectory(t.taught.true_trajectory);
+  if (devices) dev->connect();
+  std::unique_ptr<drivers::robot::RouteLogWriter> writer;
+  if (devices && !record.empty()) {
+    writer = std::make_unique<drivers::robot::RouteLogWriter>(record, "device loop on " + t.scenario, t.nav);
+    EXPECT_TRUE(writer->ok()) << writer->error();
+  }
+  nav::NavigationCore core(t.nav);
+  EXPECT_EQ(core.set_route(t.map), std::nullopt);
+  core.set_method(nav::Method::kDcs);
+  core.start(sim.time_s());
+  nav::Command cmd;
+  nav::SensorFrame frame;
+  double sum = 0;
+  bool done = false;
+  for (int i = 0; i < cycles; ++i) {
+    if (devices) {
+      dev->cycle(cmd, &frame);
+      if (::testing::Test::HasFatalFailure()) return st;
+    } else {
+      EXPECT_TRUE(sim.cycle(cmd, &frame));
+    }
+    const nav::Telemetry& tel = core.step(frame);
+    if (writer) writer->step(frame);
+    cmd = tel.command;
+    const auto truth = sim.truth();
+    if (truth && std::isfinite(truth->lateral_error_m)) {
+      sum += std::abs(truth->lateral_error_m);
+      st.max_abs_lateral_m = std::max(st.max_abs_lateral_m, std::abs(truth->lateral_error_m));
+      st.along_m = truth->along_m;
+    }
+    if (tel.winner < nav::kNavigatorCount) ++st.winner_cycles[tel.winner];
+    ++st.cycles;
+    if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
+      done = true;
+      break;
+    }
+  }
+  st.done = done;
+  st.mean_abs_lateral_m = sum / std::max(1, st.cycles);
+  return st;
+}
+
+void print_stretch(const std::string& scenario, const char* path, const Stretch& s) {
+  std::printf("%s %s: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
+              scenario.c_str(), path, s.cycles, s.along_m, s.mean_abs_lateral_m, s.max_abs_lateral_m,
+              s.winner_cycles[0], s.winner_cycles[1], s.winner_cycles[2], s.winner_cycles[3]);
+}
+
 // Teaches `scenario` on the direct path, then repeats it for at most max_cycles (to the route end
 // when it comes first) on the direct path and through the devices, same seeds.
 void compare_paths(const std::string& scenario, int max_cycles, bool whole_route, const std::string& record = "") {
   const config::Config cfg = config::load_config_file(MAGNAV_SOURCE_DIR "/config/magnav.json");
-  const nav::NavOptions& nav = cfg.nav;
-  auto sc = sim::load_scenario_file(MAGNAV_SOURCE_DIR "/config/scenarios/" + scenario + ".json");
-  const sim::ScenarioInfo info = sim::scenario_info(*sc);
-  ASSERT_EQ(sim::check_against_nav(info, nav), std::nullopt);
-  const sim::TeachResult taught = sim::run_teach(sc, nav, 1);
-  ASSERT_EQ(taught.error, "");
-  auto map = std::make_shared<const nav::RouteMap>(taught.map);
-  sim::SimOptions so;
-  so.day = info.repeat_day;
-  so.seed = 77;
-  so.control_rate_hz = cfg.server.control_rate_hz;
-  const int cycles = max_cycles;
-
-  auto run = [&](bool devices) {
-    Stretch st;
-    std::unique_ptr<SimDevices> dev;
-    std::unique_ptr<sim::Simulator> direct;
-    if (devices) dev = std::make_unique<SimDevices>(sc, so, nav);
-    else direct = std::make_unique<sim::Simulator>(sc, so);
-    sim::Simulator& sim = devices ? dev->sim() : *direct;
-    sim.set_reference_trajectory(taught.true_trajectory);
-    if (devices) dev->connect();
-    std::unique_ptr<drivers::robot::RouteLogWriter> writer;
-    if (devices && !record.empty()) {
-      writer = std::make_unique<drivers::robot::RouteLogWriter>(record, "device loop on " + scenario, nav);
-      EXPECT_TRUE(writer->ok()) << writer->error();
-    }
-    nav::NavigationCore core(nav);
-    EXPECT_EQ(core.set_route(map), std::nullopt);
-    core.set_method(nav::Method::kDcs);
-    core.start(sim.time_s());
-    nav::Command cmd;
-    nav::SensorFrame frame;
-    double sum = 0;
-    bool done = false;
-    for (int i = 0; i < cycles; ++i) {
-      if (devices) {
-        dev->cycle(cmd, &frame);
-        if (::testing::Test::HasFatalFailure()) return st;
-      } else {
-        EXPECT_TRUE(sim.cycle(cmd, &frame));
-      }
-      const nav::Telemetry& tel = core.step(frame);
-      if (writer) writer->step(frame);
-      cmd = tel.command;
-      const auto truth = sim.truth();
-      if (truth && std::isfinite(truth->lateral_error_m)) {
-        sum += std::abs(truth->lateral_error_m);
-        st.max_abs_lateral_m = std::max(st.max_abs_lateral_m, std::abs(truth->lateral_error_m));
-        st.along_m = truth->along_m;
-      }
-      if (tel.winner < nav::kNavigatorCount) ++st.winner_cycles[tel.winner];
-      ++st.cycles;
-      if (tel.done || tel.stop == nav::StopReason::kRouteEnd) {
-        done = true;
-        break;
-      }
-    }
-    st.done = done;
-    st.mean_abs_lateral_m = sum / std::max(1, st.cycles);
-    return st;
-  };
-  const Stretch direct = run(false);
-  const Stretch device = run(true);
+  Taught t;
+  t.scenario = scenario;
+  t.nav = cfg.nav;
+  t.sc = sim::load_scenario_file(MAGNAV_SOURCE_DIR "/config/scenarios/" + scenario + ".json");
+  const sim::ScenarioInfo info = sim::scenario_info(*t.sc);
+  ASSERT_EQ(sim::check_against_nav(info, t.nav), std::nullopt);
+  t.taught = sim::run_teach(t.sc, t.nav, 1);
+  ASSERT_EQ(t.taught.error, "");
+  t.map = std::make_shared<const nav::RouteMap>(t.taught.map);
+  t.so.day = info.repeat_day;
+  t.so.seed = 77;
+  t.so.control_rate_hz = cfg.server.control_rate_hz;
+  const Stretch direct = repeat(t, max_cycles, false, record);
+  const Stretch device = repeat(t, max_cycles, true, record);
   ASSERT_FALSE(::testing::Test::HasFatalFailure());
-  std::printf("%s direct: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
-              scenario.c_str(), direct.cycles, direct.along_m, direct.mean_abs_lateral_m, direct.max_abs_lateral_m,
-              direct.winner_cycles[0], direct.winner_cycles[1], direct.winner_cycles[2], direct.winner_cycles[3]);
-  std::printf("%s device: %d cycles, along %.2f m, mean |lateral| %.4f m, max %.4f m, winners o/g/m/n %d/%d/%d/%d\n",
-              scenario.c_str(), device.cycles, device.along_m, device.mean_abs_lateral_m, device.max_abs_lateral_m,
-              device.winner_cycles[0], device.winner_cycles[1], device.winner_cycles[2], device.winner_cycles[3]);
+  print_stretch(scenario, "direct", direct);
+  print_stretch(scenario, "device", device);
   EXPECT_GT(direct.along_m, 5.0);
   EXPECT_EQ(device.done, direct.done);
   if (whole_route) {

@@ -221,6 +221,103 @@ class FleetTest : public ::testing::Test {
     ASSERT_TRUE(obs.wait(base(k) + "/state", [](const json& s) { return s["mission"] == "repeating" && s["driving"] == true; }, 20));
   }
 
+  // The steps of ThreeSupervisorsStateEstopLastWillBrokerLoss, in order.
+  void every_supervisor_online(Observer& obs) {
+    for (int k = 1; k <= 3; ++k) {
+      ASSERT_TRUE(obs.wait(base(k) + "/connection", [](const json& c) { return c["connectionState"] == "ONLINE"; }, 30))
+          << robots_[k].output();
+      ASSERT_TRUE(obs.wait(base(k) + "/state", [](const json& s) { return s["protocol"] == "magnav-fleet/1"; }, 30));
+      const auto first = obs.latest(base(k) + "/state")["headerId"].get<long>();
+      ASSERT_TRUE(obs.wait(base(k) + "/state", [&](const json& s) { return s["headerId"].get<long>() > first; }, 10));
+      EXPECT_EQ(obs.latest(base(k) + "/state")["serialNumber"], "r" + std::to_string(k));
+    }
+  }
+  // Robot 1 e-stopped through the stop-only door, latched across a kill and a restart.
+  void estop_robot_1_latched(Observer& obs) {
+    // 3. An e-stop through the stop-only door stops robot 1; its state says so; the action is answered.
+    ASSERT_TRUE(obs.publish(base(1) + "/instantActions/estop",
+                            R"({"headerId":1,"actions":[{"actionId":"stop-1","actionType":"estop","blockingType":"HARD"}]})"));
+    ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) {
+      return s["estopped"] == true && s["driving"] == false && has_action(s, "stop-1", "FINISHED");
+    }, 10)) << obs.latest(base(1) + "/state").dump();
+    // The door refuses to resume, and no order lifts the e-stop.
+    ASSERT_TRUE(obs.publish(base(1) + "/instantActions/estop", R"({"actions":[{"actionId":"go-1","actionType":"stopPause"}]})"));
+    ASSERT_TRUE(obs.publish(base(1) + "/order", R"({"orderId":"after-estop","routeId":1})"));
+    ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) { return has_action(s, "after-estop", "FAILED") && has_action(s, "go-1", "FAILED"); }, 10))
+        << obs.latest(base(1) + "/state").dump();
+    EXPECT_TRUE(obs.latest(base(1) + "/state")["estopped"]);
+    // The REST side agrees: the same runtime, the same e-stop.
+    int http1 = http_port(1);
+    ASSERT_GT(http1, 0);
+    EXPECT_EQ(json::parse(http_get(http1, "/api/v1/state"))["mission"], "estopped");
+    // Latched like REST's: a SIGKILL and a restart come back e-stopped.
+    robots_[1].kill_now();
+    ASSERT_TRUE(obs.wait(base(1) + "/connection", [](const json& c) { return c["connectionState"] == "CONNECTIONBROKEN"; }, 15));
+    obs.forget(base(1) + "/state");
+    start_robot(1);
+    ASSERT_TRUE(obs.wait(base(1) + "/connection", [](const json& c) { return c["connectionState"] == "ONLINE"; }, 30))
+        << robots_[1].output();
+    ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) { return s["estopped"] == true; }, 15)) << obs.latest(base(1) + "/state").dump();
+    http1 = 0;
+    const auto http_deadline = Clock::now() + std::chrono::seconds(20);
+    while (http1 == 0 && Clock::now() < http_deadline) {
+      http1 = http_port(1);
+      if (!http1) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // polling a condition, not timing
+    }
+    ASSERT_GT(http1, 0);
+    EXPECT_EQ(json::parse(http_get(http1, "/api/v1/state"))["mission"], "estopped");
+  }
+  // Operators' instantActions on robot 3: pause, resume, cancel; the run's summary and events.
+  void operator_actions_on_robot_3(Observer& obs) {
+    auto act = [&](const std::string& id, const std::string& type) {
+      return obs.publish(base(3) + "/instantActions",
+                         json{{"actions", {{{"actionId", id}, {"actionType", type}, {"blockingType", "HARD"}}}}}.dump());
+    };
+    ASSERT_TRUE(act("p1", "startPause"));
+    ASSERT_TRUE(obs.wait(base(3) + "/state", [](const json& s) { return s["mission"] == "paused" && has_action(s, "p1", "FINISHED"); }, 10));
+    ASSERT_TRUE(act("r1", "stopPause"));
+    ASSERT_TRUE(obs.wait(base(3) + "/state", [](const json& s) { return s["mission"] == "repeating" && has_action(s, "r1", "FINISHED"); }, 10));
+    ASSERT_TRUE(act("c1", "cancelOrder"));
+    ASSERT_TRUE(obs.wait(base(3) + "/runs", [](const json& r) { return r["outcome"] == "stopped" && r["distanceM"].get<double>() > 0; }, 10));
+    const std::string order_id = running_order_[3];
+    ASSERT_TRUE(obs.wait(base(3) + "/state", [&](const json& s) {
+      return s["mission"] == "idle" && has_action(s, "c1", "FINISHED") && has_action(s, order_id, "FAILED");
+    }, 10)) << obs.latest(base(3) + "/state").dump();
+    ASSERT_TRUE(obs.wait_any(base(3) + "/events", [](const json& e) { return e["code"] == "run_stopped"; }, 10));
+    ASSERT_TRUE(act("x1", "fly"));
+    ASSERT_TRUE(obs.wait(base(3) + "/state", [](const json& s) { return has_action(s, "x1", "FAILED"); }, 10));
+  }
+  // 5. The broker killed: robot 2 drives on (REST shows d growing while no broker runs), then
+  //    every link reconnects and state flows again.
+  void broker_loss(Observer& obs) {
+    const int http2 = http_port(2);
+    ASSERT_GT(http2, 0);
+    auto d_of = [&] {
+      const json s = json::parse(http_get(http2, "/api/v1/state"), nullptr, false);
+      return s.is_object() && s["localization"]["d_m"].is_number() ? s["localization"]["d_m"].get<double>() : -1.0;
+    };
+    broker_.kill_now();
+    obs.forget(base(2) + "/state");
+    obs.forget(base(1) + "/state");
+    const double d_before = d_of();
+    ASSERT_GT(d_before, 0);
+    bool advanced = false;
+    const auto end = Clock::now() + std::chrono::seconds(30);
+    double d_now = d_before;
+    while (Clock::now() < end && !advanced) {
+      d_now = d_of();
+      advanced = d_now > d_before + 2.0;  // 2 m of driving without a broker
+      if (!advanced) std::this_thread::sleep_for(std::chrono::milliseconds(50));  // polling a condition, not timing
+    }
+    ASSERT_TRUE(advanced) << "d " << d_before << " -> " << d_now;
+    EXPECT_EQ(json::parse(http_get(http2, "/api/v1/state"))["mission"], "repeating");
+    start_broker();
+    for (int k = 1; k <= 2; ++k)
+      ASSERT_TRUE(obs.wait(base(k) + "/connection", [](const json& c) { return c["connectionState"] == "ONLINE"; }, 30)) << k;
+    ASSERT_TRUE(obs.wait(base(2) + "/state", [&](const json& s) { return s["dM"].is_number() && s["dM"].get<double>() > d_before + 2.0; }, 15));
+    ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) { return s["estopped"] == true; }, 15));  // still latched
+  }
+
   std::string mosquitto_, dir_;
   int port_ = 0;
   Process broker_;
@@ -231,102 +328,19 @@ class FleetTest : public ::testing::Test {
 TEST_F(FleetTest, ThreeSupervisorsStateEstopLastWillBrokerLoss) {
   Observer obs(port_);
   // 1. Every supervisor is ONLINE and its state arrives, again and again (retained, periodic).
-  for (int k = 1; k <= 3; ++k) {
-    ASSERT_TRUE(obs.wait(base(k) + "/connection", [](const json& c) { return c["connectionState"] == "ONLINE"; }, 30))
-        << robots_[k].output();
-    ASSERT_TRUE(obs.wait(base(k) + "/state", [](const json& s) { return s["protocol"] == "magnav-fleet/1"; }, 30));
-    const auto first = obs.latest(base(k) + "/state")["headerId"].get<long>();
-    ASSERT_TRUE(obs.wait(base(k) + "/state", [&](const json& s) { return s["headerId"].get<long>() > first; }, 10));
-    EXPECT_EQ(obs.latest(base(k) + "/state")["serialNumber"], "r" + std::to_string(k));
-  }
+  ASSERT_NO_FATAL_FAILURE(every_supervisor_online(obs));
   // 2. Orders start runs on all three.
   for (int k = 1; k <= 3; ++k) order_run(obs, k);
   ASSERT_TRUE(obs.wait(base(2) + "/visualization", [](const json& v) { return v["agvPosition"]["positionInitialized"] == true; }, 10));
 
-  // 3. An e-stop through the stop-only door stops robot 1; its state says so; the action is answered.
-  ASSERT_TRUE(obs.publish(base(1) + "/instantActions/estop",
-                          R"({"headerId":1,"actions":[{"actionId":"stop-1","actionType":"estop","blockingType":"HARD"}]})"));
-  ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) {
-    return s["estopped"] == true && s["driving"] == false && has_action(s, "stop-1", "FINISHED");
-  }, 10)) << obs.latest(base(1) + "/state").dump();
-  // The door refuses to resume, and no order lifts the e-stop.
-  ASSERT_TRUE(obs.publish(base(1) + "/instantActions/estop", R"({"actions":[{"actionId":"go-1","actionType":"stopPause"}]})"));
-  ASSERT_TRUE(obs.publish(base(1) + "/order", R"({"orderId":"after-estop","routeId":1})"));
-  ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) { return has_action(s, "after-estop", "FAILED") && has_action(s, "go-1", "FAILED"); }, 10))
-      << obs.latest(base(1) + "/state").dump();
-  EXPECT_TRUE(obs.latest(base(1) + "/state")["estopped"]);
-  // The REST side agrees: the same runtime, the same e-stop.
-  int http1 = http_port(1);
-  ASSERT_GT(http1, 0);
-  EXPECT_EQ(json::parse(http_get(http1, "/api/v1/state"))["mission"], "estopped");
-  // Latched like REST's: a SIGKILL and a restart come back e-stopped.
-  robots_[1].kill_now();
-  ASSERT_TRUE(obs.wait(base(1) + "/connection", [](const json& c) { return c["connectionState"] == "CONNECTIONBROKEN"; }, 15));
-  obs.forget(base(1) + "/state");
-  start_robot(1);
-  ASSERT_TRUE(obs.wait(base(1) + "/connection", [](const json& c) { return c["connectionState"] == "ONLINE"; }, 30))
-      << robots_[1].output();
-  ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) { return s["estopped"] == true; }, 15)) << obs.latest(base(1) + "/state").dump();
-  http1 = 0;
-  const auto http_deadline = Clock::now() + std::chrono::seconds(20);
-  while (http1 == 0 && Clock::now() < http_deadline) {
-    http1 = http_port(1);
-    if (!http1) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // polling a condition, not timing
-  }
-  ASSERT_GT(http1, 0);
-  EXPECT_EQ(json::parse(http_get(http1, "/api/v1/state"))["mission"], "estopped");
-
-  // Operators' instantActions on robot 3: pause, resume, cancel; the run's summary and events.
-  auto act = [&](const std::string& id, const std::string& type) {
-    return obs.publish(base(3) + "/instantActions",
-                       json{{"actions", {{{"actionId", id}, {"actionType", type}, {"blockingType", "HARD"}}}}}.dump());
-  };
-  ASSERT_TRUE(act("p1", "startPause"));
-  ASSERT_TRUE(obs.wait(base(3) + "/state", [](const json& s) { return s["mission"] == "paused" && has_action(s, "p1", "FINISHED"); }, 10));
-  ASSERT_TRUE(act("r1", "stopPause"));
-  ASSERT_TRUE(obs.wait(base(3) + "/state", [](const json& s) { return s["mission"] == "repeating" && has_action(s, "r1", "FINISHED"); }, 10));
-  ASSERT_TRUE(act("c1", "cancelOrder"));
-  ASSERT_TRUE(obs.wait(base(3) + "/runs", [](const json& r) { return r["outcome"] == "stopped" && r["distanceM"].get<double>() > 0; }, 10));
-  const std::string order_id = running_order_[3];
-  ASSERT_TRUE(obs.wait(base(3) + "/state", [&](const json& s) {
-    return s["mission"] == "idle" && has_action(s, "c1", "FINISHED") && has_action(s, order_id, "FAILED");
-  }, 10)) << obs.latest(base(3) + "/state").dump();
-  ASSERT_TRUE(obs.wait_any(base(3) + "/events", [](const json& e) { return e["code"] == "run_stopped"; }, 10));
-  ASSERT_TRUE(act("x1", "fly"));
-  ASSERT_TRUE(obs.wait(base(3) + "/state", [](const json& s) { return has_action(s, "x1", "FAILED"); }, 10));
+  ASSERT_NO_FATAL_FAILURE(estop_robot_1_latched(obs));
+  ASSERT_NO_FATAL_FAILURE(operator_actions_on_robot_3(obs));
 
   // 4. A supervisor killed: its last will marks it broken within the keep-alive (5 s x 1.5).
   robots_[3].kill_now();
   ASSERT_TRUE(obs.wait(base(3) + "/connection", [](const json& c) { return c["connectionState"] == "CONNECTIONBROKEN"; }, 15));
 
-  // 5. The broker killed: robot 2 drives on (REST shows d growing while no broker runs), then
-  //    every link reconnects and state flows again.
-  const int http2 = http_port(2);
-  ASSERT_GT(http2, 0);
-  auto d_of = [&] {
-    const json s = json::parse(http_get(http2, "/api/v1/state"), nullptr, false);
-    return s.is_object() && s["localization"]["d_m"].is_number() ? s["localization"]["d_m"].get<double>() : -1.0;
-  };
-  broker_.kill_now();
-  obs.forget(base(2) + "/state");
-  obs.forget(base(1) + "/state");
-  const double d_before = d_of();
-  ASSERT_GT(d_before, 0);
-  bool advanced = false;
-  const auto end = Clock::now() + std::chrono::seconds(30);
-  double d_now = d_before;
-  while (Clock::now() < end && !advanced) {
-    d_now = d_of();
-    advanced = d_now > d_before + 2.0;  // 2 m of driving without a broker
-    if (!advanced) std::this_thread::sleep_for(std::chrono::milliseconds(50));  // polling a condition, not timing
-  }
-  ASSERT_TRUE(advanced) << "d " << d_before << " -> " << d_now;
-  EXPECT_EQ(json::parse(http_get(http2, "/api/v1/state"))["mission"], "repeating");
-  start_broker();
-  for (int k = 1; k <= 2; ++k)
-    ASSERT_TRUE(obs.wait(base(k) + "/connection", [](const json& c) { return c["connectionState"] == "ONLINE"; }, 30)) << k;
-  ASSERT_TRUE(obs.wait(base(2) + "/state", [&](const json& s) { return s["dM"].is_number() && s["dM"].get<double>() > d_before + 2.0; }, 15));
-  ASSERT_TRUE(obs.wait(base(1) + "/state", [](const json& s) { return s["estopped"] == true; }, 15));  // still latched
+  ASSERT_NO_FATAL_FAILURE(broker_loss(obs));
   // 6. A clean stop says OFFLINE (not the last will).
   robots_[2].terminate();
   ASSERT_TRUE(obs.wait(base(2) + "/connection", [](const json& c) { return c["connectionState"] == "OFFLINE"; }, 15));
