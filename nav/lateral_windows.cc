@@ -42,11 +42,20 @@ bool usable(const LidarScan& scan, long i, double* range) {
   return true;
 }
 
+// The nearest return of one window: its |y|, how many returns the window holds and the beam of
+// the minimum (-1: none).
+struct WindowMinimum {
+  double g_m = kNaN;
+  int points = 0;
+  long index = -1;
+};
+
 // Minimum |y| = r |sin(bearing)| over usable returns with r <= R in the beam range. The sine is
 // advanced by rotation (exact start, one multiply-add per beam) instead of one sin() per beam.
-void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, double rotation_rad,
-                 double* g, int* points, long* index) {
-  if (br.first > br.last) return;
+WindowMinimum min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m,
+                          double rotation_rad) {
+  WindowMinimum out;
+  if (br.first > br.last) return out;
   const double start = scan.angle_min_rad + static_cast<double>(br.first) * scan.angle_increment_rad +
                        rotation_rad;
   double s = std::sin(start), c = std::cos(start);
@@ -68,9 +77,10 @@ void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, doub
     c = c * dc - s * ds;
     s = s2;
   }
-  *g = best;
-  *points = count;
-  *index = best_index;
+  out.g_m = best;
+  out.points = count;
+  out.index = best_index;
+  return out;
 }
 
 // The same over returns taken into a frame moved forward by shift_m (x' = x + shift_m after the
@@ -82,9 +92,8 @@ void min_lateral(const LidarScan& scan, BeamRange br, double range_limit_m, doub
 // at most asin(|shift| / r), so the beams within that of [lo, hi] for r >= kNearRange are tested
 // in full, and the rest (up to asin(|shift| / range_min) beyond the window, at most the
 // half-plane) only where a return is nearer than kNearRange.
-void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double hi_rad,
-                         double range_limit_m, double rotation_rad, double shift_m, double* g,
-                         int* points, long* index) {
+WindowMinimum min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double hi_rad,
+                                  double range_limit_m, double rotation_rad, double shift_m) {
   constexpr double kNearRange = 0.5;  // [m]
   double b0 = 0.0, b1 = 0.0;
   if (left) {
@@ -105,10 +114,8 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
   const BeamRange all = beams_between(scan, b0 - rotation_rad, b1 - rotation_rad);
   BeamRange core = beams_between(scan, std::max(b0, lo_rad - spread) - rotation_rad,
                                  std::min(b1, hi_rad + spread) - rotation_rad);
-  *g = kNaN;
-  *points = 0;
-  *index = -1;
-  if (all.first > all.last) return;
+  WindowMinimum out;
+  if (all.first > all.last) return out;
   if (core.first > core.last) core = {all.first, all.first - 1};
   // The window's edges as unit vectors in the shifted frame; a return on an edge is inside.
   const double cl = std::cos(lo_rad), sl = std::sin(lo_rad);
@@ -157,9 +164,10 @@ void min_lateral_shifted(const LidarScan& scan, bool left, double lo_rad, double
     }
   }
   near_only(std::max(all.first, core.last + 1), all.last);
-  *g = best;
-  *points = count;
-  *index = best_index;
+  out.g_m = best;
+  out.points = count;
+  out.index = best_index;
+  return out;
 }
 
 // The front-edge correction (LateralWindowOptions::front_edge_correction, nav/README.md): the
@@ -231,45 +239,31 @@ EdgeGain front_edge_gain(const LidarScan& scan, bool left, double front_rad, lon
   return out;
 }
 
-// One side's measurement; compute_lateral_distances copies it into LateralDistances' fields of
-// that side. The defaults are those of an absent side.
-struct Side {
-  double g_m = kNaN;
-  int points = 0;
-  double rotation_rad = 0.0;  // the turn and the shift the side was measured with
-  double shift_m = 0.0;
-  double gain = 1.0;
-  bool clipped = false;
-};
-
 // One side: the window [lo, hi] turned by rot (and laid shift behind the LIDAR). Where that
 // carries it past +-90 deg (the part of the field of view the nav config does not require the
 // scanner to see: a 180-deg scanner, an occluded rear) and it then holds no return while the
 // robot's own window does, that side is measured in the robot frame instead, so a turn or a shift
 // alone never reads as "absent". A placed window inside +-90 deg that holds nothing is absent, as
 // it is.
-Side measure_side(const LidarScan& scan, const LateralWindowOptions& options, bool left, double lo,
-                  double hi, double rot, double shift) {
+LateralDistances::Side measure_side(const LidarScan& scan, const LateralWindowOptions& options,
+                                    bool left, double lo, double hi, double rot, double shift) {
   const double half_pi = 0.5 * M_PI;
-  Side out;
+  LateralDistances::Side out;
   out.rotation_rad = rot;
   out.shift_m = shift;
-  long index = -1;
-  if (shift == 0.0) {
-    min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot, &out.g_m,
-                &out.points, &index);
-  } else {
-    min_lateral_shifted(scan, left, lo, hi, options.range_meters, rot, shift, &out.g_m, &out.points,
-                        &index);
-  }
+  WindowMinimum m =
+      shift == 0.0
+          ? min_lateral(scan, beams_between(scan, lo - rot, hi - rot), options.range_meters, rot)
+          : min_lateral_shifted(scan, left, lo, hi, options.range_meters, rot, shift);
   const bool past_view =
       lo - rot < -half_pi - 1e-12 || hi - rot > half_pi + 1e-12 || shift > 0.0;
-  if (out.points == 0 && past_view) {
-    min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0, &out.g_m, &out.points,
-                &index);
-    if (out.points > 0) out.rotation_rad = out.shift_m = 0.0;
+  if (m.points == 0 && past_view) {
+    m = min_lateral(scan, beams_between(scan, lo, hi), options.range_meters, 0.0);
+    if (m.points > 0) out.rotation_rad = out.shift_m = 0.0;
   }
-  const EdgeGain e = front_edge_gain(scan, left, left ? lo : hi, index, out.g_m, out.rotation_rad,
+  out.g_m = m.g_m;
+  out.points = m.points;
+  const EdgeGain e = front_edge_gain(scan, left, left ? lo : hi, m.index, out.g_m, out.rotation_rad,
                                      out.shift_m, options);
   out.gain = e.gain;
   out.clipped = e.clipped;
@@ -281,25 +275,13 @@ Side measure_side(const LidarScan& scan, const LateralWindowOptions& options, bo
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
                                            double rotation_rad, double shift_m) {
-  LateralDistances out;
   const double half_pi = 0.5 * M_PI;
   const double rot = std::isfinite(rotation_rad) ? rotation_rad : 0.0;
   const double shift = std::isfinite(shift_m) ? shift_m : 0.0;
   const double a = options.angle_radians;
-  const Side left = measure_side(scan, options, true, half_pi - a, half_pi, rot, shift);
-  const Side right = measure_side(scan, options, false, -half_pi, -half_pi + a, rot, shift);
-  out.gl_m = left.g_m;
-  out.left_points = left.points;
-  out.left_rotation_rad = left.rotation_rad;
-  out.left_shift_m = left.shift_m;
-  out.left_gain = left.gain;
-  out.left_clipped = left.clipped;
-  out.gr_m = right.g_m;
-  out.right_points = right.points;
-  out.right_rotation_rad = right.rotation_rad;
-  out.right_shift_m = right.shift_m;
-  out.right_gain = right.gain;
-  out.right_clipped = right.clipped;
+  LateralDistances out;
+  out.left = measure_side(scan, options, true, half_pi - a, half_pi, rot, shift);
+  out.right = measure_side(scan, options, false, -half_pi, -half_pi + a, rot, shift);
   return out;
 }
 

@@ -6,24 +6,24 @@
 namespace magnav::nav {
 
 struct LateralDistances {
-  double gl_m = kNaN;  // min |y| of valid returns in the left window; NaN = absent
-  double gr_m = kNaN;  // same on the right
-  int left_points = 0;
-  int right_points = 0;
-  // The turn and the shift each side was measured with: those asked for, or 0 where that side
-  // fell back to the robot frame (compute_lateral_distances).
-  double left_rotation_rad = 0.0;
-  double right_rotation_rad = 0.0;
-  double left_shift_m = 0.0;
-  double right_shift_m = 0.0;
-  // What a change of g means laterally (LateralWindowOptions::front_edge_correction): a lateral
-  // offset of the robot moves g by gain times it, so the side's offset is (g_n - g_t) / gain.
-  // 1 for a minimum inside the window (the paper's g_n - g_t); the fitted k where the front edge
-  // clips the minimum; 0 where that side carries no lateral offset this scan. 1 when absent.
-  double left_gain = 1.0;
-  double right_gain = 1.0;
-  bool left_clipped = false;   // the minimum is clipped by the window's front edge
-  bool right_clipped = false;
+  // One window's measurement. The defaults are those of an absent side.
+  struct Side {
+    double g_m = kNaN;  // min |y| of valid returns in the window; NaN = absent
+    int points = 0;     // valid returns in the window
+    // The turn and the shift the side was measured with: those asked for, or 0 where it fell
+    // back to the robot frame (compute_lateral_distances).
+    double rotation_rad = 0.0;
+    double shift_m = 0.0;
+    // What a change of g means laterally (LateralWindowOptions::front_edge_correction): a
+    // lateral offset of the robot moves g by gain times it, so the side's offset is
+    // (g_n - g_t) / gain. 1 for a minimum inside the window (the paper's g_n - g_t); the fitted
+    // k where the front edge clips the minimum; 0 where the side carries no lateral offset this
+    // scan. 1 when absent.
+    double gain = 1.0;
+    bool clipped = false;  // the minimum is clipped by the window's front edge
+  };
+  Side left;   // gl: bearings [90deg - alpha, 90deg]
+  Side right;  // gr: bearings [-90deg, -90deg + alpha]
 };
 
 // Left window: bearings in [90deg - alpha, 90deg], right: [-90deg, -90deg + alpha], range <= R.
@@ -33,8 +33,9 @@ struct LateralDistances {
 // from a point shift_m behind the LIDAR (the node frame when shift_m = d_t - d_n: g_t measured
 // where g_n was taught). A side whose placed window reaches past +-90 deg (turned past it, or
 // laid behind the LIDAR) and holds no return while its robot-frame window does is measured in
-// the robot frame (the scanner need not see beyond +-90 deg); *_rotation_rad / *_shift_m say which.
-// *_gain: the front-edge correction in the frame the side was measured in (options).
+// the robot frame (the scanner need not see beyond +-90 deg); Side::rotation_rad and
+// Side::shift_m say which. Side::gain: the front-edge correction in the frame the side was
+// measured in (options). One side is measured at a time (measure_side in the .cc).
 LateralDistances compute_lateral_distances(const LidarScan& scan,
                                            const LateralWindowOptions& options,
                                            double rotation_rad = 0.0, double shift_m = 0.0);

@@ -195,8 +195,8 @@ void NavigationCore::assess_evidence(Cycle& c) const {
   ArbiterInputs& in = c.in;
   in.gl_n_m = node.gl_m;
   in.gr_n_m = node.gr_m;
-  in.gl_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.gl_m : kNaN;
-  in.gr_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.gr_m : kNaN;
+  in.gl_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.left.g_m : kNaN;
+  in.gr_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.right.g_m : kNaN;
   in.bz_n_gauss = node.bz_gauss;
   in.bz_t_gauss = magnetometer_.bz_gauss;
   in.odometry_age_s = age(odometry_stamp_s_);
@@ -216,10 +216,10 @@ void NavigationCore::apply_recovery(Cycle& c) {
   if (method_ != Method::kDcsRecovery) return;
   const RecoveryOptions& ro = options_.recovery;
   if (c.new_scan) {
-    const bool lp = std::isfinite(in.gl_n_m) && std::isfinite(in.gl_t_m) && lateral_.left_gain > 0.0;
-    const bool rp = std::isfinite(in.gr_n_m) && std::isfinite(in.gr_t_m) && lateral_.right_gain > 0.0;
-    recovery_.add_scan(lp ? (in.gl_n_m - in.gl_t_m) / lateral_.left_gain : kNaN,
-                       rp ? (in.gr_t_m - in.gr_n_m) / lateral_.right_gain : kNaN, ro);
+    const bool lp = std::isfinite(in.gl_n_m) && std::isfinite(in.gl_t_m) && lateral_.left.gain > 0.0;
+    const bool rp = std::isfinite(in.gr_n_m) && std::isfinite(in.gr_t_m) && lateral_.right.gain > 0.0;
+    recovery_.add_scan(lp ? (in.gl_n_m - in.gl_t_m) / lateral_.left.gain : kNaN,
+                       rp ? (in.gr_t_m - in.gr_n_m) / lateral_.right.gain : kNaN, ro);
   }
   if (a.lidar_fresh && !a.lidar_reliable) {
     recovery_.assess(ro, &t.recovery);
@@ -239,7 +239,7 @@ void NavigationCore::apply_recovery(Cycle& c) {
     t.recovery.lateral_motion_m = recovery_.lateral_motion_m();
     if (a.lidar_fresh && a.lidar_reliable) {
       recovery_.accept(lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m,
-                                      lateral_.left_gain, lateral_.right_gain));
+                                      lateral_.left.gain, lateral_.right.gain));
     }
   }
 }
@@ -258,12 +258,12 @@ void NavigationCore::report_evidence(const Cycle& c) {
   t.gl_n_m = in.gl_n_m;
   t.gr_t_m = in.gr_t_m;
   t.gr_n_m = in.gr_n_m;
-  t.gl_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.left_rotation_rad : kNaN;
-  t.gr_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.right_rotation_rad : kNaN;
-  t.gl_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.left_shift_m : kNaN;
-  t.gr_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.right_shift_m : kNaN;
-  t.gl_gain = std::isfinite(lidar_stamp_s_) ? lateral_.left_gain : kNaN;
-  t.gr_gain = std::isfinite(lidar_stamp_s_) ? lateral_.right_gain : kNaN;
+  t.gl_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.left.rotation_rad : kNaN;
+  t.gr_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.right.rotation_rad : kNaN;
+  t.gl_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.left.shift_m : kNaN;
+  t.gr_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.right.shift_m : kNaN;
+  t.gl_gain = std::isfinite(lidar_stamp_s_) ? lateral_.left.gain : kNaN;
+  t.gr_gain = std::isfinite(lidar_stamp_s_) ? lateral_.right.gain : kNaN;
   t.dgl_m = a.dgl_m;
   t.dgr_m = a.dgr_m;
   t.odometry_age_s = in.odometry_age_s;
@@ -290,8 +290,8 @@ void NavigationCore::run_navigators(Cycle& c) {
   ni.gl_t_m = in.gl_t_m;
   ni.gr_n_m = in.gr_n_m;
   ni.gr_t_m = in.gr_t_m;
-  ni.gl_gain = lateral_.left_gain;  // 1 before the first scan (g_t is NaN then anyway)
-  ni.gr_gain = lateral_.right_gain;
+  ni.gl_gain = lateral_.left.gain;  // 1 before the first scan (g_t is NaN then anyway)
+  ni.gr_gain = lateral_.right.gain;
   ni.lateral_override_m = c.recovered_offset_m;
   const ControlOptions& co = options_.control;
   ni.path_turn_rate_radps =

@@ -99,8 +99,8 @@ void NavigationCore::measure_lateral(const LidarScan& s, const Cycle& c) {
   // whose minimum the front edge clips moves by its gain times that (0: not at all).
   const double f = options_.lidar_forward_offset_meters;
   if (std::isfinite(f) && f != 0.0) {
-    lateral_.gl_m += lateral_.left_gain * f * std::sin(lateral_.left_rotation_rad);
-    lateral_.gr_m -= lateral_.right_gain * f * std::sin(lateral_.right_rotation_rad);
+    lateral_.left.g_m += lateral_.left.gain * f * std::sin(lateral_.left.rotation_rad);
+    lateral_.right.g_m -= lateral_.right.gain * f * std::sin(lateral_.right.rotation_rad);
   }
 }
 

@@ -160,8 +160,8 @@ std::optional<std::string> SensorTeacher::step(const SensorFrame& frame) {
   s.y_m = next.y_m;
   s.bz_gauss = last_mag_.bz_gauss;
   s.theta_y_rad = last_mag_.theta_y_rad;
-  s.gl_m = last_g_.gl_m;
-  s.gr_m = last_g_.gr_m;
+  s.gl_m = last_g_.left.g_m;
+  s.gr_m = last_g_.right.g_m;
   if (auto error = recorder_.add(s)) return error;  // rejected: state unchanged
   pose_ = next;
   travel_m_ = next_travel;

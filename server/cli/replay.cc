@@ -224,8 +224,8 @@ nlohmann::json revisits_json(const replay::CarmenRevisitReport& rep) {
                         {"left_offset_m", num_or_null(v.left_offset_m)},
                         {"right_offset_m", num_or_null(v.right_offset_m)},
                         {"estimate_m", num_or_null(v.estimate_m)},
-                        {"left_gain", num_or_null(v.now_g.left_gain)},
-                        {"right_gain", num_or_null(v.now_g.right_gain)},
+                        {"left_gain", num_or_null(v.now_g.left.gain)},
+                        {"right_gain", num_or_null(v.now_g.right.gain)},
                         {"usable_windows", v.usable_windows},
                         {"error_m", num_or_null(v.error_m)}});
   }

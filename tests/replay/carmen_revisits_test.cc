@@ -161,9 +161,9 @@ TEST(CarmenRevisits, FrontEdgeCorrectionDropsADoorFrameSquareAcrossThePath) {
   ASSERT_EQ(r->revisits.size(), 24u);
   int dropped = 0;
   for (const auto& v : r->revisits) {
-    if (v.now_g.left_gain == 0.0) {
+    if (v.now_g.left.gain == 0.0) {
       ++dropped;
-      EXPECT_TRUE(v.now_g.left_clipped);
+      EXPECT_TRUE(v.now_g.left.clipped);
       EXPECT_TRUE(std::isnan(v.left_offset_m));
       EXPECT_EQ(v.usable_windows, 1);
     }

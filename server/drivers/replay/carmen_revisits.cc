@@ -48,20 +48,20 @@ bool usable(double map_g, double now_g, double limit) {
 // Fills the sides, the estimate and its error against r.true_offset_m.
 void estimate_offset(const nav::LateralDistances& map, const nav::LateralDistances& now,
                      double limit, CarmenRevisit& r) {
-  const bool left_present = !std::isnan(map.gl_m) && !std::isnan(now.gl_m);
-  const bool right_present = !std::isnan(map.gr_m) && !std::isnan(now.gr_m);
+  const bool left_present = !std::isnan(map.left.g_m) && !std::isnan(now.left.g_m);
+  const bool right_present = !std::isnan(map.right.g_m) && !std::isnan(now.right.g_m);
   r.present_windows = (left_present ? 1 : 0) + (right_present ? 1 : 0);
-  const bool left_within = usable(map.gl_m, now.gl_m, limit);
-  const bool right_within = usable(map.gr_m, now.gr_m, limit);
+  const bool left_within = usable(map.left.g_m, now.left.g_m, limit);
+  const bool right_within = usable(map.right.g_m, now.right.g_m, limit);
   r.paper_usable_windows = (left_within ? 1 : 0) + (right_within ? 1 : 0);
-  const bool left = left_within && now.left_gain > 0.0;
-  const bool right = right_within && now.right_gain > 0.0;
-  r.left_offset_m = left ? (map.gl_m - now.gl_m) / now.left_gain : nav::kNaN;
-  r.right_offset_m = right ? (now.gr_m - map.gr_m) / now.right_gain : nav::kNaN;
+  const bool left = left_within && now.left.gain > 0.0;
+  const bool right = right_within && now.right.gain > 0.0;
+  r.left_offset_m = left ? (map.left.g_m - now.left.g_m) / now.left.gain : nav::kNaN;
+  r.right_offset_m = right ? (now.right.g_m - map.right.g_m) / now.right.gain : nav::kNaN;
   r.usable_windows = (left ? 1 : 0) + (right ? 1 : 0);
-  r.estimate_m = nav::lateral_offset(left ? map.gl_m : nav::kNaN, now.gl_m,
-                                     right ? map.gr_m : nav::kNaN, now.gr_m, now.left_gain,
-                                     now.right_gain);
+  r.estimate_m = nav::lateral_offset(left ? map.left.g_m : nav::kNaN, now.left.g_m,
+                                     right ? map.right.g_m : nav::kNaN, now.right.g_m,
+                                     now.left.gain, now.right.gain);
   r.error_m = r.estimate_m - r.true_offset_m;
   r.now_g = now;
 }
@@ -110,8 +110,8 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
                    std::hypot(s.pose.x_m - p.x_m, s.pose.y_m - p.y_m);
     }
     g.g = nav::compute_lateral_distances(scan, options.windows);
-    if (!std::isnan(g.g.gl_m)) ++report.left_present_scans;
-    if (!std::isnan(g.g.gr_m)) ++report.right_present_scans;
+    if (!std::isnan(g.g.left.g_m)) ++report.left_present_scans;
+    if (!std::isnan(g.g.right.g_m)) ++report.right_present_scans;
     report.scans.push_back(g);
     source_scans.push_back(&s);
   }
@@ -226,7 +226,8 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     }
     if (r.usable_windows > 0) err_any.push_back(r.error_m);
     if (r.present_windows == 2) {
-      const double e = 0.5 * ((map.g.gl_m - r.now_g.gl_m) + (r.now_g.gr_m - map.g.gr_m));
+      const double e =
+          0.5 * ((map.g.left.g_m - r.now_g.left.g_m) + (r.now_g.right.g_m - map.g.right.g_m));
       err_both_present.push_back(e - r.true_offset_m);
     }
     report.revisits.push_back(r);

@@ -59,8 +59,8 @@ struct CarmenRevisit {
   double distance_m = 0.0, heading_difference_rad = 0.0;
   double along_offset_m = 0.0;     // current pose in the map pose's frame, x (+ = ahead)
   double true_offset_m = 0.0;      // current pose in the map pose's frame, y (+ = left)
-  double left_offset_m = nav::kNaN;   // (gl_n - gl_t) / now_g.left_gain when the left side is usable
-  double right_offset_m = nav::kNaN;  // (gr_t - gr_n) / now_g.right_gain when the right side is
+  double left_offset_m = nav::kNaN;   // (gl_n - gl_t) / now_g.left.gain when the left side is usable
+  double right_offset_m = nav::kNaN;  // (gr_t - gr_n) / now_g.right.gain when the right side is
   double estimate_m = nav::kNaN;      // mean of the usable sides
   int usable_windows = 0;             // 0, 1 or 2 (present, within the limit, gain > 0)
   int present_windows = 0;            // sides present in both scans (no difference limit)

@@ -42,8 +42,8 @@ void RouteLogWriter::step(const nav::SensorFrame& f) {
   }
   if (f.scan && f.scan->ranges_m.size() == f.scan->valid.size() && !f.scan->ranges_m.empty()) {
     const nav::LateralDistances g = nav::compute_lateral_distances(*f.scan, nav_.lateral);
-    gl_ = g.gl_m;
-    gr_ = g.gr_m;
+    gl_ = g.left.g_m;
+    gr_ = g.right.g_m;
   }
   if (!f.odometry || !std::isfinite(f.odometry->delta_left_m) || !std::isfinite(f.odometry->delta_right_m)) return;
   const double ds = 0.5 * (f.odometry->delta_left_m + f.odometry->delta_right_m);

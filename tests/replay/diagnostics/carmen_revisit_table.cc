@@ -68,12 +68,12 @@ int main(int argc, char** argv) {
     std::printf("%5d %5d %4.2f %+5.2f %+5.2f %+5.2f | %4.2f %4.2f %4.2f %4.2f | %+5.2f %+5.2f "
                 "%+5.2f %+5.2f %d | %s, %s | %s, %s\n",
                 c.line, m.line, v.distance_m, v.heading_difference_rad, v.along_offset_m,
-                v.true_offset_m, m.g.gl_m, v.now_g.gl_m, m.g.gr_m, v.now_g.gr_m, v.left_offset_m,
-                v.right_offset_m, v.estimate_m, v.error_m, v.usable_windows,
+                v.true_offset_m, m.g.left.g_m, v.now_g.left.g_m, m.g.right.g_m, v.now_g.right.g_m,
+                v.left_offset_m, v.right_offset_m, v.estimate_m, v.error_m, v.usable_windows,
                 min_point(*front[v.map], true, o.windows, 0.0).c_str(),
-                min_point(*front[v.current], true, o.windows, v.now_g.left_rotation_rad).c_str(),
+                min_point(*front[v.current], true, o.windows, v.now_g.left.rotation_rad).c_str(),
                 min_point(*front[v.map], false, o.windows, 0.0).c_str(),
-                min_point(*front[v.current], false, o.windows, v.now_g.right_rotation_rad).c_str());
+                min_point(*front[v.current], false, o.windows, v.now_g.right.rotation_rad).c_str());
   }
   std::printf("# both usable: n %zu median %.3f p90 %.3f\n", r->both.count, r->both.median,
               r->both.p90);

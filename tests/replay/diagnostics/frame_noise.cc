@@ -44,12 +44,14 @@ int main(int argc, char** argv) {
         const nav::LateralDistances now = nav::compute_lateral_distances(
             replay::to_lidar_scan(*front[v.current]), o.windows, turn, along);
         const double limit = o.usable_difference_meters;
-        const bool ok = !std::isnan(map.gl_m) && !std::isnan(now.gl_m) && !std::isnan(map.gr_m) &&
-                        !std::isnan(now.gr_m) && std::fabs(map.gl_m - now.gl_m) <= limit &&
-                        std::fabs(map.gr_m - now.gr_m) <= limit;
+        const auto& ml = map.left;
+        const auto& mr = map.right;
+        const bool ok = !std::isnan(ml.g_m) && !std::isnan(now.left.g_m) && !std::isnan(mr.g_m) &&
+                        !std::isnan(now.right.g_m) && std::fabs(ml.g_m - now.left.g_m) <= limit &&
+                        std::fabs(mr.g_m - now.right.g_m) <= limit;
         if (!ok) continue;
-        const double est =
-            nav::lateral_offset(map.gl_m, now.gl_m, map.gr_m, now.gr_m, now.left_gain, now.right_gain);
+        const double est = nav::lateral_offset(ml.g_m, now.left.g_m, mr.g_m, now.right.g_m,
+                                               now.left.gain, now.right.gain);
         e.push_back(std::isnan(est) ? -v.true_offset_m : est - v.true_offset_m);
       }
       sum += replay::summarize_abs(e).median;
