@@ -226,8 +226,7 @@ ParseResult<CarmenRevisitReport> evaluate_carmen_revisits(const CarmenLog& log,
     }
     if (r.usable_windows > 0) err_any.push_back(r.error_m);
     if (r.present_windows == 2) {
-      const double e =
-          0.5 * ((map.g.left.g_m - r.now_g.left.g_m) + (r.now_g.right.g_m - map.g.right.g_m));
+      const double e = 0.5 * ((map.g.left.g_m - r.now_g.left.g_m) + (r.now_g.right.g_m - map.g.right.g_m));
       err_both_present.push_back(e - r.true_offset_m);
     }
     report.revisits.push_back(r);
