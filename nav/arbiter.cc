@@ -63,7 +63,7 @@ Eligibility ok() {
 
 }  // namespace
 
-ArbiterAssessment assess(const ArbiterInputs& in, const ArbiterOptions& o) {
+ArbiterAssessment assess(const Evidence& in, const ArbiterOptions& o, double absent_min_lateral_m) {
   ArbiterAssessment a;
   a.alpha[idx(NavigatorId::kOdometry)] = o.alpha_odometry;
   a.alpha[idx(NavigatorId::kGeometric)] = o.alpha_geometric;
@@ -75,21 +75,23 @@ ArbiterAssessment assess(const ArbiterInputs& in, const ArbiterOptions& o) {
   a.lidar_fresh = fresh(in.lidar_age_s, o.lidar_timeout_seconds);
 
   // LIDAR (eq. 5): |gl_n - gl_t| and |gr_t - gr_n| against the threshold.
-  if (std::isfinite(in.gl_n_m) && std::isfinite(in.gl_t_m)) a.dgl_m = std::abs(in.gl_n_m - in.gl_t_m);
-  if (std::isfinite(in.gr_n_m) && std::isfinite(in.gr_t_m)) a.dgr_m = std::abs(in.gr_t_m - in.gr_n_m);
+  const Evidence::Side& l = in.left;
+  const Evidence::Side& r = in.right;
+  if (std::isfinite(l.g_n_m) && std::isfinite(l.g_t_m)) a.dgl_m = std::abs(l.g_n_m - l.g_t_m);
+  if (std::isfinite(r.g_n_m) && std::isfinite(r.g_t_m)) a.dgr_m = std::abs(r.g_t_m - r.g_n_m);
   Eligibility lidar;
   if (!a.lidar_fresh) {
     lidar = stale(IneligibleReason::kLidarStale, in.lidar_age_s, o.lidar_timeout_seconds);
   } else {
-    lidar = compare_window(in.gl_n_m, in.gl_t_m, o.lidar_difference_threshold_meters,
+    lidar = compare_window(l.g_n_m, l.g_t_m, o.lidar_difference_threshold_meters,
                            IneligibleReason::kLidarLeftDifference,
                            IneligibleReason::kLidarLeftPresence, o.absent_window_is_beyond_range,
-                           in.absent_min_lateral_m);
+                           absent_min_lateral_m);
     if (lidar.eligible) {
-      lidar = compare_window(in.gr_n_m, in.gr_t_m, o.lidar_difference_threshold_meters,
+      lidar = compare_window(r.g_n_m, r.g_t_m, o.lidar_difference_threshold_meters,
                              IneligibleReason::kLidarRightDifference,
                              IneligibleReason::kLidarRightPresence, o.absent_window_is_beyond_range,
-                             in.absent_min_lateral_m);
+                             absent_min_lateral_m);
     }
   }
   a.lidar_reliable = lidar.eligible;

@@ -4,22 +4,12 @@
 #include <array>
 #include <cstdint>
 
+#include "nav/evidence.h"
 #include "nav/options.h"
 #include "nav/telemetry.h"
 #include "nav/types.h"
 
 namespace magnav::nav {
-
-// The evidence the arbiter judges. Ages [s]: NaN or +inf = never received.
-struct ArbiterInputs {
-  double gl_n_m = kNaN, gl_t_m = kNaN, gr_n_m = kNaN, gr_t_m = kNaN;  // NaN = absent
-  double bz_n_gauss = kNaN, bz_t_gauss = kNaN;
-  double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;
-  // The least lateral distance an object beyond the window radius can have inside the window:
-  // R cos(alpha) (a return at the window's front edge, 90 deg - alpha). Used only with
-  // ArbiterOptions::absent_window_is_beyond_range.
-  double absent_min_lateral_m = kNaN;
-};
 
 struct Eligibility {
   bool eligible = false;
@@ -45,8 +35,13 @@ struct ArbiterAssessment {
 
 // Eligibility of every navigator per method.md §6, plus the stale-sensor rule: a sensor older
 // than its timeout makes the navigators that use it ineligible (the geometric and odometry
-// navigators use the encoders through theta_t).
-ArbiterAssessment assess(const ArbiterInputs& in, const ArbiterOptions& options);
+// navigators use the encoders through theta_t). Ages: NaN or +inf = never received.
+// absent_min_lateral_m: the least lateral distance an object beyond the window radius can have
+// inside the window, R cos(alpha) (a return at the window's front edge, 90 deg - alpha); used
+// only with ArbiterOptions::absent_window_is_beyond_range (NaN: that option falls back to the
+// paper's rule).
+ArbiterAssessment assess(const Evidence& e, const ArbiterOptions& options,
+                         double absent_min_lateral_m = kNaN);
 
 // The paper's management module: the eligible navigator with the highest priority, or
 // kNoWinner when none is eligible.

@@ -36,6 +36,19 @@ bool stale_reason(IneligibleReason r) {
          r == IneligibleReason::kOdometryStale;
 }
 
+// One window's evidence: the node's g against the last scan's side (nothing of it before the
+// first scan).
+Evidence::Side side_evidence(double g_n_m, const LateralDistances::Side& scan, bool scanned) {
+  Evidence::Side s;
+  s.g_n_m = g_n_m;
+  if (!scanned) return s;
+  s.g_t_m = scan.g_m;
+  s.rotation_rad = scan.rotation_rad;
+  s.shift_m = scan.shift_m;
+  s.gain = scan.gain;
+  return s;
+}
+
 // Curvature of the taught path [rad/m] around d: heading change between the nodes at
 // d -+ half_window_m over their distance; 0 at the route ends.
 double path_curvature(const RouteMap& map, double d_m, double half_window_m) {
@@ -146,6 +159,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   update_obstacle(c);
   advance_travel(c);
   report_localization(c);
+  gather_evidence(c);
   assess_evidence(c);
   apply_recovery(c);
   report_evidence(c);
@@ -186,40 +200,48 @@ void NavigationCore::report_localization(const Cycle& c) {
   t.odometry_first_log_ratio = est.odometry_first_log_ratio;
 }
 
-// Evidence and the arbiter's assessment of it.
-void NavigationCore::assess_evidence(Cycle& c) const {
+// The cycle's evidence (nav/evidence.h), built once: the node's map values against the last
+// accepted samples. Before the first scan a side holds only the map's g.
+void NavigationCore::gather_evidence(Cycle& c) const {
   const RouteNode& node = *c.node;
   auto age = [&](double stamp) {
     return std::isfinite(stamp) ? std::max(0.0, c.stamp_s - stamp) : kNaN;
   };
-  ArbiterInputs& in = c.in;
-  in.gl_n_m = node.gl_m;
-  in.gr_n_m = node.gr_m;
-  in.gl_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.left.g_m : kNaN;
-  in.gr_t_m = std::isfinite(lidar_stamp_s_) ? lateral_.right.g_m : kNaN;
-  in.bz_n_gauss = node.bz_gauss;
-  in.bz_t_gauss = magnetometer_.bz_gauss;
-  in.odometry_age_s = age(odometry_stamp_s_);
-  in.magnetometer_age_s = age(magnetometer_stamp_s_);
-  in.lidar_age_s = age(lidar_stamp_s_);
-  in.absent_min_lateral_m = absent_min_lateral_m_;
-  c.a = assess(in, options_.arbiter);
+  const bool scanned = std::isfinite(lidar_stamp_s_);
+  Evidence& e = c.evidence;
+  e.theta_n_rad = node.theta_rad;
+  e.theta_t_rad = c.est->theta_rad;
+  e.theta_y_n_rad = node.theta_y_rad;
+  e.theta_y_t_rad = magnetometer_.theta_y_rad;
+  e.bz_n_gauss = node.bz_gauss;
+  e.bz_t_gauss = magnetometer_.bz_gauss;
+  e.left = side_evidence(node.gl_m, lateral_.left, scanned);
+  e.right = side_evidence(node.gr_m, lateral_.right, scanned);
+  e.odometry_age_s = age(odometry_stamp_s_);
+  e.magnetometer_age_s = age(magnetometer_stamp_s_);
+  e.lidar_age_s = age(lidar_stamp_s_);
+}
+
+// The arbiter's assessment of the evidence.
+void NavigationCore::assess_evidence(Cycle& c) const {
+  c.a = assess(c.evidence, options_.arbiter, absent_min_lateral_m_);
 }
 
 // Extension dcs_recovery (nav/recovery.h): where the paper's LIDAR rule fails, a consistent
 // re-acquired offset makes the LIDAR navigators eligible again (their other sensors permitting).
 void NavigationCore::apply_recovery(Cycle& c) {
   Telemetry& t = telemetry_;
-  const ArbiterInputs& in = c.in;
+  const Evidence::Side& l = c.evidence.left;
+  const Evidence::Side& r = c.evidence.right;
   ArbiterAssessment& a = c.a;
   t.recovery = RecoveryTelemetry{};
   if (method_ != Method::kDcsRecovery) return;
   const RecoveryOptions& ro = options_.recovery;
   if (c.new_scan) {
-    const bool lp = std::isfinite(in.gl_n_m) && std::isfinite(in.gl_t_m) && lateral_.left.gain > 0.0;
-    const bool rp = std::isfinite(in.gr_n_m) && std::isfinite(in.gr_t_m) && lateral_.right.gain > 0.0;
-    recovery_.add_scan(lp ? (in.gl_n_m - in.gl_t_m) / lateral_.left.gain : kNaN,
-                       rp ? (in.gr_t_m - in.gr_n_m) / lateral_.right.gain : kNaN, ro);
+    const bool lp = std::isfinite(l.g_n_m) && std::isfinite(l.g_t_m) && l.gain > 0.0;
+    const bool rp = std::isfinite(r.g_n_m) && std::isfinite(r.g_t_m) && r.gain > 0.0;
+    recovery_.add_scan(lp ? (l.g_n_m - l.g_t_m) / l.gain : kNaN,
+                       rp ? (r.g_t_m - r.g_n_m) / r.gain : kNaN, ro);
   }
   if (a.lidar_fresh && !a.lidar_reliable) {
     recovery_.assess(ro, &t.recovery);
@@ -237,38 +259,17 @@ void NavigationCore::apply_recovery(Cycle& c) {
   } else {
     t.recovery.state = RecoveryState::kNotNeeded;
     t.recovery.lateral_motion_m = recovery_.lateral_motion_m();
-    if (a.lidar_fresh && a.lidar_reliable) {
-      recovery_.accept(lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m,
-                                      lateral_.left.gain, lateral_.right.gain));
-    }
+    if (a.lidar_fresh && a.lidar_reliable) recovery_.accept(lateral_offset(c.evidence));
   }
 }
 
 void NavigationCore::report_evidence(const Cycle& c) {
   Telemetry& t = telemetry_;
-  const ArbiterInputs& in = c.in;
   const ArbiterAssessment& a = c.a;
-  const RouteNode& node = *c.node;
-  t.bz_t_gauss = in.bz_t_gauss;
-  t.bz_n_gauss = in.bz_n_gauss;
+  t.evidence = c.evidence;
   t.pm = a.pm;
-  t.theta_y_t_rad = magnetometer_.theta_y_rad;
-  t.theta_y_n_rad = node.theta_y_rad;
-  t.gl_t_m = in.gl_t_m;
-  t.gl_n_m = in.gl_n_m;
-  t.gr_t_m = in.gr_t_m;
-  t.gr_n_m = in.gr_n_m;
-  t.gl_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.left.rotation_rad : kNaN;
-  t.gr_rotation_rad = std::isfinite(lidar_stamp_s_) ? lateral_.right.rotation_rad : kNaN;
-  t.gl_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.left.shift_m : kNaN;
-  t.gr_shift_m = std::isfinite(lidar_stamp_s_) ? lateral_.right.shift_m : kNaN;
-  t.gl_gain = std::isfinite(lidar_stamp_s_) ? lateral_.left.gain : kNaN;
-  t.gr_gain = std::isfinite(lidar_stamp_s_) ? lateral_.right.gain : kNaN;
   t.dgl_m = a.dgl_m;
   t.dgr_m = a.dgr_m;
-  t.odometry_age_s = in.odometry_age_s;
-  t.magnetometer_age_s = in.magnetometer_age_s;
-  t.lidar_age_s = in.lidar_age_s;
   t.lidar_reliable = a.lidar_fresh && a.lidar_reliable;
   t.magnetometer_reliable = a.magnetometer_fresh && a.magnetometer_reliable;
   t.obstacle = obstacle_;
@@ -278,20 +279,9 @@ void NavigationCore::report_evidence(const Cycle& c) {
 
 // Every navigator runs every cycle, on the same snapshot.
 void NavigationCore::run_navigators(Cycle& c) {
-  const ArbiterInputs& in = c.in;
   const LocalizerEstimate& est = *c.est;
-  const RouteNode& node = *c.node;
   NavigatorInputs ni;
-  ni.theta_n_rad = node.theta_rad;
-  ni.theta_t_rad = est.theta_rad;
-  ni.theta_y_n_rad = node.theta_y_rad;
-  ni.theta_y_t_rad = magnetometer_.theta_y_rad;
-  ni.gl_n_m = in.gl_n_m;
-  ni.gl_t_m = in.gl_t_m;
-  ni.gr_n_m = in.gr_n_m;
-  ni.gr_t_m = in.gr_t_m;
-  ni.gl_gain = lateral_.left.gain;  // 1 before the first scan (g_t is NaN then anyway)
-  ni.gr_gain = lateral_.right.gain;
+  ni.evidence = c.evidence;
   ni.lateral_override_m = c.recovered_offset_m;
   const ControlOptions& co = options_.control;
   ni.path_turn_rate_radps =
@@ -383,7 +373,7 @@ bool NavigationCore::stop_if_needed(const Cycle& c) {
   }
   if (!c.a.odometry_fresh) {
     std::snprintf(t.detail.data(), t.detail.size(), "no odometry for %.3g s (timeout %.3g s)",
-                  c.in.odometry_age_s, options_.arbiter.odometry_timeout_seconds);
+                  c.evidence.odometry_age_s, options_.arbiter.odometry_timeout_seconds);
     stop(StopReason::kOdometryStale, nullptr);
     return true;
   }

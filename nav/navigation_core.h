@@ -53,6 +53,7 @@ class NavigationCore {
   void update_obstacle(const Cycle& c);
   void advance_travel(Cycle& c);
   void report_localization(const Cycle& c);
+  void gather_evidence(Cycle& c) const;
   void assess_evidence(Cycle& c) const;
   void apply_recovery(Cycle& c);
   void report_evidence(const Cycle& c);

@@ -23,7 +23,7 @@ struct NavigationCore::Cycle {
   const RouteNode* node = nullptr;
   bool new_scan = false;
   double travel_m = 0.0;  // odometric forward travel of this cycle
-  ArbiterInputs in;
+  Evidence evidence;      // built once (gather_evidence), read by every later phase
   ArbiterAssessment a;
   std::array<bool, kNavigatorCount> recovered{};  // dcs_recovery made it eligible
   double recovered_offset_m = kNaN;

@@ -22,6 +22,11 @@ double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m
   return count > 0 ? sum / count : kNaN;
 }
 
+double lateral_offset(const Evidence& e) {
+  return lateral_offset(e.left.g_n_m, e.left.g_t_m, e.right.g_n_m, e.right.g_t_m, e.left.gain,
+                        e.right.gain);
+}
+
 double integral_correction(double lateral_integral_m2, const ControlOptions& c) {
   if (!std::isfinite(lateral_integral_m2)) return 0.0;
   return std::clamp(-c.lateral_integral_gain_rad_per_square_meter * lateral_integral_m2,
@@ -46,22 +51,22 @@ double difference(double a, double b) {
 }  // namespace
 
 NavigatorOutput odometry_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  const Evidence& ev = in.evidence;
   NavigatorOutput out;
-  out.heading_error_rad = wrap_pi(in.theta_n_rad - in.theta_t_rad);
+  out.heading_error_rad = wrap_pi(ev.theta_n_rad - ev.theta_t_rad);
   out.deflection = {out.heading_error_rad, kNaN, kNaN};
   out.omega_radps = control_law(out.heading_error_rad, kNaN, c, in.path_turn_rate_radps);
   return out;
 }
 
 NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  const Evidence& ev = in.evidence;
   NavigatorOutput out;
-  out.heading_error_rad = wrap_pi(in.theta_n_rad - in.theta_t_rad);
-  out.deflection = {difference(in.gl_n_m, in.gl_t_m), difference(in.gr_t_m, in.gr_n_m),
-                    out.heading_error_rad};
+  out.heading_error_rad = wrap_pi(ev.theta_n_rad - ev.theta_t_rad);
+  out.deflection = {difference(ev.left.g_n_m, ev.left.g_t_m),
+                    difference(ev.right.g_t_m, ev.right.g_n_m), out.heading_error_rad};
   out.lateral_offset_m =
-      std::isfinite(in.lateral_override_m)
-          ? in.lateral_override_m
-          : lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
+      std::isfinite(in.lateral_override_m) ? in.lateral_override_m : lateral_offset(ev);
   out.integral_correction_rad = integral_correction(in.lateral_integral_m2, c);
   out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c,
                                 in.path_turn_rate_radps, out.integral_correction_rad);
@@ -69,8 +74,9 @@ NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOpti
 }
 
 NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  const Evidence& ev = in.evidence;
   NavigatorOutput out;
-  const double e = difference(in.theta_y_n_rad, in.theta_y_t_rad);
+  const double e = difference(ev.theta_y_n_rad, ev.theta_y_t_rad);
   out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
   out.deflection = {out.heading_error_rad, kNaN, kNaN};
   out.omega_radps = control_law(out.heading_error_rad, kNaN, c, in.path_turn_rate_radps);
@@ -78,15 +84,14 @@ NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptio
 }
 
 NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& c) {
+  const Evidence& ev = in.evidence;
   NavigatorOutput out;
-  const double e = difference(in.theta_y_n_rad, in.theta_y_t_rad);
+  const double e = difference(ev.theta_y_n_rad, ev.theta_y_t_rad);
   out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
-  out.deflection = {out.heading_error_rad, difference(in.gl_n_m, in.gl_t_m),
-                    difference(in.gr_t_m, in.gr_n_m)};
+  out.deflection = {out.heading_error_rad, difference(ev.left.g_n_m, ev.left.g_t_m),
+                    difference(ev.right.g_t_m, ev.right.g_n_m)};
   out.lateral_offset_m =
-      std::isfinite(in.lateral_override_m)
-          ? in.lateral_override_m
-          : lateral_offset(in.gl_n_m, in.gl_t_m, in.gr_n_m, in.gr_t_m, in.gl_gain, in.gr_gain);
+      std::isfinite(in.lateral_override_m) ? in.lateral_override_m : lateral_offset(ev);
   out.integral_correction_rad = integral_correction(in.lateral_integral_m2, c);
   out.omega_radps = control_law(out.heading_error_rad, out.lateral_offset_m, c,
                                 in.path_turn_rate_radps, out.integral_correction_rad);

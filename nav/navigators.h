@@ -5,19 +5,18 @@
 // taught path, so the command turns right (negative omega).
 #include <array>
 
+#include "nav/evidence.h"
 #include "nav/options.h"
 #include "nav/types.h"
 
 namespace magnav::nav {
 
-// What a navigator sees at node n (map) and now (t). NaN g = absent.
+// What a navigator sees at node n (map) and now (t), and the steering terms the core keeps.
 struct NavigatorInputs {
-  double theta_n_rad = 0.0, theta_t_rad = 0.0;      // odometric heading: map, localized
-  double theta_y_n_rad = kNaN, theta_y_t_rad = kNaN; // magnetic azimuth: map, measured
-  double gl_n_m = kNaN, gl_t_m = kNaN, gr_n_m = kNaN, gr_t_m = kNaN;
-  // The scan's front-edge gains (LateralDistances::left_gain / right_gain): each side's offset is
-  // its g difference divided by its gain; a side with gain 0 carries no offset. 1 = the paper.
-  double gl_gain = 1.0, gr_gain = 1.0;
+  // The cycle's evidence (nav/evidence.h): headings, azimuths, both windows' g (NaN = absent)
+  // and their front-edge gains (each side's offset is its g difference divided by its gain; a
+  // side with gain 0, or NaN before the first scan, carries no offset; 1 = the paper).
+  Evidence evidence;
   // Feed-forward: the taught path's own turn rate at the commanded speed [rad/s], from the map's
   // theta_n (not a sensor reading); 0 = pure feedback. The same for every navigator.
   double path_turn_rate_radps = 0.0;
@@ -42,6 +41,8 @@ struct NavigatorOutput {
 // gr_gain over the sides present in both map and scan with a gain > 0; NaN when neither is.
 double lateral_offset(double gl_n_m, double gl_t_m, double gr_n_m, double gr_t_m,
                       double gl_gain = 1.0, double gr_gain = 1.0);
+// The same from the evidence's two sides and their gains.
+double lateral_offset(const Evidence& e);
 
 // The shared control law:
 //   omega = clamp(k_theta * (heading_error + clamp(-k_lat * lateral + i, +-max_lat)) + ff, +-max_omega)

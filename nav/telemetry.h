@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "nav/evidence.h"
 #include "nav/options.h"
 #include "nav/types.h"
 
@@ -122,28 +123,15 @@ struct Telemetry {
   // alone's that decides whether d is the grid's (gate != odometry_first) or odometry alone's.
   double odometry_first_log_ratio = kNaN;
 
-  // Evidence (method.md §6).
-  double bz_t_gauss = kNaN, bz_n_gauss = kNaN, pm = kNaN;
-  double theta_y_t_rad = kNaN, theta_y_n_rad = kNaN;
-  double gl_t_m = kNaN, gl_n_m = kNaN, gr_t_m = kNaN, gr_n_m = kNaN;
-  // The turn each side's window was measured with in the scan that gave gl_t / gr_t (route
-  // frame: theta_t - theta_n at that scan, or 0 where the side fell back to the robot frame;
-  // 0 in the robot frame); NaN before the first scan.
-  double gl_rotation_rad = kNaN, gr_rotation_rad = kNaN;
-  // How far back along the path each side's window was laid in that scan (node frame: d_t - d_n,
-  // or 0 where the side fell back to the robot frame; 0 in the robot and route frames); NaN before
-  // the first scan.
-  double gl_shift_m = kNaN, gr_shift_m = kNaN;
-  // The front-edge gain of each side in that scan (LateralDistances::left_gain): the side's
-  // offset is its g difference / gain; 1 = the paper's, 0 = the side carried no offset (its
-  // minimum clipped by the front edge on a surface nearly square across the path); NaN before
-  // the first scan.
-  double gl_gain = kNaN, gr_gain = kNaN;
+  // Evidence (method.md §6): what the core compared this cycle, as the arbiter and the
+  // navigators saw it (nav/evidence.h).
+  Evidence evidence;
+  // The arbiter's reading of it.
+  double pm = kNaN;                          // 1 - |bz_n - bz_t| / bmax
   double dgl_m = kNaN;                       // |gl_n - gl_t|
   double dgr_m = kNaN;                       // |gr_t - gr_n|
-  double odometry_age_s = kNaN, magnetometer_age_s = kNaN, lidar_age_s = kNaN;
-  bool lidar_reliable = false;
-  bool magnetometer_reliable = false;
+  bool lidar_reliable = false;               // fresh and within the thresholds
+  bool magnetometer_reliable = false;        // fresh and pm >= threshold
 
   std::array<NavigatorTelemetry, kNavigatorCount> navigators{};
   std::uint8_t winner = kNoWinner;           // NavigatorId of the navigator driving, or kNoWinner

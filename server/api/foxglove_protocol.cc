@@ -177,10 +177,10 @@ std::string scene(std::uint64_t ns, const runtime::Snapshot& snap, const nav::Na
   const double a = nav.lateral.angle_radians, R = nav.lateral.range_meters, half_pi = 0.5 * M_PI;
   const nav::Telemetry& t = snap.telemetry;
   const bool tel = snap.has_telemetry;
-  json lines = json::array({window_line(half_pi - a, half_pi, R, tel ? t.gl_rotation_rad : 0.0, tel ? t.gl_shift_m : 0.0,
+  json lines = json::array({window_line(half_pi - a, half_pi, R, tel ? t.evidence.left.rotation_rad : 0.0, tel ? t.evidence.left.shift_m : 0.0,
                                         rgba(0.1, 0.8, 0.3, 0.9)),
-                            window_line(-half_pi, -half_pi + a, R, tel ? t.gr_rotation_rad : 0.0,
-                                        tel ? t.gr_shift_m : 0.0, rgba(0.9, 0.3, 0.8, 0.9))});
+                            window_line(-half_pi, -half_pi + a, R, tel ? t.evidence.right.rotation_rad : 0.0,
+                                        tel ? t.evidence.right.shift_m : 0.0, rgba(0.9, 0.3, 0.8, 0.9))});
   json entities = json::array({scene_entity(ns, "obstacle_box", json::array({std::move(box)}), json::array()),
                                scene_entity(ns, "lateral_windows", json::array(), std::move(lines))});
   return dump({{"deletions", json::array()}, {"entities", std::move(entities)}});

@@ -224,18 +224,18 @@ TEST(ArbiterTable, StaleLidarDropsGeometricAndMnpc) {
   EXPECT_EQ(t.winner, kMagnetic);
   EXPECT_EQ(t.navigators[kMnpc].why_not, IneligibleReason::kLidarStale);
   EXPECT_EQ(t.navigators[kGeometric].why_not, IneligibleReason::kLidarStale);
-  EXPECT_GT(t.lidar_age_s, options.arbiter.lidar_timeout_seconds);
+  EXPECT_GT(t.evidence.lidar_age_s, options.arbiter.lidar_timeout_seconds);
 }
 
 // method.md §6 Decision (default): present on one side, absent on the other is unreliable. With
 // absent_window_is_beyond_range the absent side is known to be beyond R cos(alpha), and the
 // difference is judged by that lower bound.
 TEST(ArbiterTable, AbsentWindowRuleAndItsBeyondRangeAlternative) {
-  ArbiterInputs in;
+  Evidence in;
+  const double absent_min_lateral_m = 6.0 * std::cos(30.0 * M_PI / 180.0);  // 5.196 m
   in.odometry_age_s = in.magnetometer_age_s = in.lidar_age_s = 0.0;
   in.bz_n_gauss = in.bz_t_gauss = 0.45;
-  in.absent_min_lateral_m = 6.0 * std::cos(30.0 * M_PI / 180.0);  // 5.196 m
-  in.gr_n_m = in.gr_t_m = 3.0;
+  in.right.g_n_m = in.right.g_t_m = 3.0;
   ArbiterOptions paper;
   ArbiterOptions beyond;
   beyond.absent_window_is_beyond_range = true;
@@ -243,29 +243,29 @@ TEST(ArbiterTable, AbsentWindowRuleAndItsBeyondRangeAlternative) {
     return a.navigators[static_cast<std::size_t>(NavigatorId::kGeometric)];
   };
   for (int side = 0; side < 2; ++side) {  // absent in the scan, then absent in the map
-    ArbiterInputs near_edge = in;
-    (side == 0 ? near_edge.gl_n_m : near_edge.gl_t_m) = 5.5;  // a return near the window edge
-    ArbiterAssessment a = assess(near_edge, paper);
+    Evidence near_edge = in;
+    // A return near the window edge.
+    (side == 0 ? near_edge.left.g_n_m : near_edge.left.g_t_m) = 5.5;
+    ArbiterAssessment a = assess(near_edge, paper, absent_min_lateral_m);
     EXPECT_FALSE(geo(a).eligible);
     EXPECT_EQ(geo(a).why_not, IneligibleReason::kLidarLeftPresence);
     EXPECT_NEAR(geo(a).value, 5.5, 1e-12);
-    a = assess(near_edge, beyond);
+    a = assess(near_edge, beyond, absent_min_lateral_m);
     EXPECT_TRUE(geo(a).eligible) << side;  // the bound 5.196 - 5.5 < 0 cannot exceed 1 m
     EXPECT_TRUE(a.lidar_reliable);
 
-    ArbiterInputs close = in;
-    (side == 0 ? close.gl_n_m : close.gl_t_m) = 3.0;  // a wall at 3 m on one side only
-    a = assess(close, beyond);
+    Evidence close = in;
+    (side == 0 ? close.left.g_n_m : close.left.g_t_m) = 3.0;  // a wall at 3 m on one side only
+    a = assess(close, beyond, absent_min_lateral_m);
     EXPECT_FALSE(geo(a).eligible) << side;
     EXPECT_EQ(geo(a).why_not, IneligibleReason::kLidarLeftPresence);
-    EXPECT_NEAR(geo(a).value, in.absent_min_lateral_m - 3.0, 1e-12);
+    EXPECT_NEAR(geo(a).value, absent_min_lateral_m - 3.0, 1e-12);
     EXPECT_EQ(geo(a).threshold, 1.0);
   }
   // Without the bound (NaN), the alternative falls back to the Decision.
-  ArbiterInputs no_bound = in;
-  no_bound.absent_min_lateral_m = kNaN;
-  no_bound.gl_n_m = 5.5;
-  EXPECT_FALSE(geo(assess(no_bound, beyond)).eligible);
+  Evidence no_bound = in;
+  no_bound.left.g_n_m = 5.5;
+  EXPECT_FALSE(geo(assess(no_bound, beyond, kNaN)).eligible);
 }
 
 }  // namespace

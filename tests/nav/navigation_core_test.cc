@@ -57,8 +57,8 @@ TEST_F(CoreFixture, DrivesWithMnpcWhenEverythingAgrees) {
   EXPECT_DOUBLE_EQ(t->command.v_mps, options_.control.speed_mps);
   EXPECT_NEAR(t->command.omega_radps, 0.0, 1e-9);
   EXPECT_NEAR(t->d_m, 40 * 0.015, 0.05);
-  EXPECT_NEAR(t->gl_t_m, 2.0, 1e-5);
-  EXPECT_NEAR(t->gr_t_m, 3.0, 1e-5);
+  EXPECT_NEAR(t->evidence.left.g_t_m, 2.0, 1e-5);
+  EXPECT_NEAR(t->evidence.right.g_t_m, 3.0, 1e-5);
   EXPECT_NEAR(t->pm, 1.0, 1e-12);
   for (const auto& n : t->navigators) EXPECT_TRUE(n.eligible);
 }
@@ -152,7 +152,7 @@ TEST_F(CoreFixture, StaleOdometryStops) {
   for (int i = 0; i < 5; ++i) t = &cycle(0.0, /*odo=*/false);
   // 5 cycles * 25 ms = 125 ms > 100 ms timeout.
   EXPECT_EQ(t->stop, StopReason::kOdometryStale);
-  EXPECT_GT(t->odometry_age_s, options_.arbiter.odometry_timeout_seconds);
+  EXPECT_GT(t->evidence.odometry_age_s, options_.arbiter.odometry_timeout_seconds);
   EXPECT_FALSE(t->navigators[0].eligible);
   EXPECT_EQ(t->navigators[0].why_not, IneligibleReason::kOdometryStale);
   EXPECT_EQ(t->command.v_mps, 0.0);
@@ -305,8 +305,8 @@ TEST_F(CoreFixture, RouteFrameLateralOffsetIgnoresTheRobotsTurn) {
     SensorFrame f{t_, &odo_, &mag_, &scan_};
     const Telemetry& t = core_->step(f);
     EXPECT_NEAR(t.theta_rad, kTurn, 1e-9);
-    EXPECT_NEAR(t.gl_rotation_rad, frame != LateralFrame::kRobot ? kTurn : 0.0, 1e-9);
-    EXPECT_NEAR(t.gr_rotation_rad, frame != LateralFrame::kRobot ? kTurn : 0.0, 1e-9);
+    EXPECT_NEAR(t.evidence.left.rotation_rad, frame != LateralFrame::kRobot ? kTurn : 0.0, 1e-9);
+    EXPECT_NEAR(t.evidence.right.rotation_rad, frame != LateralFrame::kRobot ? kTurn : 0.0, 1e-9);
     return t.navigators[geometric].lateral_offset_m;
   };
   EXPECT_NEAR(turned_offset(LateralFrame::kRoute), 0.0, 1e-4);
@@ -333,19 +333,19 @@ TEST_F(CoreFixture, NodeFrameLaysTheWindowsAtTheNode) {
   for (int i = 0; i < 20; ++i) {
     const Telemetry& t = cycle();
     const double node_d = 0.1 * std::round(t.d_m / 0.1);
-    EXPECT_NEAR(t.gl_shift_m, t.d_m - node_d, 1e-9) << "cycle " << i;
-    EXPECT_NEAR(t.gr_shift_m, t.d_m - node_d, 1e-9);
-    EXPECT_NEAR(t.gl_t_m, 2.0, 1e-5);
-    EXPECT_NEAR(t.gr_t_m, 3.0, 1e-5);
-    ahead = ahead || t.gl_shift_m > 0.01;
-    behind = behind || t.gl_shift_m < -0.01;
+    EXPECT_NEAR(t.evidence.left.shift_m, t.d_m - node_d, 1e-9) << "cycle " << i;
+    EXPECT_NEAR(t.evidence.right.shift_m, t.d_m - node_d, 1e-9);
+    EXPECT_NEAR(t.evidence.left.g_t_m, 2.0, 1e-5);
+    EXPECT_NEAR(t.evidence.right.g_t_m, 3.0, 1e-5);
+    ahead = ahead || t.evidence.left.shift_m > 0.01;
+    behind = behind || t.evidence.left.shift_m < -0.01;
   }
   EXPECT_TRUE(ahead && behind);
   options_.lateral.frame = LateralFrame::kRoute;
   SetUp();
   const Telemetry& t = cycle();
-  EXPECT_EQ(t.gl_shift_m, 0.0);
-  EXPECT_EQ(t.gr_shift_m, 0.0);
+  EXPECT_EQ(t.evidence.left.shift_m, 0.0);
+  EXPECT_EQ(t.evidence.right.shift_m, 0.0);
 }
 
 }  // namespace

@@ -696,12 +696,12 @@ TEST_F(ApiTest, ScenarioIsSelectedByNameNeverByPath) {
 TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   runtime::Snapshot s;
   s.has_telemetry = true;
-  s.telemetry.gl_rotation_rad = 0.125;
-  s.telemetry.gr_rotation_rad = 0.0;  // that side fell back to the robot frame
-  s.telemetry.gl_shift_m = 0.0375;
-  s.telemetry.gr_shift_m = 0.0;
-  s.telemetry.gl_gain = 0.75;  // the left minimum clipped by the front edge
-  s.telemetry.gr_gain = 1.0;
+  s.telemetry.evidence.left.rotation_rad = 0.125;
+  s.telemetry.evidence.right.rotation_rad = 0.0;  // that side fell back to the robot frame
+  s.telemetry.evidence.left.shift_m = 0.0375;
+  s.telemetry.evidence.right.shift_m = 0.0;
+  s.telemetry.evidence.left.gain = 0.75;  // the left minimum clipped by the front edge
+  s.telemetry.evidence.right.gain = 1.0;
   nav::NavOptions o;
   json j = state_json(s, o);
   EXPECT_EQ(j["evidence"]["gl_gain"], 0.75);
@@ -713,9 +713,9 @@ TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   EXPECT_EQ(j["evidence"]["gr_shift_m"], 0.0);
   EXPECT_EQ(j["lateral_window"]["frame"], "node");
   o.lateral.frame = nav::LateralFrame::kRobot;
-  s.telemetry.gl_rotation_rad = s.telemetry.gr_rotation_rad = nav::kNaN;  // before the first scan
-  s.telemetry.gl_shift_m = s.telemetry.gr_shift_m = nav::kNaN;
-  s.telemetry.gl_gain = s.telemetry.gr_gain = nav::kNaN;
+  s.telemetry.evidence.left.rotation_rad = s.telemetry.evidence.right.rotation_rad = nav::kNaN;  // before the first scan
+  s.telemetry.evidence.left.shift_m = s.telemetry.evidence.right.shift_m = nav::kNaN;
+  s.telemetry.evidence.left.gain = s.telemetry.evidence.right.gain = nav::kNaN;
   j = state_json(s, o);
   EXPECT_TRUE(j["evidence"]["gl_gain"].is_null());
   EXPECT_TRUE(j["evidence"]["gl_rotation_rad"].is_null());

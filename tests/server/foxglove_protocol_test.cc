@@ -216,8 +216,8 @@ TEST(FoxgloveProtocol, APublicationFillsEveryChannelItHasDataFor) {
   snap.scan.ranges_m = {1.23449f, 2.0f, std::nanf(""), 0.05f, 40.0f};
   snap.scan.valid = {1, 0, 1, 1, 1};
   snap.telemetry.obstacle = true;
-  snap.telemetry.gl_rotation_rad = 0.2;
-  snap.telemetry.gl_shift_m = 0.5;
+  snap.telemetry.evidence.left.rotation_rad = 0.2;
+  snap.telemetry.evidence.left.shift_m = 0.5;
   nav::NavOptions nav;
   nav.lidar_forward_offset_meters = 0.25;
   nav.obstacle.box_length_meters = 1.2;

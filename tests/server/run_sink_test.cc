@@ -181,11 +181,11 @@ TEST_F(RunSinkTest, StoredSamplesAreTheLiveTelemetryAndNoStorageRunsOnTheLoop) {
     if (std::isfinite(t.pm)) {
       EXPECT_DOUBLE_EQ(s.pm, t.pm);
     }
-    if (std::isfinite(t.gl_t_m)) {
-      EXPECT_DOUBLE_EQ(s.gl_t_m, t.gl_t_m);
+    if (std::isfinite(t.evidence.left.g_t_m)) {
+      EXPECT_DOUBLE_EQ(s.gl_t_m, t.evidence.left.g_t_m);
     }
-    if (std::isfinite(t.bz_t_gauss)) {
-      EXPECT_DOUBLE_EQ(s.bz_t_gauss, t.bz_t_gauss);
+    if (std::isfinite(t.evidence.bz_t_gauss)) {
+      EXPECT_DOUBLE_EQ(s.bz_t_gauss, t.evidence.bz_t_gauss);
     }
     EXPECT_EQ(s.lidar_reliable, t.lidar_reliable ? 1 : 0);
     const auto truth = pub.truth.find(s.t_s);
