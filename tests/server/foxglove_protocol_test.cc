@@ -217,8 +217,8 @@ runtime::Snapshot busy_snapshot() {
   snap.scan.ranges_m = {1.23449f, 2.0f, std::nanf(""), 0.05f, 40.0f};
   snap.scan.valid = {1, 0, 1, 1, 1};
   snap.telemetry.obstacle = true;
-  snap.telemetry.gl_rotation_rad = 0.2;
-  snap.telemetry.gl_shift_m = 0.5;
+  snap.telemetry.evidence.left.rotation_rad = 0.2;
+  snap.telemetry.evidence.left.shift_m = 0.5;
   return snap;
 }
 
