@@ -209,6 +209,55 @@ TEST(RayCaster, FanOverItemListEqualsBruteForce) {
   EXPECT_GT(rays, scaled(100000));
 }
 
+// The simulator's footprint fan (simulator_lidar.cc, cast_centres_and_edges): the beam centres
+// and their left edges (each centre direction turned by -inc / 2) cast as one fan of half steps
+// give, per ray, the same doubles as the two fans cast apart, for the static grid and for the
+// moving things' item list.
+TEST(RayCaster, HalfStepFanEqualsTheCentreAndEdgeFans) {
+  Rng rng(1812, 5);
+  int rays = 0;
+  for (int trial = 0; trial < scaled(60); ++trial) {
+    World w = random_world(rng, rng.uniform(5, 60));
+    w.build(35);
+    const Vec2 o(rng.uniform(-3, 63), rng.uniform(-3, 63));
+    const int n = 1081, lo = static_cast<int>(rng.uniform(0, 300)), hi = n - 2 - static_cast<int>(rng.uniform(0, 300));
+    const double inc = 1.5 * M_PI / (n - 1), angle_min = -0.75 * M_PI;
+    const double heading = rng.uniform(-M_PI, M_PI), max_range = rng.uniform() < 0.2 ? kInf : rng.uniform(2, 40);
+    const std::vector<Vec2> centre = fan_dirs(heading, angle_min, inc, n);
+    const double co = std::cos(-0.5 * inc), so = std::sin(-0.5 * inc);
+    std::vector<Vec2> edge(static_cast<std::size_t>(n)), half(static_cast<std::size_t>(2 * n + 2));
+    for (int i = 0; i < n; ++i) {
+      const Vec2& d = centre[static_cast<std::size_t>(i)];
+      edge[static_cast<std::size_t>(i)] = Vec2(co * d.x() - so * d.y(), so * d.x() + co * d.y());
+      half[static_cast<std::size_t>(2 * i)] = edge[static_cast<std::size_t>(i)];
+      half[static_cast<std::size_t>(2 * i + 1)] = d;
+    }
+    for (int moving = 0; moving < 2; ++moving) {
+      auto cast = [&](double amin, double step, int first, int last, const Vec2* dirs, double* z) {
+        if (moving) {
+          cast_fan_items(o, heading, amin, step, first, last, dirs, w.segs.data(), w.segs.size(),
+                         w.circles.data(), w.circles.size(), max_range, z);
+        } else {
+          w.caster.cast_fan(o, heading, amin, step, first, last, dirs, max_range, z);
+        }
+      };
+      std::vector<double> zc(static_cast<std::size_t>(n), kInf), ze(zc), zh(half.size(), kInf);
+      cast(angle_min, inc, lo, hi, centre.data(), zc.data());
+      cast(angle_min - 0.5 * inc, inc, lo, hi + 1, edge.data(), ze.data());
+      cast(angle_min - 0.5 * inc, 0.5 * inc, 2 * lo, 2 * (hi + 1), half.data(), zh.data());
+      for (int i = lo; i <= hi + 1; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        EXPECT_EQ(zh[2 * k], ze[k]) << "edge " << i << " trial " << trial << " moving " << moving;
+        if (i <= hi) {
+          EXPECT_EQ(zh[2 * k + 1], zc[k]) << "centre " << i << " trial " << trial << " moving " << moving;
+        }
+      }
+      rays += 2 * (hi - lo) + 3;
+    }
+  }
+  EXPECT_GT(rays, scaled(60) * 2000);
+}
+
 // A fan a micro-radian wide (beam indices of far items overflow int before clamping) and a fan
 // winding three and a half times round (each direction several times).
 TEST(RayCaster, VeryFineAndMultiTurnFans) {

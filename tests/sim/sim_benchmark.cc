@@ -1,9 +1,16 @@
 // Real-time factor of simulator + navigation core (tour, dcs, 40 Hz LIDAR) on one core, and the
 // cost of one 1081-beam scan; both with every error source on (the default), in the clean world
-// and with one source at a time (the cost of each). Run: build/bench/sim_benchmark
+// and with one source at a time. After the runs a table gives each source's cost: its CPU
+// microseconds per 40 Hz cycle above the clean world's. Run: build/bench/sim_benchmark
+// (pin it: taskset -c 0; `--benchmark_filter=TourSimPlusCore/` for the table alone).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
 
 #include "server/drivers/sim/geometry.h"
 #include "server/drivers/sim/scenario.h"
@@ -36,7 +43,13 @@ enum Sources {
   kTerrain,    // terrain: roughness and features tilt the robot, magnetometer tilt, ground strikes
   kActuation,  // command latency + the wheels' first-order velocity lag
   kFacades,    // columns on every building edge (more segments to cast)
+  kSourceCount
 };
+const char* const kSourceNames[kSourceCount] = {
+    "every source", "clean", "footprint (divergence + mixed pixels)", "footprint + incidence",
+    "motion skew", "surfaces (hedge, glass, dark)", "bicycles' magnetics",
+    "motor current + temperature", "traction slip", "terrain", "actuation (latency + lag)",
+    "facade columns"};
 
 std::shared_ptr<const Scenario> with_sources(const std::shared_ptr<const Scenario>& base, int which) {
   if (which == kAll) return base;
@@ -221,7 +234,83 @@ BENCHMARK_CAPTURE(BM_ScanCycle, campus_plaza, "campus", 250.0)
 BENCHMARK_CAPTURE(BM_ScanCycle, tour_square, "tour", 465.0)
     ->ArgName("sources")->Arg(kAll)->Arg(kClean)->Unit(benchmark::kMicrosecond);
 
+// The console output, then a table of the sources' costs from the runs of BM_TourSimPlusCore
+// and BM_ScanCycle/campus_buildings: per source its real-time factor, its CPU microseconds per
+// cycle and how many of them it adds to the clean world's (sources:1) of the same run.
+class SourceCostReporter : public benchmark::ConsoleReporter {
+ public:
+  SourceCostReporter() : ConsoleReporter(OO_None) {}
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      if (r.error_occurred || r.run_type != Run::RT_Iteration) continue;
+      const std::string name = r.benchmark_name();
+      const int source = source_of(name);
+      if (source < 0) continue;
+      if (name.rfind("BM_TourSimPlusCore/", 0) == 0) {
+        // The rate is per CPU second: CPU microseconds per control cycle = period / factor.
+        const auto rtf = r.counters.find("real_time_factor");
+        const double period_us = 1e6 / SimOptions{}.control_rate_hz;
+        if (rtf != r.counters.end() && rtf->second.value > 0)
+          loop_[source] = {rtf->second.value, period_us / rtf->second.value};
+      } else if (name.rfind("BM_ScanCycle/campus_buildings/", 0) == 0) {
+        scan_us_[source] = r.GetAdjustedCPUTime();  // the benchmark's unit: microseconds
+      }
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    if (loop_.empty() && scan_us_.empty()) return;
+    const auto clean = loop_.find(kClean);
+    const auto clean_scan = scan_us_.find(kClean);
+    std::printf("\nCost of each error source (CPU time; + = above the clean world, sources:1):\n");
+    std::printf("%-2s %-38s %10s %12s %12s %12s %12s\n", "#", "sources", "RTF", "us/cycle", "+us/cycle",
+                "scan us", "+scan us");
+    for (int k = 0; k < kSourceCount; ++k) {
+      const auto l = loop_.find(k);
+      const auto sc = scan_us_.find(k);
+      if (l == loop_.end() && sc == scan_us_.end()) continue;
+      std::printf("%-2d %-38s", k, kSourceNames[k]);
+      if (l != loop_.end()) {
+        std::printf(" %9.0fx %12.2f", l->second.rtf, l->second.us);
+        if (clean != loop_.end()) std::printf(" %+12.2f", l->second.us - clean->second.us);
+        else std::printf(" %12s", "-");
+      } else {
+        std::printf(" %10s %12s %12s", "-", "-", "-");
+      }
+      if (sc != scan_us_.end()) {
+        std::printf(" %12.2f", sc->second);
+        if (clean_scan != scan_us_.end()) std::printf(" %+12.2f", sc->second - clean_scan->second);
+        else std::printf(" %12s", "-");
+      }
+      std::printf("\n");
+    }
+    std::fflush(stdout);
+  }
+
+ private:
+  // N of ".../sources:N[/...]", -1 without one.
+  static int source_of(const std::string& name) {
+    const auto at = name.find("/sources:");
+    if (at == std::string::npos) return -1;
+    const int k = std::atoi(name.c_str() + at + 9);
+    return k >= 0 && k < kSourceCount ? k : -1;
+  }
+  struct Loop {
+    double rtf = 0, us = 0;
+  };
+  std::map<int, Loop> loop_;
+  std::map<int, double> scan_us_;
+};
+
 }  // namespace
 }  // namespace magnav::sim
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  magnav::sim::SourceCostReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

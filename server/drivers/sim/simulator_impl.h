@@ -6,6 +6,7 @@
 // magnetometer (simulator_magnetometer.cc), the LIDAR (simulator_lidar.cc); the cycle, the
 // ground truth and the public methods are in simulator.cc.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -125,6 +126,8 @@ struct Simulator::Impl {
       skew_tmp;
   std::vector<std::uint8_t> fan_lost, lost_tmp;
   std::vector<Vec2> fan_dirs, off_dirs;
+  std::vector<Vec2> half_dirs;  // centres and footprint edges as one fan of half steps
+  std::vector<double> half_z;
   std::vector<Segment> dyn_segments;
   std::vector<CircleObstacle> dyn_circles;
   int first_usable = 0, last_usable = -1;  // the usable beams are one contiguous run
@@ -185,14 +188,47 @@ struct Simulator::Impl {
   Vec2 beam_direction(std::size_t i, double c, double s) const;
   void collect_moving_things(const Vec2& o);
   ScanEffects scan_effects() const;
-  void cast_effect_fans(const Vec2& o, const ScanEffects& fx, double c, double s);
+  void ensure_effect_buffers();
+  bool shared_edges(const ScanEffects& fx) const;
+  void cast_centres_and_edges(const Vec2& o);
+  void cast_effect_fans(const Vec2& o, const ScanEffects& fx, bool edges_done);
   void combine_returns(const ScanEffects& fx);
   void add_range_noise(bool effects);
   void ground_strikes(const Vec2& o, int lo, int hi);
   void cast_solid(const Vec2& o, double offset, double* z, int hi);
   void skew_buffer(double* z, double beam_dt, std::uint8_t* lost);
-  double tan_incidence(const double* z, int i) const;
-  static double footprint_range(double left, double centre, double right, double sep);
+  double surface_return(int i, double r, Rng* rs);
+  // tan of the incidence angle at beam i from the range profile: |dr/da| / r (central
+  // difference over neighbours on the same surface, one-sided at an edge, 0 when alone),
+  // capped at 85 deg. (Here, to be inlined into the per-beam loops.)
+  double tan_incidence(const double* z, int i) const {
+    const double r = z[i];
+    if (!std::isfinite(r)) return 0.0;
+    // (A +inf neighbour fails the comparison.)
+    const double tol = kSlopeRel * r;
+    const double zl = i > first_usable ? z[i - 1] : kInf, zr = i < last_usable ? z[i + 1] : kInf;
+    const bool l = std::abs(zl - r) < tol, rr = std::abs(zr - r) < tol;
+    double diff;
+    if (l && rr) diff = 0.5 * (zr - zl);
+    else if (rr) diff = zr - r;
+    else if (l) diff = r - zl;
+    else return 0.0;
+    return std::min(std::abs(diff) / (r * scan.angle_increment_rad), kMaxTanIncidence);
+  }
+  // The footprint's return from its three parts (edges 1/4 of the energy, centre 1/2): the
+  // energy-weighted mean when the parts that return lie within the pulse separation sep (a
+  // mixed pixel at a depth edge, the centre on a plane), else the nearest part (the first
+  // echo). +inf when no part returns.
+  static double footprint_range(double left, double centre, double right, double sep) {
+    // Branch-free: a part without a return (+inf) weighs 0 and counts neither as near nor far.
+    const bool fl = std::isfinite(left), fc = std::isfinite(centre), fr = std::isfinite(right);
+    const double near = std::min(std::min(left, centre), right);
+    const double far = std::max(std::max(fl ? left : -kInf, fc ? centre : -kInf), fr ? right : -kInf);
+    const double weight = 0.25 * fl + 0.5 * fc + 0.25 * fr;
+    const double sum = 0.25 * (fl ? left : 0.0) + 0.5 * (fc ? centre : 0.0) + 0.25 * (fr ? right : 0.0);
+    if (weight == 0) return kInf;
+    return far - near <= sep ? sum / weight : near;
+  }
 };
 
 }  // namespace magnav::sim

@@ -22,12 +22,21 @@ void Simulator::Impl::sample_scan() {
   fan_best.resize(n);
   const ScanEffects fx = scan_effects();
   const int lo = first_usable, hi = last_usable;
+  if (fx.any()) ensure_effect_buffers();
+  // With a divergence of one angular step (the default) the footprint's edges lie halfway
+  // between the beams: the centres and the edges are one fan of half steps, swept once.
+  const bool shared = lo <= hi && shared_edges(fx);
   if (lo <= hi) {
     for (int i = lo; i <= hi; ++i) fan_dirs[static_cast<std::size_t>(i)] = beam_direction(static_cast<std::size_t>(i), c, s);
-    cast_solid(o, 0.0, fan_best.data(), hi);
+    if (shared) {
+      fan_dirs[static_cast<std::size_t>(hi + 1)] = beam_direction(static_cast<std::size_t>(hi + 1), c, s);
+      cast_centres_and_edges(o);
+    } else {
+      cast_solid(o, 0.0, fan_best.data(), hi);
+    }
   }
   if (fx.any() && lo <= hi) {
-    cast_effect_fans(o, fx, c, s);
+    cast_effect_fans(o, fx, shared);
     combine_returns(fx);
     // Motion skew: beam i is measured (hi - i) beam periods before the scan's stamp (the
     // last usable beam), from where the robot was then. Applied once to the combined
@@ -77,29 +86,72 @@ Simulator::Impl::ScanEffects Simulator::Impl::scan_effects() const {
   return fx;
 }
 
-// The fans the realism sources need besides the centre one: the footprint's two edges and one
-// per surface class present (hedge, glass, dark); the losses reset.
-void Simulator::Impl::cast_effect_fans(const Vec2& o, const ScanEffects& fx, double c, double s) {
-  const LidarSpec& L = sc->lidar;
+// The realism sources' work buffers, +inf outside the usable beams.
+void Simulator::Impl::ensure_effect_buffers() {
   const std::size_t n = beam_cos.size();
+  if (fan_lost.size() == n) return;
+  for (auto* v : {&fan_left, &fan_right, &fan_hedge, &fan_glass, &fan_dark, &fan_geo, &fan_sigma, &skew_tmp})
+    v->assign(n, kInf);
+  fan_lost.assign(n, 0);
+  lost_tmp.assign(n, 0);
+}
+
+// Whether the footprint's right edge of beam i is the left edge of beam i + 1 (a divergence
+// of one angular step, the default) and beam last_usable + 1 exists to give the last edge.
+bool Simulator::Impl::shared_edges(const ScanEffects& fx) const {
+  return fx.footprint && std::abs(sc->lidar.beam_divergence_rad - scan.angle_increment_rad) < 1e-12 &&
+         last_usable + 1 < static_cast<int>(beam_cos.size());
+}
+
+// The centre fan (into fan_best) and the footprint's edges (fan_left, fan_right) as one fan of
+// half steps: index 2i + 1 is beam i, index 2i its left edge (turned by -divergence / 2). The
+// directions are those of cast_solid's two fans, the hits per beam the same doubles (the same
+// items in the same near-to-far order, the same arithmetic); the items are gathered, sorted
+// and bounded once instead of twice.
+void Simulator::Impl::cast_centres_and_edges(const Vec2& o) {
+  const LidarSpec& L = sc->lidar;
   const int lo = first_usable, hi = last_usable;
-  if (fan_lost.size() != n) {
-    for (auto* v : {&fan_left, &fan_right, &fan_hedge, &fan_glass, &fan_dark, &fan_geo, &fan_sigma, &skew_tmp})
-      v->assign(n, kInf);
-    fan_lost.assign(n, 0);
+  const std::size_t m = 2 * beam_cos.size() + 2;
+  if (half_dirs.size() != m) {
+    half_dirs.assign(m, Vec2::Zero());
+    half_z.assign(m, kInf);
   }
+  const double offset = -0.5 * L.beam_divergence_rad;
+  const double co = std::cos(offset), so = std::sin(offset);
+  Vec2* const hd = half_dirs.data();
+  for (int i = lo; i <= hi + 1; ++i) {
+    const Vec2& d = fan_dirs[static_cast<std::size_t>(i)];
+    hd[2 * i] = Vec2(co * d.x() - so * d.y(), so * d.x() + co * d.y());
+    hd[2 * i + 1] = d;
+  }
+  const int first = 2 * lo, last = 2 * (hi + 1);
+  double* const z = half_z.data();
+  std::fill(z + first, z + last + 1, kInf);
+  const double half_inc = 0.5 * scan.angle_increment_rad;
+  const double half_min = scan.angle_min_rad - half_inc;
+  cast_fan_items(o, pose.theta_rad, half_min, half_inc, first, last, hd, dyn_segments.data(),
+                 dyn_segments.size(), dyn_circles.data(), dyn_circles.size(), kInf, z);
+  static_geometry.cast_fan(o, pose.theta_rad, half_min, half_inc, first, last, hd, L.range_max_m, z);
+  double* const best = fan_best.data();
+  double* const left = fan_left.data();
+  double* const right = fan_right.data();
+  for (int i = lo; i <= hi; ++i) {
+    best[i] = z[2 * i + 1];
+    left[i] = z[2 * i];
+    right[i] = z[2 * i + 2];
+  }
+  left[hi + 1] = z[2 * hi + 2];
+}
+
+// The fans the realism sources need besides the centre one: the footprint's two edges (unless
+// cast with the centres) and one per surface class present (hedge, glass, dark); the losses
+// reset.
+void Simulator::Impl::cast_effect_fans(const Vec2& o, const ScanEffects& fx, bool edges_done) {
+  const LidarSpec& L = sc->lidar;
+  const int lo = first_usable, hi = last_usable;
   std::fill(fan_lost.begin() + lo, fan_lost.begin() + hi + 1, std::uint8_t{0});
   // The footprint's two edges (a Gaussian beam: 1/4 of the energy each, 1/2 at the centre).
-  // With a divergence of one angular step (the default) the right edge of beam i is the
-  // left edge of beam i + 1: one fan of the half-step rays serves both.
-  const bool shared_edges =
-      fx.footprint && std::abs(L.beam_divergence_rad - scan.angle_increment_rad) < 1e-12 &&
-      hi + 1 < static_cast<int>(n);
-  if (shared_edges) {
-    fan_dirs[static_cast<std::size_t>(hi + 1)] = beam_direction(static_cast<std::size_t>(hi + 1), c, s);
-    cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data(), hi + 1);
-    std::copy(fan_left.begin() + lo + 1, fan_left.begin() + hi + 2, fan_right.begin() + lo);
-  } else if (fx.footprint) {
+  if (fx.footprint && !edges_done) {
     cast_solid(o, -0.5 * L.beam_divergence_rad, fan_left.data(), hi);
     cast_solid(o, 0.5 * L.beam_divergence_rad, fan_right.data(), hi);
   }
@@ -119,68 +171,104 @@ void Simulator::Impl::cast_effect_fans(const Vec2& o, const ScanEffects& fx, dou
 void Simulator::Impl::combine_returns(const ScanEffects& fx) {
   const LidarSpec& L = sc->lidar;
   const int lo = first_usable, hi = last_usable;
-  const bool footprint = fx.footprint;
-  const Materials& mat = sc->materials;
+  const bool footprint = fx.footprint, surfaces = fx.hedge || fx.glass || fx.dark;
   const double sep = L.mixed_pixel_max_separation_m;
   const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
-  const double dark_snr_scale = mat.dark_reflectivity / kWhiteKentReflectivity * L.range_max_m * L.range_max_m;
-  Rng rs = rng_surface;
-  if (fx.hedge || fx.glass || fx.dark) {
-    for (int i = lo; i <= hi; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      fan_geo[k] = std::min(std::min(fan_best[k], fan_hedge[k]), std::min(fan_glass[k], fan_dark[k]));
-    }
+  double* const best = fan_best.data();
+  const double* const left = fan_left.data();
+  const double* const right = fan_right.data();
+  const double* const hedge = fan_hedge.data();
+  const double* const glass = fan_glass.data();
+  const double* const dark = fan_dark.data();
+  double* const geo = fan_geo.data();
+  double* const sigma_of = fan_sigma.data();
+  if (surfaces) {
+    for (int i = lo; i <= hi; ++i) geo[i] = std::min(std::min(best[i], hedge[i]), std::min(glass[i], dark[i]));
   } else {
-    std::copy(fan_best.begin() + lo, fan_best.begin() + hi + 1, fan_geo.begin() + lo);
+    std::copy(best + lo, best + hi + 1, geo + lo);
   }
-  const double tan_cone = std::tan(mat.glass_specular_cone_rad);
-  for (int i = lo; i <= hi; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    double r = footprint ? footprint_range(fan_left[k], fan_best[k], fan_right[k], sep) : fan_best[k];
-    bool on_dark = false;
-    if (fan_dark[k] < r) {
-      r = fan_dark[k];
-      on_dark = true;
+  // The footprint's return, then the surfaces where one of their fans is
+  // nearer (each test of surface_return needs its fan nearer than the return).
+  if (footprint) {
+    for (int i = lo; i <= hi; ++i) best[i] = footprint_range(left[i], best[i], right[i], sep);
+  }
+  Rng rs = rng_surface;
+  if (surfaces) {
+    for (int i = lo; i <= hi; ++i) {
+      if (std::min(std::min(dark[i], hedge[i]), glass[i]) < best[i]) best[i] = surface_return(i, best[i], &rs);
     }
-    if (fan_hedge[k] < r) {
-      // Free path into the foliage (Beer-Lambert) from an irregular face.
-      const double depth = -mat.hedge_mean_free_path_m * std::log(1.0 - rs.uniform()) -
-                           mat.hedge_roughness_m * rs.uniform();
-      if (depth <= mat.hedge_thickness_m) {
-        const double h = std::max(fan_hedge[k] + depth, 0.0);
-        if (h < r) {
-          r = h;
-          on_dark = false;
-        }
-      }
-    }
-    if (fan_glass[k] < r) {
-      const double tan_inc = tan_incidence(fan_glass.data(), i);
-      if (tan_inc <= tan_cone) {
-        r = fan_glass[k];
-        on_dark = false;
-      } else if (rs.uniform() >= mat.glass_transmission) {
-        fan_lost[k] = 1;  // reflected away
-      }
-    }
-    if (on_dark) {
-      // Received power ~ reflectivity / r^2 (extended Lambertian target); 1 at the range
-      // where the datasheet's white sheet reaches range_max.
-      const double snr = dark_snr_scale / (r * r);
-      const double p_lost = snr <= 1.0 ? 1.0 : std::exp(-3.0 * (snr - 1.0));
-      if (rs.uniform() < p_lost) fan_lost[k] = 1;
-    }
-    const double base = r <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
-    double sigma = base;
-    if (L.incidence_noise && std::isfinite(r)) {
-      // The footprint r * divergence spread in depth by tan(incidence) (uniform: / sqrt 12).
-      const double spread = r * footprint_k * tan_incidence(fan_geo.data(), i);
-      sigma = std::sqrt(base * base + spread * spread);
-    }
-    fan_sigma[k] = sigma;
-    fan_best[k] = r;
   }
   rng_surface = rs;
+  // The range noise: the datasheet's sigma, with the footprint's spread in depth on an
+  // inclined surface, r * divergence * tan(incidence) / sqrt 12 (uniform over the footprint),
+  // added in quadrature. Branch-free (the operations of the per-beam formula, selected).
+  const double near_limit = L.near_limit_m, sigma_near = L.noise_sigma_near_m, sigma_far = L.noise_sigma_far_m;
+  if (!L.incidence_noise) {
+    for (int i = lo; i <= hi; ++i) sigma_of[i] = best[i] <= near_limit ? sigma_near : sigma_far;
+    return;
+  }
+  auto sigma_at = [&](int i, double tan_inc) {
+    const double r = best[i];
+    const double base = r <= near_limit ? sigma_near : sigma_far;
+    const double spread = r * footprint_k * tan_inc;
+    const double with_spread = std::sqrt(base * base + spread * spread);
+    return std::isfinite(r) ? with_spread : base;
+  };
+  sigma_of[lo] = sigma_at(lo, tan_incidence(geo, lo));
+  const double inc = scan.angle_increment_rad;
+  for (int i = lo + 1; i < hi; ++i) {
+    // tan_incidence(geo, i) for a beam with both neighbours usable, without branches.
+    const double r = geo[i], zl = geo[i - 1], zr = geo[i + 1];
+    const double tol = kSlopeRel * r;
+    const bool l = std::abs(zl - r) < tol, rr = std::abs(zr - r) < tol;
+    const double diff = l ? (rr ? 0.5 * (zr - zl) : r - zl) : (rr ? zr - r : 0.0);
+    const double tan_inc = std::min(std::abs(diff) / (r * inc), kMaxTanIncidence);
+    sigma_of[i] = sigma_at(i, (l || rr) ? tan_inc : 0.0);
+  }
+  if (hi > lo) sigma_of[hi] = sigma_at(hi, tan_incidence(geo, hi));
+}
+
+// Beam i's return r (footprint or centre) met by the surface fans: a dark target nearer, the
+// free path into a hedge, glass by its incidence and transmission; the losses into fan_lost.
+double Simulator::Impl::surface_return(int i, double r, Rng* rs) {
+  const Materials& mat = sc->materials;
+  const auto k = static_cast<std::size_t>(i);
+  bool on_dark = false;
+  if (fan_dark[k] < r) {
+    r = fan_dark[k];
+    on_dark = true;
+  }
+  if (fan_hedge[k] < r) {
+    // Free path into the foliage (Beer-Lambert) from an irregular face.
+    const double depth = -mat.hedge_mean_free_path_m * std::log(1.0 - rs->uniform()) -
+                         mat.hedge_roughness_m * rs->uniform();
+    if (depth <= mat.hedge_thickness_m) {
+      const double h = std::max(fan_hedge[k] + depth, 0.0);
+      if (h < r) {
+        r = h;
+        on_dark = false;
+      }
+    }
+  }
+  if (fan_glass[k] < r) {
+    const double tan_inc = tan_incidence(fan_glass.data(), i);
+    if (tan_inc <= std::tan(mat.glass_specular_cone_rad)) {
+      r = fan_glass[k];
+      on_dark = false;
+    } else if (rs->uniform() >= mat.glass_transmission) {
+      fan_lost[k] = 1;  // reflected away
+    }
+  }
+  if (on_dark) {
+    // Received power ~ reflectivity / r^2 (extended Lambertian target); 1 at the range
+    // where the datasheet's white sheet reaches range_max.
+    const LidarSpec& L = sc->lidar;
+    const double dark_snr_scale = mat.dark_reflectivity / kWhiteKentReflectivity * L.range_max_m * L.range_max_m;
+    const double snr = dark_snr_scale / (r * r);
+    const double p_lost = snr <= 1.0 ? 1.0 : std::exp(-3.0 * (snr - 1.0));
+    if (rs->uniform() < p_lost) fan_lost[k] = 1;
+  }
+  return r;
 }
 
 // The scan from fan_best: Gaussian range noise (fan_sigma when the realism sources gave one),
@@ -199,22 +287,25 @@ void Simulator::Impl::add_range_noise(bool effects) {
   const auto invalid_range = static_cast<float>(range_max);
   float* const ranges = scan.ranges_m.data();
   std::uint8_t* const valid = scan.valid.data();
-  const std::uint8_t* const usable = beam_usable.data();
   const double* const best_of = fan_best.data();
   const double* const sigma_of = effects ? fan_sigma.data() : nullptr;
   const std::uint8_t* const lost_of = effects ? fan_lost.data() : nullptr;
+  const double* const table = normal_table().data();  // Rng::fast_gaussian's
+  // Behind the armour: the beam sees the robot's own body (the usable beams are one run).
+  const int lo = first_usable, hi = last_usable;
+  const auto armour_end = static_cast<std::size_t>(lo <= hi ? lo : static_cast<int>(n));
+  const auto armour_again = static_cast<std::size_t>(lo <= hi ? hi + 1 : static_cast<int>(n));
+  std::fill(ranges, ranges + armour_end, armour_range);
+  std::fill(valid, valid + armour_end, std::uint8_t{0});
+  std::fill(ranges + armour_again, ranges + n, armour_range);
+  std::fill(valid + armour_again, valid + n, std::uint8_t{0});
   // Branch-free per beam (hits and misses alternate unpredictably along a scan).
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!usable[i]) {
-      // Behind the armour: the beam sees the robot's own body.
-      ranges[i] = armour_range;
-      valid[i] = 0;
-      continue;
-    }
+  for (int k = lo; k <= hi; ++k) {
+    const auto i = static_cast<std::size_t>(k);
     const double best = best_of[i];
     const double noise_sigma =
         sigma_of ? sigma_of[i] : (best <= near_limit ? sigma_near : sigma_far);
-    const double noisy = best + noise_sigma * rng.fast_gaussian();
+    const double noisy = best + noise_sigma * table[rng.next() >> (64 - 13)];
     const bool dropout = p_dropout > 0 && rng.uniform() < p_dropout;
     const bool lost = lost_of && lost_of[i];
     const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !lost & !(noisy < range_min) &
@@ -244,6 +335,13 @@ void Simulator::Impl::ground_strikes(const Vec2& o, int lo, int hi) {
   for (int i = lo; i <= hi; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const double dz = sp * beam_cos[k] + cp * sr * beam_sin[k];
+    // The exact test below without its square root and divisions, with a relative margin
+    // (1e-9) far above their rounding: a beam it skips, the exact test skips too. (A falling
+    // beam drops -dz per metre of its slant length; rising ones only meet features above it.)
+    if (dz >= 0 ? max_height <= oz
+                : oz - max_height > -dz * std::min(fan_best[k], L.range_max_m) * (1.0 + 1e-9)) {
+      continue;
+    }
     const double horizontal = std::sqrt(std::max(1.0 - dz * dz, 1e-12));
     const double rise = dz / horizontal;  // per metre of horizontal travel
     const double slant = 1.0 / horizontal;
@@ -292,62 +390,30 @@ void Simulator::Impl::cast_solid(const Vec2& o, double offset, double* z, int hi
 // one surface, nearest across a depth edge.
 void Simulator::Impl::skew_buffer(double* z, double beam_dt, std::uint8_t* lost) {
   const int lo = first_usable, hi = last_usable;
-  std::copy(z + lo, z + hi + 1, skew_tmp.begin() + lo);
-  lost_tmp.assign(lost + lo, lost + hi + 1);
-  const double inc = scan.angle_increment_rad;
+  double* const zs = skew_tmp.data();  // the returns before the skew
+  std::uint8_t* const ls = lost_tmp.data();
+  std::copy(z + lo, z + hi + 1, zs + lo);
+  std::copy(lost + lo, lost + hi + 1, ls + lo);
+  const double inc = scan.angle_increment_rad, v = body_v, omega = body_omega;
+  const double* const bsin = beam_sin.data();
+  const double* const bcos = beam_cos.data();
+  const auto dlo = static_cast<double>(lo), dhi = static_cast<double>(hi);
   for (int i = lo; i <= hi; ++i) {
-    const auto k = static_cast<std::size_t>(i);
     const double dt = (hi - i) * beam_dt;
-    const double r0 = skew_tmp[k];
-    const double lateral = std::isfinite(r0) ? body_v * dt * beam_sin[k] / r0 : 0.0;
-    const double f = std::clamp(i + (lateral - body_omega * dt) / inc, static_cast<double>(lo),
-                                static_cast<double>(hi));
+    const double r0 = zs[i];
+    const double lateral = std::isfinite(r0) ? v * dt * bsin[i] / r0 : 0.0;
+    const double f = std::clamp(i + (lateral - omega * dt) / inc, dlo, dhi);
     const int j = std::min(static_cast<int>(f), hi);  // f >= lo >= 0: truncation is floor
     const int j1 = std::min(j + 1, hi);
     const double w = f - j;
-    const double a = skew_tmp[static_cast<std::size_t>(j)], b = skew_tmp[static_cast<std::size_t>(j1)];
-    double r;
-    if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b)) {
-      r = a + w * (b - a);
-    } else {
-      r = w < 0.5 ? a : b;
-    }
-    z[k] = std::isfinite(r) ? r + body_v * dt * beam_cos[k] : r;
-    lost[k] = lost_tmp[static_cast<std::size_t>((w < 0.5 ? j : j1) - lo)];
+    const double a = zs[j], b = zs[j1];
+    // Branch-free: both candidates computed, one selected (depth edges are unpredictable).
+    const bool one_surface =
+        std::isfinite(a) & std::isfinite(b) & (std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b));
+    const double r = one_surface ? a + w * (b - a) : (w < 0.5 ? a : b);
+    z[i] = r + v * dt * bcos[i];  // (+inf stays +inf: the offset is finite)
+    lost[i] = ls[w < 0.5 ? j : j1];
   }
-}
-
-// tan of the incidence angle at beam i from the range profile: |dr/da| / r (central
-// difference over neighbours on the same surface, one-sided at an edge, 0 when alone),
-// capped at 85 deg.
-double Simulator::Impl::tan_incidence(const double* z, int i) const {
-  const double r = z[i];
-  if (!std::isfinite(r)) return 0.0;
-  // (A +inf neighbour fails the comparison.)
-  const double tol = kSlopeRel * r;
-  const double zl = i > first_usable ? z[i - 1] : kInf, zr = i < last_usable ? z[i + 1] : kInf;
-  const bool l = std::abs(zl - r) < tol, rr = std::abs(zr - r) < tol;
-  double diff;
-  if (l && rr) diff = 0.5 * (zr - zl);
-  else if (rr) diff = zr - r;
-  else if (l) diff = r - zl;
-  else return 0.0;
-  return std::min(std::abs(diff) / (r * scan.angle_increment_rad), kMaxTanIncidence);
-}
-
-// The footprint's return from its three parts (edges 1/4 of the energy, centre 1/2): the
-// energy-weighted mean when the parts that return lie within the pulse separation sep (a
-// mixed pixel at a depth edge, the centre on a plane), else the nearest part (the first
-// echo). +inf when no part returns.
-double Simulator::Impl::footprint_range(double left, double centre, double right, double sep) {
-  // Branch-free: a part without a return (+inf) weighs 0 and counts neither as near nor far.
-  const bool fl = std::isfinite(left), fc = std::isfinite(centre), fr = std::isfinite(right);
-  const double near = std::min(std::min(left, centre), right);
-  const double far = std::max(std::max(fl ? left : -kInf, fc ? centre : -kInf), fr ? right : -kInf);
-  const double weight = 0.25 * fl + 0.5 * fc + 0.25 * fr;
-  const double sum = 0.25 * (fl ? left : 0.0) + 0.5 * (fc ? centre : 0.0) + 0.25 * (fr ? right : 0.0);
-  if (weight == 0) return kInf;
-  return far - near <= sep ? sum / weight : near;
 }
 
 }  // namespace magnav::sim
