@@ -42,7 +42,9 @@ PY
   curl -fs -o /dev/null -X POST "$base/api/v1/routes/import?format=json" -H 'Content-Type: application/json' \
     --data-binary @"$tmp/import.json" || echo "import $i failed"
   sleep 1
-  [ -n "$run" ] && curl -fs -o /dev/null -X POST "$base/api/v1/runs/$run/stop" || true
+  # Every state change carries Content-Type: application/json (the cross-site rule, issue 21).
+  [ -n "$run" ] && { curl -fs -o /dev/null -X POST "$base/api/v1/runs/$run/stop" \
+    -H 'Content-Type: application/json' -d '{}' || echo "stop of run $run failed"; }
   sleep 0.5
 done
 echo "load:  $(metrics)"
