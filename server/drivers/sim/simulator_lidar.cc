@@ -408,8 +408,9 @@ void Simulator::Impl::skew_buffer(double* z, double beam_dt, std::uint8_t* lost)
     const double w = f - j;
     const double a = zs[j], b = zs[j1];
     // Branch-free: both candidates computed, one selected (depth edges are unpredictable).
-    const bool one_surface =
-        std::isfinite(a) & std::isfinite(b) & (std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b));
+    // (as ints: clang's -Wbitwise-instead-of-logical rejects '&' on bools)
+    const bool one_surface = (static_cast<int>(std::isfinite(a)) & static_cast<int>(std::isfinite(b)) &
+                              static_cast<int>(std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b))) != 0;
     const double r = one_surface ? a + w * (b - a) : (w < 0.5 ? a : b);
     z[i] = r + v * dt * bcos[i];  // (+inf stays +inf: the offset is finite)
     lost[i] = ls[w < 0.5 ? j : j1];
