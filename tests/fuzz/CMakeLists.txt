@@ -35,6 +35,7 @@ target_link_libraries(fuzzlib_replay PUBLIC fuzzlib_nav PRIVATE magnav_warnings)
 
 add_library(fuzzlib_sim STATIC
   ${src}/server/drivers/sim/geometry.cc ${src}/server/drivers/sim/json_reader.cc
+  ${src}/server/drivers/sim/lidar_kernels.cc
   ${src}/server/drivers/sim/magnetic_field.cc ${src}/server/drivers/sim/ray_caster.cc
   ${src}/server/drivers/sim/scenario.cc ${src}/server/drivers/sim/scenario_world.cc
   ${src}/server/drivers/sim/simulator.cc ${src}/server/drivers/sim/simulator_drive.cc

@@ -1,5 +1,6 @@
 magnav_gtest(sim_test
   SOURCES sensors_test.cc scenario_test.cc physics_test.cc realism_test.cc terrain_test.cc
+    lidar_kernels_test.cc
   LIBS magnav_sim
   LABELS sim sanitize)
 

@@ -3,6 +3,7 @@
 add_library(magnav_sim STATIC
   geometry.cc
   json_reader.cc
+  lidar_kernels.cc
   magnetic_field.cc
   ray_caster.cc
   scenario.cc

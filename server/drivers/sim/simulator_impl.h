@@ -123,7 +123,7 @@ struct Simulator::Impl {
   std::vector<std::uint8_t> beam_usable;
   // LIDAR work buffers (simulator_lidar.cc).
   std::vector<double> fan_best, fan_left, fan_right, fan_hedge, fan_glass, fan_dark, fan_geo, fan_sigma,
-      skew_tmp;
+      skew_tmp, skew_f;
   std::vector<std::uint8_t> fan_lost, lost_tmp;
   std::vector<Vec2> fan_dirs, off_dirs;
   std::vector<Vec2> half_dirs;  // centres and footprint edges as one fan of half steps
@@ -192,11 +192,12 @@ struct Simulator::Impl {
   bool shared_edges(const ScanEffects& fx) const;
   void cast_centres_and_edges(const Vec2& o);
   void cast_effect_fans(const Vec2& o, const ScanEffects& fx, bool edges_done);
-  void combine_returns(const ScanEffects& fx);
+  void combine_returns(const ScanEffects& fx, double* out);
+  void footprint_incidence(bool footprint, double* out);
   void add_range_noise(bool effects);
   void ground_strikes(const Vec2& o, int lo, int hi);
   void cast_solid(const Vec2& o, double offset, double* z, int hi);
-  void skew_buffer(double* z, double beam_dt, std::uint8_t* lost);
+  void skew_buffer(const double* zs, double* z, double beam_dt, const std::uint8_t* ls, std::uint8_t* lost);
   double surface_return(int i, double r, Rng* rs);
   // tan of the incidence angle at beam i from the range profile: |dr/da| / r (central
   // difference over neighbours on the same surface, one-sided at an edge, 0 when alone),
@@ -215,19 +216,16 @@ struct Simulator::Impl {
     else return 0.0;
     return std::min(std::abs(diff) / (r * scan.angle_increment_rad), kMaxTanIncidence);
   }
-  // The footprint's return from its three parts (edges 1/4 of the energy, centre 1/2): the
-  // energy-weighted mean when the parts that return lie within the pulse separation sep (a
-  // mixed pixel at a depth edge, the centre on a plane), else the nearest part (the first
-  // echo). +inf when no part returns.
-  static double footprint_range(double left, double centre, double right, double sep) {
-    // Branch-free: a part without a return (+inf) weighs 0 and counts neither as near nor far.
-    const bool fl = std::isfinite(left), fc = std::isfinite(centre), fr = std::isfinite(right);
-    const double near = std::min(std::min(left, centre), right);
-    const double far = std::max(std::max(fl ? left : -kInf, fc ? centre : -kInf), fr ? right : -kInf);
-    const double weight = 0.25 * fl + 0.5 * fc + 0.25 * fr;
-    const double sum = 0.25 * (fl ? left : 0.0) + 0.5 * (fc ? centre : 0.0) + 0.25 * (fr ? right : 0.0);
-    if (weight == 0) return kInf;
-    return far - near <= sep ? sum / weight : near;
+  // The range noise's sigma at a return r on a surface inclined by atan(tan_inc): the
+  // datasheet's sigma with the footprint's spread in depth, r * divergence * tan(incidence) /
+  // sqrt 12 (uniform over the footprint; footprint_k = divergence / sqrt 12), added in
+  // quadrature.
+  double incidence_sigma(double r, double tan_inc, double footprint_k) const {
+    const LidarSpec& L = sc->lidar;
+    const double base = r <= L.near_limit_m ? L.noise_sigma_near_m : L.noise_sigma_far_m;
+    if (!std::isfinite(r)) return base;
+    const double spread = r * footprint_k * tan_inc;
+    return std::sqrt(base * base + spread * spread);
   }
 };
 

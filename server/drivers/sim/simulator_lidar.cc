@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "server/drivers/sim/lidar_kernels.h"
 #include "server/drivers/sim/simulator_impl.h"
 
 namespace magnav::sim {
@@ -37,14 +38,19 @@ void Simulator::Impl::sample_scan() {
   }
   if (fx.any() && lo <= hi) {
     cast_effect_fans(o, fx, shared);
-    combine_returns(fx);
     // Motion skew: beam i is measured (hi - i) beam periods before the scan's stamp (the
     // last usable beam), from where the robot was then. Applied once to the combined
     // returns (footprint, surfaces) and their losses: the parts of one footprint are
-    // measured at the same instant.
+    // measured at the same instant. The combined returns go to skew_tmp, the skewed ones
+    // to fan_best.
+    combine_returns(fx, fx.skew ? skew_tmp.data() : fan_best.data());
     if (fx.skew) {
       const double beam_dt = L.sweep_period_s * scan.angle_increment_rad / (2.0 * M_PI);
-      skew_buffer(fan_best.data(), beam_dt, fan_lost.data());
+      // Losses only come from the surface fans (fan_lost is all 0 without them).
+      const bool losses = fx.hedge || fx.glass || fx.dark;
+      if (losses) std::copy(fan_lost.begin() + lo, fan_lost.begin() + hi + 1, lost_tmp.begin() + lo);
+      skew_buffer(skew_tmp.data(), fan_best.data(), beam_dt, losses ? lost_tmp.data() : nullptr,
+                  fan_lost.data());
     }
   }
   if (L.ground_strikes && !terrain.empty() && lo <= hi) ground_strikes(o, lo, hi);
@@ -90,7 +96,7 @@ Simulator::Impl::ScanEffects Simulator::Impl::scan_effects() const {
 void Simulator::Impl::ensure_effect_buffers() {
   const std::size_t n = beam_cos.size();
   if (fan_lost.size() == n) return;
-  for (auto* v : {&fan_left, &fan_right, &fan_hedge, &fan_glass, &fan_dark, &fan_geo, &fan_sigma, &skew_tmp})
+  for (auto* v : {&fan_left, &fan_right, &fan_hedge, &fan_glass, &fan_dark, &fan_geo, &fan_sigma, &skew_tmp, &skew_f})
     v->assign(n, kInf);
   fan_lost.assign(n, 0);
   lost_tmp.assign(n, 0);
@@ -166,14 +172,17 @@ void Simulator::Impl::cast_effect_fans(const Vec2& o, const ScanEffects& fx, boo
 }
 
 // Per usable beam, the return of the footprint and the surfaces (hedge depth, glass incidence
-// and transmission, dark targets' signal) into fan_best, its losses into fan_lost and its
-// range noise (incidence) into fan_sigma.
-void Simulator::Impl::combine_returns(const ScanEffects& fx) {
+// and transmission, dark targets' signal) into out (fan_best or skew_tmp), its losses into
+// fan_lost and its range noise (incidence) into fan_sigma.
+void Simulator::Impl::combine_returns(const ScanEffects& fx, double* out) {
   const LidarSpec& L = sc->lidar;
   const int lo = first_usable, hi = last_usable;
   const bool footprint = fx.footprint, surfaces = fx.hedge || fx.glass || fx.dark;
+  if (!surfaces && L.incidence_noise) {
+    footprint_incidence(footprint, out);
+    return;
+  }
   const double sep = L.mixed_pixel_max_separation_m;
-  const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
   double* const best = fan_best.data();
   const double* const left = fan_left.data();
   const double* const right = fan_right.data();
@@ -190,7 +199,7 @@ void Simulator::Impl::combine_returns(const ScanEffects& fx) {
   // The footprint's return, then the surfaces where one of their fans is
   // nearer (each test of surface_return needs its fan nearer than the return).
   if (footprint) {
-    for (int i = lo; i <= hi; ++i) best[i] = footprint_range(left[i], best[i], right[i], sep);
+    for (int i = lo; i <= hi; ++i) best[i] = kernels::footprint_range(left[i], best[i], right[i], sep);
   }
   Rng rs = rng_surface;
   if (surfaces) {
@@ -199,33 +208,42 @@ void Simulator::Impl::combine_returns(const ScanEffects& fx) {
     }
   }
   rng_surface = rs;
-  // The range noise: the datasheet's sigma, with the footprint's spread in depth on an
-  // inclined surface, r * divergence * tan(incidence) / sqrt 12 (uniform over the footprint),
-  // added in quadrature. Branch-free (the operations of the per-beam formula, selected).
   const double near_limit = L.near_limit_m, sigma_near = L.noise_sigma_near_m, sigma_far = L.noise_sigma_far_m;
   if (!L.incidence_noise) {
     for (int i = lo; i <= hi; ++i) sigma_of[i] = best[i] <= near_limit ? sigma_near : sigma_far;
-    return;
+  } else {
+    const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
+    for (int i = lo; i <= hi; ++i) sigma_of[i] = incidence_sigma(best[i], tan_incidence(geo, i), footprint_k);
   }
-  auto sigma_at = [&](int i, double tan_inc) {
-    const double r = best[i];
-    const double base = r <= near_limit ? sigma_near : sigma_far;
-    const double spread = r * footprint_k * tan_inc;
-    const double with_spread = std::sqrt(base * base + spread * spread);
-    return std::isfinite(r) ? with_spread : base;
-  };
-  sigma_of[lo] = sigma_at(lo, tan_incidence(geo, lo));
-  const double inc = scan.angle_increment_rad;
-  for (int i = lo + 1; i < hi; ++i) {
-    // tan_incidence(geo, i) for a beam with both neighbours usable, without branches.
-    const double r = geo[i], zl = geo[i - 1], zr = geo[i + 1];
-    const double tol = kSlopeRel * r;
-    const bool l = std::abs(zl - r) < tol, rr = std::abs(zr - r) < tol;
-    const double diff = l ? (rr ? 0.5 * (zr - zl) : r - zl) : (rr ? zr - r : 0.0);
-    const double tan_inc = std::min(std::abs(diff) / (r * inc), kMaxTanIncidence);
-    sigma_of[i] = sigma_at(i, (l || rr) ? tan_inc : 0.0);
+  if (out != best) std::copy(best + lo, best + hi + 1, out + lo);
+}
+
+// combine_returns without surface fans, with the incidence noise: the footprint's return
+// into out, its sigma into fan_sigma, from the centres (fan_best; out may be fan_best
+// itself). The same arithmetic as the general path (tan_incidence over the centres,
+// incidence_sigma), in loops without branches on the data so that their divisions and
+// square roots overlap.
+void Simulator::Impl::footprint_incidence(bool footprint, double* out) {
+  const LidarSpec& L = sc->lidar;
+  const int lo = first_usable, hi = last_usable;
+  const double sep = L.mixed_pixel_max_separation_m, inc = scan.angle_increment_rad;
+  const double footprint_k = L.beam_divergence_rad / std::sqrt(12.0);
+  const double* const geo = fan_best.data();
+  const double* const left = fan_left.data();
+  const double* const right = fan_right.data();
+  double* const sigma_of = fan_sigma.data();
+  double* const fp = out != geo ? out : fan_geo.data();
+  if (footprint) {
+    kernels::footprint(left, geo, right, sep, lo, hi, fp);
+  } else if (fp != geo) {
+    std::copy(geo + lo, geo + hi + 1, fp + lo);
   }
-  if (hi > lo) sigma_of[hi] = sigma_at(hi, tan_incidence(geo, hi));
+  sigma_of[lo] = incidence_sigma(fp[lo], tan_incidence(geo, lo), footprint_k);
+  const kernels::Incidence k{kSlopeRel, inc, kMaxTanIncidence, footprint_k,
+                             L.near_limit_m, L.noise_sigma_near_m, L.noise_sigma_far_m};
+  kernels::incidence_sigma(geo, fp, lo + 1, hi - 1, k, sigma_of);
+  if (hi > lo) sigma_of[hi] = incidence_sigma(fp[hi], tan_incidence(geo, hi), footprint_k);
+  if (fp != out) std::copy(fp + lo, fp + hi + 1, out + lo);
 }
 
 // Beam i's return r (footprint or centre) met by the surface fans: a dark target nearer, the
@@ -384,25 +402,23 @@ void Simulator::Impl::cast_solid(const Vec2& o, double offset, double* z, int hi
                            lo, hi, dirs, L.range_max_m, z);
 }
 
-// Beam i of the fan z measured dt = (hi - i) beam_dt before the stamp: from the pose then
+// Beam i of the fan zs measured dt = (hi - i) beam_dt before the stamp: from the pose then
 // (heading omega dt less, origin v dt behind), to first order: the range at bearing
 // a - omega dt + v dt sin(a) / r, plus v dt cos(a). Interpolated linearly between beams of
-// one surface, nearest across a depth edge.
-void Simulator::Impl::skew_buffer(double* z, double beam_dt, std::uint8_t* lost) {
+// one surface, nearest across a depth edge; into z. The losses ls (null: none) likewise into
+// lost (left as they are without).
+void Simulator::Impl::skew_buffer(const double* zs, double* z, double beam_dt, const std::uint8_t* ls,
+                                  std::uint8_t* lost) {
   const int lo = first_usable, hi = last_usable;
-  double* const zs = skew_tmp.data();  // the returns before the skew
-  std::uint8_t* const ls = lost_tmp.data();
-  std::copy(z + lo, z + hi + 1, zs + lo);
-  std::copy(lost + lo, lost + hi + 1, ls + lo);
   const double inc = scan.angle_increment_rad, v = body_v, omega = body_omega;
-  const double* const bsin = beam_sin.data();
   const double* const bcos = beam_cos.data();
-  const auto dlo = static_cast<double>(lo), dhi = static_cast<double>(hi);
+  // 1. Each beam's source as a fractional beam index.
+  double* const fs = skew_f.data();
+  kernels::skew_source(zs, beam_sin.data(), {beam_dt, v, omega, inc, lo, hi}, fs);
+  // 2. The range there.
   for (int i = lo; i <= hi; ++i) {
     const double dt = (hi - i) * beam_dt;
-    const double r0 = zs[i];
-    const double lateral = std::isfinite(r0) ? v * dt * bsin[i] / r0 : 0.0;
-    const double f = std::clamp(i + (lateral - omega * dt) / inc, dlo, dhi);
+    const double f = fs[i];
     const int j = std::min(static_cast<int>(f), hi);  // f >= lo >= 0: truncation is floor
     const int j1 = std::min(j + 1, hi);
     const double w = f - j;
@@ -410,10 +426,10 @@ void Simulator::Impl::skew_buffer(double* z, double beam_dt, std::uint8_t* lost)
     // Branch-free: both candidates computed, one selected (depth edges are unpredictable).
     // (as ints: clang's -Wbitwise-instead-of-logical rejects '&' on bools)
     const bool one_surface = (static_cast<int>(std::isfinite(a)) & static_cast<int>(std::isfinite(b)) &
-                              static_cast<int>(std::abs(a - b) < kEdgeAbs + kEdgeRel * std::min(a, b))) != 0;
+                              static_cast<int>(std::abs(a - b) < kEdgeAbs + kEdgeRel * kernels::min_of(a, b))) != 0;
     const double r = one_surface ? a + w * (b - a) : (w < 0.5 ? a : b);
     z[i] = r + v * dt * bcos[i];  // (+inf stays +inf: the offset is finite)
-    lost[i] = ls[w < 0.5 ? j : j1];
+    if (ls) lost[i] = ls[w < 0.5 ? j : j1];
   }
 }
 
