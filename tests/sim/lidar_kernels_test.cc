@@ -1,5 +1,6 @@
 // The LIDAR's per-beam kernels (server/drivers/sim/lidar_kernels.h): the two-beam SSE2 path
-// gives the same doubles, bit for bit, as the one-beam path, on scans with misses (+inf),
+// gives the same doubles, bit for bit, as the one-beam path (footprint, incidence sigma, skew
+// source and range; the half-step split and the fill by value), on scans with misses (+inf),
 // zeros, depth edges, planes, values at the thresholds, odd and even beam counts; and the
 // footprint's fast path (every part returns) the same doubles as its general form.
 #include <algorithm>
@@ -58,14 +59,42 @@ TEST(LidarKernels, TwoBeamPathEqualsOneBeamPathBitForBit) {
     incidence_sigma(geo.data(), fp1.data(), lo, hi, k, s2.data(), true);
     std::vector<double> bsin(geo.size());
     for (auto& b : bsin) b = rng.uniform(-1.0, 1.0);
-    const Skew sk{0.025 / 1440, rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), 0.25 * M_PI / 180, lo, hi};
+    // (turning fast: sources up to ~20 beams away, across the ends)
+    const Skew sk{0.025 / 1440 * 50, rng.uniform(-1.0, 1.0), rng.uniform(-2.0, 2.0), 0.25 * M_PI / 180, lo, hi,
+                  0.05, 0.02};
     std::vector<double> f1(geo.size(), -1.0), f2(geo.size(), -1.0);
     skew_source(fp1.data(), bsin.data(), sk, f1.data(), false);
     skew_source(fp1.data(), bsin.data(), sk, f2.data(), true);
+    // (skew_apply only where every source is a beam: a zero range has none)
+    std::vector<double> src = fp1, z1(geo.size(), -1.0), z2(geo.size(), -1.0);
+    for (auto& x : src) x = x == 0 ? 1.0 : x;
+    std::vector<double> g1(geo.size(), -1.0);
+    skew_source(src.data(), bsin.data(), sk, g1.data(), false);
+    skew_apply(src.data(), g1.data(), bsin.data(), sk, z1.data(), false);
+    skew_apply(src.data(), g1.data(), bsin.data(), sk, z2.data(), true);
+    // The fan of half steps split into centres and edges.
+    std::vector<double> half(2 * geo.size() + 2);
+    for (std::size_t h = 0; h < half.size(); ++h) half[h] = h % 7 == 0 ? kInf : 0.01 * static_cast<double>(h);
+    std::vector<double> hc(geo.size(), -1.0), hl(geo.size(), -1.0), hr(geo.size(), -1.0);
+    split_half_steps(half.data(), lo, hi, hc.data(), hl.data(), hr.data());
+    for (int b = lo; b <= hi; ++b) {
+      const auto u = static_cast<std::size_t>(b);
+      ASSERT_EQ(bits(hc[u]), bits(half[2 * u + 1]));
+      ASSERT_EQ(bits(hl[u]), bits(half[2 * u]));
+      ASSERT_EQ(bits(hr[u]), bits(half[2 * u + 2]));
+    }
+    ASSERT_EQ(bits(hl[static_cast<std::size_t>(hi + 1)]), bits(half[2 * static_cast<std::size_t>(hi) + 2]));
+    std::vector<double> filled(geo.size(), -1.0);
+    fill_inf(filled.data(), lo, hi);
+    for (std::size_t b = 0; b < filled.size(); ++b) {
+      const bool inside = static_cast<int>(b) >= lo && static_cast<int>(b) <= hi;
+      ASSERT_EQ(filled[b], inside ? kInf : -1.0);
+    }
     for (std::size_t i = 0; i < geo.size(); ++i) {
       ASSERT_EQ(bits(fp1[i]), bits(fp2[i])) << "footprint, trial " << trial << " beam " << i;
       ASSERT_EQ(bits(s1[i]), bits(s2[i])) << "sigma, trial " << trial << " beam " << i;
       ASSERT_EQ(bits(f1[i]), bits(f2[i])) << "skew, trial " << trial << " beam " << i;
+      ASSERT_EQ(bits(z1[i]), bits(z2[i])) << "skewed range, trial " << trial << " beam " << i;
       const bool inside = static_cast<int>(i) >= lo && static_cast<int>(i) <= hi;
       if (!inside) {
         ASSERT_EQ(fp1[i], -1.0) << "written outside [lo, hi]";

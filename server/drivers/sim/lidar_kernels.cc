@@ -1,5 +1,6 @@
 #include "server/drivers/sim/lidar_kernels.h"
 
+#include <algorithm>
 #include <limits>
 
 #if defined(__SSE2__)
@@ -35,6 +36,21 @@ double skew_one(const double* zs, const double* bsin, int i, const Skew& k) {
                 static_cast<double>(k.hi));
 }
 
+double skew_one_apply(const double* zs, const double* fs, const double* bcos, int i, const Skew& k) {
+  const double dt = (k.hi - i) * k.beam_dt;
+  const double f = fs[i];
+  const int j = std::min(static_cast<int>(f), k.hi);  // f >= lo >= 0: truncation is floor
+  const int j1 = std::min(j + 1, k.hi);
+  const double w = f - j;
+  const double a = zs[j], b = zs[j1];
+  // Both candidates computed, one selected (depth edges are unpredictable). (As ints: clang's
+  // -Wbitwise-instead-of-logical rejects '&' on bools.)
+  const bool one_surface = (static_cast<int>(std::isfinite(a)) & static_cast<int>(std::isfinite(b)) &
+                            static_cast<int>(std::abs(a - b) < k.edge_abs + k.edge_rel * min_of(a, b))) != 0;
+  const double r = one_surface ? a + w * (b - a) : (w < 0.5 ? a : b);
+  return r + k.v * dt * bcos[i];  // (+inf stays +inf: the offset is finite)
+}
+
 #if defined(__SSE2__)
 // Lane-wise: m ? a : b, |x|, x finite (false for inf and NaN), and the scalar helpers'
 // equivalents: min_of(a, b) = b < a ? b : a = minpd(b, a) (minpd(x, y) = x < y ? x : y),
@@ -66,14 +82,21 @@ void footprint(const double* left, const double* centre, const double* right, do
     const __m128d q = _mm_set1_pd(0.25), h = _mm_set1_pd(0.5), s = _mm_set1_pd(sep);
     for (; i + 1 <= i1; i += 2) {
       const __m128d l = _mm_loadu_pd(left + i), c = _mm_loadu_pd(centre + i), r = _mm_loadu_pd(right + i);
-      if (_mm_movemask_pd(finite2(_mm_add_pd(_mm_add_pd(l, c), r))) != 3) {
-        fp[i] = footprint_range(left[i], centre[i], right[i], sep);
-        fp[i + 1] = footprint_range(left[i + 1], centre[i + 1], right[i + 1], sep);
+      const __m128d near = min_of2(min_of2(l, c), r);
+      if (_mm_movemask_pd(finite2(_mm_add_pd(_mm_add_pd(l, c), r))) == 3) {  // footprint_range
+        const __m128d far = max_of2(max_of2(l, c), r);
+        const __m128d sum = _mm_add_pd(_mm_add_pd(_mm_mul_pd(q, l), _mm_mul_pd(h, c)), _mm_mul_pd(q, r));
+        _mm_storeu_pd(fp + i, select(_mm_cmple_pd(_mm_sub_pd(far, near), s), sum, near));
         continue;
       }
-      const __m128d near = min_of2(min_of2(l, c), r), far = max_of2(max_of2(l, c), r);
-      const __m128d sum = _mm_add_pd(_mm_add_pd(_mm_mul_pd(q, l), _mm_mul_pd(h, c)), _mm_mul_pd(q, r));
-      _mm_storeu_pd(fp + i, select(_mm_cmple_pd(_mm_sub_pd(far, near), s), sum, near));
+      // footprint_range_partial, lane by lane
+      const __m128d fl = finite2(l), fc = finite2(c), fr = finite2(r), none = _mm_set1_pd(-kInf);
+      const __m128d far = max_of2(max_of2(select(fl, l, none), select(fc, c, none)), select(fr, r, none));
+      const __m128d weight = _mm_add_pd(_mm_add_pd(_mm_and_pd(fl, q), _mm_and_pd(fc, h)), _mm_and_pd(fr, q));
+      const __m128d sum = _mm_add_pd(_mm_add_pd(_mm_mul_pd(q, _mm_and_pd(fl, l)), _mm_mul_pd(h, _mm_and_pd(fc, c))),
+                                     _mm_mul_pd(q, _mm_and_pd(fr, r)));
+      const __m128d mixed = select(_mm_cmple_pd(_mm_sub_pd(far, near), s), _mm_div_pd(sum, weight), near);
+      _mm_storeu_pd(fp + i, select(_mm_cmpeq_pd(weight, _mm_setzero_pd()), _mm_set1_pd(kInf), mixed));
     }
   }
 #endif
@@ -126,6 +149,60 @@ void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs
   }
 #endif
   for (; i <= k.hi; ++i) fs[i] = skew_one(zs, bsin, i, k);
+}
+
+void fill_inf(double* z, int first, int last) {
+  int i = first;
+#if defined(__SSE2__)
+  const __m128d inf = _mm_set1_pd(kInf);
+  for (; i + 1 <= last; i += 2) _mm_storeu_pd(z + i, inf);
+#endif
+  for (; i <= last; ++i) z[i] = kInf;
+}
+
+void split_half_steps(const double* z, int lo, int hi, double* centre, double* left, double* right) {
+  int i = lo;
+#if defined(__SSE2__)
+  for (; i + 1 <= hi; i += 2) {
+    // (l_i, c_i), (l_i+1, c_i+1), (l_i+2, c_i+2): the last exists, index 2 hi + 2 is the last edge
+    const __m128d a = _mm_loadu_pd(z + 2 * i), b = _mm_loadu_pd(z + 2 * i + 2);
+    const __m128d c = _mm_load_sd(z + 2 * i + 4);
+    _mm_storeu_pd(left + i, _mm_unpacklo_pd(a, b));
+    _mm_storeu_pd(centre + i, _mm_unpackhi_pd(a, b));
+    _mm_storeu_pd(right + i, _mm_unpacklo_pd(b, c));
+  }
+#endif
+  for (; i <= hi; ++i) {
+    centre[i] = z[2 * i + 1];
+    left[i] = z[2 * i];
+    right[i] = z[2 * i + 2];
+  }
+  left[hi + 1] = z[2 * hi + 2];
+}
+
+void skew_apply(const double* zs, const double* fs, const double* bcos, const Skew& k, double* z,
+                bool simd) {
+  int i = k.lo;
+#if defined(__SSE2__)
+  if (simd) {
+    const __m128d beam_dt = _mm_set1_pd(k.beam_dt), v = _mm_set1_pd(k.v), half = _mm_set1_pd(0.5);
+    const __m128d edge_abs = _mm_set1_pd(k.edge_abs), edge_rel = _mm_set1_pd(k.edge_rel);
+    for (; i + 1 <= k.hi; i += 2) {
+      const __m128d f = _mm_loadu_pd(fs + i);
+      const int j0 = std::min(static_cast<int>(fs[i]), k.hi), j1 = std::min(static_cast<int>(fs[i + 1]), k.hi);
+      const int n0 = std::min(j0 + 1, k.hi), n1 = std::min(j1 + 1, k.hi);
+      const __m128d w = _mm_sub_pd(f, _mm_set_pd(j1, j0));
+      const __m128d a = _mm_set_pd(zs[j1], zs[j0]), b = _mm_set_pd(zs[n1], zs[n0]);
+      const __m128d edge = _mm_cmplt_pd(abs2(_mm_sub_pd(a, b)), _mm_add_pd(edge_abs, _mm_mul_pd(edge_rel, min_of2(a, b))));
+      const __m128d one_surface = _mm_and_pd(_mm_and_pd(finite2(a), finite2(b)), edge);
+      const __m128d interp = _mm_add_pd(a, _mm_mul_pd(w, _mm_sub_pd(b, a)));
+      const __m128d r = select(one_surface, interp, select(_mm_cmplt_pd(w, half), a, b));
+      const __m128d dt = _mm_mul_pd(_mm_set_pd(k.hi - i - 1, k.hi - i), beam_dt);
+      _mm_storeu_pd(z + i, _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(v, dt), _mm_loadu_pd(bcos + i))));
+    }
+  }
+#endif
+  for (; i <= k.hi; ++i) z[i] = skew_one_apply(zs, fs, bcos, i, k);
 }
 
 }  // namespace magnav::sim::kernels

@@ -52,7 +52,19 @@ void incidence_sigma(const double* geo, const double* fp, int i0, int i1, const 
 struct Skew {
   double beam_dt, v, omega, inc;
   int lo, hi;
+  double edge_abs, edge_rel;  // a depth edge between two beams: |a - b| >= abs + rel min(a, b)
 };
 void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs, bool simd = true);
+// The range at each source: z[i] = zs at fs[i], linear between the two beams around it where
+// they lie on one surface (both finite, no depth edge), else the nearer of them; plus
+// v dt cos(a_i).
+void skew_apply(const double* zs, const double* fs, const double* bcos, const Skew& k, double* z,
+                bool simd = true);
+
+// z[k] = +inf for k in [first, last].
+void fill_inf(double* z, int first, int last);
+// A fan of half steps (index 2 i + 1 beam i, 2 i its left edge, 2 i + 2 its right edge) split
+// into centre[i], left[i], right[i] for i in [lo, hi], and left[hi + 1].
+void split_half_steps(const double* z, int lo, int hi, double* centre, double* left, double* right);
 
 }  // namespace magnav::sim::kernels

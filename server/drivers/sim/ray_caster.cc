@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 
+
 #include "server/drivers/sim/geometry.h"
+#include "server/drivers/sim/ray_kernels.h"
 
 namespace magnav::sim {
 namespace {
@@ -17,19 +19,6 @@ constexpr double kFanNearAllM = 1e-6;
 // Relative slack of the occlusion test (a beam whose z is <= near * (1 - slack) cannot be
 // lowered by the item).
 constexpr double kFanNearSlack = 1e-9;
-// Whether u = nu / den (|den| >= 1e-12) is in [0, 1], the same answer as the rounded quotient
-// gives (ray_segment's u < 0 || u > 1), without the division where the quotient is clearly
-// inside or outside: n = nu sign(den) against |den| with relative margins (1e-12) far above
-// the products' rounding (1e-16) and an absolute one (1e-300 |den|) that keeps the quotient
-// far from underflow to -0; divides only in the narrow bands near 0 and 1.
-inline bool unit_quotient(double nu, double den) {
-  const double a = std::abs(den), n = den > 0 ? nu : -nu;
-  const double tiny = a * 1e-300, below_one = a * (1 - 1e-12), above_one = a * (1 + 1e-12);
-  if (n >= tiny && n <= below_one) return true;  // 0 < u <= 1
-  if (n < -tiny || n > above_one) return false;  // u < 0 or u > 1
-  const double u = nu / den;
-  return !(u < 0 || u > 1);
-}
 }  // namespace
 
 double approx_atan2(double y, double x) {
@@ -168,17 +157,28 @@ class FanSweep {
     const Vec2* const dirs = dirs_;
     double* const z = z_;
     const double max_range = max_range_;
+    auto one = [&](int i) {
+      if (!(z[i] > prune)) return;
+      const Vec2& d = dirs[i];
+      const double den = d.x() * e.y() - d.y() * e.x();
+      if (std::abs(den) < 1e-12) return;
+      const double t = wxe / den;
+      // (ray_segment's tests, t's first: all must hold, in any order)
+      if (t < 0 || !(t < z[i] && t <= max_range)) return;
+      if (ray_detail::unit_quotient(w.x() * d.y() - w.y() * d.x(), den)) z[i] = t;
+    };
     auto run = [&](int i0, int i1) {
-      for (int i = i0; i <= i1; ++i) {
-        if (!(z[i] > prune)) continue;
-        const Vec2& d = dirs[i];
-        const double den = d.x() * e.y() - d.y() * e.x();
-        if (std::abs(den) < 1e-12) continue;
-        const double t = wxe / den;
-        // (ray_segment's tests, t's first: all must hold, in any order)
-        if (t < 0 || !(t < z[i] && t <= max_range)) continue;
-        if (unit_quotient(w.x() * d.y() - w.y() * d.x(), den)) z[i] = t;
+      int i = i0;
+#if defined(__SSE2__)
+      const ray_detail::SegmentPair pair(e, w, wxe, prune, max_range);
+      for (; i + 1 <= i1; i += 2) {
+        if (!pair.test(dirs + i, z + i)) {  // a beam too near the segment's end: one at a time
+          one(i);
+          one(i + 1);
+        }
       }
+#endif
+      for (; i <= i1; ++i) one(i);
     };
     if (near < kFanNearAllM) {
       run(first_, last_);

@@ -132,21 +132,13 @@ void Simulator::Impl::cast_centres_and_edges(const Vec2& o) {
   }
   const int first = 2 * lo, last = 2 * (hi + 1);
   double* const z = half_z.data();
-  std::fill(z + first, z + last + 1, kInf);
+  kernels::fill_inf(z, first, last);
   const double half_inc = 0.5 * scan.angle_increment_rad;
   const double half_min = scan.angle_min_rad - half_inc;
   cast_fan_items(o, pose.theta_rad, half_min, half_inc, first, last, hd, dyn_segments.data(),
                  dyn_segments.size(), dyn_circles.data(), dyn_circles.size(), kInf, z);
   static_geometry.cast_fan(o, pose.theta_rad, half_min, half_inc, first, last, hd, L.range_max_m, z);
-  double* const best = fan_best.data();
-  double* const left = fan_left.data();
-  double* const right = fan_right.data();
-  for (int i = lo; i <= hi; ++i) {
-    best[i] = z[2 * i + 1];
-    left[i] = z[2 * i];
-    right[i] = z[2 * i + 2];
-  }
-  left[hi + 1] = z[2 * hi + 2];
+  kernels::split_half_steps(z, lo, hi, fan_best.data(), fan_left.data(), fan_right.data());
 }
 
 // The fans the realism sources need besides the centre one: the footprint's two edges (unless
@@ -411,25 +403,17 @@ void Simulator::Impl::skew_buffer(const double* zs, double* z, double beam_dt, c
                                   std::uint8_t* lost) {
   const int lo = first_usable, hi = last_usable;
   const double inc = scan.angle_increment_rad, v = body_v, omega = body_omega;
-  const double* const bcos = beam_cos.data();
-  // 1. Each beam's source as a fractional beam index.
+  // 1. Each beam's source as a fractional beam index. 2. The range there.
   double* const fs = skew_f.data();
-  kernels::skew_source(zs, beam_sin.data(), {beam_dt, v, omega, inc, lo, hi}, fs);
-  // 2. The range there.
-  for (int i = lo; i <= hi; ++i) {
-    const double dt = (hi - i) * beam_dt;
-    const double f = fs[i];
-    const int j = std::min(static_cast<int>(f), hi);  // f >= lo >= 0: truncation is floor
-    const int j1 = std::min(j + 1, hi);
-    const double w = f - j;
-    const double a = zs[j], b = zs[j1];
-    // Branch-free: both candidates computed, one selected (depth edges are unpredictable).
-    // (as ints: clang's -Wbitwise-instead-of-logical rejects '&' on bools)
-    const bool one_surface = (static_cast<int>(std::isfinite(a)) & static_cast<int>(std::isfinite(b)) &
-                              static_cast<int>(std::abs(a - b) < kEdgeAbs + kEdgeRel * kernels::min_of(a, b))) != 0;
-    const double r = one_surface ? a + w * (b - a) : (w < 0.5 ? a : b);
-    z[i] = r + v * dt * bcos[i];  // (+inf stays +inf: the offset is finite)
-    if (ls) lost[i] = ls[w < 0.5 ? j : j1];
+  const kernels::Skew k{beam_dt, v, omega, inc, lo, hi, kEdgeAbs, kEdgeRel};
+  kernels::skew_source(zs, beam_sin.data(), k, fs);
+  kernels::skew_apply(zs, fs, beam_cos.data(), k, z);
+  // The losses: those of the nearer beam.
+  if (ls) {
+    for (int i = lo; i <= hi; ++i) {
+      const int j = std::min(static_cast<int>(fs[i]), hi), j1 = std::min(j + 1, hi);
+      lost[i] = ls[fs[i] - j < 0.5 ? j : j1];
+    }
   }
 }
 
