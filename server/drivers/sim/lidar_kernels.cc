@@ -89,8 +89,12 @@ void footprint(const double* left, const double* centre, const double* right, do
         _mm_storeu_pd(fp + i, select(_mm_cmple_pd(_mm_sub_pd(far, near), s), sum, near));
         continue;
       }
-      // footprint_range_partial, lane by lane
+      // footprint_range_partial, lane by lane (+inf where no part returns)
       const __m128d fl = finite2(l), fc = finite2(c), fr = finite2(r), none = _mm_set1_pd(-kInf);
+      if (_mm_movemask_pd(_mm_or_pd(_mm_or_pd(fl, fc), fr)) == 0) {
+        _mm_storeu_pd(fp + i, _mm_set1_pd(kInf));
+        continue;
+      }
       const __m128d far = max_of2(max_of2(select(fl, l, none), select(fc, c, none)), select(fr, r, none));
       const __m128d weight = _mm_add_pd(_mm_add_pd(_mm_and_pd(fl, q), _mm_and_pd(fc, h)), _mm_and_pd(fr, q));
       const __m128d sum = _mm_add_pd(_mm_add_pd(_mm_mul_pd(q, _mm_and_pd(fl, l)), _mm_mul_pd(h, _mm_and_pd(fc, c))),
@@ -112,6 +116,13 @@ void incidence_sigma(const double* geo, const double* fp, int i0, int i1, const 
     const __m128d fk = _mm_set1_pd(k.footprint_k), near_limit = _mm_set1_pd(k.near_limit);
     const __m128d sn = _mm_set1_pd(k.sigma_near), sf = _mm_set1_pd(k.sigma_far), half = _mm_set1_pd(0.5);
     for (; i + 1 <= i1; i += 2) {
+      const __m128d f = _mm_loadu_pd(fp + i);
+      const __m128d base = select(_mm_cmple_pd(f, near_limit), sn, sf);
+      const __m128d finite = finite2(f);
+      if (_mm_movemask_pd(finite) == 0) {  // two misses: base (what the select below gives)
+        _mm_storeu_pd(sigma + i, base);
+        continue;
+      }
       const __m128d r = _mm_loadu_pd(geo + i), zl = _mm_loadu_pd(geo + i - 1), zr = _mm_loadu_pd(geo + i + 1);
       const __m128d tol = _mm_mul_pd(slope, r);
       const __m128d l = _mm_cmplt_pd(abs2(_mm_sub_pd(zl, r)), tol);
@@ -120,11 +131,9 @@ void incidence_sigma(const double* geo, const double* fp, int i0, int i1, const 
       const __m128d diff = select(l, select(rr, both, _mm_sub_pd(r, zl)), _mm_and_pd(rr, _mm_sub_pd(zr, r)));
       const __m128d tan_raw = min_of2(_mm_div_pd(abs2(diff), _mm_mul_pd(r, inc)), cap);
       const __m128d tan_inc = _mm_and_pd(_mm_or_pd(l, rr), tan_raw);
-      const __m128d f = _mm_loadu_pd(fp + i);
-      const __m128d base = select(_mm_cmple_pd(f, near_limit), sn, sf);
       const __m128d spread = _mm_mul_pd(_mm_mul_pd(f, fk), tan_inc);
       const __m128d with_spread = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(base, base), _mm_mul_pd(spread, spread)));
-      _mm_storeu_pd(sigma + i, select(finite2(f), with_spread, base));
+      _mm_storeu_pd(sigma + i, select(finite, with_spread, base));
     }
   }
 #endif
@@ -140,8 +149,12 @@ void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs
     for (; i + 1 <= k.hi; i += 2) {
       const __m128d dt = _mm_mul_pd(_mm_set_pd(k.hi - i - 1, k.hi - i), beam_dt);
       const __m128d r0 = _mm_loadu_pd(zs + i);
-      const __m128d q = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(v, dt), _mm_loadu_pd(bsin + i)), r0);
-      const __m128d lateral = _mm_and_pd(finite2(r0), q);
+      const __m128d finite = finite2(r0);
+      // (two misses: lateral 0 without the division)
+      const __m128d lateral =
+          _mm_movemask_pd(finite) == 0
+              ? _mm_setzero_pd()
+              : _mm_and_pd(finite, _mm_div_pd(_mm_mul_pd(_mm_mul_pd(v, dt), _mm_loadu_pd(bsin + i)), r0));
       const __m128d x = _mm_div_pd(_mm_sub_pd(lateral, _mm_mul_pd(omega, dt)), inc);
       const __m128d f = _mm_add_pd(_mm_set_pd(i + 1, i), x);
       _mm_storeu_pd(fs + i, min_of2(max_of2(f, dlo), dhi));

@@ -293,6 +293,9 @@ void Simulator::Impl::add_range_noise(bool effects) {
   const double range_min = L.range_min_m, range_max = L.range_max_m, near_limit = L.near_limit_m;
   const double sigma_near = L.noise_sigma_near_m, sigma_far = L.noise_sigma_far_m;
   const double p_dropout = L.dropout_probability;
+  // uniform() = m 2^-53 with m = next() >> 11 < 2^53, exactly; m 2^-53 < p <=> m < p 2^53 (exact:
+  // a power of two) <=> m < ceil(p 2^53) for an integer m.
+  const auto dropout_below = static_cast<std::uint64_t>(std::ceil(p_dropout * 0x1.0p53));
   const auto armour_range = static_cast<float>(0.5 * range_min);
   const auto invalid_range = static_cast<float>(range_max);
   float* const ranges = scan.ranges_m.data();
@@ -316,7 +319,8 @@ void Simulator::Impl::add_range_noise(bool effects) {
     const double noise_sigma =
         sigma_of ? sigma_of[i] : (best <= near_limit ? sigma_near : sigma_far);
     const double noisy = best + noise_sigma * table[rng.next() >> (64 - 13)];
-    const bool dropout = p_dropout > 0 && rng.uniform() < p_dropout;
+    // rng.uniform() < p_dropout, on the integer the uniform is made of (exact, below)
+    const bool dropout = p_dropout > 0 && (rng.next() >> 11) < dropout_below;
     const bool lost = lost_of && lost_of[i];
     const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !lost & !(noisy < range_min) &
                                       !(noisy > range_max));
