@@ -146,8 +146,9 @@ void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs
   if (simd) {
     const __m128d beam_dt = _mm_set1_pd(k.beam_dt), v = _mm_set1_pd(k.v), omega = _mm_set1_pd(k.omega);
     const __m128d inc = _mm_set1_pd(k.inc), dlo = _mm_set1_pd(k.lo), dhi = _mm_set1_pd(k.hi);
-    for (; i + 1 <= k.hi; i += 2) {
-      const __m128d dt = _mm_mul_pd(_mm_set_pd(k.hi - i - 1, k.hi - i), beam_dt);
+    const int hi = k.hi;  // (a local: the stores into fs could alias k)
+    for (; i + 1 <= hi; i += 2) {
+      const __m128d dt = _mm_mul_pd(_mm_set_pd(hi - i - 1, hi - i), beam_dt);
       const __m128d r0 = _mm_loadu_pd(zs + i);
       const __m128d finite = finite2(r0);
       // (two misses: lateral 0 without the division)
@@ -200,17 +201,18 @@ void skew_apply(const double* zs, const double* fs, const double* bcos, const Sk
   if (simd) {
     const __m128d beam_dt = _mm_set1_pd(k.beam_dt), v = _mm_set1_pd(k.v), half = _mm_set1_pd(0.5);
     const __m128d edge_abs = _mm_set1_pd(k.edge_abs), edge_rel = _mm_set1_pd(k.edge_rel);
-    for (; i + 1 <= k.hi; i += 2) {
+    const int hi = k.hi;  // (a local: the stores into z could alias k)
+    for (; i + 1 <= hi; i += 2) {
       const __m128d f = _mm_loadu_pd(fs + i);
-      const int j0 = std::min(static_cast<int>(fs[i]), k.hi), j1 = std::min(static_cast<int>(fs[i + 1]), k.hi);
-      const int n0 = std::min(j0 + 1, k.hi), n1 = std::min(j1 + 1, k.hi);
+      const int j0 = std::min(static_cast<int>(fs[i]), hi), j1 = std::min(static_cast<int>(fs[i + 1]), hi);
+      const int n0 = std::min(j0 + 1, hi), n1 = std::min(j1 + 1, hi);
       const __m128d w = _mm_sub_pd(f, _mm_set_pd(j1, j0));
       const __m128d a = _mm_set_pd(zs[j1], zs[j0]), b = _mm_set_pd(zs[n1], zs[n0]);
       const __m128d edge = _mm_cmplt_pd(abs2(_mm_sub_pd(a, b)), _mm_add_pd(edge_abs, _mm_mul_pd(edge_rel, min_of2(a, b))));
       const __m128d one_surface = _mm_and_pd(_mm_and_pd(finite2(a), finite2(b)), edge);
       const __m128d interp = _mm_add_pd(a, _mm_mul_pd(w, _mm_sub_pd(b, a)));
       const __m128d r = select(one_surface, interp, select(_mm_cmplt_pd(w, half), a, b));
-      const __m128d dt = _mm_mul_pd(_mm_set_pd(k.hi - i - 1, k.hi - i), beam_dt);
+      const __m128d dt = _mm_mul_pd(_mm_set_pd(hi - i - 1, hi - i), beam_dt);
       _mm_storeu_pd(z + i, _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(v, dt), _mm_loadu_pd(bcos + i))));
     }
   }
