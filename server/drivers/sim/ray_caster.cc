@@ -210,7 +210,12 @@ class FanSweep {
     const Vec2* const dirs = dirs_;
     const double max_range = max_range_;
     auto run = [&](int i0, int i1) {
-      for (int i = i0; i <= i1; ++i) {
+      int i = i0;
+#if defined(__SSE2__)
+      const ray_detail::CirclePair pair(w, cc, prune, max_range);
+      for (; i + 1 <= i1; i += 2) pair.test(dirs + i, z + i);
+#endif
+      for (; i <= i1; ++i) {
         if (!(z[i] > prune)) continue;
         const double bb = w.dot(dirs[i]);
         const double disc = bb * bb - cc;

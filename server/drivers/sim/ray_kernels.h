@@ -1,6 +1,7 @@
 #pragma once
-// Internal to ray_caster.cc: the exact ray-segment test of the fan sweep (FanSweep::segment),
-// ray_segment's arithmetic without its second division, one beam and two at a time.
+// Internal to ray_caster.cc: the exact ray-segment and ray-circle tests of the fan sweep
+// (FanSweep::segment / circle): ray_segment's arithmetic without its second division, one beam
+// and two at a time; ray_circle's two at a time.
 #include <cmath>
 
 #if defined(__SSE2__)
@@ -65,6 +66,34 @@ class SegmentPair {
 
  private:
   __m128d ex_, ey_, wx_, wy_, wxe_, prune_, max_range_;
+};
+
+// The test of FanSweep::circle on two beams at once: bb = w . d, disc = bb^2 - cc, t = -bb -
+// sqrt(disc) where disc >= 0, z = t where t >= 0, t < z, t <= max_range (ray_circle's
+// arithmetic per lane; a lane with disc < 0 takes the square root of a negative and is
+// discarded).
+class CirclePair {
+ public:
+  CirclePair(const Vec2& w, double cc, double prune, double max_range)
+      : wx_(_mm_set1_pd(w.x())), wy_(_mm_set1_pd(w.y())), cc_(_mm_set1_pd(cc)), prune_(_mm_set1_pd(prune)),
+        max_range_(_mm_set1_pd(max_range)) {}
+  void test(const Vec2* d, double* z) const {
+    const __m128d zz = _mm_loadu_pd(z);
+    const __m128d live = _mm_cmpgt_pd(zz, prune_);
+    if (_mm_movemask_pd(live) == 0) return;
+    const __m128d d0 = _mm_loadu_pd(d[0].data()), d1 = _mm_loadu_pd(d[1].data());
+    const __m128d dx = _mm_unpacklo_pd(d0, d1), dy = _mm_unpackhi_pd(d0, d1);
+    const __m128d bb = _mm_add_pd(_mm_mul_pd(wx_, dx), _mm_mul_pd(wy_, dy));
+    const __m128d disc = _mm_sub_pd(_mm_mul_pd(bb, bb), cc_);
+    const __m128d zero = _mm_setzero_pd();
+    const __m128d t = _mm_sub_pd(_mm_xor_pd(bb, _mm_set1_pd(-0.0)), _mm_sqrt_pd(disc));
+    const __m128d hit = _mm_and_pd(_mm_and_pd(live, _mm_cmpnlt_pd(disc, zero)),
+                                   _mm_and_pd(_mm_cmpge_pd(t, zero), _mm_and_pd(_mm_cmplt_pd(t, zz), _mm_cmple_pd(t, max_range_))));
+    _mm_storeu_pd(z, _mm_or_pd(_mm_and_pd(hit, t), _mm_andnot_pd(hit, zz)));
+  }
+
+ private:
+  __m128d wx_, wy_, cc_, prune_, max_range_;
 };
 #endif
 

@@ -194,7 +194,7 @@ struct Simulator::Impl {
   void cast_effect_fans(const Vec2& o, const ScanEffects& fx, bool edges_done);
   void combine_returns(const ScanEffects& fx, double* out);
   void footprint_incidence(bool footprint, double* out);
-  void add_range_noise(bool effects);
+  void add_range_noise(bool effects, bool losses);  // losses: fan_lost may hold any
   void ground_strikes(const Vec2& o, int lo, int hi);
   void cast_solid(const Vec2& o, double offset, double* z, int hi);
   void skew_buffer(const double* zs, double* z, double beam_dt, const std::uint8_t* ls, std::uint8_t* lost);

@@ -2,6 +2,7 @@
 // (footprint, surfaces, motion skew, incidence noise, ground strikes) and the range noise.
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "server/drivers/sim/lidar_kernels.h"
 #include "server/drivers/sim/simulator_impl.h"
@@ -55,7 +56,7 @@ void Simulator::Impl::sample_scan() {
   }
   if (L.ground_strikes && !terrain.empty() && lo <= hi) ground_strikes(o, lo, hi);
   scan.stamp_s = t;
-  add_range_noise(fx.any());
+  add_range_noise(fx.any(), fx.hedge || fx.glass || fx.dark);
 }
 
 Vec2 Simulator::Impl::beam_direction(std::size_t i, double c, double s) const {
@@ -283,7 +284,7 @@ double Simulator::Impl::surface_return(int i, double r, Rng* rs) {
 
 // The scan from fan_best: Gaussian range noise (fan_sigma when the realism sources gave one),
 // dropouts, losses, the range limits; behind the armour the robot's own body.
-void Simulator::Impl::add_range_noise(bool effects) {
+void Simulator::Impl::add_range_noise(bool effects, bool losses) {
   const LidarSpec& L = sc->lidar;
   const std::size_t n = beam_cos.size();
   // The noise loop works on local copies (the stream state, the spec) so that the stores into
@@ -312,21 +313,35 @@ void Simulator::Impl::add_range_noise(bool effects) {
   std::fill(valid, valid + armour_end, std::uint8_t{0});
   std::fill(ranges + armour_again, ranges + n, armour_range);
   std::fill(valid + armour_again, valid + n, std::uint8_t{0});
-  // Branch-free per beam (hits and misses alternate unpredictably along a scan).
-  for (int k = lo; k <= hi; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    const double best = best_of[i];
-    const double noise_sigma =
-        sigma_of ? sigma_of[i] : (best <= near_limit ? sigma_near : sigma_far);
-    const double noisy = best + noise_sigma * table[rng.next() >> (64 - 13)];
-    // rng.uniform() < p_dropout, on the integer the uniform is made of (exact, below)
-    const bool dropout = p_dropout > 0 && (rng.next() >> 11) < dropout_below;
-    const bool lost = lost_of && lost_of[i];
-    const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !lost & !(noisy < range_min) &
-                                      !(noisy > range_max));
-    ranges[i] = ok ? static_cast<float>(noisy) : invalid_range;
-    valid[i] = ok ? 1 : 0;
-  }
+  // Branch-free per beam (hits and misses alternate unpredictably along a scan); one loop per
+  // combination of the per-scan choices (sigma from the realism sources, losses from the
+  // surface fans), so that none is tested per beam.
+  auto beams = [&](auto with_sigma, auto with_losses) {
+    for (int k = lo; k <= hi; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const double best = best_of[i];
+      double noise_sigma;
+      if constexpr (decltype(with_sigma)::value) {
+        noise_sigma = sigma_of[i];
+      } else {
+        noise_sigma = best <= near_limit ? sigma_near : sigma_far;
+      }
+      const double noisy = best + noise_sigma * table[rng.next() >> (64 - 13)];
+      // rng.uniform() < p_dropout, on the integer the uniform is made of (exact, above)
+      const bool dropout = p_dropout > 0 && (rng.next() >> 11) < dropout_below;
+      bool lost = false;
+      if constexpr (decltype(with_losses)::value) lost = lost_of[i] != 0;
+      const bool ok = static_cast<bool>(std::isfinite(best) & !dropout & !lost & !(noisy < range_min) &
+                                        !(noisy > range_max));
+      ranges[i] = ok ? static_cast<float>(noisy) : invalid_range;
+      valid[i] = ok ? 1 : 0;
+    }
+  };
+  using Yes = std::true_type;
+  using No = std::false_type;
+  if (!sigma_of) beams(No{}, No{});
+  else if (losses) beams(Yes{}, Yes{});
+  else beams(Yes{}, No{});
   rng_lidar = rng;
 }
 
