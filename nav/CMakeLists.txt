@@ -8,6 +8,8 @@ add_library(magnav_nav STATIC
   navigation_core_ingest.cc
   navigators.cc
   recovery.cc
+  compass_bias.cc
+  dynamic_returns.cc
   route_map.cc
   run_counts.cc
   teach_recorder.cc

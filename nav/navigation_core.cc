@@ -65,6 +65,10 @@ NavigationCore::NavigationCore(const NavOptions& options)
       absent_min_lateral_m_(options.lateral.range_meters * std::cos(options.lateral.angle_radians)),
       localizer_(options.localizer, options.arbiter.bmax_gauss) {
   telemetry_.stop = StopReason::kNoRoute;
+  const auto beams = static_cast<std::size_t>(std::max(0, options.expected_beam_count));
+  dynamic_.configure(options.dynamic_returns, options.lateral, beams);
+  filtered_scan_.ranges_m.reserve(beams);
+  filtered_scan_.valid.reserve(beams);
 }
 
 std::optional<std::string> NavigationCore::set_route(std::shared_ptr<const RouteMap> route) {
@@ -96,6 +100,8 @@ void NavigationCore::start(double stamp_s, double d0_m, std::optional<double> th
   lateral_integral_m2_.fill(0.0);
   last_travel_d_m_ = kNaN;
   recovery_.reset();
+  compass_bias_.reset();
+  dynamic_.reset();
   pose_ = Pose2{};
   if (route_ && !route_error_) {
     const RouteNode& n = route_->nearest(d0_m);
@@ -162,6 +168,7 @@ const Telemetry& NavigationCore::step(const SensorFrame& frame) {
   gather_evidence(c);
   assess_evidence(c);
   apply_recovery(c);
+  learn_compass_bias(c);
   report_evidence(c);
   run_navigators(c);
   report_navigators(c);
@@ -263,6 +270,22 @@ void NavigationCore::apply_recovery(Cycle& c) {
   }
 }
 
+// Extension dcs_recovery (nav/compass_bias.h): the compass against the map where the paper's
+// rules accept both the magnetometer and the scan. The innovation is the raw compass's, never the
+// corrected one.
+void NavigationCore::learn_compass_bias(const Cycle& c) {
+  telemetry_.compass_bias = CompassBiasTelemetry{};
+  if (method_ != Method::kDcsRecovery) return;
+  const ArbiterAssessment& a = c.a;
+  const Evidence& e = c.evidence;
+  const bool compass = a.magnetometer_fresh && a.magnetometer_reliable &&
+                       std::isfinite(e.theta_y_t_rad) && std::isfinite(e.theta_y_n_rad);
+  const double innovation = compass ? heading_difference(e.theta_y_t_rad, e.theta_y_n_rad) : kNaN;
+  const double offset = a.lidar_fresh && a.lidar_reliable ? lateral_offset(e) : kNaN;
+  compass_bias_.update(c.travel_m, innovation, offset, options_.compass_bias);
+  telemetry_.compass_bias = compass_bias_.telemetry();
+}
+
 void NavigationCore::report_evidence(const Cycle& c) {
   Telemetry& t = telemetry_;
   const ArbiterAssessment& a = c.a;
@@ -283,6 +306,10 @@ void NavigationCore::run_navigators(Cycle& c) {
   NavigatorInputs ni;
   ni.evidence = c.evidence;
   ni.lateral_override_m = c.recovered_offset_m;
+  if (method_ == Method::kDcsRecovery) {
+    ni.compass_bias_rad = compass_bias_.bias_rad();
+    ni.compass_bias_for_mnpc = options_.compass_bias.apply_to_mnpc;
+  }
   const ControlOptions& co = options_.control;
   ni.path_turn_rate_radps =
       co.curvature_feedforward_gain * co.speed_mps *

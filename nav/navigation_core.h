@@ -11,6 +11,8 @@
 #include "nav/lateral_windows.h"
 #include "nav/localizer.h"
 #include "nav/options.h"
+#include "nav/compass_bias.h"
+#include "nav/dynamic_returns.h"
 #include "nav/recovery.h"
 #include "nav/route_map.h"
 #include "nav/telemetry.h"
@@ -56,6 +58,7 @@ class NavigationCore {
   void gather_evidence(Cycle& c) const;
   void assess_evidence(Cycle& c) const;
   void apply_recovery(Cycle& c);
+  void learn_compass_bias(const Cycle& c);
   void report_evidence(const Cycle& c);
   void run_navigators(Cycle& c);
   void integrate_lateral_offsets(const Cycle& c);
@@ -90,6 +93,9 @@ class NavigationCore {
   std::array<double, kNavigatorCount> lateral_integral_m2_{};
   double last_travel_d_m_ = kNaN;  // odometric travel at the previous step
   LateralRecovery recovery_;       // extension dcs_recovery only
+  CompassBiasEstimator compass_bias_;  // extension dcs_recovery only
+  DynamicReturnFilter dynamic_;        // extension dcs_recovery only
+  LidarScan filtered_scan_;            // the last scan less its moved-in returns (dynamic_)
 };
 
 }  // namespace magnav::nav

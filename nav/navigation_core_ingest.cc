@@ -21,6 +21,7 @@ void NavigationCore::ingest_odometry(const OdometrySample& o, Cycle& c) {
     const double ds = 0.5 * (o.delta_left_m + o.delta_right_m);
     const double dth = (o.delta_right_m - o.delta_left_m) / options_.wheel_base_meters;
     localizer_.predict(ds, dth);
+    dynamic_.advance(ds, dth);
     const double heading = localizer_.estimate().theta_rad;
     const double mid = heading - 0.5 * dth;
     pose_.x_m += ds * std::cos(mid);
@@ -92,7 +93,15 @@ void NavigationCore::measure_lateral(const LidarScan& s, const Cycle& c) {
                           ? wrap_pi(est.theta_rad - node.theta_rad)
                           : 0.0;
   const double shift = frame_used == LateralFrame::kNode ? est.d_m - node.d_m : 0.0;
-  lateral_ = compute_lateral_distances(s, options_.lateral, turn, shift);
+  // Extension dcs_recovery: the windows without the returns that moved in (nav/dynamic_returns.h).
+  const bool filter = method_ == Method::kDcsRecovery && options_.dynamic_returns.enabled;
+  if (filter) {
+    dynamic_.filter(s, options_.lidar_forward_offset_meters, &filtered_scan_);
+    telemetry_.dynamic_returns = dynamic_.telemetry();
+  } else {
+    telemetry_.dynamic_returns = DynamicReturnsTelemetry{};
+  }
+  lateral_ = compute_lateral_distances(filter ? filtered_scan_ : s, options_.lateral, turn, shift);
   // The windows were laid at the LIDAR origin, f ahead of the axle centre; turned by the
   // heading error the origin sits f sin(turn) to the left of the centre, square to the path.
   // g is the centre's (as g_n, taught with no turn), which the controller steers. A side

@@ -76,7 +76,7 @@ NavigatorOutput geometric_navigator(const NavigatorInputs& in, const ControlOpti
 NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptions& c) {
   const Evidence& ev = in.evidence;
   NavigatorOutput out;
-  const double e = difference(ev.theta_y_n_rad, ev.theta_y_t_rad);
+  const double e = difference(ev.theta_y_n_rad, ev.theta_y_t_rad - in.compass_bias_rad);
   out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
   out.deflection = {out.heading_error_rad, kNaN, kNaN};
   out.omega_radps = control_law(out.heading_error_rad, kNaN, c, in.path_turn_rate_radps);
@@ -86,7 +86,8 @@ NavigatorOutput magnetic_navigator(const NavigatorInputs& in, const ControlOptio
 NavigatorOutput mnpc_navigator(const NavigatorInputs& in, const ControlOptions& c) {
   const Evidence& ev = in.evidence;
   NavigatorOutput out;
-  const double e = difference(ev.theta_y_n_rad, ev.theta_y_t_rad);
+  const double bias = in.compass_bias_for_mnpc ? in.compass_bias_rad : 0.0;
+  const double e = difference(ev.theta_y_n_rad, ev.theta_y_t_rad - bias);
   out.heading_error_rad = std::isfinite(e) ? wrap_pi(e) : kNaN;
   out.deflection = {out.heading_error_rad, difference(ev.left.g_n_m, ev.left.g_t_m),
                     difference(ev.right.g_t_m, ev.right.g_n_m)};

@@ -27,6 +27,10 @@ struct NavigatorInputs {
   // offset [m] (the re-acquired one, nav/recovery.h) instead of the windows' differences; the
   // deflection vector stays the paper's differences. NaN: the paper's.
   double lateral_override_m = kNaN;
+  // Extension `dcs_recovery` (nav/compass_bias.h): the compass bias [rad] the magnetic navigator
+  // (and MNPC, compass_bias.apply_to_mnpc) take out of theta_y,t; 0: the paper's.
+  double compass_bias_rad = 0.0;
+  bool compass_bias_for_mnpc = false;
 };
 
 struct NavigatorOutput {

@@ -125,6 +125,44 @@ struct RecoveryOptions {
   double drift_margin_meters = 0.3;
 };
 
+// Extension method `dcs_recovery` only (nav/README.md "Compass bias"): the day's compass bias,
+// learned where the paper's LIDAR rule holds the robot on the path. Every sample_spacing_meters of
+// odometric travel the core records the compass's innovation theta_y,t - theta_y,n (when the
+// magnetometer is fresh and reliable) and the accepted lateral offset (when the paper's LIDAR rule
+// accepts the scan). When at least min_coverage_fraction of the last window_meters holds both,
+// the bias is the mean innovation less the robot's mean heading against the path (the slope of
+// the offset's straight-line fit over travel), taken when the fit's RMS residual is at most
+// max_fit_residual_meters (the windows saw one steady geometry) and it is at most
+// max_bias_radians; it is held until the next such window. The magnetic navigator (and MNPC when
+// apply_to_mnpc) steer by theta_y,t - bias.
+struct CompassBiasOptions {
+  static constexpr int kMaxSamples = 256;  // window_meters / sample_spacing_meters at most this
+  bool enabled = true;
+  double sample_spacing_meters = 0.2;
+  double window_meters = 20.0;
+  double min_coverage_fraction = 0.9;
+  double max_fit_residual_meters = 0.1;
+  double max_bias_radians = 5.0 * 3.14159265358979323846 / 180.0;
+  bool apply_to_mnpc = false;
+};
+
+// Extension method `dcs_recovery` only (nav/README.md "Moving returns", nav/dynamic_returns.h):
+// a scan is held every store_spacing_meters of odometric travel (at most kMaxHeld); each new
+// scan is compared with the newest held one at least reference_travel_meters back (and at most
+// max_reference_travel_meters: none, nothing is taken out). A return within max_check_range_meters
+// moved in when the reference's beams at its place (the nearest and both neighbours) all ended
+// more than see_through_margin_meters beyond it; it is then left out of the lateral windows (the
+// obstacle box still sees every return).
+struct DynamicReturnOptions {
+  static constexpr int kMaxHeld = 16;
+  bool enabled = true;
+  double store_spacing_meters = 0.25;
+  double reference_travel_meters = 1.0;
+  double max_reference_travel_meters = 3.0;
+  double see_through_margin_meters = 0.3;
+  double max_check_range_meters = 8.0;
+};
+
 struct LocalizerOptions {
   // 1-D Bayes grid over along-track distance d, odometry motion model, robust bz likelihood.
   double grid_resolution_meters = 0.05;
@@ -239,6 +277,8 @@ struct NavOptions {
   LocalizerOptions localizer;
   CompassCheckOptions compass_check;
   RecoveryOptions recovery;
+  CompassBiasOptions compass_bias;
+  DynamicReturnOptions dynamic_returns;
   double lidar_forward_offset_meters = 0.0;  // LIDAR origin ahead of the axle centre
   double wheel_base_meters = 0.5;            // nominal, for odometry from wheel increments
   int expected_beam_count = 1081;            // 0 = accept any count

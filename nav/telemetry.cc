@@ -70,6 +70,18 @@ std::string_view to_string(RecoveryState s) {
   return "unknown";
 }
 
+std::string_view to_string(CompassBiasState s) {
+  switch (s) {
+    case CompassBiasState::kOff: return "off";
+    case CompassBiasState::kLearning: return "learning";
+    case CompassBiasState::kHeld: return "held";
+    case CompassBiasState::kIrregular: return "irregular";
+    case CompassBiasState::kTooLarge: return "too_large";
+    case CompassBiasState::kActive: return "active";
+  }
+  return "unknown";
+}
+
 bool parse_method(std::string_view text, Method* out) {
   for (Method m : {Method::kDcs, Method::kOdometry, Method::kGeometric, Method::kMagnetic,
                    Method::kMnpc, Method::kDcsHysteresis, Method::kDcsRecovery}) {

@@ -55,6 +55,35 @@ struct RecoveryTelemetry {
   double lateral_motion_m = 0.0; // dead-reckoned sideways motion relative to the path since start
 };
 
+// The compass bias of `dcs_recovery` (nav/compass_bias.h): the last window's verdict.
+enum class CompassBiasState : std::uint8_t {
+  kOff = 0,     // not estimated (every other method, or compass_bias.enabled false)
+  kLearning,    // nothing learned yet: no window full of accepted scans and compass samples
+  kHeld,        // this window is not full; the last learned bias is applied
+  kIrregular,   // the offsets' line fit is too rough to read a heading from (bias held)
+  kTooLarge,    // the window's bias is beyond max_bias_radians (bias held)
+  kActive,      // this window's bias was adopted
+};
+
+struct CompassBiasTelemetry {
+  CompassBiasState state = CompassBiasState::kOff;
+  double bias_rad = 0.0;            // applied: theta_y,t - bias_rad is the azimuth steered by
+  double window_bias_rad = kNaN;    // the last full window's estimate
+  double heading_rad = kNaN;        // the robot's mean heading against the path in that window
+  double fit_residual_m = kNaN;     // RMS residual of the window's offset line fit
+  int samples = 0;                  // window samples with both an offset and a compass innovation
+  int window_samples = 0;           // samples in the window
+  double travel_since_learned_m = kNaN;  // odometric travel since the bias was last adopted
+};
+
+// The moving returns of `dcs_recovery` (nav/dynamic_returns.h), for the last scan.
+struct DynamicReturnsTelemetry {
+  bool enabled = false;             // the method filters (dcs_recovery with the option on)
+  double reference_travel_m = kNaN; // travel back to the scan compared with; NaN: none held
+  int checked = 0;                  // returns within max_check_range_meters compared
+  int moved_in = 0;                 // of them, taken out of the lateral windows
+};
+
 // Why a navigator's priority is 0 this cycle. kNone: eligible.
 enum class IneligibleReason : std::uint8_t {
   kNone = 0,
@@ -148,6 +177,8 @@ struct Telemetry {
 
   // Extension `dcs_recovery` (nav/recovery.h); state kOff for every other method.
   RecoveryTelemetry recovery;
+  CompassBiasTelemetry compass_bias;
+  DynamicReturnsTelemetry dynamic_returns;
 };
 
 std::string_view to_string(NavigatorId id);
@@ -156,6 +187,7 @@ std::string_view to_string(IneligibleReason r);
 std::string_view to_string(StopReason r);
 std::string_view to_string(LocalizerGate g);  // "no_update", "accepted", ...
 std::string_view to_string(RecoveryState s);
+std::string_view to_string(CompassBiasState s);
 // Parses "dcs", "odometry", "geometric", "magnetic", "mnpc", "dcs_hysteresis", "dcs_recovery".
 bool parse_method(std::string_view text, Method* out);
 std::string_view to_string(LateralFrame f);  // "robot", "route", "node" (nav.lateral_window.frame)

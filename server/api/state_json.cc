@@ -102,6 +102,17 @@ json navigators_section(const nav::Telemetry& t) {
   return navs;
 }
 
+json compass_bias_section(const nav::CompassBiasTelemetry& b) {
+  return {{"state", std::string(nav::to_string(b.state))},
+          {"bias_rad", num(b.bias_rad)},
+          {"window_bias_rad", num(b.window_bias_rad)},
+          {"heading_rad", num(b.heading_rad)},
+          {"fit_residual_m", num(b.fit_residual_m)},
+          {"samples", b.samples},
+          {"window_samples", b.window_samples},
+          {"travel_since_learned_m", num(b.travel_since_learned_m)}};
+}
+
 json recovery_section(const nav::Telemetry& t) {
   const nav::RecoveryTelemetry& r = t.recovery;
   json recovered = json::array();
@@ -196,6 +207,11 @@ json state_json(const runtime::Snapshot& s, const nav::NavOptions& o) {
   j["evidence"] = evidence_section(t, o);
   j["navigators"] = navigators_section(t);
   j["recovery"] = recovery_section(t);
+  j["compass_bias"] = compass_bias_section(t.compass_bias);
+  j["dynamic_returns"] = {{"enabled", t.dynamic_returns.enabled},
+                          {"reference_travel_m", num(t.dynamic_returns.reference_travel_m)},
+                          {"checked", t.dynamic_returns.checked},
+                          {"moved_in", t.dynamic_returns.moved_in}};
   j["winner"] = winner_section(t);
   j["obstacle"] = obstacle_section(t, o);
   j["lateral_window"] = lateral_window_section(o);

@@ -166,6 +166,50 @@ void read_recovery(StrictObject& o, nav::NavOptions& n) {
   r.finish();
 }
 
+// "compass_bias": the extension method dcs_recovery's compass bias (nav/compass_bias.h).
+void read_compass_bias(StrictObject& o, nav::NavOptions& n) {
+  auto b = o.child("compass_bias");  // extension method dcs_recovery only (nav/options.h)
+  auto& bo = n.compass_bias;
+  b.boolean("enabled", bo.enabled);
+  b.number("sample_spacing_meters", bo.sample_spacing_meters, 0.01, 10.0);
+  b.number("window_meters", bo.window_meters, 0.05, 500.0);
+  if (bo.window_meters / bo.sample_spacing_meters > nav::CompassBiasOptions::kMaxSamples) {
+    b.fail("window_meters", "window_meters / sample_spacing_meters must not exceed " +
+                                std::to_string(nav::CompassBiasOptions::kMaxSamples) + " samples");
+  }
+  b.number("min_coverage_fraction", bo.min_coverage_fraction, 0.0, 1.0);
+  b.number("max_fit_residual_meters", bo.max_fit_residual_meters, 0.0, 10.0);
+  b.degrees_as_radians("max_bias_degrees", bo.max_bias_radians, 0.0, 45.0);
+  b.boolean("apply_to_mnpc", bo.apply_to_mnpc);
+  b.finish();
+}
+
+// "dynamic_returns": the extension method dcs_recovery's moving returns (nav/dynamic_returns.h).
+void read_dynamic_returns(StrictObject& o, nav::NavOptions& n) {
+  auto d = o.child("dynamic_returns");  // extension method dcs_recovery only (nav/options.h)
+  auto& dr = n.dynamic_returns;
+  d.boolean("enabled", dr.enabled);
+  d.number("store_spacing_meters", dr.store_spacing_meters, 0.01, 10.0);
+  d.number("reference_travel_meters", dr.reference_travel_meters, 0.0, 100.0);
+  d.number("max_reference_travel_meters", dr.max_reference_travel_meters, 0.0, 100.0);
+  if (dr.max_reference_travel_meters < dr.reference_travel_meters) {
+    d.fail("max_reference_travel_meters", "must not be below reference_travel_meters");
+  } else if (dr.max_reference_travel_meters - dr.reference_travel_meters <
+             dr.store_spacing_meters * 1.0001) {
+    d.fail("max_reference_travel_meters",
+           "must exceed reference_travel_meters by more than store_spacing_meters (no held scan "
+           "would fall between them)");
+  } else if (dr.max_reference_travel_meters / dr.store_spacing_meters >=
+             nav::DynamicReturnOptions::kMaxHeld) {
+    d.fail("max_reference_travel_meters",
+           "max_reference_travel_meters / store_spacing_meters must be below " +
+               std::to_string(nav::DynamicReturnOptions::kMaxHeld) + " held scans");
+  }
+  d.number("see_through_margin_meters", dr.see_through_margin_meters, 0.0, 10.0);
+  d.number("max_check_range_meters", dr.max_check_range_meters, 0.0, 100.0);
+  d.finish();
+}
+
 }  // namespace
 
 void read_nav_options(StrictObject o, nav::NavOptions& n) {
@@ -176,6 +220,8 @@ void read_nav_options(StrictObject o, nav::NavOptions& n) {
   read_localizer(o, n);
   read_compass_check(o, n);
   read_recovery(o, n);
+  read_compass_bias(o, n);
+  read_dynamic_returns(o, n);
   o.number("lidar_forward_offset_meters", n.lidar_forward_offset_meters, -5.0, 5.0);
   o.number("wheel_base_meters", n.wheel_base_meters, 0.01, 10.0);
   o.integer("expected_beam_count", n.expected_beam_count, 0, 100000);

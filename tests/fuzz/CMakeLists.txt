@@ -18,7 +18,7 @@ set(src ${PROJECT_SOURCE_DIR})
 # The code under test, as small static libraries (one per module, only the sources needed).
 add_library(fuzzlib_nav STATIC
   ${src}/nav/arbiter.cc ${src}/nav/compass_check.cc ${src}/nav/lateral_windows.cc
-  ${src}/nav/localizer.cc ${src}/nav/navigation_core.cc ${src}/nav/navigation_core_ingest.cc ${src}/nav/navigators.cc ${src}/nav/recovery.cc
+  ${src}/nav/localizer.cc ${src}/nav/navigation_core.cc ${src}/nav/navigation_core_ingest.cc ${src}/nav/navigators.cc ${src}/nav/recovery.cc ${src}/nav/compass_bias.cc ${src}/nav/dynamic_returns.cc
   ${src}/nav/route_map.cc ${src}/nav/run_counts.cc ${src}/nav/teach_recorder.cc ${src}/nav/telemetry.cc)
 target_include_directories(fuzzlib_nav PUBLIC ${src})
 target_link_libraries(fuzzlib_nav PUBLIC Eigen3::Eigen PRIVATE magnav_warnings)

@@ -14,6 +14,8 @@ magnav_gtest(nav_tests
     closed_loop_test.cc
     compass_check_test.cc
     recovery_test.cc
+    compass_bias_test.cc
+    dynamic_returns_test.cc
     run_counts_test.cc
   LIBS magnav_nav
   LABELS nav sanitize)

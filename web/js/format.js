@@ -23,7 +23,7 @@ export const METHODS = [
 export const METHOD_INFO = {
   dcs: ['DCS (paper)', 'The paper\'s method: the eligible navigator with the highest priority drives (Akai et al. 2014, eqs. 5-6).'],
   dcs_hysteresis: ['DCS + hysteresis', 'The paper\'s rule plus a dwell time: a higher-priority navigator takes control back only after it has been eligible for a while (against chattering).'],
-  dcs_recovery: ['DCS + recovery', 'The paper\'s rule plus recovery: more than 1.0 m off the path, the robot re-acquires its lateral offset when the last 3 m of both windows agree on one offset that drift can explain, and the LIDAR navigators steer it back (nav/README.md "Recovery").'],
+  dcs_recovery: ['DCS + recovery', 'The paper\'s rule plus three extensions: more than 1.0 m off the path, the robot re-acquires its lateral offset when the last 3 m of both windows agree on one offset that drift can explain, and the LIDAR navigators steer it back; returns that moved into space an earlier scan saw free (people walking alongside) are left out of the windows; the compass bias learned along walls is taken out where only the compass steers (nav/README.md "Recovery", "Moving returns", "Compass bias").'],
   mnpc: ['MNPC only', 'One navigator always drives (the paper\'s comparison run).'],
   magnetic: ['Magnetic only', 'One navigator always drives (the paper\'s comparison run).'],
   geometric: ['Geometric only', 'One navigator always drives (the paper\'s comparison run).'],

@@ -179,6 +179,17 @@ function buildCards() {
     </article>`).join('');
 }
 
+
+// Why dcs_recovery drives as it does: the recovered offset, the moving returns left out of the
+// windows and the compass bias taken out (nav/README.md "Recovery", "Moving returns", "Compass bias").
+function recoveryWhy(s) {
+  const parts = [s.recovery && s.recovery.state === 'active' ? `recovered offset ${fmt(s.recovery.offset_m, 2)} m` : 'highest eligible priority, recovery ready'];
+  const dr = s.dynamic_returns;
+  if (dr && isNum(dr.moved_in) && dr.moved_in > 0) parts.push(`${dr.moved_in} moving returns ignored`);
+  const cb = s.compass_bias;
+  if (cb && cb.state !== 'off' && cb.state !== 'learning' && isNum(cb.bias_rad)) parts.push(`compass bias ${fmt(cb.bias_rad * 180 / Math.PI, 1)}°`);
+  return parts.join(', ');
+}
 function renderNavigators(s) {
   const ev = (s && s.evidence) || {};
   const ages = ev.ages_s || {};
@@ -191,7 +202,7 @@ function renderNavigators(s) {
   const wn = s && s.winner && (s.navigators || []).find((x) => x.name === s.winner);
   const method = s && ((s.run && s.run.method) || s.method);
   const why = method === 'dcs' ? 'highest eligible priority' : method === 'dcs_hysteresis' ? 'arbiter with dwell time'
-    : method === 'dcs_recovery' ? (s.recovery && s.recovery.state === 'active' ? `recovered offset ${fmt(s.recovery.offset_m, 2)} m` : 'highest eligible priority, recovery ready')
+    : method === 'dcs_recovery' ? recoveryWhy(s)
       : `method ${method}`;
   $('winner-why').textContent = wn ? `(${why}, p=${fmt(wn.priority, 0)})` : s && s.stop && s.stop !== 'none' ? `(stopped: ${s.stop})` : '';
   $('nav-t').textContent = s ? fmt(s.t_s, 1) : '—';

@@ -1,0 +1,118 @@
+// Extension dcs_recovery (nav/compass_bias.h): the compass bias learned along accepted scans, each
+// check with a case that passes it and one that fails it.
+#include "nav/compass_bias.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace magnav::nav {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kStep = 0.015;  // 0.6 m/s at 40 Hz
+
+// Drives `travel_m` at heading `heading_rad` against the path; the compass reads the heading plus
+// `bias_rad` (plus noise), the accepted scans the lateral offset (plus noise); `scans` false: the
+// paper's LIDAR rule refuses every scan (people alongside).
+void drive(CompassBiasEstimator& est, const CompassBiasOptions& o, double travel_m,
+           double heading_rad, double bias_rad, double* offset_m, bool scans = true,
+           std::mt19937* rng = nullptr, double compass_noise_rad = 0.0, double g_noise_m = 0.0) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (double s = 0.0; s < travel_m; s += kStep) {
+    *offset_m += kStep * std::sin(heading_rad);
+    const double cn = rng ? compass_noise_rad * n01(*rng) : 0.0;
+    const double gn = rng ? g_noise_m * n01(*rng) : 0.0;
+    est.update(kStep, heading_rad + bias_rad + cn, scans ? *offset_m + gn : kNaN, o);
+  }
+}
+
+TEST(CompassBias, LearnsTheBiasOfARobotHeldOnThePath) {
+  CompassBiasOptions o;
+  CompassBiasEstimator est;
+  est.reset();
+  double off = 0.0;
+  drive(est, o, 10.0, 0.0, 1.2 * kDeg, &off);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kLearning);  // half a window
+  EXPECT_EQ(est.bias_rad(), 0.0);
+  drive(est, o, 15.0, 0.0, 1.2 * kDeg, &off);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive) << to_string(est.telemetry().state);
+  EXPECT_NEAR(est.bias_rad(), 1.2 * kDeg, 1e-9);
+}
+
+TEST(CompassBias, TheRobotsOwnHeadingIsNotTakenForBias) {
+  // Drifting left at 2 deg with a compass bias of -1 deg: the compass reads +1 deg, the offsets
+  // rise 35 mm per metre; the bias is the -1 deg, not the +1 deg the compass shows.
+  CompassBiasOptions o;
+  CompassBiasEstimator est;
+  est.reset();
+  double off = -0.3;
+  drive(est, o, 25.0, 2.0 * kDeg, -1.0 * kDeg, &off);
+  ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
+  EXPECT_NEAR(est.telemetry().heading_rad, 2.0 * kDeg, 1e-6);
+  EXPECT_NEAR(est.bias_rad(), -1.0 * kDeg, 1e-6);
+}
+
+TEST(CompassBias, NoisySensorsStillGiveTheBiasToATenthOfADegree) {
+  CompassBiasOptions o;
+  CompassBiasEstimator est;
+  est.reset();
+  std::mt19937 rng(7);
+  double off = 0.0;
+  // 0.5 deg compass noise and 3 cm window noise per sample, heading wandering about the path.
+  for (int leg = 0; leg < 6; ++leg) {
+    drive(est, o, 5.0, (leg % 2 ? 1.0 : -1.0) * kDeg, 0.8 * kDeg, &off, true, &rng, 0.5 * kDeg, 0.03);
+  }
+  ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
+  EXPECT_NEAR(est.bias_rad(), 0.8 * kDeg, 0.1 * kDeg);
+}
+
+TEST(CompassBias, HeldThroughAStretchWithoutScansAndRefusedWhenIrregular) {
+  CompassBiasOptions o;
+  CompassBiasEstimator est;
+  est.reset();
+  double off = 0.0;
+  drive(est, o, 25.0, 0.0, 1.0 * kDeg, &off);
+  ASSERT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
+  // 40 m with the LIDAR refused: the bias is held.
+  drive(est, o, 40.0, 0.0, 3.0 * kDeg, &off, false);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kHeld);
+  EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
+  EXPECT_GT(est.telemetry().travel_since_learned_m, 37.0);  // 2 m in, coverage fell below 0.9
+  // Accepted scans whose offsets jump 0.4 m every metre (a rack whose occupancy changed, within
+  // the paper's 1 m): no heading can be read from them; the old bias is kept.
+  for (int k = 0; k < 25; ++k) {
+    double jump = (k % 2) ? 0.4 : 0.0;
+    double o2 = jump;
+    drive(est, o, 1.0, 0.0, 3.0 * kDeg, &o2);
+  }
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kIrregular);
+  EXPECT_GT(est.telemetry().fit_residual_m, o.max_fit_residual_meters);
+  EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
+}
+
+TEST(CompassBias, ABiasBeyondTheBoundIsNotAdopted) {
+  CompassBiasOptions o;
+  CompassBiasEstimator est;
+  est.reset();
+  double off = 0.0;
+  drive(est, o, 25.0, 0.0, 8.0 * kDeg, &off);  // a steel van beside the sensor, not a day's bias
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kTooLarge);
+  EXPECT_EQ(est.bias_rad(), 0.0);
+  EXPECT_NEAR(est.telemetry().window_bias_rad, 8.0 * kDeg, 1e-9);
+}
+
+TEST(CompassBias, DisabledMeansOffAndNoBias) {
+  CompassBiasOptions o;
+  o.enabled = false;
+  CompassBiasEstimator est;
+  est.reset();
+  double off = 0.0;
+  drive(est, o, 25.0, 0.0, 1.0 * kDeg, &off);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kOff);
+  EXPECT_EQ(est.bias_rad(), 0.0);
+}
+
+}  // namespace
+}  // namespace magnav::nav
