@@ -20,10 +20,13 @@ constexpr double kDt = 0.025;
 // Scan of the two walls from the true pose; only the beams near +-90 deg (the lateral windows)
 // are simulated, which keeps the test fast.
 // The walls run from x = -inf to walls_end_x (beyond it: an open, landmark-less area).
-void scan_walls(LidarScan& s, const Pose2& p, double walls_end_x = INFINITY) {
+// min_abs_bearing_deg widens the simulated beams towards the front (a moving thing's returns are
+// judged against the scan 1 m back, which sees it at 30-50 deg).
+void scan_walls(LidarScan& s, const Pose2& p, double walls_end_x = INFINITY,
+                double min_abs_bearing_deg = 50.0) {
   for (std::size_t i = 0; i < s.ranges_m.size(); ++i) {
     const double b = testing::bearing(s, i);
-    if (std::abs(b) < 50.0 * M_PI / 180.0 || std::abs(b) > 100.0 * M_PI / 180.0) continue;
+    if (std::abs(b) < min_abs_bearing_deg * M_PI / 180.0 || std::abs(b) > 100.0 * M_PI / 180.0) continue;
     const double phi = p.theta_rad + b;
     const double sp = std::sin(phi);
     s.valid[i] = 0;
@@ -143,6 +146,68 @@ TEST(ClosedLoop, RecoveryBringsARobotOneAndAHalfMetresOffBack) {
     EXPECT_GT(rec.recovered_cycles, 0);
     EXPECT_NEAR(rec.first_recovery_travel_m, 24.0, 1.0);
   }
+}
+
+// A person (radius 0.2 m) walking alongside at world y = 1.4 m, 0.3 m ahead of the robot, from
+// x = 10 m to 30 m: their near side is 0.8 m nearer than the left wall the map holds (2.0 m), within
+// the paper's 1.0 m threshold, so the paper's rule accepts it and MNPC steers away from it (to
+// -0.4 m: the mean of the two sides' offsets). dcs_recovery leaves the walker's returns out of the
+// windows (they moved into space the scan 1 m back saw free) and keeps the path.
+double walker_max_lateral(Method method, int* moved_in_scans) {
+  NavOptions o;
+  static const auto route = teach(o);
+  NavigationCore core(o);
+  EXPECT_FALSE(core.set_route(route));
+  core.set_method(method);
+  core.start(0.0);
+  Pose2 truth;
+  LidarScan scan = testing::empty_scan(0.0);
+  Command cmd;
+  const double half_base = 0.5 * o.wheel_base_meters;
+  double worst = 0.0;
+  *moved_in_scans = 0;
+  for (int k = 1; k < 40.0 / (0.6 * kDt); ++k) {
+    const double t = k * kDt;
+    OdometrySample odo = move(truth, cmd.v_mps * kDt, cmd.omega_radps * kDt, t, half_base);
+    MagnetometerSample mag{t, bz_at(truth.x_m), truth.theta_rad + kDeviation};
+    scan.stamp_s = t;
+    scan_walls(scan, truth, INFINITY, 20.0);
+    if (truth.x_m > 10.0 && truth.x_m < 30.0) {
+      const double cx = truth.x_m + 0.3, cy = 1.4, rad = 0.2;
+      for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+        const double bb = std::abs(testing::bearing(scan, i));
+        if (bb < 20.0 * M_PI / 180.0 || bb > 100.0 * M_PI / 180.0) continue;  // scan_walls' beams
+        const double phi = truth.theta_rad + testing::bearing(scan, i);
+        const double dx = std::cos(phi), dy = std::sin(phi);
+        const double fx = truth.x_m - cx, fy = truth.y_m - cy;
+        const double b = fx * dx + fy * dy, disc = b * b - (fx * fx + fy * fy - rad * rad);
+        if (disc < 0.0) continue;
+        const double hit = -b - std::sqrt(disc);
+        if (hit > 0.1 && (!scan.valid[i] || hit < scan.ranges_m[i])) {
+          scan.ranges_m[i] = static_cast<float>(hit);
+          scan.valid[i] = 1;
+        }
+      }
+    }
+    SensorFrame f{t, &odo, &mag, &scan};
+    const Telemetry& tel = core.step(f);
+    cmd = tel.command;
+    if (tel.dynamic_returns.moved_in > 0) ++*moved_in_scans;
+    worst = std::max(worst, std::abs(truth.y_m));
+  }
+  return worst;
+}
+
+TEST(ClosedLoop, APersonWalkingAlongsideTurnsDcsAsideNotDcsRecovery) {
+  int paper_moved = 0, rec_moved = 0;
+  const double paper = walker_max_lateral(Method::kDcs, &paper_moved);
+  const double rec = walker_max_lateral(Method::kDcsRecovery, &rec_moved);
+  std::cout << "walker alongside 10-30 m: max |lateral| dcs " << paper << " m, dcs_recovery " << rec
+            << " m (" << rec_moved << " scans with moved-in returns)\n";
+  EXPECT_GT(paper, 0.25);
+  EXPECT_EQ(paper_moved, 0);  // the paper's method does not filter
+  EXPECT_LT(rec, 0.05);
+  EXPECT_GT(rec_moved, 1000);  // most of the walker's 33 s (1 330 scans)
 }
 
 // A 90 deg corner of radius 1.0 m, perfect odometry, the odometry navigator: the lateral error
