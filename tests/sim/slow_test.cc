@@ -213,6 +213,24 @@ TEST(Teach, TheOperatorWaitsOnlyForWhatIsInTheWay) {
   EXPECT_LT(hit.map.length_m(), 12.5) << "no travel recorded against the wall";
 }
 
+// A path whose last segment, extended, crosses its first stretch (hold-out course01's shape: its
+// teach run once ended at 198 m of 671, where the robot lay on that extension and the projection
+// jumped past the end). The teach run drives the whole path.
+TEST(Teach, ThePathsLastSegmentExtendedAcrossAnEarlierStretchDoesNotEndTheRun) {
+  std::string text = tiny_scenario();
+  const std::string straight = R"("desired_path": [[0, 0], [20, 0]])";
+  text.replace(text.find(straight), straight.size(),
+               R"("desired_path": [[0, 0], [30, 0], [30, -10], [15, -10], [15, -4]])");
+  const auto sc = parse(text);
+  const TeachResult t = run_teach(sc, nav::NavOptions{}, 3, 400.0);
+  EXPECT_EQ(t.error, "");
+  EXPECT_NEAR(t.map.length_m(), 61.0, 1.5) << "the teach run ends at the path's end, not at x = 15";
+
+  ASSERT_FALSE(t.true_trajectory.empty());
+  EXPECT_NEAR(t.true_trajectory.back().x_m, 15.0, 0.3);
+  EXPECT_NEAR(t.true_trajectory.back().y_m, -4.0, 0.3);
+}
+
 // A scenario whose robot does not fit the navigation options is refused before anything runs,
 // naming both keys.
 TEST(Scenario, RobotThatDoesNotFitTheNavOptionsIsRefusedUpFront) {

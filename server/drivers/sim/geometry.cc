@@ -33,12 +33,14 @@ double PathLine::heading(double s) const {
   return std::atan2(d.y(), d.x());
 }
 
-PathLine::Projection PathLine::project(const Vec2& p, std::size_t first, std::size_t last) const {
+PathLine::Projection PathLine::project(const Vec2& p, std::size_t first, std::size_t last,
+                                      double s_lo, double s_hi) const {
   Projection best;
   if (pts_.size() < 2) return best;
   last = std::min(last, pts_.size() - 2);
   double best_d2 = std::numeric_limits<double>::infinity();
   for (std::size_t i = first; i <= last; ++i) {
+    if ((i + 2 < pts_.size() && cum_[i + 1] < s_lo) || (i > 0 && cum_[i] > s_hi)) continue;
     const Vec2 ab = pts_[i + 1] - pts_[i];
     const double l2 = ab.squaredNorm();
     double t = l2 > 0 ? (p - pts_[i]).dot(ab) / l2 : 0.0;

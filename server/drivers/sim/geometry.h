@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "server/drivers/sim/scenario.h"
@@ -73,14 +74,17 @@ class PathLine {
     const double h = heading(s);
     return Vec2(-std::sin(h), std::cos(h));
   }
-  // Projection of p onto the path searching segments [first, last]; returns s, signed lateral
-  // offset (+ left) and the segment index.
+  // Projection of p onto the path searching segments [first, last] whose arc-length span meets
+  // [s_lo, s_hi] (the first segment's span reaches back to -inf and the last one's on to +inf:
+  // they extrapolate); returns s, signed lateral offset (+ left) and the segment index.
   struct Projection {
     double s = 0, lateral = 0;
     std::size_t segment = 0;
   };
   Projection project(const Vec2& p, std::size_t first = 0,
-                     std::size_t last = static_cast<std::size_t>(-1)) const;
+                     std::size_t last = static_cast<std::size_t>(-1),
+                     double s_lo = -std::numeric_limits<double>::infinity(),
+                     double s_hi = std::numeric_limits<double>::infinity()) const;
   std::size_t segment_count() const { return pts_.size() < 2 ? 0 : pts_.size() - 1; }
   const std::vector<Vec2>& points() const { return pts_; }
   std::size_t segment_at(double s) const;

@@ -9,19 +9,18 @@
 namespace magnav::sim {
 
 // --- path tracking ------------------------------------------------------------------------
-PathLine::Projection track(const PathLine& line, const Vec2& p, std::size_t* segment,
-                                  bool* tracked) {
+PathLine::Projection track(const PathLine& line, const Vec2& p, PathTrack* state) {
   PathLine::Projection pr;
-  if (!*tracked) {
+  if (!state->tracked) {
     pr = line.project(p);
-    *tracked = true;
+    state->tracked = true;
   } else {
-    // Search a window around the last segment so that a path passing near itself does not
-    // make the projection jump.
-    const std::size_t first = *segment > 20 ? *segment - 20 : 0;
-    pr = line.project(p, first, *segment + 40);
+    const std::size_t first = state->segment > 20 ? state->segment - 20 : 0;
+    pr = line.project(p, first, state->segment + 40, state->s - kTrackWindowMeters,
+                      state->s + kTrackWindowMeters);
   }
-  *segment = pr.segment;
+  state->segment = pr.segment;
+  state->s = pr.s;
   return pr;
 }
 
@@ -121,10 +120,10 @@ void Simulator::Impl::fill_truth() {
   truth.pose = pose;
   truth.collided = collided;
   const Vec2 rp(pose.x_m, pose.y_m);
-  const auto pr = track(desired, rp, &desired_segment, &desired_tracked);
+  const auto pr = track(desired, rp, &desired_track);
   robot_along_desired = pr.s;
   if (reference.segment_count() > 0) {
-    const auto rr = track(reference, rp, &ref_segment, &ref_tracked);
+    const auto rr = track(reference, rp, &ref_track);
     truth.lateral_error_m = rr.lateral;
     truth.along_m = rr.s;
   } else {
@@ -214,8 +213,7 @@ void Simulator::set_reference_trajectory(std::vector<nav::Pose2> true_poses) {
     if (pts.empty() || (q - pts.back()).norm() > 1e-3) pts.push_back(q);
   }
   impl_->reference = pts.size() >= 2 ? PathLine(std::move(pts)) : PathLine();
-  impl_->ref_tracked = false;
-  impl_->ref_segment = 0;
+  impl_->ref_track = {};
   impl_->fill_truth();
 }
 
@@ -227,8 +225,8 @@ void Simulator::reset_pose(const nav::Pose2& true_pose) {
   impl_->fifo_head = 0;
   impl_->update_attitude();
   impl_->tilt_est_init = false;  // placed at rest: the accelerometer starts from the true tilt
-  impl_->desired_tracked = false;
-  impl_->ref_tracked = false;
+  impl_->desired_track = {};
+  impl_->ref_track = {};
   impl_->fill_truth();
 }
 

@@ -48,9 +48,18 @@ struct VehicleState {
   std::vector<Dipole> dipoles;  // world frame, now
 };
 
-// Projects p on the line, searching near the last segment once tracked (path tracking of the
-// robot and of the teach driver).
-PathLine::Projection track(const PathLine& line, const Vec2& p, std::size_t* segment, bool* tracked);
+// Where the robot (or the teach driver) was last found on a path. Once tracked, the projection
+// searches only near it, by index (20 segments back, 40 on) and by arc length
+// (kTrackWindowMeters either way), so that neither a path passing near itself nor the extension
+// of its last segment across an earlier stretch makes the projection jump (a teach run once ended
+// at 198 m of a 671 m course where that extension crossed the path).
+struct PathTrack {
+  std::size_t segment = 0;
+  double s = 0;
+  bool tracked = false;
+};
+inline constexpr double kTrackWindowMeters = 5.0;
+PathLine::Projection track(const PathLine& line, const Vec2& p, PathTrack* state);
 
 // "%.*f" of v.
 std::string fixed(double v, int decimals);
@@ -106,13 +115,11 @@ struct Simulator::Impl {
   std::vector<VehicleState> vehicles;
 
   // Along-path tracking of the robot on the desired path (pedestrian triggers).
-  std::size_t desired_segment = 0;
-  bool desired_tracked = false;
+  PathTrack desired_track;
   double robot_along_desired = 0;
   // Reference (taught) trajectory.
   PathLine reference;
-  std::size_t ref_segment = 0;
-  bool ref_tracked = false;
+  PathTrack ref_track;
   double ref_along = nav::kNaN, ref_lateral = nav::kNaN;
 
   nav::OdometrySample odo;

@@ -13,8 +13,7 @@ namespace magnav::sim {
 struct TeachDriver::Impl {
   std::shared_ptr<const Scenario> sc;
   PathLine path;
-  std::size_t segment = 0;
-  bool tracked = false;
+  PathTrack track;
   bool done = false;
   double phase1 = 0, phase2 = 0;
   double v_prev = 0;
@@ -67,7 +66,7 @@ std::string TeachDriver::waiting_for() const {
 nav::Command TeachDriver::command(const drivers::GroundTruth& truth) {
   Impl& m = *impl_;
   const Vec2 p(truth.pose.x_m, truth.pose.y_m);
-  const auto pr = track(m.path, p, &m.segment, &m.tracked);
+  const auto pr = track(m.path, p, &m.track);
   const double len = m.path.length();
   m.progress_m = pr.s;
   if (pr.s >= len - 0.02) m.done = true;
