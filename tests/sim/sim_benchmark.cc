@@ -111,8 +111,9 @@ struct TourRepeat {
 
 // Sim + core for 60 simulated seconds per iteration, repeat day (pedestrians, truck); the
 // argument selects the error sources (Sources).
-void BM_TourSimPlusCore(benchmark::State& state) {
-  TourRepeat run(static_cast<int>(state.range(0)));
+void sim_plus_core(benchmark::State& state, int sources, nav::Method method) {
+  TourRepeat run(sources);
+  run.core.set_method(method);
   Simulator& sim = run.sim;
   nav::NavigationCore& core = run.core;
   nav::SensorFrame frame;
@@ -132,6 +133,15 @@ void BM_TourSimPlusCore(benchmark::State& state) {
   state.counters["real_time_factor"] =
       benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
+void BM_TourSimPlusCore(benchmark::State& state) {
+  sim_plus_core(state, static_cast<int>(state.range(0)), nav::Method::kDcs);
+}
+// The same with the extension `dcs_recovery` driving (the default of `serve` and `tour`): its
+// moving-returns filter and compass bias run every scan.
+void BM_TourSimPlusCoreDcsRecovery(benchmark::State& state) {
+  sim_plus_core(state, kAll, nav::Method::kDcsRecovery);
+}
+BENCHMARK(BM_TourSimPlusCoreDcsRecovery)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_TourSimPlusCore)
     ->ArgName("sources")
     ->Arg(kAll)
