@@ -110,6 +110,35 @@ TEST(LidarKernels, TwoBeamPathEqualsOneBeamPathBitForBit) {
   EXPECT_GT(compared, 20000u);
 }
 
+// A zero range (the LIDAR's origin inside a circle: a pedestrian against the robot) with nothing
+// to move it sideways (the robot standing, the scan's last beam, a beam straight ahead) once gave
+// 0 / 0: a NaN source index, cast to an int. Now it has no lateral offset: every source is a beam
+// in [lo, hi], the same on both paths, and the range at it is read from the scan.
+TEST(LidarKernels, AZeroRangeHasABeamAsItsSkewSource) {
+  const int n = 41, lo = 2, hi = 38;
+  std::vector<double> zs(n, 3.0), bsin(n, 0.5), bcos(n, 0.8);
+  for (int i : {lo, lo + 1, 20, hi - 1, hi}) zs[i] = 0.0;
+  bsin[20] = 0.0;
+  for (const double v : {0.0, 0.6}) {
+    const Skew sk{0.025 / 1440, v, 0.3, 0.25 * M_PI / 180, lo, hi, 0.05, 0.02};
+    std::vector<double> f1(n, -1.0), f2(n, -1.0), z1(n, -1.0), z2(n, -1.0);
+    skew_source(zs.data(), bsin.data(), sk, f1.data(), false);
+    skew_source(zs.data(), bsin.data(), sk, f2.data(), true);
+    for (int i = lo; i <= hi; ++i) {
+      ASSERT_TRUE(std::isfinite(f1[i])) << "beam " << i << " v " << v;
+      EXPECT_GE(f1[i], lo);
+      EXPECT_LE(f1[i], hi);
+      EXPECT_EQ(bits(f1[i]), bits(f2[i])) << "beam " << i << " v " << v;
+    }
+    skew_apply(zs.data(), f1.data(), bcos.data(), sk, z1.data(), false);
+    skew_apply(zs.data(), f1.data(), bcos.data(), sk, z2.data(), true);
+    for (int i = lo; i <= hi; ++i) {
+      ASSERT_TRUE(std::isfinite(z1[i])) << "beam " << i;
+      EXPECT_EQ(bits(z1[i]), bits(z2[i])) << "beam " << i;
+    }
+  }
+}
+
 TEST(LidarKernels, FootprintFastPathEqualsTheGeneralForm) {
   Rng rng(3, 26);
   for (int trial = 0; trial < 200000; ++trial) {

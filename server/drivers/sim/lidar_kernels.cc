@@ -30,7 +30,9 @@ double skew_one(const double* zs, const double* bsin, int i, const Skew& k) {
   const double dt = (k.hi - i) * k.beam_dt;
   const double r0 = zs[i];
   const double q = k.v * dt * bsin[i] / r0;
-  const double lateral = std::isfinite(r0) ? q : 0.0;
+  // A miss, and a zero range (the LIDAR inside a circle: 0 / 0 when v dt sin a is 0 too, a NaN
+  // the cast to a beam index would not survive), have no lateral offset.
+  const double lateral = std::isfinite(r0) && r0 > 0.0 ? q : 0.0;
   // std::clamp's value (also for -0 and NaN) as minsd / maxsd instead of two branches.
   return min_of(max_of(i + (lateral - k.omega * dt) / k.inc, static_cast<double>(k.lo)),
                 static_cast<double>(k.hi));
@@ -75,7 +77,7 @@ double footprint_range_partial(double left, double centre, double right, double 
 }
 
 void footprint(const double* left, const double* centre, const double* right, double sep, int i0,
-               int i1, double* fp, bool simd) {
+               int i1, double* fp, [[maybe_unused]] bool simd) {
   int i = i0;
 #if defined(__SSE2__)
   if (simd) {
@@ -108,7 +110,7 @@ void footprint(const double* left, const double* centre, const double* right, do
 }
 
 void incidence_sigma(const double* geo, const double* fp, int i0, int i1, const Incidence& k,
-                     double* sigma, bool simd) {
+                     double* sigma, [[maybe_unused]] bool simd) {
   int i = i0;
 #if defined(__SSE2__)
   if (simd) {
@@ -140,7 +142,8 @@ void incidence_sigma(const double* geo, const double* fp, int i0, int i1, const 
   for (; i <= i1; ++i) sigma[i] = incidence_one(geo, fp, i, k);
 }
 
-void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs, bool simd) {
+void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs,
+                 [[maybe_unused]] bool simd) {
   int i = k.lo;
 #if defined(__SSE2__)
   if (simd) {
@@ -150,12 +153,12 @@ void skew_source(const double* zs, const double* bsin, const Skew& k, double* fs
     for (; i + 1 <= hi; i += 2) {
       const __m128d dt = _mm_mul_pd(_mm_set_pd(hi - i - 1, hi - i), beam_dt);
       const __m128d r0 = _mm_loadu_pd(zs + i);
-      const __m128d finite = finite2(r0);
+      const __m128d usable = _mm_and_pd(finite2(r0), _mm_cmpgt_pd(r0, _mm_setzero_pd()));
       // (two misses: lateral 0 without the division)
       const __m128d lateral =
-          _mm_movemask_pd(finite) == 0
+          _mm_movemask_pd(usable) == 0
               ? _mm_setzero_pd()
-              : _mm_and_pd(finite, _mm_div_pd(_mm_mul_pd(_mm_mul_pd(v, dt), _mm_loadu_pd(bsin + i)), r0));
+              : _mm_and_pd(usable, _mm_div_pd(_mm_mul_pd(_mm_mul_pd(v, dt), _mm_loadu_pd(bsin + i)), r0));
       const __m128d x = _mm_div_pd(_mm_sub_pd(lateral, _mm_mul_pd(omega, dt)), inc);
       const __m128d f = _mm_add_pd(_mm_set_pd(i + 1, i), x);
       _mm_storeu_pd(fs + i, min_of2(max_of2(f, dlo), dhi));
@@ -195,7 +198,7 @@ void split_half_steps(const double* z, int lo, int hi, double* centre, double* l
 }
 
 void skew_apply(const double* zs, const double* fs, const double* bcos, const Skew& k, double* z,
-                bool simd) {
+                [[maybe_unused]] bool simd) {
   int i = k.lo;
 #if defined(__SSE2__)
   if (simd) {

@@ -48,7 +48,7 @@ void incidence_sigma(const double* geo, const double* fp, int i0, int i1, const 
 
 // The motion skew's source of beam i in [lo, hi], measured dt = (hi - i) beam_dt before the
 // stamp: fs[i] = clamp(i + (lateral - omega dt) / inc, lo, hi), lateral = v dt sin(a_i) / zs[i]
-// (0 where zs[i] is not finite).
+// (0 where zs[i] is not finite or not positive: a miss, the LIDAR inside a circle).
 struct Skew {
   double beam_dt, v, omega, inc;
   int lo, hi;
