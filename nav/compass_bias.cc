@@ -44,13 +44,14 @@ void CompassBiasEstimator::update(double travel_step_m, double innovation_rad,
 void CompassBiasEstimator::estimate(const CompassBiasOptions& o) {
   CompassBiasTelemetry& t = telemetry_;
   int n = 0, window = 0;
-  double sum_s = 0, sum_y = 0, sum_ss = 0, sum_sy = 0, sum_e = 0;
+  double sum_s = 0, sum_y = 0, sum_ss = 0, sum_sy = 0, sum_e = 0, span = 0;
   for (int k = 0; k < count_; ++k) {
     const int i = (next_ - 1 - k + 2 * CompassBiasOptions::kMaxSamples) % CompassBiasOptions::kMaxSamples;
     const Sample& s = samples_[static_cast<std::size_t>(i)];
     const double back = travel_m_ - s.travel_m;  // >= 0, relative for conditioning
     if (back > o.window_meters) break;
     ++window;
+    span = back;
     if (!std::isfinite(s.offset_m)) continue;
     ++n;
     sum_s += back;
@@ -61,8 +62,12 @@ void CompassBiasEstimator::estimate(const CompassBiasOptions& o) {
   }
   t.window_samples = window;
   t.samples = n;
-  const double full = o.window_meters / o.sample_spacing_meters;
-  if (n < o.min_coverage_fraction * full || n < 3) {
+  // Coverage: the share of the window's samples that hold both, over a window that reaches back
+  // (nearly) its whole length. A sample is taken at the first step at least sample_spacing after
+  // the last, so the real spacing is that plus up to one step's travel: counted against
+  // window / spacing, a core stepped at 10 Hz (0.06 m at 0.6 m/s) would never reach the fraction.
+  if (span < o.min_coverage_fraction * o.window_meters || n < o.min_coverage_fraction * window ||
+      n < 3) {
     t.state = learned_ ? CompassBiasState::kHeld : CompassBiasState::kLearning;
     return;
   }

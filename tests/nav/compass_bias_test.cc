@@ -41,6 +41,23 @@ TEST(CompassBias, LearnsTheBiasOfARobotHeldOnThePath) {
   EXPECT_NEAR(est.bias_rad(), 1.2 * kDeg, 1e-9);
 }
 
+// A core stepped at 10 Hz (0.06 m per step at 0.6 m/s) takes a sample every 0.24 m, not 0.2:
+// the coverage is judged on the samples the window holds, so it learns all the same; and not
+// before the window reaches back nearly its whole length.
+TEST(CompassBias, LearnsAtTenHertzAsAtForty) {
+  CompassBiasOptions o;
+  CompassBiasEstimator est;
+  est.reset();
+  constexpr double kSlowStep = 0.06;
+  int steps = 0;
+  for (; steps * kSlowStep < 17.0; ++steps) est.update(kSlowStep, 0.8 * kDeg, 0.0, o);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kLearning) << "17 m of a 20 m window";
+  for (; steps * kSlowStep < 30.0; ++steps) est.update(kSlowStep, 0.8 * kDeg, 0.0, o);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive) << to_string(est.telemetry().state);
+  EXPECT_NEAR(est.bias_rad(), 0.8 * kDeg, 1e-9);
+  EXPECT_LT(est.telemetry().window_samples, 90) << "fewer samples than window / spacing";
+}
+
 TEST(CompassBias, TheRobotsOwnHeadingIsNotTakenForBias) {
   // Drifting left at 2 deg with a compass bias of -1 deg: the compass reads +1 deg, the offsets
   // rise 35 mm per metre; the bias is the -1 deg, not the +1 deg the compass shows.
