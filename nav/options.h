@@ -140,7 +140,7 @@ struct CompassBiasOptions {
   bool enabled = true;
   double sample_spacing_meters = 0.2;
   double window_meters = 20.0;
-  double min_coverage_fraction = 0.9;
+  double min_coverage_fraction = 0.95;
   double max_fit_residual_meters = 0.1;
   double max_bias_radians = 5.0 * 3.14159265358979323846 / 180.0;
   bool apply_to_mnpc = false;
