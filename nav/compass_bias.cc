@@ -13,7 +13,14 @@ void CompassBiasEstimator::reset() {
   learned_ = false;
   bias_rad_ = 0.0;
   learned_travel_m_ = kNaN;
+  fade_length_m_ = 0.0;
   telemetry_ = CompassBiasTelemetry{};
+}
+
+double CompassBiasEstimator::bias_rad() const {
+  if (!learned_) return 0.0;
+  if (fade_length_m_ <= 0.0) return bias_rad_;
+  return bias_rad_ * std::exp(-std::max(0.0, travel_m_ - learned_travel_m_) / fade_length_m_);
 }
 
 void CompassBiasEstimator::update(double travel_step_m, double innovation_rad,
@@ -24,7 +31,9 @@ void CompassBiasEstimator::update(double travel_step_m, double innovation_rad,
   }
   if (telemetry_.state == CompassBiasState::kOff) telemetry_.state = CompassBiasState::kLearning;
   if (travel_step_m > 0.0) travel_m_ += travel_step_m;
+  fade_length_m_ = o.fade_length_meters;
   telemetry_.bias_rad = bias_rad();
+  telemetry_.learned_bias_rad = learned_ ? bias_rad_ : kNaN;
   telemetry_.travel_since_learned_m = learned_ ? travel_m_ - learned_travel_m_ : kNaN;
   if (std::isfinite(last_sample_travel_m_) &&
       travel_m_ - last_sample_travel_m_ < o.sample_spacing_meters) {
@@ -97,6 +106,7 @@ void CompassBiasEstimator::estimate(const CompassBiasOptions& o) {
     t.state = CompassBiasState::kActive;
   }
   t.bias_rad = bias_rad();
+  t.learned_bias_rad = learned_ ? bias_rad_ : kNaN;
   t.travel_since_learned_m = learned_ ? travel_m_ - learned_travel_m_ : kNaN;
 }
 

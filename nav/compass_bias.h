@@ -23,8 +23,9 @@ class CompassBiasEstimator {
   void update(double travel_step_m, double innovation_rad, double accepted_offset_m,
               const CompassBiasOptions& options);
   // The bias to take out of the compass [rad] (theta_y,t - bias is the corrected azimuth): the
-  // last window's estimate that passed the checks, 0 before the first.
-  double bias_rad() const { return learned_ ? bias_rad_ : 0.0; }
+  // last window's estimate that passed the checks, faded by exp(-travel since / fade length)
+  // when the options set one; 0 before the first.
+  double bias_rad() const;
   // Every figure of the last estimate; state says whether it is in use and why not.
   const CompassBiasTelemetry& telemetry() const { return telemetry_; }
 
@@ -44,6 +45,7 @@ class CompassBiasEstimator {
   bool learned_ = false;
   double bias_rad_ = 0.0;
   double learned_travel_m_ = kNaN;
+  double fade_length_m_ = 0.0;  // the last update's fade_length_meters (0: held unfaded)
   CompassBiasTelemetry telemetry_{};
 };
 

@@ -133,7 +133,7 @@ struct RecoveryOptions {
 // the bias is the mean innovation less the robot's mean heading against the path (the slope of
 // the offset's straight-line fit over travel), taken when the fit's RMS residual is at most
 // max_fit_residual_meters (the windows saw one steady geometry) and it is at most
-// max_bias_radians; it is held until the next such window. The magnetic navigator (and MNPC when
+// max_bias_radians; it is held until the next such window, fading over fade_length_meters. The magnetic navigator (and MNPC when
 // apply_to_mnpc) steer by theta_y,t - bias.
 struct CompassBiasOptions {
   static constexpr int kMaxSamples = 256;  // window_meters / sample_spacing_meters at most this
@@ -143,6 +143,9 @@ struct CompassBiasOptions {
   double min_coverage_fraction = 0.95;
   double max_fit_residual_meters = 0.1;
   double max_bias_radians = 5.0 * 3.14159265358979323846 / 180.0;
+  // The learned bias fades as exp(-travel since it was learned / fade_length_meters); 0 holds it
+  // unfaded until the next accepted window.
+  double fade_length_meters = 100.0;
   bool apply_to_mnpc = false;
 };
 

@@ -68,6 +68,7 @@ enum class CompassBiasState : std::uint8_t {
 struct CompassBiasTelemetry {
   CompassBiasState state = CompassBiasState::kOff;
   double bias_rad = 0.0;            // applied: theta_y,t - bias_rad is the azimuth steered by
+  double learned_bias_rad = kNaN;   // the last adopted window's bias, before fading; NaN: none
   double window_bias_rad = kNaN;    // the last full window's estimate
   double heading_rad = kNaN;        // the robot's mean heading against the path in that window
   double fit_residual_m = kNaN;     // RMS residual of the window's offset line fit

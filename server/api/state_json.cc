@@ -105,6 +105,7 @@ json navigators_section(const nav::Telemetry& t) {
 json compass_bias_section(const nav::CompassBiasTelemetry& b) {
   return {{"state", std::string(nav::to_string(b.state))},
           {"bias_rad", num(b.bias_rad)},
+          {"learned_bias_rad", num(b.learned_bias_rad)},
           {"window_bias_rad", num(b.window_bias_rad)},
           {"heading_rad", num(b.heading_rad)},
           {"fit_residual_m", num(b.fit_residual_m)},

@@ -29,6 +29,7 @@ void read_evaluation_options(config::StrictObject o, EvaluationOptions& e) {
   o.number("stall_timeout_seconds", e.stall_timeout_seconds, 1.0, 1e6);
   o.number("stall_distance_meters", e.stall_distance_meters, 0.0, 100.0);
   o.number("sample_rate_hz", e.sample_rate_hz, 0.0, 1000.0);
+  o.number("min_taught_fraction", e.min_taught_fraction, 0.0, 1.0);
   o.finish();
 }
 

@@ -180,6 +180,7 @@ void read_compass_bias(StrictObject& o, nav::NavOptions& n) {
   b.number("min_coverage_fraction", bo.min_coverage_fraction, 0.0, 1.0);
   b.number("max_fit_residual_meters", bo.max_fit_residual_meters, 0.0, 10.0);
   b.degrees_as_radians("max_bias_degrees", bo.max_bias_radians, 0.0, 45.0);
+  b.number("fade_length_meters", bo.fade_length_meters, 0.0, 100000.0);
   b.boolean("apply_to_mnpc", bo.apply_to_mnpc);
   b.finish();
 }

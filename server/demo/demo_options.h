@@ -25,6 +25,10 @@ struct EvaluationOptions {
   double stall_distance_meters = 0.05;
   // Rows of the per-run time series (CSV, database) per simulated second; <= 0 keeps every cycle.
   double sample_rate_hz = 10.0;
+  // A suite course whose taught trajectory is shorter than this fraction of the desired path is
+  // reported as a short teach (the teach driver stopped early: the runs would be judged on part
+  // of the course; docs/experiments.md 2026-12-18, session 24).
+  double min_taught_fraction = 0.95;
 };
 
 struct DemoOptions {

@@ -67,6 +67,11 @@ struct RunSample {
   double v_mps = 0.0, omega_radps = 0.0;
   nav::StopReason stop = nav::StopReason::kNone;
   double min_clearance_m = 0.0;
+  // dcs_recovery's own evidence (kOff / NaN / 0 for every other method).
+  nav::CompassBiasState compass_bias_state = nav::CompassBiasState::kOff;
+  double compass_bias_rad = 0.0, compass_window_bias_rad = nav::kNaN;
+  double compass_since_learned_m = nav::kNaN;
+  int moved_in_returns = 0;
 };
 
 // A change of the navigator that drives.

@@ -12,6 +12,22 @@
 
 namespace magnav::demo {
 
+// Each seed teaches its own route: one whose true trajectory falls short of the desired path (the
+// teach driver stopped early) judges its runs on part of the course. Said, not hidden.
+std::vector<std::string> find_short_teaches(const DemoReport& d, double course_length_m, double min_fraction) {
+  std::vector<std::string> out;
+  std::set<std::uint64_t> seen;
+  for (const RunResult& r : d.runs) {
+    if (r.outcome == Outcome::kNotEvaluated || !seen.insert(r.seed).second) continue;  // errors say it
+    if (r.route_length_m >= min_fraction * course_length_m) continue;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "seed %llu: taught %.0f m of the course's %.0f m",
+                  static_cast<unsigned long long>(r.seed), r.route_length_m, course_length_m);
+    out.emplace_back(buf);
+  }
+  return out;
+}
+
 namespace {
 
 using nlohmann::json;
@@ -172,6 +188,7 @@ SuiteReport run_suite(const std::string& dir, const std::vector<std::string>& fi
     course.errors = d.errors;
     for (const auto& e : d.errors) rep.errors.push_back(course.name + ": " + e);
     add_course_methods(d, methods, &course);
+    course.short_teaches = find_short_teaches(d, course.length_m, options.evaluation.min_taught_fraction);
     rep.courses.push_back(std::move(course));
     if (on_course) on_course(rep, rep.courses.back());
   }
@@ -237,6 +254,9 @@ std::string format_suite_table(const SuiteReport& rep) {
     out += buf;
   }
   for (const auto& e : rep.errors) out += "not evaluated: " + e + "\n";
+  for (const auto& course : rep.courses) {
+    for (const auto& w : course.short_teaches) out += "short teach: " + course.name + " " + w + "\n";
+  }
   return out;
 }
 
@@ -266,7 +286,8 @@ nlohmann::json to_json(const SuiteReport& rep) {
                        {"length_m", course.length_m},
                        {"wall_time_s", course.wall_time_s},
                        {"methods", ms},
-                       {"errors", course.errors}});
+                       {"errors", course.errors},
+                       {"short_teaches", course.short_teaches}});
   }
   json methods = json::array();
   for (const auto& s : rep.methods) {

@@ -44,7 +44,13 @@ struct SuiteCourse {
   double wall_time_s = 0.0;
   std::vector<SuiteCourseMethod> methods;  // in the order of SuiteReport::methods
   std::vector<std::string> errors;
+  // Seeds whose taught trajectory is shorter than evaluation.min_taught_fraction of length_m.
+  std::vector<std::string> short_teaches;
 };
+
+// The seeds of batch d whose true taught trajectory is shorter than min_fraction of the course's
+// desired path (course_length_m): "seed S: taught X m of the course's Y m", one per seed.
+std::vector<std::string> find_short_teaches(const DemoReport& d, double course_length_m, double min_fraction);
 
 struct SuiteMethodSummary {
   nav::Method method = nav::Method::kDcs;

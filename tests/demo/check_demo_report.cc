@@ -179,6 +179,13 @@ int suite(const char* path, int courses, int seeds, const std::string& method_li
       expect(c.at("length_m").get<double>() >= 500 && c.at("length_m").get<double>() <= 900,
              cn + ": 500-900 m long");
       expect(c.at("methods").size() == names.size(), cn + ": every method");
+      // Every seed taught the whole course (the slice's courses have nothing that stops a teach
+      // early): no short teach listed, and each run's taught trajectory near the path's length.
+      expect(c.at("short_teaches").empty(), cn + ": short teaches " + c.at("short_teaches").dump());
+      for (const auto& m : c.at("methods"))
+        for (const auto& r : m.at("runs_by_seed"))
+          expect(r.at("route_length_m").get<double>() >= 0.95 * c.at("length_m").get<double>(),
+                 cn + ": seed " + r.at("seed").dump() + " taught the whole course");
       for (std::size_t i = 0; i < names.size() && i < c.at("methods").size(); ++i)
         check_course_method(c.at("methods")[i], cn + " " + names[i], names[i], seeds, paper);
     }

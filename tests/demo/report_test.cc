@@ -8,6 +8,7 @@
 #include "server/demo/batch.h"
 #include "server/demo/parallel.h"
 #include "server/demo/report.h"
+#include "server/demo/suite.h"
 
 namespace magnav::demo {
 namespace {
@@ -55,6 +56,27 @@ TEST(Summary, PoolsRunsAndCountsOutcomes) {
   EXPECT_DOUBLE_EQ(s.switches_mean, 6.0);
   EXPECT_EQ(s.switches_min, 4);
   EXPECT_EQ(s.switches_max, 8);
+}
+
+// A seed whose teach stopped early (its true trajectory well short of the course) is named once,
+// whatever the number of methods run on it; a seed that taught the course, or whose runs were not
+// evaluated (the errors say why), is not.
+TEST(Suite, ShortTeachesNamedOncePerSeed) {
+  DemoReport d;
+  auto add = [&](std::uint64_t seed, nav::Method m, Outcome o, double taught_m) {
+    RunResult r = make_run(m, o, 0.1, 1);
+    r.seed = seed;
+    r.route_length_m = taught_m;
+    d.runs.push_back(r);
+  };
+  add(1, nav::Method::kDcs, Outcome::kCompleted, 198.0);
+  add(1, nav::Method::kDcsRecovery, Outcome::kCompleted, 198.0);
+  add(2, nav::Method::kDcs, Outcome::kLeftPath, 668.0);
+  add(3, nav::Method::kDcs, Outcome::kNotEvaluated, 0.0);
+  const auto s = find_short_teaches(d, 671.0, 0.95);
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0], "seed 1: taught 198 m of the course's 671 m");
+  EXPECT_TRUE(find_short_teaches(d, 671.0, 0.25).empty());
 }
 
 TEST(Report, DemoJsonAndTableHaveEveryMethod) {

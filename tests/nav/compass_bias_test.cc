@@ -54,7 +54,7 @@ TEST(CompassBias, LearnsAtTenHertzAsAtForty) {
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kLearning) << "17 m of a 20 m window";
   for (; steps * kSlowStep < 30.0; ++steps) est.update(kSlowStep, 0.8 * kDeg, 0.0, o);
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive) << to_string(est.telemetry().state);
-  EXPECT_NEAR(est.bias_rad(), 0.8 * kDeg, 1e-9);
+  EXPECT_NEAR(est.bias_rad(), 0.8 * kDeg, 0.01 * kDeg);  // faded by up to one sample's travel
   EXPECT_LT(est.telemetry().window_samples, 90) << "fewer samples than window / spacing";
 }
 
@@ -87,6 +87,7 @@ TEST(CompassBias, NoisySensorsStillGiveTheBiasToATenthOfADegree) {
 
 TEST(CompassBias, HeldThroughAStretchWithoutScansAndRefusedWhenIrregular) {
   CompassBiasOptions o;
+  o.fade_length_meters = 0.0;  // held unfaded (the fade: AHeldBiasFades... below)
   CompassBiasEstimator est;
   est.reset();
   double off = 0.0;
@@ -107,6 +108,39 @@ TEST(CompassBias, HeldThroughAStretchWithoutScansAndRefusedWhenIrregular) {
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kIrregular);
   EXPECT_GT(est.telemetry().fit_residual_m, o.max_fit_residual_meters);
   EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
+}
+
+// With a fade length the held bias decays as exp(-travel since learned / length): a stale bias
+// (learned where the compass read otherwise) counts for less the further the robot has gone; the
+// learned value itself is kept and reported beside the applied one.
+TEST(CompassBias, AHeldBiasFadesWithTravelWhenAFadeLengthIsSet) {
+  CompassBiasOptions o;
+  o.fade_length_meters = 50.0;
+  CompassBiasEstimator est;
+  est.reset();
+  double off = 0.0;
+  drive(est, o, 25.0, 0.0, 1.0 * kDeg, &off);
+  ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
+  ASSERT_NEAR(est.bias_rad(), 1.0 * kDeg, 0.002 * kDeg);  // learned this step
+  drive(est, o, 50.0, 0.0, 3.0 * kDeg, &off, false);
+  const double since = est.telemetry().travel_since_learned_m;
+  ASSERT_GT(since, 45.0);
+  EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg * std::exp(-since / 50.0), 1e-9);
+  EXPECT_NEAR(est.telemetry().bias_rad, est.bias_rad(), 1e-12);
+  EXPECT_NEAR(est.telemetry().learned_bias_rad, 1.0 * kDeg, 1e-9);
+  // Back on accepted scans, the new window's bias is adopted at full weight.
+  drive(est, o, 25.0, 0.0, 2.0 * kDeg, &off);
+  EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive);
+  EXPECT_NEAR(est.bias_rad(), 2.0 * kDeg, 0.002 * kDeg);
+  // Without a fade length the same stretch holds it unchanged.
+  CompassBiasOptions held;
+  held.fade_length_meters = 0.0;
+  CompassBiasEstimator est2;
+  est2.reset();
+  double off2 = 0.0;
+  drive(est2, held, 25.0, 0.0, 1.0 * kDeg, &off2);
+  drive(est2, held, 50.0, 0.0, 3.0 * kDeg, &off2, false);
+  EXPECT_NEAR(est2.bias_rad(), 1.0 * kDeg, 1e-9);
 }
 
 TEST(CompassBias, ABiasBeyondTheBoundIsNotAdopted) {

@@ -2,7 +2,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { encodeScan, parseScan, scanToWorld } from '../../web/js/scan.js';
-import { backoffDelayS, edgeNote, fmt, meanStd, reasonText, summarize, pt } from '../../web/js/format.js';
+import { backoffDelayS, edgeNote, fmt, meanStd, reasonText, recoveryWhy, summarize, pt } from '../../web/js/format.js';
 import { Model, normalizeWorld, sampleToState } from '../../web/js/model.js';
 import { ObstacleTimer, clockText, obstacleText, runProgress, summaryHtml } from '../../web/js/progress.js';
 
@@ -413,4 +413,18 @@ test('compare: a run row offers the MCAP export, and the scan recording only onc
   assert.deepEqual(names({ id: 4, scan_recording: { state: 'writing', bytes: 10 } }), ['/export?format=mcap run-mcap run4.mcap']);
   assert.deepEqual(names({ id: 4, scan_recording: { state: 'complete', bytes: 10, href: '/api/v1/runs/4/scans.mcap' } }),
     ['/export?format=mcap run-mcap run4.mcap', '/scans.mcap scans-mcap run-4-scans.mcap']);
+});
+
+test('dcs_recovery\'s why names the recovered offset, moving returns and a faded compass bias', () => {
+  const d = Math.PI / 180;
+  assert.equal(recoveryWhy({ recovery: { state: 'ready' } }), 'highest eligible priority, recovery ready');
+  const s = {
+    recovery: { state: 'active', offset_m: -1.234 },
+    dynamic_returns: { moved_in: 7 },
+    compass_bias: { state: 'held', bias_rad: 0.4 * d, learned_bias_rad: 1.2 * d, travel_since_learned_m: 110 },
+  };
+  assert.equal(recoveryWhy(s), 'recovered offset -1.23 m, 7 moving returns ignored, compass bias 0.4° (learned 1.2° 110 m back)');
+  // Just learned: no fade to mention; still learning or off: no bias at all.
+  assert.match(recoveryWhy({ compass_bias: { state: 'active', bias_rad: d, learned_bias_rad: d, travel_since_learned_m: 0 } }), /compass bias 1\.0°$/);
+  assert.doesNotMatch(recoveryWhy({ compass_bias: { state: 'learning', bias_rad: 0 } }), /compass/);
 });

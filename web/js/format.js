@@ -132,3 +132,19 @@ export function pt(p) {
   if (p && isNum(p.x)) return [p.x, p.y];
   return [NaN, NaN];
 }
+
+// Why dcs_recovery drives as it does: the recovered offset, the moving returns left out of the
+// windows and the compass bias taken out (nav/README.md "Recovery", "Moving returns", "Compass bias").
+export function recoveryWhy(s) {
+  const parts = [s.recovery && s.recovery.state === 'active' ? `recovered offset ${fmt(s.recovery.offset_m, 2)} m` : 'highest eligible priority, recovery ready'];
+  const dr = s.dynamic_returns;
+  if (dr && isNum(dr.moved_in) && dr.moved_in > 0) parts.push(`${dr.moved_in} moving returns ignored`);
+  const cb = s.compass_bias;
+  if (cb && cb.state !== 'off' && cb.state !== 'learning' && isNum(cb.bias_rad)) {
+    // Faded with travel since it was learned (nav.compass_bias.fade_length_meters): say so.
+    const faded = isNum(cb.learned_bias_rad) && isNum(cb.travel_since_learned_m) && Math.abs(cb.learned_bias_rad - cb.bias_rad) >= 0.05 * Math.PI / 180;
+    parts.push(`compass bias ${fmt(cb.bias_rad * 180 / Math.PI, 1)}°` +
+      (faded ? ` (learned ${fmt(cb.learned_bias_rad * 180 / Math.PI, 1)}° ${fmt(cb.travel_since_learned_m, 0)} m back)` : ''));
+  }
+  return parts.join(', ');
+}

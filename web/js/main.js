@@ -13,7 +13,7 @@ import {
 import { otherScenarioQuestion, scenarioMark, teachDriverText } from './provenance.js';
 import {
   METHODS, MISSION_LABELS, methodInfo, NAVIGATORS, NAVIGATOR_LABELS, NAVIGATOR_COLORS, USES, edgeNote, escapeHtml, fmt, isNum, meanStd, reasonText,
-  summarize,
+  recoveryWhy, summarize,
 } from './format.js';
 
 const $ = (id) => document.getElementById(id);
@@ -180,16 +180,6 @@ function buildCards() {
 }
 
 
-// Why dcs_recovery drives as it does: the recovered offset, the moving returns left out of the
-// windows and the compass bias taken out (nav/README.md "Recovery", "Moving returns", "Compass bias").
-function recoveryWhy(s) {
-  const parts = [s.recovery && s.recovery.state === 'active' ? `recovered offset ${fmt(s.recovery.offset_m, 2)} m` : 'highest eligible priority, recovery ready'];
-  const dr = s.dynamic_returns;
-  if (dr && isNum(dr.moved_in) && dr.moved_in > 0) parts.push(`${dr.moved_in} moving returns ignored`);
-  const cb = s.compass_bias;
-  if (cb && cb.state !== 'off' && cb.state !== 'learning' && isNum(cb.bias_rad)) parts.push(`compass bias ${fmt(cb.bias_rad * 180 / Math.PI, 1)}°`);
-  return parts.join(', ');
-}
 function renderNavigators(s) {
   const ev = (s && s.evidence) || {};
   const ages = ev.ages_s || {};
