@@ -110,6 +110,15 @@ TEST(CompassBias, HeldThroughAStretchWithoutScansAndRefusedWhenIrregular) {
   EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
 }
 
+// 25 m of accepted scans with the compass `bias_deg` off, then `held_m` with every scan refused.
+void learn_then_hold(CompassBiasEstimator& est, const CompassBiasOptions& o, double bias_deg,
+                     double held_m, double* offset_m) {
+  est.reset();
+  drive(est, o, 25.0, 0.0, bias_deg * kDeg, offset_m);
+  ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
+  drive(est, o, held_m, 0.0, 3.0 * kDeg, offset_m, false);
+}
+
 // With a fade length the held bias decays as exp(-travel since learned / length): a stale bias
 // (learned where the compass read otherwise) counts for less the further the robot has gone; the
 // learned value itself is kept and reported beside the applied one.
@@ -117,12 +126,8 @@ TEST(CompassBias, AHeldBiasFadesWithTravelWhenAFadeLengthIsSet) {
   CompassBiasOptions o;
   o.fade_length_meters = 50.0;
   CompassBiasEstimator est;
-  est.reset();
   double off = 0.0;
-  drive(est, o, 25.0, 0.0, 1.0 * kDeg, &off);
-  ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
-  ASSERT_NEAR(est.bias_rad(), 1.0 * kDeg, 0.002 * kDeg);  // learned this step
-  drive(est, o, 50.0, 0.0, 3.0 * kDeg, &off, false);
+  learn_then_hold(est, o, 1.0, 50.0, &off);
   const double since = est.telemetry().travel_since_learned_m;
   ASSERT_GT(since, 45.0);
   EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg * std::exp(-since / 50.0), 1e-9);
@@ -135,12 +140,9 @@ TEST(CompassBias, AHeldBiasFadesWithTravelWhenAFadeLengthIsSet) {
   // Without a fade length the same stretch holds it unchanged.
   CompassBiasOptions held;
   held.fade_length_meters = 0.0;
-  CompassBiasEstimator est2;
-  est2.reset();
   double off2 = 0.0;
-  drive(est2, held, 25.0, 0.0, 1.0 * kDeg, &off2);
-  drive(est2, held, 50.0, 0.0, 3.0 * kDeg, &off2, false);
-  EXPECT_NEAR(est2.bias_rad(), 1.0 * kDeg, 1e-9);
+  learn_then_hold(est, held, 1.0, 50.0, &off2);
+  EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
 }
 
 TEST(CompassBias, ABiasBeyondTheBoundIsNotAdopted) {
