@@ -19,8 +19,10 @@ void CompassBiasEstimator::reset() {
 
 double CompassBiasEstimator::bias_rad() const {
   if (!learned_) return 0.0;
-  if (fade_length_m_ <= 0.0) return bias_rad_;
-  return bias_rad_ * std::exp(-std::max(0.0, travel_m_ - learned_travel_m_) / fade_length_m_);
+  if (!(fade_length_m_ > 0.0)) return bias_rad_;  // 0 (or NaN from code): held unfaded
+  const double since = travel_m_ - learned_travel_m_;
+  if (!std::isfinite(since)) return 0.0;            // travel beyond doubles: fully faded
+  return bias_rad_ * std::exp(-std::max(0.0, since) / fade_length_m_);
 }
 
 void CompassBiasEstimator::update(double travel_step_m, double innovation_rad,

@@ -133,7 +133,8 @@ struct RecoveryOptions {
 // the bias is the mean innovation less the robot's mean heading against the path (the slope of
 // the offset's straight-line fit over travel), taken when the fit's RMS residual is at most
 // max_fit_residual_meters (the windows saw one steady geometry) and it is at most
-// max_bias_radians; it is held until the next such window, fading over fade_length_meters. The magnetic navigator (and MNPC when
+// max_bias_radians; it is held until the next such window, fading over fade_length_meters. The
+// magnetic navigator (and MNPC when
 // apply_to_mnpc) steer by theta_y,t - bias.
 struct CompassBiasOptions {
   static constexpr int kMaxSamples = 256;  // window_meters / sample_spacing_meters at most this

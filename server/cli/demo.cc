@@ -21,7 +21,7 @@
 
 namespace magnav::demo {
 
-void read_evaluation_options(config::StrictObject o, EvaluationOptions& e) {
+void read_evaluation_options(config::StrictObject o, EvaluationOptions& e, bool suite) {
   o.number("left_path_limit_meters", e.left_path_limit_meters, 0.01, 1000.0);
   o.number("timeout_factor", e.timeout_factor, 1.0, 1000.0);
   o.number("timeout_margin_seconds", e.timeout_margin_seconds, 0.0, 1e6);
@@ -29,7 +29,7 @@ void read_evaluation_options(config::StrictObject o, EvaluationOptions& e) {
   o.number("stall_timeout_seconds", e.stall_timeout_seconds, 1.0, 1e6);
   o.number("stall_distance_meters", e.stall_distance_meters, 0.0, 100.0);
   o.number("sample_rate_hz", e.sample_rate_hz, 0.0, 1000.0);
-  o.number("min_taught_fraction", e.min_taught_fraction, 0.0, 1.0);
+  if (suite) o.number("min_taught_fraction", e.min_taught_fraction, 0.0, 1.0);  // demo --suite only
   o.finish();
 }
 
@@ -57,7 +57,7 @@ void read_demo_options(config::StrictObject o, DemoOptions& d) {
   o.strings("extension_methods", d.extension_methods);
   check_methods(o, "extension_methods", d.extension_methods);
   o.number("teach_max_duration_seconds", d.teach_max_duration_seconds, 1.0, 1e6);
-  read_evaluation_options(o.child("evaluation"), d.evaluation);
+  read_evaluation_options(o.child("evaluation"), d.evaluation, true);
   o.finish();
 }
 
@@ -69,7 +69,7 @@ void read_tour_options(config::StrictObject o, TourOptions& t) {
   o.string("method", t.method);
   check_methods(o, "method", {t.method});
   o.number("teach_max_duration_seconds", t.teach_max_duration_seconds, 1.0, 1e6);
-  read_evaluation_options(o.child("evaluation"), t.evaluation);
+  read_evaluation_options(o.child("evaluation"), t.evaluation, false);
   o.finish();
 }
 

@@ -9,7 +9,7 @@
 
 namespace magnav::demo {
 
-void read_evaluation_options(config::StrictObject obj, EvaluationOptions& out);
+void read_evaluation_options(config::StrictObject obj, EvaluationOptions& out, bool suite);
 void read_demo_options(config::StrictObject obj, DemoOptions& out);
 void read_tour_options(config::StrictObject obj, TourOptions& out);
 ExperimentConfig parse_experiment_config(const nlohmann::json& root, const std::string& source);

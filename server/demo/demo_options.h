@@ -25,9 +25,10 @@ struct EvaluationOptions {
   double stall_distance_meters = 0.05;
   // Rows of the per-run time series (CSV, database) per simulated second; <= 0 keeps every cycle.
   double sample_rate_hz = 10.0;
-  // A suite course whose taught trajectory is shorter than this fraction of the desired path is
-  // reported as a short teach (the teach driver stopped early: the runs would be judged on part
-  // of the course; docs/experiments.md 2026-12-18, session 24).
+  // demo --suite only (the demo section's evaluation; the tour section refuses the key): a seed
+  // whose taught trajectory is shorter than this fraction of the course's desired path is
+  // reported as a short teach, a warning (the teach driver stopped early and the runs are judged
+  // on part of the course; docs/experiments.md 2026-12-18, session 24).
   double min_taught_fraction = 0.95;
 };
 

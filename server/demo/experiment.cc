@@ -222,6 +222,7 @@ RunSample make_sample(const nav::Telemetry& tel, const drivers::GroundTruth& tru
   s.min_clearance_m = truth.min_clearance_m;
   s.compass_bias_state = tel.compass_bias.state;
   s.compass_bias_rad = tel.compass_bias.bias_rad;
+  s.compass_learned_bias_rad = tel.compass_bias.learned_bias_rad;
   s.compass_window_bias_rad = tel.compass_bias.window_bias_rad;
   s.compass_since_learned_m = tel.compass_bias.travel_since_learned_m;
   s.moved_in_returns = tel.dynamic_returns.moved_in;

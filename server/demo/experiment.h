@@ -69,7 +69,8 @@ struct RunSample {
   double min_clearance_m = 0.0;
   // dcs_recovery's own evidence (kOff / NaN / 0 for every other method).
   nav::CompassBiasState compass_bias_state = nav::CompassBiasState::kOff;
-  double compass_bias_rad = 0.0, compass_window_bias_rad = nav::kNaN;
+  double compass_bias_rad = 0.0, compass_learned_bias_rad = nav::kNaN;
+  double compass_window_bias_rad = nav::kNaN;
   double compass_since_learned_m = nav::kNaN;
   int moved_in_returns = 0;
 };

@@ -134,7 +134,7 @@ void write_run_csv(const RunResult& r, const std::string& path) {
   f << "t_s,d_est_m,along_true_m,x_true_m,y_true_m,theta_true_rad,x_est_m,y_est_m,lateral_error_m,"
        "bz_t_gauss,bz_n_gauss,pm,theta_y_t_rad,theta_y_n_rad,theta_est_rad,gl_t_m,gl_n_m,gr_t_m,gr_n_m,p_odometry,p_geometric,p_magnetic,"
        "p_mnpc,winner,v_mps,omega_radps,stop,min_clearance_m,compass_bias_state,compass_bias_rad,"
-       "compass_window_bias_rad,compass_since_learned_m,moved_in_returns\n";
+       "compass_learned_bias_rad,compass_window_bias_rad,compass_since_learned_m,moved_in_returns\n";
   for (const auto& s : r.samples) {
     f << num(s.t_s) << ',' << num(s.d_est_m) << ',' << num(s.along_true_m) << ',' << num(s.x_true_m) << ','
       << num(s.y_true_m) << ',' << num(s.theta_true_rad) << ',' << num(s.x_est_m) << ',' << num(s.y_est_m)
@@ -145,7 +145,8 @@ void write_run_csv(const RunResult& r, const std::string& path) {
     for (double p : s.priority) f << ',' << num(p);
     f << ',' << winner_name(s.winner) << ',' << num(s.v_mps) << ',' << num(s.omega_radps) << ','
       << nav::to_string(s.stop) << ',' << num(s.min_clearance_m) << ',' << nav::to_string(s.compass_bias_state)
-      << ',' << num(s.compass_bias_rad) << ',' << num(s.compass_window_bias_rad) << ','
+      << ',' << num(s.compass_bias_rad) << ',' << num(s.compass_learned_bias_rad) << ','
+      << num(s.compass_window_bias_rad) << ','
       << num(s.compass_since_learned_m) << ',' << s.moved_in_returns << '\n';
   }
   if (!f) throw std::runtime_error(path + ": write failed");

@@ -14,11 +14,13 @@ namespace magnav::demo {
 
 // Each seed teaches its own route: one whose true trajectory falls short of the desired path (the
 // teach driver stopped early) judges its runs on part of the course. Said, not hidden.
-std::vector<std::string> find_short_teaches(const DemoReport& d, double course_length_m, double min_fraction) {
+std::vector<std::string> find_short_teaches(const DemoReport& d, double course_length_m,
+                                            double min_fraction) {
   std::vector<std::string> out;
   std::set<std::uint64_t> seen;
   for (const RunResult& r : d.runs) {
-    if (r.outcome == Outcome::kNotEvaluated || !seen.insert(r.seed).second) continue;  // errors say it
+    // A run not evaluated has no taught route; the errors say why.
+    if (r.outcome == Outcome::kNotEvaluated || !seen.insert(r.seed).second) continue;
     if (r.route_length_m >= min_fraction * course_length_m) continue;
     char buf[160];
     std::snprintf(buf, sizeof buf, "seed %llu: taught %.0f m of the course's %.0f m",
@@ -188,7 +190,8 @@ SuiteReport run_suite(const std::string& dir, const std::vector<std::string>& fi
     course.errors = d.errors;
     for (const auto& e : d.errors) rep.errors.push_back(course.name + ": " + e);
     add_course_methods(d, methods, &course);
-    course.short_teaches = find_short_teaches(d, course.length_m, options.evaluation.min_taught_fraction);
+    course.short_teaches =
+        find_short_teaches(d, course.length_m, options.evaluation.min_taught_fraction);
     rep.courses.push_back(std::move(course));
     if (on_course) on_course(rep, rep.courses.back());
   }

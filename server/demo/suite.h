@@ -50,7 +50,8 @@ struct SuiteCourse {
 
 // The seeds of batch d whose true taught trajectory is shorter than min_fraction of the course's
 // desired path (course_length_m): "seed S: taught X m of the course's Y m", one per seed.
-std::vector<std::string> find_short_teaches(const DemoReport& d, double course_length_m, double min_fraction);
+std::vector<std::string> find_short_teaches(const DemoReport& d, double course_length_m,
+                                            double min_fraction);
 
 struct SuiteMethodSummary {
   nav::Method method = nav::Method::kDcs;

@@ -29,6 +29,7 @@ TEST(DemoConfig, ShippedFileLoadsAndEqualsDefaults) {
   EXPECT_DOUBLE_EQ(c.demo.evaluation.left_path_limit_meters, d.demo.evaluation.left_path_limit_meters);
   EXPECT_DOUBLE_EQ(c.demo.evaluation.timeout_factor, d.demo.evaluation.timeout_factor);
   EXPECT_DOUBLE_EQ(c.demo.evaluation.sample_rate_hz, d.demo.evaluation.sample_rate_hz);
+  EXPECT_DOUBLE_EQ(c.demo.evaluation.min_taught_fraction, d.demo.evaluation.min_taught_fraction);
   EXPECT_EQ(c.tour.runs, 27);
   EXPECT_EQ(c.tour.scenario, "tour");
   EXPECT_EQ(c.tour.method, d.tour.method);
@@ -54,6 +55,12 @@ TEST(DemoConfig, OutOfRangeAndUnknownMethodAreErrors) {
   EXPECT_NE(error_of(R"({"demo": {"methods": ["dcs", "fuzzy"]}})").find("fuzzy"), std::string::npos);
   EXPECT_NE(error_of(R"({"tour": {"method": "nope"}})").find("nope"), std::string::npos);
   EXPECT_NE(error_of(R"({"demo": {"evaluation": {"timeout_factor": 0.5}}})").find("timeout_factor"),
+            std::string::npos);
+  const std::string key = "min_taught_fraction";
+  EXPECT_NE(error_of(R"({"demo": {"evaluation": {"min_taught_fraction": 1.5}}})").find(key),
+            std::string::npos);
+  // The suite's short-teach check has no meaning for the tour: its key is refused there.
+  EXPECT_NE(error_of(R"({"tour": {"evaluation": {"min_taught_fraction": 0.9}}})").find(key),
             std::string::npos);
 }
 

@@ -38,7 +38,11 @@ TEST(CompassBias, LearnsTheBiasOfARobotHeldOnThePath) {
   EXPECT_EQ(est.bias_rad(), 0.0);
   drive(est, o, 15.0, 0.0, 1.2 * kDeg, &off);
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive) << to_string(est.telemetry().state);
-  EXPECT_NEAR(est.bias_rad(), 1.2 * kDeg, 1e-9);
+  EXPECT_NEAR(est.telemetry().learned_bias_rad, 1.2 * kDeg, 1e-9);
+  // Applied: the learned bias faded over the travel since the last window (under one sample).
+  const double since = est.telemetry().travel_since_learned_m;
+  EXPECT_LT(since, o.sample_spacing_meters + kStep);
+  EXPECT_NEAR(est.bias_rad(), 1.2 * kDeg * std::exp(-since / o.fade_length_meters), 1e-9);
 }
 
 // A core stepped at 10 Hz (0.06 m per step at 0.6 m/s) takes a sample every 0.24 m, not 0.2:
@@ -54,6 +58,7 @@ TEST(CompassBias, LearnsAtTenHertzAsAtForty) {
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kLearning) << "17 m of a 20 m window";
   for (; steps * kSlowStep < 30.0; ++steps) est.update(kSlowStep, 0.8 * kDeg, 0.0, o);
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive) << to_string(est.telemetry().state);
+  EXPECT_NEAR(est.telemetry().learned_bias_rad, 0.8 * kDeg, 1e-9);
   EXPECT_NEAR(est.bias_rad(), 0.8 * kDeg, 0.01 * kDeg);  // faded by up to one sample's travel
   EXPECT_LT(est.telemetry().window_samples, 90) << "fewer samples than window / spacing";
 }
@@ -68,7 +73,7 @@ TEST(CompassBias, TheRobotsOwnHeadingIsNotTakenForBias) {
   drive(est, o, 25.0, 2.0 * kDeg, -1.0 * kDeg, &off);
   ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
   EXPECT_NEAR(est.telemetry().heading_rad, 2.0 * kDeg, 1e-6);
-  EXPECT_NEAR(est.bias_rad(), -1.0 * kDeg, 1e-6);
+  EXPECT_NEAR(est.telemetry().learned_bias_rad, -1.0 * kDeg, 1e-6);
 }
 
 TEST(CompassBias, NoisySensorsStillGiveTheBiasToATenthOfADegree) {
@@ -82,7 +87,7 @@ TEST(CompassBias, NoisySensorsStillGiveTheBiasToATenthOfADegree) {
     drive(est, o, 5.0, (leg % 2 ? 1.0 : -1.0) * kDeg, 0.8 * kDeg, &off, true, &rng, 0.5 * kDeg, 0.03);
   }
   ASSERT_EQ(est.telemetry().state, CompassBiasState::kActive);
-  EXPECT_NEAR(est.bias_rad(), 0.8 * kDeg, 0.1 * kDeg);
+  EXPECT_NEAR(est.telemetry().learned_bias_rad, 0.8 * kDeg, 0.1 * kDeg);
 }
 
 TEST(CompassBias, HeldThroughAStretchWithoutScansAndRefusedWhenIrregular) {
@@ -127,7 +132,7 @@ TEST(CompassBias, AHeldBiasFadesWithTravelWhenAFadeLengthIsSet) {
   o.fade_length_meters = 50.0;
   CompassBiasEstimator est;
   double off = 0.0;
-  learn_then_hold(est, o, 1.0, 50.0, &off);
+  ASSERT_NO_FATAL_FAILURE(learn_then_hold(est, o, 1.0, 50.0, &off));
   const double since = est.telemetry().travel_since_learned_m;
   ASSERT_GT(since, 45.0);
   EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg * std::exp(-since / 50.0), 1e-9);
@@ -136,12 +141,14 @@ TEST(CompassBias, AHeldBiasFadesWithTravelWhenAFadeLengthIsSet) {
   // Back on accepted scans, the new window's bias is adopted at full weight.
   drive(est, o, 25.0, 0.0, 2.0 * kDeg, &off);
   EXPECT_EQ(est.telemetry().state, CompassBiasState::kActive);
-  EXPECT_NEAR(est.bias_rad(), 2.0 * kDeg, 0.002 * kDeg);
+  EXPECT_NEAR(est.telemetry().learned_bias_rad, 2.0 * kDeg, 1e-9);
+  EXPECT_NEAR(est.bias_rad(),
+              2.0 * kDeg * std::exp(-est.telemetry().travel_since_learned_m / o.fade_length_meters), 1e-12);
   // Without a fade length the same stretch holds it unchanged.
   CompassBiasOptions held;
   held.fade_length_meters = 0.0;
   double off2 = 0.0;
-  learn_then_hold(est, held, 1.0, 50.0, &off2);
+  ASSERT_NO_FATAL_FAILURE(learn_then_hold(est, held, 1.0, 50.0, &off2));
   EXPECT_NEAR(est.bias_rad(), 1.0 * kDeg, 1e-9);
 }
 

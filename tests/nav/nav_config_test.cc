@@ -62,6 +62,17 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   MAGNAV_EXPECT_FIELD(recovery.max_offset_meters);
   MAGNAV_EXPECT_FIELD(recovery.max_drift_meters_per_meter);
   MAGNAV_EXPECT_FIELD(recovery.drift_margin_meters);
+  MAGNAV_EXPECT_FIELD(compass_bias.sample_spacing_meters);
+  MAGNAV_EXPECT_FIELD(compass_bias.window_meters);
+  MAGNAV_EXPECT_FIELD(compass_bias.min_coverage_fraction);
+  MAGNAV_EXPECT_FIELD(compass_bias.max_fit_residual_meters);
+  MAGNAV_EXPECT_FIELD(compass_bias.max_bias_radians);
+  MAGNAV_EXPECT_FIELD(compass_bias.fade_length_meters);
+  MAGNAV_EXPECT_FIELD(dynamic_returns.store_spacing_meters);
+  MAGNAV_EXPECT_FIELD(dynamic_returns.reference_travel_meters);
+  MAGNAV_EXPECT_FIELD(dynamic_returns.max_reference_travel_meters);
+  MAGNAV_EXPECT_FIELD(dynamic_returns.see_through_margin_meters);
+  MAGNAV_EXPECT_FIELD(dynamic_returns.max_check_range_meters);
   MAGNAV_EXPECT_FIELD(lidar_forward_offset_meters);
   MAGNAV_EXPECT_FIELD(wheel_base_meters);
   MAGNAV_EXPECT_FIELD(expected_beam_count);
@@ -70,6 +81,9 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   EXPECT_EQ(n.lateral.frame, d.lateral.frame);
   EXPECT_EQ(n.lateral.front_edge_correction, d.lateral.front_edge_correction);
   EXPECT_EQ(n.recovery.allow_one_side, d.recovery.allow_one_side);
+  EXPECT_EQ(n.compass_bias.enabled, d.compass_bias.enabled);
+  EXPECT_EQ(n.compass_bias.apply_to_mnpc, d.compass_bias.apply_to_mnpc);
+  EXPECT_EQ(n.dynamic_returns.enabled, d.dynamic_returns.enabled);
   // The paper's fixed values (method.md §3, §6).
   EXPECT_EQ(n.arbiter.lidar_difference_threshold_meters, 1.0);
   EXPECT_EQ(n.arbiter.pm_threshold, 0.998);

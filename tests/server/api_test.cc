@@ -190,6 +190,28 @@ TEST(StateJson, EvidenceCarriesTheTurnOfTheWindowsAndTheirFrame) {
   EXPECT_EQ(j["lateral_window"]["frame"], "robot");
 }
 
+// dcs_recovery's compass bias reaches the state as applied and as learned (PROTOCOL.md): the
+// dashboard says when the one it steers by has faded; before any window, learned is null.
+TEST(StateJson, CompassBiasCarriesTheAppliedAndTheLearnedBias) {
+  runtime::Snapshot s;
+  s.has_telemetry = true;
+  s.telemetry.compass_bias.state = nav::CompassBiasState::kHeld;
+  s.telemetry.compass_bias.bias_rad = 0.005;
+  s.telemetry.compass_bias.learned_bias_rad = 0.02;
+  s.telemetry.compass_bias.travel_since_learned_m = 138.6;
+  const nav::NavOptions o;
+  json j = state_json(s, o);
+  EXPECT_EQ(j["compass_bias"]["state"], "held");
+  EXPECT_EQ(j["compass_bias"]["bias_rad"], 0.005);
+  EXPECT_EQ(j["compass_bias"]["learned_bias_rad"], 0.02);
+  EXPECT_EQ(j["compass_bias"]["travel_since_learned_m"], 138.6);
+  s.telemetry.compass_bias = nav::CompassBiasTelemetry{};
+  j = state_json(s, o);
+  EXPECT_EQ(j["compass_bias"]["state"], "off");
+  EXPECT_TRUE(j["compass_bias"]["learned_bias_rad"].is_null());
+  EXPECT_TRUE(j["compass_bias"]["travel_since_learned_m"].is_null());
+}
+
 // The scenario list says which scenarios can be served and why the others cannot: one that does
 // not load, one whose robot does not fit the nav options. Nothing is hidden.
 TEST(ScenarioList, UnusableScenariosAreListedWithTheReason) {
