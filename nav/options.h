@@ -134,8 +134,7 @@ struct RecoveryOptions {
 // the offset's straight-line fit over travel), taken when the fit's RMS residual is at most
 // max_fit_residual_meters (the windows saw one steady geometry) and it is at most
 // max_bias_radians; it is held until the next such window, fading over fade_length_meters. The
-// magnetic navigator (and MNPC when
-// apply_to_mnpc) steer by theta_y,t - bias.
+// magnetic navigator (and MNPC when apply_to_mnpc) steer by theta_y,t - bias.
 struct CompassBiasOptions {
   static constexpr int kMaxSamples = 256;  // window_meters / sample_spacing_meters at most this
   bool enabled = true;
