@@ -65,18 +65,17 @@ MethodSummary summarize(nav::Method method, bool extension, const std::vector<co
   return s;
 }
 
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Length of the scenario's desired path, for the progress estimate only.
 double desired_path_length(const std::shared_ptr<const sim::Scenario>& scenario) {
   const auto& path = scenario->desired_path;
   double len = 0.0;
   for (std::size_t i = 1; i < path.size(); ++i) len += (path[i] - path[i - 1]).norm();
   return len;
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::string run_line(const RunResult& r) {

@@ -81,6 +81,9 @@ TourReport run_tour_batch(std::shared_ptr<const sim::Scenario> scenario, const s
                           const std::string& path, const nav::NavOptions& nav_options,
                           const TourOptions& options, const BatchControl& control);
 
+// Length of the scenario's desired path [m] (the progress estimate, the suite's course length).
+double desired_path_length(const std::shared_ptr<const sim::Scenario>& scenario);
+
 // Parses a method name list; throws std::invalid_argument naming the unknown one.
 std::vector<nav::Method> parse_methods(const std::vector<std::string>& names);
 

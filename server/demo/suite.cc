@@ -47,12 +47,6 @@ json outcomes_json(const std::array<int, kOutcomeCount>& o) {
   return j;
 }
 
-double path_length(const sim::Scenario& s) {
-  double len = 0.0;
-  for (std::size_t i = 1; i < s.desired_path.size(); ++i) len += (s.desired_path[i] - s.desired_path[i - 1]).norm();
-  return len;
-}
-
 // "left_path 2, stalled 1" for the outcomes other than completed.
 std::string failures(const std::array<int, kOutcomeCount>& o) {
   std::string s;
@@ -182,7 +176,7 @@ SuiteReport run_suite(const std::string& dir, const std::vector<std::string>& fi
     SuiteCourse course;
     course.path = files[c];
     course.name = std::filesystem::path(files[c]).stem().string();
-    course.length_m = path_length(*scenarios[c]);
+    course.length_m = desired_path_length(scenarios[c]);
     const DemoReport d = run_demo_batch(scenarios[c], files[c], files[c], nav_options, options, inner);
     rep.threads = d.threads;
     if (rep.seeds.empty()) rep.seeds = d.seeds;
