@@ -34,9 +34,7 @@ void CompassBiasEstimator::update(double travel_step_m, double innovation_rad,
   if (telemetry_.state == CompassBiasState::kOff) telemetry_.state = CompassBiasState::kLearning;
   if (travel_step_m > 0.0) travel_m_ += travel_step_m;
   fade_length_m_ = o.fade_length_meters;
-  telemetry_.bias_rad = bias_rad();
-  telemetry_.learned_bias_rad = learned_ ? bias_rad_ : kNaN;
-  telemetry_.travel_since_learned_m = learned_ ? travel_m_ - learned_travel_m_ : kNaN;
+  publish_bias();
   if (std::isfinite(last_sample_travel_m_) &&
       travel_m_ - last_sample_travel_m_ < o.sample_spacing_meters) {
     return;
@@ -107,9 +105,14 @@ void CompassBiasEstimator::estimate(const CompassBiasOptions& o) {
     learned_travel_m_ = travel_m_;
     t.state = CompassBiasState::kActive;
   }
-  t.bias_rad = bias_rad();
-  t.learned_bias_rad = learned_ ? bias_rad_ : kNaN;
-  t.travel_since_learned_m = learned_ ? travel_m_ - learned_travel_m_ : kNaN;
+  publish_bias();
+}
+
+// The applied bias, the learned one and the travel since, as the navigators see them this cycle.
+void CompassBiasEstimator::publish_bias() {
+  telemetry_.bias_rad = bias_rad();
+  telemetry_.learned_bias_rad = learned_ ? bias_rad_ : kNaN;
+  telemetry_.travel_since_learned_m = learned_ ? travel_m_ - learned_travel_m_ : kNaN;
 }
 
 }  // namespace magnav::nav

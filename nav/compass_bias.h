@@ -36,6 +36,7 @@ class CompassBiasEstimator {
     double offset_m = kNaN;
   };
   void estimate(const CompassBiasOptions& o);
+  void publish_bias();
 
   std::array<Sample, CompassBiasOptions::kMaxSamples> samples_{};
   int count_ = 0;  // recorded samples held (<= kMaxSamples)
