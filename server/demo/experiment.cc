@@ -226,6 +226,8 @@ RunSample make_sample(const nav::Telemetry& tel, const drivers::GroundTruth& tru
   s.compass_window_bias_rad = tel.compass_bias.window_bias_rad;
   s.compass_since_learned_m = tel.compass_bias.travel_since_learned_m;
   s.moved_in_returns = tel.dynamic_returns.moved_in;
+  s.recovery_state = tel.recovery.state;
+  s.recovery_offset_m = tel.recovery.offset_m;
   return s;
 }
 

@@ -73,6 +73,8 @@ struct RunSample {
   double compass_window_bias_rad = nav::kNaN;
   double compass_since_learned_m = nav::kNaN;
   int moved_in_returns = 0;
+  nav::RecoveryState recovery_state = nav::RecoveryState::kOff;
+  double recovery_offset_m = nav::kNaN;  // the candidate offset, from too_far on
 };
 
 // A change of the navigator that drives.

@@ -134,7 +134,8 @@ void write_run_csv(const RunResult& r, const std::string& path) {
   f << "t_s,d_est_m,along_true_m,x_true_m,y_true_m,theta_true_rad,x_est_m,y_est_m,lateral_error_m,"
        "bz_t_gauss,bz_n_gauss,pm,theta_y_t_rad,theta_y_n_rad,theta_est_rad,gl_t_m,gl_n_m,gr_t_m,gr_n_m,p_odometry,p_geometric,p_magnetic,"
        "p_mnpc,winner,v_mps,omega_radps,stop,min_clearance_m,compass_bias_state,compass_bias_rad,"
-       "compass_learned_bias_rad,compass_window_bias_rad,compass_since_learned_m,moved_in_returns\n";
+       "compass_learned_bias_rad,compass_window_bias_rad,compass_since_learned_m,moved_in_returns,"
+       "recovery_state,recovery_offset_m\n";
   for (const auto& s : r.samples) {
     f << num(s.t_s) << ',' << num(s.d_est_m) << ',' << num(s.along_true_m) << ',' << num(s.x_true_m) << ','
       << num(s.y_true_m) << ',' << num(s.theta_true_rad) << ',' << num(s.x_est_m) << ',' << num(s.y_est_m)
@@ -147,7 +148,8 @@ void write_run_csv(const RunResult& r, const std::string& path) {
       << nav::to_string(s.stop) << ',' << num(s.min_clearance_m) << ',' << nav::to_string(s.compass_bias_state)
       << ',' << num(s.compass_bias_rad) << ',' << num(s.compass_learned_bias_rad) << ','
       << num(s.compass_window_bias_rad) << ','
-      << num(s.compass_since_learned_m) << ',' << s.moved_in_returns << '\n';
+      << num(s.compass_since_learned_m) << ',' << s.moved_in_returns << ','
+      << nav::to_string(s.recovery_state) << ',' << num(s.recovery_offset_m) << '\n';
   }
   if (!f) throw std::runtime_error(path + ": write failed");
 }

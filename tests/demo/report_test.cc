@@ -3,6 +3,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include "server/demo/batch.h"
@@ -112,6 +114,30 @@ TEST(Report, DemoJsonAndTableHaveEveryMethod) {
   EXPECT_NE(other.find("Table 2 on 'park' (/tmp/park.json): "), std::string::npos) << other;
   EXPECT_FALSE(to_json(rep)["methods"][0].contains("paper"));
   EXPECT_FALSE(to_json(rep)["compared_with_paper"].get<bool>());
+}
+
+// The per-run CSV ends with dcs_recovery's verdict: the state and the candidate offset.
+TEST(Report, RunCsvEndsWithTheRecoveryVerdict) {
+  DemoReport rep;
+  RunResult r = make_run(nav::Method::kDcsRecovery, Outcome::kLeftPath, 0.1, 1);
+  r.seed = 7;
+  RunSample s;
+  s.recovery_state = nav::RecoveryState::kUnreachable;
+  s.recovery_offset_m = 1.25;
+  r.samples.push_back(s);
+  r.samples.push_back(RunSample{});  // every other method: off, no offset
+  rep.runs.push_back(r);
+  const std::string dir = testing::TempDir() + "/report_run_csv";
+  write_demo_csv(rep, dir);
+  std::ifstream f(dir + "/run_seed7_dcs_recovery.csv");
+  std::string header, first, second;
+  ASSERT_TRUE(std::getline(f, header) && std::getline(f, first) && std::getline(f, second));
+  const auto ends_with = [](const std::string& line, const std::string& tail) {
+    return line.size() >= tail.size() && line.compare(line.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  EXPECT_TRUE(ends_with(header, ",moved_in_returns,recovery_state,recovery_offset_m")) << header;
+  EXPECT_TRUE(ends_with(first, ",unreachable,1.25")) << first;
+  EXPECT_TRUE(ends_with(second, ",off,")) << second;
 }
 
 TEST(Report, TourSummaryLine) {
