@@ -76,13 +76,12 @@ void DynamicReturnFilter::advance(double ds_m, double dtheta_rad) {
   travel_m_ += std::abs(ds_m);
 }
 
-// The newest held scan at least reference_travel_meters back (and not beyond the maximum).
-const DynamicReturnFilter::Held* DynamicReturnFilter::reference() const {
+const DynamicReturnFilter::Held* DynamicReturnFilter::reference(double min_back_m) const {
   const Held* best = nullptr;
   for (const Held& h : held_) {
     if (!h.used) continue;
     const double back = travel_m_ - h.travel_m;
-    if (back < options_.reference_travel_meters || back > options_.max_reference_travel_meters) continue;
+    if (back < min_back_m || back > options_.max_reference_travel_meters) continue;
     if (best == nullptr || h.travel_m > best->travel_m) best = &h;
   }
   return best;
@@ -114,26 +113,40 @@ void DynamicReturnFilter::filter(const LidarScan& scan, double lidar_forward_m, 
   out->angle_increment_rad = scan.angle_increment_rad;
   out->range_min_m = scan.range_min_m;
   out->range_max_m = scan.range_max_m;
-  const Held* ref = scan.ranges_m.size() == held_[0].ranges_m.size() ? reference() : nullptr;
-  if (ref != nullptr) {
+  int refs = 0;
+  if (scan.ranges_m.size() == held_[0].ranges_m.size()) {
+    // This scan's LIDAR frame to each reference's: both axle poses dead-reckoned, the LIDAR f ahead.
+    for (int k = 1; k <= options_.reference_count; ++k) {
+      const Held* ref = reference(k * options_.reference_travel_meters);
+      if (ref == nullptr || (refs > 0 && transforms_[static_cast<std::size_t>(refs - 1)].ref == ref)) continue;
+      Transform& x = transforms_[static_cast<std::size_t>(refs++)];
+      x.ref = ref;
+      const double dth = wrap_pi(pose_.theta_rad - ref->pose.theta_rad);
+      const double c0 = std::cos(ref->pose.theta_rad), s0 = std::sin(ref->pose.theta_rad);
+      const double dx = pose_.x_m - ref->pose.x_m, dy = pose_.y_m - ref->pose.y_m;
+      x.tx = c0 * dx + s0 * dy;  // this axle in the ref axle frame
+      x.ty = -s0 * dx + c0 * dy;
+      x.c = std::cos(dth);
+      x.s = std::sin(dth);
+    }
+  }
+  if (refs > 0) {
     tabulate(scan);
-    t.reference_travel_m = travel_m_ - ref->travel_m;
-    // This scan's LIDAR frame to the reference's: both axle poses dead-reckoned, the LIDAR f ahead.
+    t.reference_travel_m = travel_m_ - transforms_[0].ref->travel_m;
     const double f = std::isfinite(lidar_forward_m) ? lidar_forward_m : 0.0;
-    const double dth = wrap_pi(pose_.theta_rad - ref->pose.theta_rad);
-    const double c0 = std::cos(ref->pose.theta_rad), s0 = std::sin(ref->pose.theta_rad);
-    const double dx = pose_.x_m - ref->pose.x_m, dy = pose_.y_m - ref->pose.y_m;
-    const double tx = c0 * dx + s0 * dy, ty = -s0 * dx + c0 * dy;  // this axle in the ref axle frame
-    const double c = std::cos(dth), s = std::sin(dth);
     for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
       const double r = scan.ranges_m[i];
       if (!scan.valid[i] || !judged_[i] || !(r <= options_.max_check_range_meters)) continue;
       ++t.checked;
       const double px = f + r * cos_[i], py = r * sin_[i];  // this axle frame
-      const double x = tx + c * px - s * py - f, y = ty + s * px + c * py;  // ref LIDAR frame
-      if (seen_through(*ref, x, y)) {
-        out->valid[i] = 0;
-        ++t.moved_in;
+      for (int k = 0; k < refs; ++k) {
+        const Transform& x = transforms_[static_cast<std::size_t>(k)];
+        const double u = x.tx + x.c * px - x.s * py - f, v = x.ty + x.s * px + x.c * py;  // ref LIDAR
+        if (seen_through(*x.ref, u, v)) {
+          out->valid[i] = 0;
+          ++t.moved_in;
+          break;
+        }
       }
     }
   }

@@ -1,8 +1,9 @@
 #pragma once
 // Extension method `dcs_recovery` (nav/README.md "Moving returns"): returns that moved in. A
-// return of this scan is taken out of the lateral windows when a scan from at least
-// reference_travel_meters of odometric travel back saw through the place it is now: its beams
-// towards that place ended more than see_through_margin_meters beyond it. People walking
+// return of this scan is taken out of the lateral windows when one of up to reference_count held
+// scans (the newest at least 1, 2, ... times reference_travel_meters of odometric travel back) saw
+// through the place it is now: its beams towards that place ended more than
+// see_through_margin_meters beyond it. People walking
 // alongside, crossing or passing move into space the earlier scan saw free; walls, parked bicycles
 // and a person standing do not. Fixed size: the scans are held in buffers sized at configure().
 #include <array>
@@ -41,7 +42,8 @@ class DynamicReturnFilter {
     std::vector<std::uint8_t> valid;
     bool used = false;
   };
-  const Held* reference() const;
+  // The newest held scan at least `min_back_m` back (and not beyond the maximum); nullptr: none.
+  const Held* reference(double min_back_m) const;
   bool seen_through(const Held& ref, double x_m, double y_m) const;
   void hold(const LidarScan& scan);
   void tabulate(const LidarScan& scan);
@@ -60,6 +62,12 @@ class DynamicReturnFilter {
   double table_increment_rad_ = kNaN;
   std::vector<double> cos_, sin_;
   std::vector<std::uint8_t> judged_;  // the beam's bearing is in the band
+  // This scan's axle frame to each reference's LIDAR frame (filter(); at most kMaxHeld).
+  struct Transform {
+    const Held* ref = nullptr;
+    double tx = 0.0, ty = 0.0, c = 1.0, s = 0.0;
+  };
+  std::array<Transform, DynamicReturnOptions::kMaxHeld> transforms_{};
 };
 
 }  // namespace magnav::nav

@@ -152,16 +152,18 @@ struct CompassBiasOptions {
 // Extension method `dcs_recovery` only (nav/README.md "Moving returns", nav/dynamic_returns.h):
 // a scan is held every store_spacing_meters of odometric travel (at most kMaxHeld); each new
 // scan is compared with the newest held one at least reference_travel_meters back (and at most
-// max_reference_travel_meters: none, nothing is taken out). A return within max_check_range_meters
-// moved in when the reference's beams at its place (the nearest and both neighbours) all ended
-// more than see_through_margin_meters beyond it; it is then left out of the lateral windows (the
-// obstacle box still sees every return).
+// max_reference_travel_meters: none, nothing is taken out), and with reference_count k > 1 also
+// with the newest held at least 2, ..., k times reference_travel_meters back (within the maximum).
+// A return within max_check_range_meters moved in when one reference's beams at its place (the
+// nearest and both neighbours) all ended more than see_through_margin_meters beyond it; it is
+// then left out of the lateral windows (the obstacle box still sees every return).
 struct DynamicReturnOptions {
   static constexpr int kMaxHeld = 16;
   bool enabled = true;
   double store_spacing_meters = 0.25;
   double reference_travel_meters = 1.0;
-  double max_reference_travel_meters = 3.0;
+  double max_reference_travel_meters = 3.5;
+  int reference_count = 3;
   double see_through_margin_meters = 0.3;
   double max_check_range_meters = 8.0;
 };

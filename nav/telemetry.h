@@ -80,7 +80,7 @@ struct CompassBiasTelemetry {
 // The moving returns of `dcs_recovery` (nav/dynamic_returns.h), for the last scan.
 struct DynamicReturnsTelemetry {
   bool enabled = false;             // the method filters (dcs_recovery with the option on)
-  double reference_travel_m = kNaN; // travel back to the scan compared with; NaN: none held
+  double reference_travel_m = kNaN; // travel back to the nearest scan compared with; NaN: none
   int checked = 0;                  // returns within max_check_range_meters compared
   int moved_in = 0;                 // of them, taken out of the lateral windows
 };

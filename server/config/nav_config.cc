@@ -206,6 +206,7 @@ void read_dynamic_returns(StrictObject& o, nav::NavOptions& n) {
            "max_reference_travel_meters / store_spacing_meters must be below " +
                std::to_string(nav::DynamicReturnOptions::kMaxHeld) + " held scans");
   }
+  d.integer("reference_count", dr.reference_count, 1, nav::DynamicReturnOptions::kMaxHeld);
   d.number("see_through_margin_meters", dr.see_through_margin_meters, 0.0, 10.0);
   d.number("max_check_range_meters", dr.max_check_range_meters, 0.0, 100.0);
   d.finish();

@@ -59,6 +59,22 @@ LidarScan scan_at(double x, bool person, double ahead = 0.0) {
   return s;
 }
 
+// scan_at with a second person 1 m ahead of the first, both keeping pace with the robot: the
+// first one's place was the second one's 1 m of travel back.
+LidarScan scan_two_walkers(double x) {
+  LidarScan s = scan_at(x, true);
+  const Circle front{x + 1.3, 0.75, 0.2};
+  for (int i = 0; i < kBeams; ++i) {
+    const double a = s.angle_min_rad + i * s.angle_increment_rad;
+    if (auto t = hit(x, 0.0, a, front)) {
+      const auto k = static_cast<std::size_t>(i);
+      if (!s.valid[k] || *t < s.ranges_m[k]) s.ranges_m[k] = static_cast<float>(*t);
+      s.valid[k] = 1;
+    }
+  }
+  return s;
+}
+
 // Drives to `to_m` from `*x`, one scan per step; returns the last filtered scan.
 LidarScan drive(DynamicReturnFilter& f, double* x, double to_m, bool person) {
   LidarScan out;
@@ -94,6 +110,40 @@ TEST(DynamicReturns, APersonWalkingAlongsideIsTakenOutOfTheWindowTheWallIsNot) {
   EXPECT_NEAR(compute_lateral_distances(raw, lw).left.g_m, 0.55, 0.02);
   EXPECT_NEAR(compute_lateral_distances(out, lw).left.g_m, 3.0, 0.02);
   EXPECT_NEAR(compute_lateral_distances(out, lw).right.g_m, 3.5, 0.02);
+}
+
+TEST(DynamicReturns, AColumnOfWalkersNeedsAReferenceFartherBack) {
+  // Two people 1 m apart walking with the robot: 1 m back, the rear one's place held the front
+  // one, so one reference leaves the rear one in the left window; 2 m back it was free.
+  LateralWindowOptions lw;
+  for (int count : {1, 3}) {
+    DynamicReturnOptions o;
+    o.reference_count = count;
+    o.max_reference_travel_meters = 3.5;
+    DynamicReturnFilter f;
+    f.configure(o, lw, kBeams);
+    double x = 0.0;
+    LidarScan out;
+    while (x < 6.0) {
+      f.advance(kStep, 0.0);
+      x += kStep;
+      f.filter(scan_two_walkers(x), 0.0, &out);
+    }
+    EXPECT_NEAR(f.telemetry().reference_travel_m, 1.0, 0.3);
+    EXPECT_NEAR(compute_lateral_distances(scan_two_walkers(x), lw).left.g_m, 0.55, 0.02);
+    EXPECT_NEAR(compute_lateral_distances(out, lw).left.g_m, count == 1 ? 0.55 : 3.0, 0.02)
+        << count << " reference(s)";
+  }
+  // And three references take nothing out of a static world.
+  DynamicReturnOptions o;
+  o.reference_count = 3;
+  o.max_reference_travel_meters = 3.5;
+  DynamicReturnFilter f;
+  f.configure(o, lw, kBeams);
+  double x = 0.0;
+  drive(f, &x, 8.0, false);
+  EXPECT_GT(f.telemetry().checked, 300);
+  EXPECT_EQ(f.telemetry().moved_in, 0);
 }
 
 TEST(DynamicReturns, NothingIsTakenOutOfAStaticWorld) {

@@ -84,6 +84,7 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
   EXPECT_EQ(n.compass_bias.enabled, d.compass_bias.enabled);
   EXPECT_EQ(n.compass_bias.apply_to_mnpc, d.compass_bias.apply_to_mnpc);
   EXPECT_EQ(n.dynamic_returns.enabled, d.dynamic_returns.enabled);
+  EXPECT_EQ(n.dynamic_returns.reference_count, d.dynamic_returns.reference_count);
   // The paper's fixed values (method.md §3, §6).
   EXPECT_EQ(n.arbiter.lidar_difference_threshold_meters, 1.0);
   EXPECT_EQ(n.arbiter.pm_threshold, 0.998);
@@ -95,6 +96,9 @@ TEST(NavConfig, ShippedFileEqualsDefaults) {
 using testing::error_of;
 
 TEST(NavConfig, StrictErrorsNameTheKey) {
+  EXPECT_NE(error_of(R"({"nav": {"dynamic_returns": {"reference_count": 0}}})")
+                .find("nav.dynamic_returns.reference_count"),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"nav": {"control": {"speed": 0.6}}})").find("nav.control.speed"),
             std::string::npos);
   EXPECT_NE(error_of(R"({"nav": {"control": {"curvature_feedforward_gain": 3}}})")
