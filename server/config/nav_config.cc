@@ -193,20 +193,24 @@ void read_dynamic_returns(StrictObject& o, nav::NavOptions& n) {
   d.number("store_spacing_meters", dr.store_spacing_meters, 0.01, 10.0);
   d.number("reference_travel_meters", dr.reference_travel_meters, 0.0, 100.0);
   d.number("max_reference_travel_meters", dr.max_reference_travel_meters, 0.0, 100.0);
-  if (dr.max_reference_travel_meters < dr.reference_travel_meters) {
-    d.fail("max_reference_travel_meters", "must not be below reference_travel_meters");
-  } else if (dr.max_reference_travel_meters - dr.reference_travel_meters <
-             dr.store_spacing_meters * 1.0001) {
+  d.integer("reference_count", dr.reference_count, 1, nav::DynamicReturnOptions::kMaxHeld);
+  // The farthest reference, reference_count x reference_travel_meters back, must be findable.
+  const double farthest = dr.reference_count * dr.reference_travel_meters;
+  if (dr.reference_count > 1 && !(dr.reference_travel_meters > 0.0)) {
+    d.fail("reference_count", "more than one reference needs reference_travel_meters above 0");
+  } else if (dr.max_reference_travel_meters < farthest) {
     d.fail("max_reference_travel_meters",
-           "must exceed reference_travel_meters by more than store_spacing_meters (no held scan "
-           "would fall between them)");
+           "must not be below reference_count x reference_travel_meters");
+  } else if (dr.max_reference_travel_meters - farthest < dr.store_spacing_meters * 1.0001) {
+    d.fail("max_reference_travel_meters",
+           "must exceed reference_count x reference_travel_meters by more than "
+           "store_spacing_meters (no held scan would fall between them)");
   } else if (dr.max_reference_travel_meters / dr.store_spacing_meters >=
              nav::DynamicReturnOptions::kMaxHeld) {
     d.fail("max_reference_travel_meters",
            "max_reference_travel_meters / store_spacing_meters must be below " +
                std::to_string(nav::DynamicReturnOptions::kMaxHeld) + " held scans");
   }
-  d.integer("reference_count", dr.reference_count, 1, nav::DynamicReturnOptions::kMaxHeld);
   d.number("see_through_margin_meters", dr.see_through_margin_meters, 0.0, 10.0);
   d.number("max_check_range_meters", dr.max_check_range_meters, 0.0, 100.0);
   d.finish();

@@ -99,6 +99,15 @@ TEST(NavConfig, StrictErrorsNameTheKey) {
   EXPECT_NE(error_of(R"({"nav": {"dynamic_returns": {"reference_count": 0}}})")
                 .find("nav.dynamic_returns.reference_count"),
             std::string::npos);
+  // Three references 1 m apart need a held scan between 3 m and the maximum: 3.0 is refused.
+  EXPECT_NE(error_of(R"({"nav": {"dynamic_returns": {"reference_count": 3,
+                                                      "max_reference_travel_meters": 3.0}}})")
+                .find("reference_count x reference_travel_meters"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"nav": {"dynamic_returns": {"reference_count": 2,
+                                                      "reference_travel_meters": 0.0}}})")
+                .find("nav.dynamic_returns.reference_count"),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"nav": {"control": {"speed": 0.6}}})").find("nav.control.speed"),
             std::string::npos);
   EXPECT_NE(error_of(R"({"nav": {"control": {"curvature_feedforward_gain": 3}}})")
