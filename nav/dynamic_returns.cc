@@ -113,13 +113,21 @@ void DynamicReturnFilter::filter(const LidarScan& scan, double lidar_forward_m, 
   out->angle_increment_rad = scan.angle_increment_rad;
   out->range_min_m = scan.range_min_m;
   out->range_max_m = scan.range_max_m;
+  // This scan's axle frame to each reference's: both axle poses dead-reckoned, the LIDAR f ahead.
+  struct Transform {
+    const Held* ref = nullptr;
+    double tx = 0.0, ty = 0.0, c = 1.0, s = 0.0;
+  };
+  std::array<Transform, DynamicReturnOptions::kMaxHeld> refs_to{};
   int refs = 0;
   if (scan.ranges_m.size() == held_[0].ranges_m.size()) {
-    // This scan's LIDAR frame to each reference's: both axle poses dead-reckoned, the LIDAR f ahead.
     for (int k = 1; k <= options_.reference_count; ++k) {
       const Held* ref = reference(k * options_.reference_travel_meters);
-      if (ref == nullptr || (refs > 0 && transforms_[static_cast<std::size_t>(refs - 1)].ref == ref)) continue;
-      Transform& x = transforms_[static_cast<std::size_t>(refs++)];
+      // reference() only moves back as its minimum grows: a repeat is the previous pick.
+      if (ref == nullptr || (refs > 0 && refs_to[static_cast<std::size_t>(refs - 1)].ref == ref)) {
+        continue;
+      }
+      Transform& x = refs_to[static_cast<std::size_t>(refs++)];
       x.ref = ref;
       const double dth = wrap_pi(pose_.theta_rad - ref->pose.theta_rad);
       const double c0 = std::cos(ref->pose.theta_rad), s0 = std::sin(ref->pose.theta_rad);
@@ -132,7 +140,7 @@ void DynamicReturnFilter::filter(const LidarScan& scan, double lidar_forward_m, 
   }
   if (refs > 0) {
     tabulate(scan);
-    t.reference_travel_m = travel_m_ - transforms_[0].ref->travel_m;
+    t.reference_travel_m = travel_m_ - refs_to[0].ref->travel_m;
     const double f = std::isfinite(lidar_forward_m) ? lidar_forward_m : 0.0;
     for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
       const double r = scan.ranges_m[i];
@@ -140,7 +148,7 @@ void DynamicReturnFilter::filter(const LidarScan& scan, double lidar_forward_m, 
       ++t.checked;
       const double px = f + r * cos_[i], py = r * sin_[i];  // this axle frame
       for (int k = 0; k < refs; ++k) {
-        const Transform& x = transforms_[static_cast<std::size_t>(k)];
+        const Transform& x = refs_to[static_cast<std::size_t>(k)];
         const double u = x.tx + x.c * px - x.s * py - f, v = x.ty + x.s * px + x.c * py;  // ref LIDAR
         if (seen_through(*x.ref, u, v)) {
           out->valid[i] = 0;

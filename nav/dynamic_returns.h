@@ -62,12 +62,6 @@ class DynamicReturnFilter {
   double table_increment_rad_ = kNaN;
   std::vector<double> cos_, sin_;
   std::vector<std::uint8_t> judged_;  // the beam's bearing is in the band
-  // This scan's axle frame to each reference's LIDAR frame (filter(); at most kMaxHeld).
-  struct Transform {
-    const Held* ref = nullptr;
-    double tx = 0.0, ty = 0.0, c = 1.0, s = 0.0;
-  };
-  std::array<Transform, DynamicReturnOptions::kMaxHeld> transforms_{};
 };
 
 }  // namespace magnav::nav
