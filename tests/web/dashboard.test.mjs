@@ -277,6 +277,10 @@ test('layout at 400, 1280, 1600 and 1920 px; follow scale; dark theme', async ()
     console.log(`# ${width}x${height}: first load to a live state ${Date.now() - t0} ms (target <= 1000 ms)`);
     // Lists (long scenario descriptions) loaded before measuring.
     await page.locator('[data-testid="scenario"] option').first().waitFor({ state: 'attached', timeout: 10000 });
+    // "live" comes with the first state frame; the robot is drawn on the next animation frame.
+    const drawn = await page.waitForFunction(() => window.magnav.mapView.hullPx != null, null, { timeout: 10000 })
+      .then(() => true, () => false);
+    if (!drawn) assert.fail(`${width}px: no robot drawn on the map within 10 s of the live state`);
     const m = await page.evaluate(() => {
       const r = (id) => { const b = document.querySelector(`[data-testid="${id}"]`).getBoundingClientRect(); return { top: b.top, bottom: b.bottom, left: b.left, right: b.right, h: b.height }; };
       return {
